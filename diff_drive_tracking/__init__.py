@@ -1,0 +1,1 @@
+"""Trajectory tracking for differential-drive robots with feedforward-feedback control."""

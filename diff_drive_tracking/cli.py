@@ -1,0 +1,91 @@
+"""
+ddt: run diff_drive_tracking experiments from the command line.
+
+  ddt simulate SCENARIO [--law ff|fb|ff_fb] [--json]   one offline run and its metrics
+  ddt table [--json]                                   the paper's Table 1, offline
+
+A SCENARIO is a YAML file or the name of one in config/scenarios (e.g. paper_circle).
+All distances are in metres, angles in radians, times in seconds.
+"""
+
+import argparse
+import json
+import sys
+from typing import List, Optional
+
+from .core.control import Law
+from .core.scenario import ScenarioError
+from .core.simulation import simulate
+from .scenario_file import load_scenario
+from .table import format_table, PAPER_SCENARIOS
+
+LAWS = [law.value for law in Law]
+
+
+def run_simulate(scenario_name: str, *, law: Optional[str], as_json: bool) -> str:
+    """Run one scenario offline; return the report text."""
+    scenario = load_scenario(scenario_name)
+    if law is not None:
+        scenario = scenario.with_law(Law(law))
+    result = simulate(scenario)
+    if as_json:
+        return json.dumps({'scenario': scenario.name, 'law': result.law.value,
+                           **result.metrics.as_dict()})
+    m = result.metrics
+    return '\n'.join([
+        f'scenario {scenario.name}, law {result.law.value}, '
+        f'{m.samples} samples over {m.t_start:.2f}..{m.t_end:.2f} s',
+        f'  rmse x / y        {m.rmse_x:.4f} / {m.rmse_y:.4f} m   (eq. 17)',
+        f'  rmse position     {m.rmse_position:.4f} m,  max {m.max_position_error:.4f} m',
+        f'  rmse along/cross  {m.rmse_along_track:.4f} / {m.rmse_cross_track:.4f} m',
+        f'  rmse heading      {m.rmse_heading:.4f} rad',
+    ])
+
+
+def run_table(*, as_json: bool) -> str:
+    """Run FF, FB and FF+FB on both paper scenarios offline; return Table 1."""
+    results = {}
+    for name in PAPER_SCENARIOS:
+        scenario = load_scenario(name)
+        for law in Law:
+            results[(name, law)] = simulate(scenario.with_law(law)).metrics
+    if as_json:
+        rows = [{'scenario': name, 'law': law.value, **metrics.as_dict()}
+                for (name, law), metrics in results.items()]
+        return json.dumps(rows, indent=2)
+    return format_table(results)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``ddt``."""
+    parser = argparse.ArgumentParser(prog='ddt', description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest='command', required=True)
+    sim = commands.add_parser('simulate', help='run one scenario offline and print metrics [m]')
+    sim.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
+    sim.add_argument('--law', choices=LAWS,
+                     help='override the scenario\'s law: ff, fb or ff_fb (eq. 12)')
+    sim.add_argument('--json', action='store_true',
+                     help='print one JSON object (rmse_x, rmse_y, ... in metres, radians)')
+    table = commands.add_parser('table', help='print the paper\'s Table 1 beside ours [m]')
+    table.add_argument('--json', action='store_true', help='print the rows as JSON')
+    return parser
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """Run the ``ddt`` command line; return the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == 'simulate':
+            text = run_simulate(args.scenario, law=args.law, as_json=args.json)
+        else:
+            text = run_table(as_json=args.json)
+    except ScenarioError as error:
+        print(f'ddt: error: {error}', file=sys.stderr)
+        return 2
+    print(text.rstrip('\n'))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,206 @@
+"""
+The feedforward-feedback tracking law of the paper (``shared/PAPER.md``, section 3).
+
+The robot's position is treated as two double integrators, eq. (9): state
+X = [x, xdot, y, ydot], input U = [xdd, ydd], output Y = [x, y] (eq. 10). The law is
+
+    U = K (X_d - X) + u_inv                                              (eq. 12)
+
+with u_inv = [xdd_d, ydd_d] the reference acceleration (eq. 11) and K block-diagonal
+(eq. 13): k1, k2 act on the x error and its rate, k3, k4 on y. U is mapped to the unicycle
+inputs by inverting eqs. (14)-(15):
+
+    vdot  =  cos(theta) u1 + sin(theta) u2
+    omega = (-sin(theta) u1 + cos(theta) u2) / v                         (eq. 16)
+
+omega is sent to the robot directly; vdot is integrated into the commanded speed v (the
+dynamic extension of Fig. 2). The three controllers the paper compares share this one code
+path and differ only in which terms of eq. (12) are kept: ``ff`` keeps u_inv, ``fb`` keeps
+K (X_d - X), ``ff_fb`` keeps both.
+
+Corner cases handled here, not by the caller:
+
+- **Zero speed.** eq. (16) divides by v, which is 0 at a standstill. The divisor is replaced
+  by ``sign(v) max(|v|, min_speed)`` (v = 0 counts as forward), so omega stays finite
+  and is at most |U| / min_speed; vdot needs no guard. The robot therefore pulls away
+  along its current heading and starts turning as it gains speed.
+- **Saturation.** The speed integrator is clamped to [-max_linear_speed, max_linear_speed]
+  and its rate to max_linear_acceleration (this clamping is also the anti-windup); omega is
+  clamped to max_angular_speed.
+- **Non-finite input.** A NaN or Inf in the measured state or the reference raises
+  ValueError instead of producing a NaN command.
+"""
+
+from dataclasses import dataclass
+import enum
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .model import Pose2D, Twist2D
+from .trajectory import ReferenceSample
+
+
+class Law(str, enum.Enum):
+    """Which terms of eq. (12) the controller uses."""
+
+    FF = 'ff'         # U = u_inv: feedforward of the reference acceleration only
+    FB = 'fb'         # U = K (X_d - X): state feedback only
+    FF_FB = 'ff_fb'   # U = K (X_d - X) + u_inv: the paper's combined law
+
+    @property
+    def uses_feedforward(self) -> bool:
+        """Return whether u_inv is part of U."""
+        return self in (Law.FF, Law.FF_FB)
+
+    @property
+    def uses_feedback(self) -> bool:
+        """Return whether K (X_d - X) is part of U."""
+        return self in (Law.FB, Law.FF_FB)
+
+
+@dataclass(frozen=True)
+class Gains:
+    """The four non-zero entries of K in eq. (13)."""
+
+    k1: float   # [1/s^2] x position error
+    k2: float   # [1/s]   x velocity error
+    k3: float   # [1/s^2] y position error
+    k4: float   # [1/s]   y velocity error
+
+    def __post_init__(self):
+        for name in ('k1', 'k2', 'k3', 'k4'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                msg = f'{name} must be > 0 for a stable closed loop, got {value!r}'
+                raise ValueError(msg)
+
+    @classmethod
+    def from_poles(cls, natural_frequency_x: float, damping_x: float,
+                   natural_frequency_y: float, damping_y: float) -> 'Gains':
+        """
+        Place the closed-loop poles of each axis.
+
+        With U = K (X_d - X) + u_inv the error e of one axis obeys
+        e'' + k2 e' + k1 e = 0, so k1 = wn^2 and k2 = 2 zeta wn give the characteristic
+        polynomial s^2 + 2 zeta wn s + wn^2 (likewise k3, k4 for y).
+
+        :param natural_frequency_x: wn of the x axis [rad/s], > 0
+        :param damping_x: zeta of the x axis, > 0
+        :param natural_frequency_y: wn of the y axis [rad/s], > 0
+        :param damping_y: zeta of the y axis, > 0
+        :return: the gains
+        """
+        return cls(k1=natural_frequency_x ** 2, k2=2.0 * damping_x * natural_frequency_x,
+                   k3=natural_frequency_y ** 2, k4=2.0 * damping_y * natural_frequency_y)
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """Return K as the 2x4 matrix of eq. (13)."""
+        return np.array([[self.k1, self.k2, 0.0, 0.0],
+                         [0.0, 0.0, self.k3, self.k4]])
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything the law needs besides the state: variant, gains, guard and limits."""
+
+    law: Law = Law.FF_FB
+    gains: Gains = Gains.from_poles(2.0, 1.0, 2.0, 1.0)
+    min_speed: float = 0.05                    # [m/s] divisor floor of eq. (16)
+    max_linear_speed: float = 1.0              # [m/s]
+    max_angular_speed: float = 3.0             # [rad/s]
+    max_linear_acceleration: float = 2.0       # [m/s^2]
+
+    def __post_init__(self):
+        object.__setattr__(self, 'law', Law(self.law))
+        for name in ('min_speed', 'max_linear_speed', 'max_angular_speed',
+                     'max_linear_acceleration'):
+            value = getattr(self, name)
+            if not value > 0.0 or math.isnan(value):
+                msg = f'{name} must be > 0, got {value!r}'
+                raise ValueError(msg)
+
+
+class MeasuredState(NamedTuple):
+    """What the controller knows of the robot: pose and speed from odometry."""
+
+    pose: Pose2D
+    v: float      # [m/s] measured linear speed along the body x axis
+
+
+class ControlOutput(NamedTuple):
+    """One step of the law: the command to send and its intermediate terms."""
+
+    command: Twist2D     # (v, omega) to send for the next control period
+    v_integrated: float  # [m/s] new state of the speed integrator (== command.v)
+    vdot: float          # [m/s^2] the integrated rate from eq. (16), after limiting
+    u: np.ndarray        # [m/s^2] U of eq. (12), shape (2,)
+
+
+def measured_state_vector(measured: MeasuredState) -> np.ndarray:
+    """Return X = [x, xdot, y, ydot] of eq. (9) from pose and body speed (eq. 1)."""
+    x, y, theta = measured.pose
+    return np.array([x, measured.v * math.cos(theta), y, measured.v * math.sin(theta)])
+
+
+def control_input(config: ControllerConfig, measured: MeasuredState,
+                  reference: ReferenceSample) -> np.ndarray:
+    """
+    Return U of eq. (12) for the configured variant.
+
+    :param config: law variant and gains
+    :param measured: the robot's pose and speed
+    :param reference: the reference at the same time
+    :return: U = [u1, u2] [m/s^2]
+    """
+    u = np.zeros(2)
+    if config.law.uses_feedforward:
+        # feedforward: reference acceleration (eq. 11)
+        u += reference.u_inv
+    if config.law.uses_feedback:
+        # feedback on position and velocity error (eqs. 12, 13)
+        u += config.gains.matrix @ (reference.state - measured_state_vector(measured))
+    return u
+
+
+def control_step(config: ControllerConfig, measured: MeasuredState,
+                 reference: ReferenceSample, v_integrated: float, dt: float) -> ControlOutput:
+    """
+    Run one control period of the law.
+
+    :param config: law variant, gains, zero-speed guard and limits
+    :param measured: the robot's pose and speed at the sampling instant
+    :param reference: the reference sampled at the same instant (scalar sample)
+    :param v_integrated: the speed integrator's state [m/s] (the last commanded v)
+    :param dt: the control period [s], > 0
+    :return: the command to hold for the next period and the new integrator state
+    :raises ValueError: on a non-finite input or a non-positive dt
+    """
+    values = (*measured.pose, measured.v, v_integrated, dt, *reference)
+    if not all(math.isfinite(value) for value in values):
+        msg = 'control_step got a non-finite value in the state, reference or time step'
+        raise ValueError(msg)
+    if dt <= 0.0:
+        msg = f'dt must be > 0 s, got {dt!r}'
+        raise ValueError(msg)
+
+    u = control_input(config, measured, reference)
+    theta = measured.pose.theta
+    c, s = math.cos(theta), math.sin(theta)
+    # zero-speed guard: eq. (16) divides by v; keep the sign, floor the magnitude
+    sign = -1.0 if v_integrated < 0.0 else 1.0
+    divisor = sign * max(abs(v_integrated), config.min_speed)
+    # transform of eq. (16): U -> (vdot, omega)
+    vdot = c * u[0] + s * u[1]
+    omega = (-s * u[0] + c * u[1]) / divisor
+    # saturation: acceleration, then the integrated speed (anti-windup), then yaw rate
+    vdot = _clamp(vdot, config.max_linear_acceleration)
+    v = _clamp(v_integrated + vdot * dt, config.max_linear_speed)
+    omega = _clamp(omega, config.max_angular_speed)
+    return ControlOutput(Twist2D(v, omega), v, vdot, u)
+
+
+def _clamp(value: float, limit: float) -> float:
+    return min(max(value, -limit), limit)

@@ -1,0 +1,166 @@
+"""
+Disturbances and model uncertainty as a schedule of timed events (paper, section 4).
+
+The paper pushes the robot at t = 5 s and t = 20 s and lets its model be wrong, without
+giving magnitudes; the scenario files calibrate them (see README). Four kinds of event:
+
+- :class:`VelocityDisturbance`: an additive (v, omega) offset for a duration, e.g. a push
+  or a slipping wheel;
+- :class:`PoseKick`: an instantaneous displacement of the true pose, e.g. a collision;
+- :class:`ModelUncertainty`: from a time on, the real wheel radius and track width are
+  scaled, so the base no longer moves as the controller's model says;
+- :class:`OdometryNoise`: seeded Gaussian noise on the measured pose and twist.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Iterator, Tuple, Union
+
+import numpy as np
+
+from .model import DiffDriveGeometry, Pose2D, Twist2D, wrap_angle
+
+
+def _check_time(name: str, value: float) -> None:
+    if not (value >= 0.0 and math.isfinite(value)):
+        msg = f'{name} must be >= 0 s, got {value!r}'
+        raise ValueError(msg)
+
+
+def _check_finite(name: str, value: float) -> None:
+    if not math.isfinite(value):
+        msg = f'{name} must be a finite number, got {value!r}'
+        raise ValueError(msg)
+
+
+@dataclass(frozen=True)
+class VelocityDisturbance:
+    """An additive velocity offset acting on the real base during [start, start + duration)."""
+
+    start: float               # [s]
+    duration: float            # [s]
+    linear: float = 0.0        # [m/s] added to v
+    angular: float = 0.0       # [rad/s] added to omega
+
+    def __post_init__(self):
+        _check_time('start', self.start)
+        if not (self.duration > 0.0 and math.isfinite(self.duration)):
+            msg = f'duration must be > 0 s, got {self.duration!r}'
+            raise ValueError(msg)
+        _check_finite('linear', self.linear)
+        _check_finite('angular', self.angular)
+
+    def active(self, t: float) -> bool:
+        """Return whether the offset acts at time t [s]."""
+        return self.start <= t < self.start + self.duration
+
+
+@dataclass(frozen=True)
+class PoseKick:
+    """An instantaneous displacement of the true pose at ``time``, in the odom frame."""
+
+    time: float                # [s]
+    x: float = 0.0             # [m]
+    y: float = 0.0             # [m]
+    theta: float = 0.0         # [rad]
+
+    def __post_init__(self):
+        _check_time('time', self.time)
+        for name in ('x', 'y', 'theta'):
+            _check_finite(name, getattr(self, name))
+
+    def apply(self, pose: Pose2D) -> Pose2D:
+        """Return the pose after the kick."""
+        return Pose2D(pose.x + self.x, pose.y + self.y, wrap_angle(pose.theta + self.theta))
+
+
+@dataclass(frozen=True)
+class ModelUncertainty:
+    """From ``start`` to ``end`` the real base's geometry is the nominal one scaled."""
+
+    start: float                       # [s]
+    end: float = math.inf              # [s], inf for the rest of the run
+    wheel_radius_scale: float = 1.0    # real r / nominal r
+    track_width_scale: float = 1.0     # real L / nominal L
+
+    def __post_init__(self):
+        _check_time('start', self.start)
+        if not self.end > self.start:
+            msg = f'end must be > start ({self.start} s), got {self.end!r}'
+            raise ValueError(msg)
+        for name in ('wheel_radius_scale', 'track_width_scale'):
+            value = getattr(self, name)
+            if not (0.5 <= value <= 2.0):
+                msg = f'{name} must be in [0.5, 2.0], got {value!r}'
+                raise ValueError(msg)
+
+    def active(self, t: float) -> bool:
+        """Return whether the scaled geometry applies at time t [s]."""
+        return self.start <= t < self.end
+
+
+@dataclass(frozen=True)
+class OdometryNoise:
+    """Standard deviations of the zero-mean Gaussian noise added to measured odometry."""
+
+    position_std: float = 0.0          # [m] on x and y each
+    heading_std: float = 0.0           # [rad]
+    linear_speed_std: float = 0.0      # [m/s]
+    angular_speed_std: float = 0.0     # [rad/s]
+
+    def __post_init__(self):
+        for name in ('position_std', 'heading_std', 'linear_speed_std', 'angular_speed_std'):
+            value = getattr(self, name)
+            if not (value >= 0.0 and math.isfinite(value)):
+                msg = f'{name} must be >= 0, got {value!r}'
+                raise ValueError(msg)
+
+    def corrupt(self, pose: Pose2D, twist: Twist2D,
+                rng: np.random.Generator) -> Tuple[Pose2D, Twist2D]:
+        """Return pose and twist with noise drawn from ``rng`` (always 5 draws per call)."""
+        n = rng.standard_normal(5)
+        noisy_pose = Pose2D(pose.x + self.position_std * n[0],
+                            pose.y + self.position_std * n[1],
+                            wrap_angle(pose.theta + self.heading_std * n[2]))
+        noisy_twist = Twist2D(twist.v + self.linear_speed_std * n[3],
+                              twist.omega + self.angular_speed_std * n[4])
+        return noisy_pose, noisy_twist
+
+
+Event = Union[VelocityDisturbance, PoseKick, ModelUncertainty]
+
+
+@dataclass(frozen=True)
+class DisturbanceSchedule:
+    """The timed events of one run; an empty schedule is the undisturbed case."""
+
+    events: Tuple[Event, ...] = field(default_factory=tuple)
+
+    def velocity_offset(self, t: float) -> Twist2D:
+        """Return the sum of the velocity offsets active at time t [s]."""
+        active = [e for e in self.events if isinstance(e, VelocityDisturbance) and e.active(t)]
+        return Twist2D(sum(e.linear for e in active), sum(e.angular for e in active))
+
+    def kicks(self, t0: float, t1: float) -> Iterator[PoseKick]:
+        """Yield the pose kicks with t0 <= time < t1 [s], in time order."""
+        due = [e for e in self.events if isinstance(e, PoseKick) and t0 <= e.time < t1]
+        yield from sorted(due, key=lambda e: e.time)
+
+    def geometry(self, t: float, nominal: DiffDriveGeometry) -> DiffDriveGeometry:
+        """Return the real geometry of the base at time t [s]."""
+        radius_scale, track_scale = 1.0, 1.0
+        for event in self.events:
+            if isinstance(event, ModelUncertainty) and event.active(t):
+                radius_scale *= event.wheel_radius_scale
+                track_scale *= event.track_width_scale
+        if radius_scale == 1.0 and track_scale == 1.0:
+            return nominal
+        return DiffDriveGeometry(nominal.wheel_radius * radius_scale,
+                                 nominal.track_width * track_scale,
+                                 nominal.max_wheel_speed)
+
+    @property
+    def event_times(self) -> Tuple[float, ...]:
+        """Return the sorted onset times [s] of all events, for marking plots."""
+        return tuple(sorted({getattr(e, 'start', getattr(e, 'time', 0.0))
+                             for e in self.events}))

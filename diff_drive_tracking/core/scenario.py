@@ -1,0 +1,284 @@
+"""
+A scenario: everything that defines one tracking experiment, validated as a whole.
+
+:func:`scenario_from_dict` turns the plain mapping read from a scenario file into a
+:class:`Scenario`. Every mistake (an unknown key, a wrong type, an out-of-range value, a
+missing field) raises :class:`ScenarioError` with one line naming the source, the key path
+and what is allowed, e.g.
+``scenario 'paper_circle.yaml': disturbances[1].start must be >= 0 s, got -2.0``.
+The schema itself is documented in the README ("Scenario files").
+"""
+
+from dataclasses import dataclass, fields, MISSING, replace
+import math
+from typing import Any, Mapping, Optional, Tuple
+
+from .control import ControllerConfig, Gains, Law
+from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
+                          VelocityDisturbance)
+from .model import DiffDriveGeometry, Pose2D
+from .trajectory import Trajectory, TRAJECTORY_TYPES
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run as written."""
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """The robot's state at t = 0; a field left out takes the reference's value."""
+
+    x: Optional[float] = None        # [m]
+    y: Optional[float] = None        # [m]
+    theta: Optional[float] = None    # [rad]
+    speed: Optional[float] = None    # [m/s]
+
+
+@dataclass(frozen=True)
+class Poles:
+    """Closed-loop poles per axis (see Gains.from_poles)."""
+
+    natural_frequency_x: float       # [rad/s]
+    damping_x: float
+    natural_frequency_y: float       # [rad/s]
+    damping_y: float
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One fully specified experiment."""
+
+    name: str
+    trajectory: Trajectory
+    duration: float                  # [s]
+    control_rate: float              # [Hz]
+    physics_rate: float              # [Hz], an integer multiple of control_rate
+    initial: InitialState
+    controller: ControllerConfig
+    robot: DiffDriveGeometry
+    disturbances: DisturbanceSchedule
+    noise: OdometryNoise
+    seed: int
+    description: str = ''
+
+    @property
+    def control_period(self) -> float:
+        """Return the control period [s]."""
+        return 1.0 / self.control_rate
+
+    @property
+    def substeps(self) -> int:
+        """Return the number of plant steps per control period."""
+        return int(round(self.physics_rate / self.control_rate))
+
+    def initial_pose(self) -> Pose2D:
+        """Return the robot's initial pose, filled in from the reference at t = 0."""
+        start = self.trajectory.sample(0.0)
+        i = self.initial
+        return Pose2D(start.x if i.x is None else i.x,
+                      start.y if i.y is None else i.y,
+                      float(start.heading) if i.theta is None else i.theta)
+
+    def initial_speed(self) -> float:
+        """Return the robot's initial speed [m/s], the reference's unless given."""
+        if self.initial.speed is None:
+            return float(self.trajectory.sample(0.0).speed)
+        return self.initial.speed
+
+    def with_law(self, law: Law) -> 'Scenario':
+        """Return the same scenario run with another variant of eq. (12)."""
+        return replace(self, controller=replace(self.controller, law=Law(law)))
+
+
+_DISTURBANCE_TYPES = {
+    'velocity': VelocityDisturbance,
+    'pose_kick': PoseKick,
+    'model_uncertainty': ModelUncertainty,
+}
+
+_TOP_KEYS = ('name', 'description', 'trajectory', 'duration', 'control_rate', 'physics_rate',
+             'initial', 'controller', 'robot', 'disturbances', 'noise', 'seed')
+_REQUIRED_TOP = ('name', 'trajectory', 'duration', 'control_rate')
+
+
+@dataclass(frozen=True)
+class _Where:
+    """The source and key path of the value being read, for error messages."""
+
+    source: str
+    path: str = ''
+
+    def key(self, name: str) -> '_Where':
+        return replace(self, path=f'{self.path}.{name}' if self.path else name)
+
+    def index(self, i: int) -> '_Where':
+        return replace(self, path=f'{self.path}[{i}]')
+
+    def fail(self, what: str) -> ScenarioError:
+        where = f'{self.path} ' if self.path else ''
+        return ScenarioError(f'scenario {self.source!r}: {where}{what}')
+
+
+def _check_keys(data: Mapping[str, Any], where: _Where, allowed: Tuple[str, ...]) -> None:
+    unknown = sorted(str(key) for key in set(data) - set(allowed))
+    if unknown:
+        raise where.key(unknown[0]).fail(
+            f'is not a known key (allowed here: {", ".join(allowed)})')
+
+
+def _mapping(value: Any, where: _Where) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise where.fail(f'must be a mapping, got {type(value).__name__}')
+    return value
+
+
+def _number(value: Any, where: _Where) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise where.fail(f'must be a number, got {value!r}')
+    if not math.isfinite(value) and value != math.inf:
+        raise where.fail(f'must be a finite number, got {value!r}')
+    return float(value)
+
+
+def _convert(expected: Any, value: Any, where: _Where) -> Any:
+    """Check ``value`` against a dataclass field type and return it converted."""
+    if expected in (float, Optional[float]):
+        if value is None and expected is not float:
+            return None
+        return _number(value, where)
+    if expected is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise where.fail(f'must be an integer, got {value!r}')
+        return value
+    if expected is str:
+        if not isinstance(value, str):
+            raise where.fail(f'must be a string, got {value!r}')
+        return value
+    raise where.fail(f'has an unsupported type {expected!r}')  # pragma: no cover
+
+
+def _build(cls: type, data: Any, where: _Where, *, skip: Tuple[str, ...] = ()) -> Any:
+    """Construct the frozen dataclass ``cls`` from a mapping, with located errors."""
+    data = _mapping(data, where)
+    names = tuple(f.name for f in fields(cls) if f.name not in skip)
+    _check_keys(data, where, names + skip)
+    kwargs = {}
+    for f in fields(cls):
+        if f.name in skip:
+            continue
+        if f.name not in data:
+            if f.default is MISSING and f.default_factory is MISSING:
+                raise where.key(f.name).fail('is required')
+            continue
+        kwargs[f.name] = _convert(f.type, data[f.name], where.key(f.name))
+    try:
+        return cls(**kwargs)
+    except ValueError as error:
+        # the value types say 'name must be ...': locate it under this section
+        text = str(error)
+        name = text.split(' ', 1)[0]
+        if name in names:
+            raise where.key(name).fail(text.split(' ', 1)[1]) from None
+        raise where.fail(text) from None
+
+
+def _trajectory(data: Any, where: _Where) -> Trajectory:
+    data = _mapping(data, where)
+    kind = data.get('type')
+    if kind not in TRAJECTORY_TYPES:
+        allowed = ', '.join(TRAJECTORY_TYPES)
+        raise where.key('type').fail(f'must be one of {allowed}, got {kind!r}')
+    return _build(TRAJECTORY_TYPES[kind], data, where, skip=('type',))
+
+
+def _controller(data: Any, where: _Where) -> ControllerConfig:
+    data = dict(_mapping(data, where))
+    if 'gains' in data and 'poles' in data:
+        raise where.fail('gives both gains and poles; give one of them')
+    law = data.pop('law', Law.FF_FB.value)
+    if law not in tuple(m.value for m in Law):
+        allowed = ', '.join(m.value for m in Law)
+        raise where.key('law').fail(f'must be one of {allowed}, got {law!r}')
+    gains = None
+    if 'gains' in data:
+        gains = _build(Gains, data.pop('gains'), where.key('gains'))
+    elif 'poles' in data:
+        poles = _build(Poles, data.pop('poles'), where.key('poles'))
+        try:
+            gains = Gains.from_poles(poles.natural_frequency_x, poles.damping_x,
+                                     poles.natural_frequency_y, poles.damping_y)
+        except ValueError as error:
+            raise where.key('poles').fail(f'give no stable gains: {error}') from None
+    config = _build(ControllerConfig, data, where, skip=('law', 'gains', 'poles'))
+    config = replace(config, law=Law(law))
+    return config if gains is None else replace(config, gains=gains)
+
+
+def _disturbances(data: Any, where: _Where) -> DisturbanceSchedule:
+    if data is None:
+        return DisturbanceSchedule()
+    if not isinstance(data, list):
+        raise where.fail(f'must be a list, got {type(data).__name__}')
+    events = []
+    for i, item in enumerate(data):
+        at = where.index(i)
+        item = _mapping(item, at)
+        kind = item.get('type')
+        if kind not in _DISTURBANCE_TYPES:
+            allowed = ', '.join(_DISTURBANCE_TYPES)
+            raise at.key('type').fail(f'must be one of {allowed}, got {kind!r}')
+        events.append(_build(_DISTURBANCE_TYPES[kind], item, at, skip=('type',)))
+    return DisturbanceSchedule(tuple(events))
+
+
+def _positive(value: float, where: _Where, unit: str) -> float:
+    if not value > 0.0 or value == math.inf:
+        raise where.fail(f'must be > 0 {unit}, got {value!r}')
+    return value
+
+
+def scenario_from_dict(data: Any, *, source: str) -> Scenario:
+    """
+    Validate a scenario mapping and return the :class:`Scenario`.
+
+    :param data: the mapping as read from a scenario file
+    :param source: the file name (or other origin) to name in error messages
+    :return: the scenario
+    :raises ScenarioError: naming the source, the key and what is allowed
+    """
+    where = _Where(source)
+    data = _mapping(data, where)
+    _check_keys(data, where, _TOP_KEYS)
+    for key in _REQUIRED_TOP:
+        if key not in data:
+            raise where.key(key).fail('is required')
+    name = _convert(str, data['name'], where.key('name'))
+    description = _convert(str, data.get('description', ''), where.key('description'))
+    duration = _positive(_number(data['duration'], where.key('duration')),
+                         where.key('duration'), 's')
+    control_rate = _positive(_number(data['control_rate'], where.key('control_rate')),
+                             where.key('control_rate'), 'Hz')
+    physics_rate = _positive(_number(data.get('physics_rate', control_rate),
+                                     where.key('physics_rate')), where.key('physics_rate'), 'Hz')
+    ratio = physics_rate / control_rate
+    if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:
+        raise where.key('physics_rate').fail(
+            f'must be an integer multiple of control_rate ({control_rate} Hz), '
+            f'got {physics_rate}')
+    seed = _convert(int, data.get('seed', 0), where.key('seed'))
+    if seed < 0:
+        raise where.key('seed').fail(f'must be >= 0, got {seed}')
+    return Scenario(
+        name=name,
+        description=description,
+        trajectory=_trajectory(data['trajectory'], where.key('trajectory')),
+        duration=duration,
+        control_rate=control_rate,
+        physics_rate=physics_rate,
+        initial=_build(InitialState, data.get('initial', {}), where.key('initial')),
+        controller=_controller(data.get('controller', {}), where.key('controller')),
+        robot=_build(DiffDriveGeometry, data.get('robot', {}), where.key('robot')),
+        disturbances=_disturbances(data.get('disturbances'), where.key('disturbances')),
+        noise=_build(OdometryNoise, data.get('noise', {}), where.key('noise')),
+        seed=seed,
+    )

@@ -1,0 +1,33 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>diff_drive_tracking</name>
+  <version>0.1.0</version>
+  <description>
+    Trajectory tracking for differential-drive robots: feedforward of the reference
+    acceleration plus state feedback (FF+FB), with trajectory publisher, controller and
+    kinematic simulator nodes, MCAP recording and analysis.
+  </description>
+  <maintainer email="maintainers@diff-drive-tracking.invalid">diff_drive_tracking maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- The bag libraries (mcap, rosbags) are installed with pip from requirements.txt:
+       no rosdep key for them could be verified, and an unknown key breaks rosdep install. -->
+
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
