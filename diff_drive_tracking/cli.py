@@ -64,10 +64,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim = commands.add_parser('simulate', help='run one scenario offline and print metrics [m]')
     sim.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
     sim.add_argument('--law', choices=LAWS,
-                     help='override the scenario\'s law: ff, fb or ff_fb (eq. 12)')
+                     help="override the scenario's law: ff, fb or ff_fb (eq. 12)")
     sim.add_argument('--json', action='store_true',
                      help='print one JSON object (rmse_x, rmse_y, ... in metres, radians)')
-    table = commands.add_parser('table', help='print the paper\'s Table 1 beside ours [m]')
+    table = commands.add_parser('table', help="print the paper's Table 1 beside ours [m]")
     table.add_argument('--json', action='store_true', help='print the rows as JSON')
     return parser
 

@@ -38,7 +38,8 @@ def find_scenario(name: Union[str, os.PathLike]) -> Path:
     for candidate in candidates:
         if candidate.is_file():
             return candidate
-    msg = f'scenario {str(name)!r}: no such file (looked in the working directory and config/scenarios)'
+    msg = (f'scenario {str(name)!r}: no such file (looked in the working directory '
+           'and in config/scenarios)')
     raise ScenarioError(msg)
 
 

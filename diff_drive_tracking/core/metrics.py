@@ -102,4 +102,3 @@ def tracking_metrics(t: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndar
         t_start=float(tk[0]),
         t_end=float(tk[-1]),
     )
-

@@ -104,7 +104,7 @@ def _finite(name: str, value: float, unit: str) -> None:
 
 @dataclass(frozen=True)
 class Circle:
-    """A circle traversed at constant speed: p(t) = c + R [cos phi, sin phi], phi = phi0 + s w t."""
+    """A circle at constant speed: p(t) = c + R [cos phi, sin phi], phi = phi0 + s w t."""
 
     radius: float = 1.0            # [m]
     period: float = 20.0           # [s] time for one lap

@@ -1,0 +1,47 @@
+"""The ddt command line: simulate and table."""
+
+import json
+
+from diff_drive_tracking.cli import main
+import pytest
+
+
+def test_simulate_json_prints_the_metrics(capsys):
+    assert main(['simulate', 'paper_circle', '--law', 'fb', '--json']) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report['scenario'] == 'paper_circle' and report['law'] == 'fb'
+    assert 0.0 < report['rmse_x'] < 1.0 and 0.0 < report['rmse_y'] < 1.0
+    for key in ('rmse_position', 'max_position_error', 'rmse_heading', 'rmse_along_track',
+                'rmse_cross_track'):
+        assert key in report
+
+
+def test_simulate_text_names_the_law_and_rmse(capsys):
+    assert main(['simulate', 'paper_infinity']) == 0
+    out = capsys.readouterr().out
+    assert 'law ff_fb' in out and 'rmse x / y' in out
+
+
+def test_table_has_six_rows_with_paper_values(capsys):
+    assert main(['table']) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = [line for line in lines if line.startswith('paper_')]
+    assert len(rows) == 6
+    assert rows[0].split()[:2] == ['paper_circle', 'FF']
+    assert rows[0].split()[-2:] == ['0.0350', '0.0691']
+
+
+def test_table_json_matches_simulate_json(capsys):
+    assert main(['table', '--json']) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert main(['simulate', 'paper_infinity', '--law', 'ff', '--json']) == 0
+    single = json.loads(capsys.readouterr().out)
+    row = next(r for r in rows if r['scenario'] == 'paper_infinity' and r['law'] == 'ff')
+    assert row == single
+
+
+def test_unknown_law_is_an_argparse_error(capsys):
+    with pytest.raises(SystemExit) as caught:
+        main(['simulate', 'paper_circle', '--law', 'pid'])
+    assert caught.value.code == 2
+    assert "invalid choice: 'pid'" in capsys.readouterr().err

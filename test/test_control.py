@@ -1,0 +1,122 @@
+"""The tracking law of eqs. (9)-(16): structure, transform, guards and limits."""
+
+import math
+
+from diff_drive_tracking.core.control import (control_input, control_step, ControllerConfig,
+                                              Gains, Law, measured_state_vector,
+                                              MeasuredState)
+from diff_drive_tracking.core.model import Pose2D
+from diff_drive_tracking.core.trajectory import Circle, FigureEight
+import numpy as np
+import pytest
+
+EXACT = 1e-12
+DT = 0.02
+
+
+def on_reference(ref, speed=None):
+    speed = ref.speed if speed is None else speed
+    return MeasuredState(Pose2D(ref.x, ref.y, ref.heading), speed)
+
+
+def test_gains_from_poles_give_the_characteristic_polynomial():
+    gains = Gains.from_poles(2.0, 0.7, 3.0, 1.0)
+    # s^2 + k2 s + k1 must have roots with |s| = wn and -Re(s)/|s| = zeta
+    for k_pos, k_vel, wn, zeta in ((gains.k1, gains.k2, 2.0, 0.7),
+                                   (gains.k3, gains.k4, 3.0, 1.0)):
+        roots = np.roots([1.0, k_vel, k_pos])
+        np.testing.assert_allclose(np.abs(roots), wn, rtol=1e-6)
+        np.testing.assert_allclose(-roots.real / np.abs(roots), zeta, rtol=1e-6)
+
+
+def test_gain_matrix_has_the_structure_of_eq_13():
+    k = Gains(1.0, 2.0, 3.0, 4.0).matrix
+    np.testing.assert_array_equal(k, [[1.0, 2.0, 0.0, 0.0], [0.0, 0.0, 3.0, 4.0]])
+
+
+@pytest.mark.parametrize('bad', [0.0, -1.0, float('nan'), float('inf')])
+def test_unstable_or_invalid_gains_are_refused(bad):
+    with pytest.raises(ValueError, match='k3 must be > 0'):
+        Gains(1.0, 1.0, bad, 1.0)
+
+
+def test_state_vector_follows_eq_9():
+    x = measured_state_vector(MeasuredState(Pose2D(1.0, 2.0, math.pi / 6), 0.4))
+    np.testing.assert_allclose(x, [1.0, 0.4 * math.cos(math.pi / 6), 2.0,
+                                   0.4 * math.sin(math.pi / 6)], atol=EXACT)
+
+
+def test_three_variants_share_one_sum():
+    ref = FigureEight().sample(3.0)
+    measured = MeasuredState(Pose2D(ref.x + 0.1, ref.y - 0.05, ref.heading + 0.2), 0.2)
+    u = {law: control_input(ControllerConfig(law=law), measured, ref) for law in Law}
+    np.testing.assert_allclose(u[Law.FF], ref.u_inv, atol=EXACT)
+    np.testing.assert_allclose(u[Law.FF_FB], u[Law.FF] + u[Law.FB], atol=EXACT)
+    error = ref.state - measured_state_vector(measured)
+    np.testing.assert_allclose(u[Law.FB], ControllerConfig().gains.matrix @ error, atol=EXACT)
+
+
+@pytest.mark.parametrize('law', [Law.FF, Law.FF_FB])
+def test_on_the_reference_the_command_is_the_reference_twist(law):
+    ref = FigureEight().sample(4.0)
+    config = ControllerConfig(law=law)
+    out = control_step(config, on_reference(ref), ref, ref.speed, DT)
+    assert out.command.omega == pytest.approx(ref.angular_rate, abs=EXACT)
+    assert out.vdot == pytest.approx(ref.acceleration, abs=EXACT)
+    assert out.command.v == pytest.approx(ref.speed + ref.acceleration * DT, abs=EXACT)
+
+
+def test_feedback_alone_does_not_turn_on_the_reference():
+    ref = FigureEight().sample(4.0)
+    out = control_step(ControllerConfig(law=Law.FB), on_reference(ref), ref, ref.speed, DT)
+    assert out.command.omega == pytest.approx(0.0, abs=EXACT)
+    assert out.command.v == pytest.approx(ref.speed, abs=EXACT)
+
+
+def test_transform_inverts_eqs_14_and_15():
+    ref = Circle().sample(0.0)
+    measured = MeasuredState(Pose2D(0.3, 0.1, 0.8), 0.5)
+    config = ControllerConfig(law=Law.FB)
+    out = control_step(config, measured, ref, 0.5, DT)
+    theta, v = 0.8, 0.5
+    # xdd = vdot cos - v omega sin, ydd = vdot sin + v omega cos must give back U
+    xdd = out.vdot * math.cos(theta) - v * out.command.omega * math.sin(theta)
+    ydd = out.vdot * math.sin(theta) + v * out.command.omega * math.cos(theta)
+    np.testing.assert_allclose([xdd, ydd], out.u, atol=1e-12)
+
+
+@pytest.mark.parametrize('v', [0.0, -0.0, 1e-12, -1e-9])
+def test_zero_speed_guard_keeps_the_command_finite(v):
+    ref = Circle().sample(1.0)
+    config = ControllerConfig(min_speed=0.05, max_angular_speed=100.0)
+    out = control_step(config, MeasuredState(Pose2D(0.0, 0.0, 0.0), v), ref, v, DT)
+    assert all(math.isfinite(c) for c in out.command)
+    assert abs(out.command.omega) <= np.linalg.norm(out.u) / 0.05 + EXACT
+
+
+def test_limits_clamp_speed_rate_and_integrator():
+    ref = Circle(radius=1.0, period=2.0).sample(0.0)
+    config = ControllerConfig(max_linear_speed=0.3, max_angular_speed=0.5,
+                              max_linear_acceleration=1.0)
+    far = MeasuredState(Pose2D(ref.x - 5.0, ref.y - 5.0, 0.0), 0.0)
+    out = control_step(config, far, ref, 0.29, 0.1)
+    assert abs(out.vdot) <= 1.0
+    assert abs(out.command.v) <= 0.3 and out.v_integrated == out.command.v
+    assert abs(out.command.omega) <= 0.5
+
+
+@pytest.mark.parametrize('field', ['x', 'theta', 'v', 'reference'])
+def test_non_finite_input_is_an_error_not_a_nan_command(field):
+    ref = Circle().sample(1.0)
+    pose = Pose2D(float('nan') if field == 'x' else 0.0, 0.0,
+                  float('inf') if field == 'theta' else 0.0)
+    v = float('nan') if field == 'v' else 0.1
+    if field == 'reference':
+        ref = ref._replace(ax=float('nan'))
+    with pytest.raises(ValueError, match='non-finite'):
+        control_step(ControllerConfig(), MeasuredState(pose, v), ref, 0.1, DT)
+
+
+def test_unknown_law_is_refused():
+    with pytest.raises(ValueError, match="'pid' is not a valid Law"):
+        ControllerConfig(law='pid')

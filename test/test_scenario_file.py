@@ -1,0 +1,143 @@
+"""Scenario files: the shipped ones load, and every kind of mistake gives one clear line."""
+
+from pathlib import Path
+
+from diff_drive_tracking.cli import main
+from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.core.disturbance import ModelUncertainty, VelocityDisturbance
+from diff_drive_tracking.core.scenario import ScenarioError
+from diff_drive_tracking.scenario_file import load_scenario, SCENARIO_DIR
+import pytest
+
+MINIMAL = """\
+name: minimal
+trajectory: {type: circle, radius: 1.0, period: 20.0}
+duration: 10.0
+control_rate: 50.0
+"""
+
+FULL = """\
+name: full
+trajectory: {type: figure_eight, amplitude_x: 1.0, amplitude_y: 0.5, period: 30.0}
+duration: 30.0
+control_rate: 50.0
+physics_rate: 200.0
+initial: {x: 0.1, y: 0.0, theta: 0.5, speed: 0.0}
+controller:
+  law: fb
+  gains: {k1: 4.0, k2: 4.0, k3: 4.0, k4: 4.0}
+  min_speed: 0.05
+  max_linear_speed: 1.0
+  max_angular_speed: 3.0
+  max_linear_acceleration: 2.0
+robot: {wheel_radius: 0.05, track_width: 0.3, max_wheel_speed: 20.0}
+disturbances:
+  - {type: velocity, start: 5.0, duration: 0.5, linear: 0.1, angular: 0.0}
+  - {type: pose_kick, time: 10.0, x: 0.05}
+  - {type: model_uncertainty, start: 20.0, wheel_radius_scale: 0.98}
+noise: {position_std: 0.001, heading_std: 0.001, linear_speed_std: 0.0}
+seed: 3
+"""
+
+
+def write(tmp_path, text, name='case.yaml'):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize('path', sorted(SCENARIO_DIR.glob('*.yaml')), ids=lambda p: p.name)
+def test_shipped_scenarios_load(path):
+    assert load_scenario(path).name == path.stem
+
+
+def test_minimal_scenario_fills_defaults(tmp_path):
+    scenario = load_scenario(write(tmp_path, MINIMAL))
+    assert scenario.controller.law is Law.FF_FB
+    assert scenario.physics_rate == 50.0 and scenario.substeps == 1
+    assert scenario.disturbances.events == ()
+    start = scenario.trajectory.sample(0.0)
+    assert scenario.initial_pose() == (start.x, start.y, start.heading)
+
+
+def test_every_section_is_read(tmp_path):
+    scenario = load_scenario(write(tmp_path, FULL))
+    assert scenario.controller.law is Law.FB and scenario.controller.gains.k1 == 4.0
+    assert scenario.initial_speed() == 0.0 and scenario.substeps == 4
+    kinds = [type(e) for e in scenario.disturbances.events]
+    assert VelocityDisturbance in kinds and ModelUncertainty in kinds
+    assert scenario.robot.track_width == 0.3 and scenario.seed == 3
+
+
+def test_poles_give_gains(tmp_path):
+    text = MINIMAL + ('controller: {poles: {natural_frequency_x: 3.0, damping_x: 1.0, '
+                      'natural_frequency_y: 2.0, damping_y: 0.5}}\n')
+    gains = load_scenario(write(tmp_path, text)).controller.gains
+    assert (gains.k1, gains.k2, gains.k3, gains.k4) == (9.0, 6.0, 4.0, 2.0)
+
+
+BAD = [
+    ('unknown top key', MINIMAL + 'speed: 3\n',
+     "scenario 'case.yaml': speed is not a known key (allowed here: name, description,"),
+    ('unknown nested key', MINIMAL.replace('radius: 1.0', 'radius: 1.0, size: 2'),
+     "scenario 'case.yaml': trajectory.size is not a known key (allowed here: radius,"),
+    ('wrong type', MINIMAL.replace('duration: 10.0', 'duration: ten'),
+     "scenario 'case.yaml': duration must be a number, got 'ten'"),
+    ('bool is not a number', MINIMAL.replace('radius: 1.0', 'radius: true'),
+     "scenario 'case.yaml': trajectory.radius must be a number, got True"),
+    ('out of range', MINIMAL.replace('radius: 1.0', 'radius: -1.0'),
+     "scenario 'case.yaml': trajectory.radius must be > 0 m, got -1.0"),
+    ('missing field', MINIMAL.replace('duration: 10.0\n', ''),
+     "scenario 'case.yaml': duration is required"),
+    ('missing nested field', MINIMAL + 'disturbances: [{type: velocity, start: 1.0}]\n',
+     "scenario 'case.yaml': disturbances[0].duration is required"),
+    ('negative start', MINIMAL + ('disturbances:\n  - {type: velocity, start: 1, duration: 1}\n'
+                                  '  - {type: velocity, start: -2.0, duration: 1}\n'),
+     "scenario 'case.yaml': disturbances[1].start must be >= 0 s, got -2.0"),
+    ('unknown trajectory', MINIMAL.replace('type: circle', 'type: spiral'),
+     "scenario 'case.yaml': trajectory.type must be one of circle, figure_eight, line, "
+     "got 'spiral'"),
+    ('unknown law', MINIMAL + 'controller: {law: pid}\n',
+     "scenario 'case.yaml': controller.law must be one of ff, fb, ff_fb, got 'pid'"),
+    ('gains and poles', MINIMAL + ('controller: {gains: {k1: 1, k2: 1, k3: 1, k4: 1}, '
+                                   'poles: {natural_frequency_x: 1}}\n'),
+     "scenario 'case.yaml': controller gives both gains and poles; give one of them"),
+    ('unstable gains', MINIMAL + 'controller: {gains: {k1: 1, k2: 0, k3: 1, k4: 1}}\n',
+     "scenario 'case.yaml': controller.gains.k2 must be > 0 for a stable closed loop, got 0.0"),
+    ('physics rate', MINIMAL + 'physics_rate: 75.0\n',
+     "scenario 'case.yaml': physics_rate must be an integer multiple of control_rate"),
+    ('not a mapping', '- just\n- a list\n',
+     "scenario 'case.yaml': must be a mapping, got list"),
+    ('empty file', '',
+     "scenario 'case.yaml': must be a mapping, got NoneType"),
+    ('yaml syntax', MINIMAL + 'noise: {position_std: [1\n',
+     "scenario 'case.yaml': YAML syntax error at line"),
+    ('nan value', MINIMAL.replace('duration: 10.0', 'duration: .nan'),
+     "scenario 'case.yaml': duration must be a finite number, got nan"),
+]
+
+
+@pytest.mark.parametrize('text, message', [case[1:] for case in BAD],
+                         ids=[case[0] for case in BAD])
+def test_malformed_scenario_gives_one_line_naming_file_and_key(tmp_path, text, message):
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(write(tmp_path, text))
+    assert str(caught.value).startswith(message)
+    assert '\n' not in str(caught.value)
+
+
+def test_missing_file_is_a_clear_error():
+    with pytest.raises(ScenarioError, match="scenario 'no_such_scenario': no such file"):
+        load_scenario('no_such_scenario')
+
+
+def test_cli_reports_a_bad_scenario_in_one_line_without_traceback(tmp_path, capsys):
+    path = write(tmp_path, MINIMAL.replace('duration: 10.0', 'duration: -1'))
+    assert main(['simulate', str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == "ddt: error: scenario 'case.yaml': duration must be > 0 s, got -1.0\n"
+    assert captured.out == ''
+
+
+def test_scenario_dir_is_the_package_config():
+    assert SCENARIO_DIR == Path(__file__).resolve().parent.parent / 'config' / 'scenarios'
