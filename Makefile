@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export ROS_LOG_DIR ?= $(CURDIR)/build/ros_log
 
-.PHONY: demo test lint venv clean
+.PHONY: demo test compat venv clean
 
 venv: $(STAMP)
 
@@ -21,5 +21,17 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# The pure core on the other supported stack: Python 3.12 with numpy 1.26 (Ubuntu 24.04's).
+COMPAT_PYTHON ?= python3.12
+COMPAT_VENV := .venv-compat
+compat:
+	@$(COMPAT_PYTHON) -c 'import sys' 2>/dev/null || \
+	    { echo "compat: no working $(COMPAT_PYTHON); set COMPAT_PYTHON=/path/to/python3.12"; exit 1; }
+	test -x $(COMPAT_VENV)/bin/python || $(COMPAT_PYTHON) -m venv $(COMPAT_VENV)
+	$(COMPAT_VENV)/bin/pip install --quiet --disable-pip-version-check \
+	    numpy==1.26.4 PyYAML==6.0.4 pytest==9.2.0 pytest-timeout==2.4.0
+	$(COMPAT_VENV)/bin/python -m pytest -q -p no:cacheprovider -m "not ros" \
+	    --ignore=test/test_flake8.py --ignore=test/test_pep257.py
+
 clean:
-	rm -rf $(VENV) build install log *.egg-info
+	rm -rf $(VENV) $(COMPAT_VENV) build install log *.egg-info

@@ -3,6 +3,7 @@ ddt: run diff_drive_tracking experiments from the command line.
 
   ddt simulate SCENARIO [--law ff|fb|ff_fb] [--json]   one offline run and its metrics
   ddt table [--json]                                   the paper's Table 1, offline
+  ddt calibrate SCENARIO [--top N]                     FF-only disturbance calibration
 
 A SCENARIO is a YAML file or the name of one in config/scenarios (e.g. paper_circle).
 All distances are in metres, angles in radians, times in seconds.
@@ -13,11 +14,12 @@ import json
 import sys
 from typing import List, Optional
 
+from .calibration import calibrate, GRID
 from .core.control import Law
 from .core.scenario import ScenarioError
 from .core.simulation import simulate
 from .scenario_file import load_scenario
-from .table import format_table, PAPER_SCENARIOS
+from .table import format_table, PAPER_SCENARIOS, PAPER_TABLE_1
 
 LAWS = [law.value for law in Law]
 
@@ -56,6 +58,23 @@ def run_table(*, as_json: bool) -> str:
     return format_table(results)
 
 
+def run_calibrate(scenario_name: str, *, top: int) -> str:
+    """Search disturbance magnitudes so FF matches the paper's FF row; return the best."""
+    scenario = load_scenario(scenario_name)
+    target = PAPER_TABLE_1.get((scenario.name, Law.FF))
+    if target is None:
+        msg = (f'scenario {scenario.name!r}: calibration needs a paper scenario '
+               f'({", ".join(PAPER_SCENARIOS)})')
+        raise ScenarioError(msg)
+    lines = [f'{scenario.name}: FF target x {target[0]:.4f} m, y {target[1]:.4f} m',
+             f'{"deviation":>10}  ' + '  '.join(GRID) + '  rmse_x  rmse_y']
+    for candidate in calibrate(scenario, target)[:top]:
+        values = '  '.join(f'{v:>{len(k)}g}' for k, v in zip(GRID, candidate.magnitudes))
+        lines.append(f'{candidate.deviation:>10.3f}  {values}  '
+                     f'{candidate.rmse[0]:.4f}  {candidate.rmse[1]:.4f}')
+    return '\n'.join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``ddt``."""
     parser = argparse.ArgumentParser(prog='ddt', description=__doc__,
@@ -69,6 +88,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help='print one JSON object (rmse_x, rmse_y, ... in metres, radians)')
     table = commands.add_parser('table', help="print the paper's Table 1 beside ours [m]")
     table.add_argument('--json', action='store_true', help='print the rows as JSON')
+    cal = commands.add_parser('calibrate', help='grid-search disturbance magnitudes so that '
+                              'FF matches the paper (takes about 1.5 min)')
+    cal.add_argument('scenario', help='paper_circle or paper_infinity (or a file of that name)')
+    cal.add_argument('--top', type=int, default=5, help='how many candidates to print')
     return parser
 
 
@@ -78,6 +101,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         if args.command == 'simulate':
             text = run_simulate(args.scenario, law=args.law, as_json=args.json)
+        elif args.command == 'calibrate':
+            text = run_calibrate(args.scenario, top=args.top)
         else:
             text = run_table(as_json=args.json)
     except ScenarioError as error:

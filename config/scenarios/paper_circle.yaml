@@ -15,9 +15,12 @@ robot:
   track_width: 0.30
   max_wheel_speed: 20.0
 disturbances:
-  # a push that turns the robot: +0.04 rad/s yaw rate for 0.5 s at t = 5 s
-  - {type: velocity, start: 5.0, duration: 0.5, linear: 0.0, angular: 0.04}
-  # from t = 20 s the real base is not the model: wheels 1 % smaller, track 2 % wider
-  - {type: model_uncertainty, start: 20.0, wheel_radius_scale: 0.99, track_width_scale: 1.02}
+  # calibrated with `ddt calibrate paper_circle` (rank 1); see README
+  # t = 5 s: a push, +0.06 m/s and +0.04 rad/s for 0.5 s
+  - {type: velocity, start: 5.0, duration: 0.5, linear: 0.06, angular: 0.04}
+  # from t = 20 s the real base is not the model: track 4 % wider than assumed
+  - {type: model_uncertainty, start: 20.0, wheel_radius_scale: 1.0, track_width_scale: 1.04}
+  # t = 20 s: a second push, turning the other way
+  - {type: velocity, start: 20.0, duration: 0.5, linear: 0.0, angular: -0.02}
 noise: {position_std: 0.001, heading_std: 0.002}
 seed: 1

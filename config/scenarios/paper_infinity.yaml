@@ -16,11 +16,12 @@ robot:
   track_width: 0.30
   max_wheel_speed: 20.0
 disturbances:
-  # a push that turns the robot: +0.06 rad/s yaw rate for 0.5 s at t = 5 s
+  # calibrated with `ddt calibrate paper_infinity` (rank 1); see README
+  # t = 5 s: a push that turns the robot, +0.06 rad/s for 0.5 s
   - {type: velocity, start: 5.0, duration: 0.5, linear: 0.0, angular: 0.06}
-  # from t = 20 s the real base is not the model: wheels 3 % smaller ...
+  # from t = 20 s the real base is not the model: wheels 3 % smaller than assumed
   - {type: model_uncertainty, start: 20.0, wheel_radius_scale: 0.97, track_width_scale: 1.0}
-  # ... and a second push, turning the other way
-  - {type: velocity, start: 20.0, duration: 0.5, linear: 0.0, angular: -0.02}
+  # t = 20 s: a second push, turning the other way
+  - {type: velocity, start: 20.0, duration: 0.5, linear: 0.0, angular: -0.04}
 noise: {position_std: 0.001, heading_std: 0.002}
 seed: 1

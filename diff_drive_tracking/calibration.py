@@ -1,0 +1,68 @@
+"""
+Calibrate a paper scenario's disturbance magnitudes against the paper's FF row.
+
+The paper gives no disturbance magnitudes. This search keeps the event structure of the
+paper scenarios (a yaw push at 5 s; from 20 s model uncertainty and a second push) and
+tries every combination of the magnitudes in :data:`GRID`, running the **FF** law only.
+Candidates are ranked by the worst relative deviation of FF's x and y RMSE from the
+paper's FF row; FB and FF+FB play no part in the choice.
+"""
+
+from dataclasses import replace
+import itertools
+from typing import List, Mapping, NamedTuple, Sequence, Tuple
+
+from .core.control import Law
+from .core.disturbance import DisturbanceSchedule, ModelUncertainty, VelocityDisturbance
+from .core.scenario import Scenario
+from .core.simulation import simulate
+
+FIRST_EVENT = 5.0     # [s] the paper's first disturbance time
+SECOND_EVENT = 20.0   # [s] the paper's second disturbance time
+PUSH_DURATION = 0.5   # [s]
+
+GRID = {
+    'first_push_linear': (0.0, 0.03, 0.06, 0.1),     # [m/s]
+    'first_push_angular': (0.0, 0.02, 0.04, 0.06),   # [rad/s]
+    'wheel_radius_scale': (1.0, 0.99, 0.98, 0.97),
+    'track_width_scale': (1.0, 1.02, 1.04),
+    'second_push_angular': (0.0, -0.02, -0.04),      # [rad/s]
+}
+
+
+class Candidate(NamedTuple):
+    """One grid point and how close its FF run lands to the paper."""
+
+    deviation: float                  # worst |ours / paper - 1| over x and y
+    magnitudes: Tuple[float, ...]     # in the order of GRID
+    rmse: Tuple[float, float]         # FF RMSE x, y [m]
+
+
+def schedule_for(magnitudes: Tuple[float, ...]) -> DisturbanceSchedule:
+    """Return the paper-structured disturbance schedule for one grid point."""
+    linear, angular, radius, track, second = magnitudes
+    events = [VelocityDisturbance(FIRST_EVENT, PUSH_DURATION, linear, angular),
+              ModelUncertainty(SECOND_EVENT, wheel_radius_scale=radius,
+                               track_width_scale=track)]
+    if second != 0.0:
+        events.append(VelocityDisturbance(SECOND_EVENT, PUSH_DURATION, 0.0, second))
+    return DisturbanceSchedule(tuple(events))
+
+
+def calibrate(scenario: Scenario, target: Tuple[float, float], *,
+              grid: Mapping[str, Sequence[float]] = GRID) -> List[Candidate]:
+    """
+    Run FF on every grid point and return the candidates, closest to ``target`` first.
+
+    :param scenario: the scenario whose disturbances are replaced
+    :param target: the paper's FF RMSE (x, y) [m]
+    :param grid: the values to try per magnitude, keyed and ordered as :data:`GRID`
+    :return: all candidates, sorted by deviation
+    """
+    candidates = []
+    for magnitudes in itertools.product(*grid.values()):
+        trial = replace(scenario.with_law(Law.FF), disturbances=schedule_for(magnitudes))
+        m = simulate(trial).metrics
+        deviation = max(abs(m.rmse_x / target[0] - 1.0), abs(m.rmse_y / target[1] - 1.0))
+        candidates.append(Candidate(deviation, magnitudes, (m.rmse_x, m.rmse_y)))
+    return sorted(candidates)

@@ -1,0 +1,30 @@
+"""The FF-only calibration of the paper scenarios' disturbances."""
+
+from diff_drive_tracking.calibration import calibrate, schedule_for
+from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.scenario_file import load_scenario
+from diff_drive_tracking.table import PAPER_TABLE_1
+import pytest
+
+# rank 1 of `ddt calibrate NAME`, as written into the scenario files (README)
+SHIPPED = {
+    'paper_circle': (0.06, 0.04, 1.0, 1.04, -0.02),
+    'paper_infinity': (0.0, 0.06, 0.97, 1.0, -0.04),
+}
+
+
+@pytest.mark.parametrize('name', sorted(SHIPPED))
+def test_shipped_disturbances_are_the_calibrated_schedule(name):
+    assert load_scenario(name).disturbances == schedule_for(SHIPPED[name])
+
+
+@pytest.mark.parametrize('name', sorted(SHIPPED))
+def test_calibration_prefers_the_shipped_magnitudes_over_their_neighbours(name):
+    linear, angular, radius, track, second = SHIPPED[name]
+    grid = {'first_push_linear': (linear,), 'first_push_angular': (angular, angular + 0.03),
+            'wheel_radius_scale': (radius,), 'track_width_scale': (track,),
+            'second_push_angular': (second,)}
+    candidates = calibrate(load_scenario(name), PAPER_TABLE_1[(name, Law.FF)], grid=grid)
+    assert [c.deviation for c in candidates] == sorted(c.deviation for c in candidates)
+    assert candidates[0].magnitudes == SHIPPED[name]
+    assert candidates[0].deviation < 0.05 < candidates[1].deviation
