@@ -13,7 +13,7 @@ for commissioning a real base. Times may be scalars or numpy arrays.
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple, Union
+from typing import ClassVar, Dict, NamedTuple, Tuple, Union
 
 import numpy as np
 
@@ -90,16 +90,18 @@ def _direction_sign(direction: str) -> float:
     raise ValueError(msg)
 
 
-def _positive(name: str, value: float, unit: str) -> None:
-    if not (math.isfinite(value) and value > 0.0):
-        msg = f'{name} must be > 0 {unit}, got {value!r}'
-        raise ValueError(msg)
-
-
-def _finite(name: str, value: float, unit: str) -> None:
-    if not math.isfinite(value):
-        msg = f'{name} must be a finite number [{unit}], got {value!r}'
-        raise ValueError(msg)
+def _validate(obj, positive: Tuple[str, ...], finite: Tuple[str, ...]) -> None:
+    """Raise ValueError naming the first field that is not > 0 or not finite."""
+    for name in positive:
+        value = getattr(obj, name)
+        if not (math.isfinite(value) and value > 0.0):
+            msg = f'{name} must be > 0 {obj.UNITS[name]}, got {value!r}'
+            raise ValueError(msg)
+    for name in finite:
+        value = getattr(obj, name)
+        if not math.isfinite(value):
+            msg = f'{name} must be a finite number [{obj.UNITS[name]}], got {value!r}'
+            raise ValueError(msg)
 
 
 @dataclass(frozen=True)
@@ -113,11 +115,11 @@ class Circle:
     phase: float = 0.0             # [rad] angle of the start point seen from the centre
     direction: str = 'ccw'         # 'ccw' or 'cw'
 
+    UNITS: ClassVar[Dict[str, str]] = {'radius': 'm', 'period': 's', 'center_x': 'm',
+                                       'center_y': 'm', 'phase': 'rad'}
+
     def __post_init__(self):
-        _positive('radius', self.radius, 'm')
-        _positive('period', self.period, 's')
-        for name in ('center_x', 'center_y', 'phase'):
-            _finite(name, getattr(self, name), 'm' if name != 'phase' else 'rad')
+        _validate(self, ('radius', 'period'), ('center_x', 'center_y', 'phase'))
         _direction_sign(self.direction)
 
     def sample(self, t: Time) -> ReferenceSample:
@@ -153,12 +155,12 @@ class FigureEight:
     phase: float = 0.0             # [rad] phi at t = 0
     direction: str = 'ccw'         # 'ccw' starts into the upper-right lobe, 'cw' reverses it
 
+    UNITS: ClassVar[Dict[str, str]] = {'amplitude_x': 'm', 'amplitude_y': 'm', 'period': 's',
+                                       'center_x': 'm', 'center_y': 'm', 'phase': 'rad'}
+
     def __post_init__(self):
-        _positive('amplitude_x', self.amplitude_x, 'm')
-        _positive('amplitude_y', self.amplitude_y, 'm')
-        _positive('period', self.period, 's')
-        for name in ('center_x', 'center_y', 'phase'):
-            _finite(name, getattr(self, name), 'm' if name != 'phase' else 'rad')
+        _validate(self, ('amplitude_x', 'amplitude_y', 'period'),
+                  ('center_x', 'center_y', 'phase'))
         _direction_sign(self.direction)
 
     def sample(self, t: Time) -> ReferenceSample:
@@ -187,10 +189,11 @@ class Line:
     start_x: float = 0.0           # [m]
     start_y: float = 0.0           # [m]
 
+    UNITS: ClassVar[Dict[str, str]] = {'speed': 'm/s', 'heading': 'rad', 'start_x': 'm',
+                                       'start_y': 'm'}
+
     def __post_init__(self):
-        _positive('speed', self.speed, 'm/s')
-        for name in ('heading', 'start_x', 'start_y'):
-            _finite(name, getattr(self, name), 'rad' if name == 'heading' else 'm')
+        _validate(self, ('speed',), ('heading', 'start_x', 'start_y'))
 
     def sample(self, t: Time) -> ReferenceSample:
         """Return the reference at time(s) t [s]."""
