@@ -24,6 +24,9 @@ setup(
     entry_points={
         'console_scripts': [
             'ddt = diff_drive_tracking.cli:main',
+            'controller = diff_drive_tracking.controller:main',
+            'simulator = diff_drive_tracking.simulator:main',
+            'trajectory_publisher = diff_drive_tracking.trajectory_publisher:main',
         ],
     },
 )

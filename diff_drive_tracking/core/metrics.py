@@ -8,9 +8,29 @@ travel. Every metric can be restricted to a time window.
 """
 
 from dataclasses import asdict, dataclass
-from typing import Dict, Optional
+import math
+from typing import Dict, NamedTuple, Optional
 
 import numpy as np
+
+
+class ErrorComponents(NamedTuple):
+    """Tracking error of the actual pose against the reference, in metres and radians."""
+
+    x: np.ndarray        # [m] x - x_ref
+    y: np.ndarray        # [m] y - y_ref
+    heading: np.ndarray  # [rad] theta - theta_ref, wrapped to [-pi, pi)
+    along: np.ndarray    # [m] along the reference direction of travel
+    cross: np.ndarray    # [m] to the left of it
+
+
+def error_components(x, y, theta, x_ref, y_ref, theta_ref) -> ErrorComponents:
+    """Return the error of (x, y, theta) against the reference; scalars or arrays."""
+    ex = np.subtract(x, x_ref)
+    ey = np.subtract(y, y_ref)
+    heading = np.mod(np.subtract(theta, theta_ref) + np.pi, 2.0 * np.pi) - np.pi
+    c, s = np.cos(theta_ref), np.sin(theta_ref)
+    return ErrorComponents(ex, ey, heading, ex * c + ey * s, -ex * s + ey * c)
 
 
 def rmse(actual: np.ndarray, reference: np.ndarray) -> float:
@@ -83,22 +103,44 @@ def tracking_metrics(t: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndar
         msg = f'no samples in the window [{window_start}, {window_end}] s'
         raise ValueError(msg)
     series = [np.asarray(a, dtype=float)[keep] for a in (x, y, theta, x_ref, y_ref, theta_ref)]
-    x, y, theta, x_ref, y_ref, theta_ref = series
-    ex, ey = x - x_ref, y - y_ref
-    e_theta = np.angle(np.exp(1j * (theta - theta_ref)))
-    along = ex * np.cos(theta_ref) + ey * np.sin(theta_ref)
-    cross = -ex * np.sin(theta_ref) + ey * np.cos(theta_ref)
-    distance = np.hypot(ex, ey)
+    e = error_components(*series)
+    distance = np.hypot(e.x, e.y)
+    zeros = np.zeros_like(distance)
     tk = t[keep]
     return TrackingMetrics(
-        rmse_x=rmse(x, x_ref),
-        rmse_y=rmse(y, y_ref),
-        rmse_position=float(np.sqrt(np.mean(distance ** 2))),
+        rmse_x=rmse(series[0], series[3]),
+        rmse_y=rmse(series[1], series[4]),
+        rmse_position=rmse(distance, zeros),
         max_position_error=float(distance.max()),
-        rmse_heading=rmse(e_theta, np.zeros_like(e_theta)),
-        rmse_along_track=rmse(along, np.zeros_like(along)),
-        rmse_cross_track=rmse(cross, np.zeros_like(cross)),
+        rmse_heading=rmse(e.heading, zeros),
+        rmse_along_track=rmse(e.along, zeros),
+        rmse_cross_track=rmse(e.cross, zeros),
         samples=int(tk.size),
         t_start=float(tk[0]),
         t_end=float(tk[-1]),
     )
+
+
+@dataclass
+class RunningRmse:
+    """Eq. (17) accumulated sample by sample, for a live run (one pass, O(1) memory)."""
+
+    sum_x2: float = 0.0   # [m^2]
+    sum_y2: float = 0.0   # [m^2]
+    samples: int = 0
+
+    def add(self, error_x: float, error_y: float) -> None:
+        """Add one sample's x and y error [m]."""
+        self.sum_x2 += error_x * error_x
+        self.sum_y2 += error_y * error_y
+        self.samples += 1
+
+    @property
+    def rmse_x(self) -> float:
+        """Return the RMSE on x so far [m] (0 before the first sample)."""
+        return math.sqrt(self.sum_x2 / self.samples) if self.samples else 0.0
+
+    @property
+    def rmse_y(self) -> float:
+        """Return the RMSE on y so far [m] (0 before the first sample)."""
+        return math.sqrt(self.sum_y2 / self.samples) if self.samples else 0.0

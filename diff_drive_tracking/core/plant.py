@@ -39,3 +39,17 @@ def plant_step(pose: Pose2D, command: Twist2D, t: float, dt: float,
     offset = schedule.velocity_offset(t)
     twist = Twist2D(realized.v + offset.v, realized.omega + offset.omega)
     return PlantStep(unicycle_step(pose, twist, dt), twist)
+
+
+def plant_advance(pose: Pose2D, command: Twist2D, t: float, period: float, substeps: int,
+                  geometry: DiffDriveGeometry, schedule: DisturbanceSchedule) -> PlantStep:
+    """
+    Advance the true robot over one command period in ``substeps`` equal plant steps.
+
+    :return: the pose at t + period and the twist of the last plant step
+    """
+    h = period / substeps
+    step = PlantStep(pose, Twist2D(0.0, 0.0))
+    for j in range(substeps):
+        step = plant_step(step.pose, command, t + j * h, h, geometry, schedule)
+    return step

@@ -2,7 +2,8 @@
 The offline closed loop: one scenario run without ROS, sample by sample.
 
 At each control instant t_k = k / control_rate the controller sees the (noisy) odometry
-and the reference at t_k and computes a command (:func:`control.control_step`); the command
+and the reference at t_k and computes a command (:class:`.tracker.Tracker`, the same cycle
+the controller node runs); the command
 is held while the plant (:func:`plant.plant_step`) advances the true robot through
 ``substeps`` steps to t_{k+1}. The metrics compare the true pose at every t_k with the
 reference, as eq. (17) compares p_i with p_ref. The node-level run of the simulator and
@@ -14,11 +15,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .control import control_step, Law, MeasuredState
+from .control import Law, MeasuredState
 from .metrics import tracking_metrics, TrackingMetrics
 from .model import Twist2D
-from .plant import plant_step
+from .plant import plant_advance
 from .scenario import Scenario
+from .tracker import Odometry, Tracker
 
 
 class RunLog(NamedTuple):
@@ -59,30 +61,22 @@ def simulate(scenario: Scenario) -> RunResult:
     """
     rng = np.random.default_rng(scenario.seed)
     dt = scenario.control_period
-    h = dt / scenario.substeps
     steps = int(round(scenario.duration * scenario.control_rate))
     t = np.arange(steps + 1) * dt
     reference = scenario.trajectory.sample(t)
     pose = scenario.initial_pose()
     twist = Twist2D(scenario.initial_speed(), 0.0)
     rows = np.empty((steps + 1, 5))
-    v_integrated = None
+    tracker = Tracker(scenario.controller, dt, timeout=dt)
     for k in range(steps + 1):
         measured_pose, measured_twist = scenario.noise.corrupt(pose, twist, rng)
-        if v_integrated is None:
-            # the speed integrator starts from the first measured speed
-            v_integrated = measured_twist.v
-        out = control_step(scenario.controller,
-                           MeasuredState(measured_pose, measured_twist.v),
-                           scenario.trajectory.sample(t[k]), v_integrated, dt)
-        v_integrated = out.v_integrated
+        odometry = Odometry(t[k], MeasuredState(measured_pose, measured_twist.v))
+        out = tracker.step(t[k], odometry, [scenario.trajectory.sample(t[k])], None, dt=dt)
         rows[k] = (*pose, *out.command)
         if k == steps:
             break
-        for j in range(scenario.substeps):
-            step = plant_step(pose, out.command, t[k] + j * h, h, scenario.robot,
-                              scenario.disturbances)
-            pose, twist = step.pose, step.twist
+        pose, twist = plant_advance(pose, out.command, t[k], dt, scenario.substeps,
+                                    scenario.robot, scenario.disturbances)
     log = RunLog(t=t, x=rows[:, 0], y=rows[:, 1], theta=rows[:, 2],
                  x_ref=reference.x, y_ref=reference.y, theta_ref=reference.heading,
                  v_ref=reference.speed, omega_ref=reference.angular_rate,

@@ -70,6 +70,23 @@ class ReferenceSample(NamedTuple):
         return np.divide(num, v2 ** 2, out=np.zeros_like(np.asarray(num, dtype=float)),
                          where=np.asarray(v2) > 0.0)[()]
 
+    def shifted(self, dt: float) -> 'ReferenceSample':
+        """
+        Return the sample moved by dt [s] along its own Taylor expansion.
+
+        Uses the exact derivatives it carries (up to jerk; a sample read from messages has
+        zero jerk, so the shift is then second order). This moves a received reference to
+        the odometry stamp; nothing is differentiated.
+        """
+        half, sixth = 0.5 * dt * dt, dt * dt * dt / 6.0
+        return ReferenceSample(
+            t=self.t + dt,
+            x=self.x + self.vx * dt + self.ax * half + self.jx * sixth,
+            y=self.y + self.vy * dt + self.ay * half + self.jy * sixth,
+            vx=self.vx + self.ax * dt + self.jx * half,
+            vy=self.vy + self.ay * dt + self.jy * half,
+            ax=self.ax + self.jx * dt, ay=self.ay + self.jy * dt, jx=self.jx, jy=self.jy)
+
     @property
     def state(self) -> np.ndarray:
         """Return X_d = [x_d, xdot_d, y_d, ydot_d] of eq. (9), shape (4,) or (4, n)."""

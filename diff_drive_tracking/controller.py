@@ -1,0 +1,283 @@
+"""
+controller: the paper's FF+FB tracking law (eqs. 9-16) as a ROS 2 node.
+
+Subscribes to the robot's odometry (``odom``) and the reference (``reference/odom``,
+``reference/accel``, latched ``reference/path``), publishes the velocity command on
+``cmd_vel`` (geometry_msgs/Twist, or TwistStamped when ``cmd_vel_stamped`` is true) and the
+tracking error on ``tracking_error`` (std_msgs/Float64MultiArray, fields named in its
+layout). All topic names are relative, so namespaces and ``-r`` remapping apply.
+
+Two triggers: ``timer`` runs one cycle per control period on the node clock with the latest
+inputs; ``odometry`` runs one cycle per odometry message, once a reference at or after its
+stamp has arrived (used for lockstep simulation and for bases whose odometry sets the
+pace). Inputs older than ``input_timeout``, missing, or holding NaN give zero velocity, and
+the reason is logged once; after the reference's last stamp the robot is ramped to rest;
+on shutdown a final zero is sent.
+"""
+
+from collections import deque
+from dataclasses import dataclass
+from typing import Deque, Dict, Optional, Tuple
+
+from geometry_msgs.msg import AccelStamped, Twist, TwistStamped
+from nav_msgs.msg import Odometry as OdometryMsg, Path
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from . import conversions as conv
+from . import parameters
+from .core.control import ControllerConfig, Gains, Law, MeasuredState
+from .core.model import Twist2D
+from .core.supervision import Status
+from .core.tracker import Odometry, Tracker
+from .core.trajectory import ReferenceSample
+from .node_main import run
+from .parameters import ParameterError, Spec
+
+REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
+UNPAIRED_LIMIT = 64     # reference halves waiting for their partner
+LAWS = tuple(law.value for law in Law)
+
+SPECS = (
+    Spec('law', 'ff_fb', 'Which terms of eq. (12): ff (feedforward only), fb (feedback '
+         'only) or ff_fb (both). ff cannot correct any disturbance.', choices=LAWS),
+    Spec('gain_source', 'poles', 'Take K (eq. 13) from the poles (natural_frequency_*, '
+         'damping_*) or from k1..k4 directly.', choices=('poles', 'gains')),
+    Spec('natural_frequency_x', 2.0, 'Closed-loop natural frequency of the x axis [rad/s]; '
+         'too high amplifies odometry noise and saturates the base.', 0.0, 50.0,
+         exclusive_minimum=True),
+    Spec('damping_x', 1.0, 'Damping ratio of the x axis; below about 0.5 the error '
+         'overshoots.', 0.0, 10.0, exclusive_minimum=True),
+    Spec('natural_frequency_y', 2.0, 'Closed-loop natural frequency of the y axis [rad/s].',
+         0.0, 50.0, exclusive_minimum=True),
+    Spec('damping_y', 1.0, 'Damping ratio of the y axis.', 0.0, 10.0,
+         exclusive_minimum=True),
+    Spec('k1', 4.0, 'Gain on the x position error [1/s^2] (gain_source gains).', 0.0, 1e4,
+         exclusive_minimum=True),
+    Spec('k2', 4.0, 'Gain on the x velocity error [1/s] (gain_source gains).', 0.0, 1e3,
+         exclusive_minimum=True),
+    Spec('k3', 4.0, 'Gain on the y position error [1/s^2] (gain_source gains).', 0.0, 1e4,
+         exclusive_minimum=True),
+    Spec('k4', 4.0, 'Gain on the y velocity error [1/s] (gain_source gains).', 0.0, 1e3,
+         exclusive_minimum=True),
+    Spec('min_speed', 0.05, 'Zero-speed guard of eq. (16) [m/s]: the divisor of omega is '
+         'never smaller; too small gives violent turns at standstill.', 0.0, 10.0,
+         exclusive_minimum=True),
+    Spec('max_linear_speed', 1.0, 'Commanded speed limit [m/s]; above the base limit the '
+         'base saturates instead.', 0.0, 20.0, exclusive_minimum=True),
+    Spec('max_angular_speed', 3.0, 'Commanded yaw rate limit [rad/s].', 0.0, 50.0,
+         exclusive_minimum=True),
+    Spec('max_linear_acceleration', 2.0, 'Limit of vdot [m/s^2], also the deceleration '
+         'used to bring the robot to rest.', 0.0, 50.0, exclusive_minimum=True),
+    Spec('control_rate', 50.0, 'Control cycles per second [Hz] (timer trigger; also the '
+         'watchdog rate).', 0.0, 1000.0, read_only=True, exclusive_minimum=True),
+    Spec('trigger', 'timer', 'timer: one cycle per control period; odometry: one cycle per '
+         'odometry message (lockstep simulation).', choices=('timer', 'odometry'),
+         read_only=True),
+    Spec('input_timeout', 0.5, 'Odometry or reference older than this [s] stops the robot.',
+         0.0, 60.0, exclusive_minimum=True),
+    Spec('cmd_vel_stamped', False, 'Publish geometry_msgs/TwistStamped (ros2_control '
+         'diff_drive_controller on Jazzy) instead of Twist.', read_only=True),
+    Spec('base_frame_id', 'base_link', 'frame_id of stamped commands (REP 105).'),
+)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The controller node's parameters as one typed object."""
+
+    law: ControllerConfig
+    control_rate: float
+    trigger: str
+    input_timeout: float
+    cmd_vel_stamped: bool
+    base_frame_id: str
+
+
+def settings_from(values: Dict) -> Settings:
+    """Build the typed settings from parameter values; ParameterError if inconsistent."""
+    try:
+        if values['gain_source'] == 'poles':
+            gains = Gains.from_poles(values['natural_frequency_x'], values['damping_x'],
+                                     values['natural_frequency_y'], values['damping_y'])
+        else:
+            gains = Gains(values['k1'], values['k2'], values['k3'], values['k4'])
+        law = ControllerConfig(law=Law(values['law']), gains=gains,
+                               min_speed=values['min_speed'],
+                               max_linear_speed=values['max_linear_speed'],
+                               max_angular_speed=values['max_angular_speed'],
+                               max_linear_acceleration=values['max_linear_acceleration'])
+    except ValueError as error:
+        raise ParameterError(str(error)) from None
+    return Settings(law, values['control_rate'], values['trigger'], values['input_timeout'],
+                    values['cmd_vel_stamped'], values['base_frame_id'])
+
+
+class Controller(Node):
+    """The tracking controller node."""
+
+    def __init__(self, **kwargs):
+        super().__init__('controller', **kwargs)
+        self._values = parameters.declare(self, SPECS)
+        self.settings = settings_from(self._values)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        period = 1.0 / self.settings.control_rate
+        self.tracker = Tracker(self.settings.law, period, self.settings.input_timeout)
+        self._odometry: Optional[Odometry] = None
+        self._odometry_ns: Optional[int] = None
+        self._pending = False
+        self._pending_since = 0.0
+        self._answered: Optional[Tuple[int, object]] = None
+        self._references: Deque[ReferenceSample] = deque(maxlen=REFERENCE_BUFFER)
+        self._assembler = conv.ReferenceAssembler(UNPAIRED_LIMIT)
+        self._end_time: Optional[float] = None
+        self._status: Optional[Status] = None
+        self._bad_inputs = set()
+
+        self._cmd_type = TwistStamped if self.settings.cmd_vel_stamped else Twist
+        self._cmd_pub = self.create_publisher(self._cmd_type, 'cmd_vel', 10)
+        self._error_pub = self.create_publisher(Float64MultiArray, 'tracking_error', 10)
+        self.create_subscription(OdometryMsg, 'odom', self._on_odometry, 10)
+        self.create_subscription(OdometryMsg, 'reference/odom',
+                                 lambda msg: self._on_reference_half('odom', msg), 10)
+        self.create_subscription(AccelStamped, 'reference/accel',
+                                 lambda msg: self._on_reference_half('accel', msg), 10)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.create_subscription(Path, 'reference/path', self._on_path, latched)
+        self.create_timer(period, self._on_timer)
+        self.get_logger().info(
+            f'law {self.settings.law.law.value}, trigger {self.settings.trigger}, '
+            f'{self.settings.control_rate:g} Hz, input timeout {self.settings.input_timeout:g} s')
+
+    # --- inputs ---------------------------------------------------------------------------
+
+    def _on_odometry(self, msg: OdometryMsg) -> None:
+        try:
+            pose, twist = conv.pose_from_odometry(msg), conv.twist_from_odometry(msg)
+        except conv.MessageError as error:
+            self._refuse_input('odometry', error)
+            return
+        stamp_ns = conv.stamp_to_nanoseconds(msg.header.stamp)
+        if self._answered is not None and self._answered[0] == stamp_ns:
+            # the same odometry again (a lockstep resend): answer it the same way
+            self._cmd_pub.publish(self._answered[1])
+            return
+        self._odometry_ns = stamp_ns
+        self._odometry = Odometry(stamp_ns / conv.NANOSECONDS, MeasuredState(pose, twist.v))
+        if self.settings.trigger == 'odometry':
+            if not self._pending:
+                self._pending, self._pending_since = True, self._now()
+            self._try_cycle()
+
+    def _on_reference_half(self, kind: str, msg) -> None:
+        try:
+            sample = self._assembler.add(kind, msg)
+        except conv.MessageError as error:
+            self._refuse_input('reference', error)
+            return
+        if sample is None:
+            return
+        if not self._references or sample.t > self._references[-1].t:
+            self._references.append(sample)
+        if self._pending:
+            self._try_cycle()
+
+    def _on_path(self, msg: Path) -> None:
+        self._end_time = conv.path_end_seconds(msg)
+
+    def _refuse_input(self, what: str, error: Exception) -> None:
+        if what not in self._bad_inputs:
+            self._bad_inputs.add(what)
+            self.get_logger().warn(f'ignoring {what}: {error} (said once)')
+
+    # --- cycles ---------------------------------------------------------------------------
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds / conv.NANOSECONDS
+
+    def _try_cycle(self) -> None:
+        """
+        Odometry trigger: run the cycle for the pending odometry once it can be answered.
+
+        It waits for a reference at or after the odometry stamp, for at most input_timeout
+        on the node clock (in lockstep that clock stands still while the loop waits);
+        past the reference's end it answers at once.
+        """
+        stamp = self._odometry.stamp
+        if (self.tracker.ready(stamp, self._references) or
+                (self._end_time is not None and stamp > self._end_time) or
+                self._now() - self._pending_since > self.settings.input_timeout):
+            self._pending = False
+            self._cycle(dt=None, stamp_ns=self._odometry_ns)
+
+    def _on_timer(self) -> None:
+        if self.settings.trigger == 'timer':
+            self._cycle(dt=self.tracker.period,
+                        stamp_ns=self.get_clock().now().nanoseconds)
+        elif self._pending:
+            self._try_cycle()
+        elif self._odometry is None or \
+                self._now() - self._odometry.stamp > self.settings.input_timeout:
+            # odometry trigger: a watchdog, since no odometry means no cycles
+            self._cycle(dt=self.tracker.period, stamp_ns=self.get_clock().now().nanoseconds)
+
+    def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
+        out = self.tracker.step(self._now(), self._odometry, self._references,
+                                self._end_time, dt=dt)
+        self._report(out.status)
+        msg = self._publish_command(out.command, stamp_ns)
+        if self.settings.trigger == 'odometry' and self._odometry_ns is not None:
+            self._answered = (self._odometry_ns, msg)
+        if out.error is not None:
+            e, rmse = out.error, self.tracker.rmse
+            error_msg = Float64MultiArray()
+            conv.fill_tracking_error(error_msg, MultiArrayDimension(), {
+                'stamp': self._odometry.stamp, 'error_x': e.x, 'error_y': e.y,
+                'error_heading': e.heading, 'error_along': e.along, 'error_cross': e.cross,
+                'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'samples': rmse.samples})
+            self._error_pub.publish(error_msg)
+
+    def _publish_command(self, command: Twist2D, stamp_ns: int):
+        msg = self._cmd_type()
+        conv.fill_command(msg, command, stamp_ns=stamp_ns,
+                          frame_id=self.settings.base_frame_id)
+        self._cmd_pub.publish(msg)
+        return msg
+
+    def _report(self, status: Status) -> None:
+        if status is self._status:
+            return
+        self._status = status
+        if status.commands_zero:
+            self.get_logger().warn(f'{status.value}: commanding zero velocity')
+        else:
+            self.get_logger().info(status.value)
+
+    # --- parameters and shutdown ----------------------------------------------------------
+
+    def _on_set_parameters(self, changes):
+        try:
+            values = parameters.updated(SPECS, self._values, changes)
+            settings = settings_from(values)
+        except ParameterError as error:
+            return parameters.result(error)
+        self._values, self.settings = values, settings
+        self.tracker.config = settings.law
+        self.tracker.timeout = settings.input_timeout
+        return parameters.result(None)
+
+    def stop(self) -> None:
+        """Send a final zero command (called on shutdown, while the context is valid)."""
+        if self.context.ok():
+            self._publish_command(Twist2D(0.0, 0.0), self.get_clock().now().nanoseconds)
+
+
+def main(args=None) -> int:
+    """Run the controller node."""
+    return run('controller', Controller, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,96 @@
+"""
+What a controller on a real base does around the law: decide whether it may track.
+
+The law of :mod:`.control` assumes fresh odometry and a reference at the same instant. A
+controller node must also cope with inputs that are missing or stale, with a reference
+stream whose samples do not fall on the odometry stamps, and with the end of the
+trajectory. This module holds those decisions as pure functions:
+
+- :func:`input_status`: track, wait, or stop, and why;
+- :func:`reference_at`: the reference at the odometry stamp, from received samples;
+- :func:`ramp_to_rest`: the command that brings the robot to rest at the end.
+"""
+
+import enum
+import math
+from typing import Optional, Sequence
+
+from .model import Twist2D
+from .trajectory import ReferenceSample
+
+
+class Status(str, enum.Enum):
+    """What the controller does this cycle; the value is the reason it logs."""
+
+    TRACKING = 'tracking the reference'
+    NO_ODOMETRY = 'no odometry received yet'
+    NO_REFERENCE = 'no reference received yet'
+    STALE_ODOMETRY = 'odometry is older than the input timeout'
+    STALE_REFERENCE = 'reference is older than the input timeout'
+    FINISHED = 'the trajectory has ended'
+
+    @property
+    def commands_zero(self) -> bool:
+        """Return whether the safe command for this status is zero velocity."""
+        return self not in (Status.TRACKING, Status.FINISHED)
+
+
+def input_status(now: float, odometry_stamp: Optional[float],
+                 reference_stamp: Optional[float], timeout: float,
+                 end_time: Optional[float]) -> Status:
+    """
+    Decide from the input stamps whether the controller may track.
+
+    :param now: the controller clock [s]
+    :param odometry_stamp: stamp of the latest valid odometry [s], None if none yet
+    :param reference_stamp: stamp of the latest valid reference [s], None if none yet
+    :param timeout: the input timeout [s]; an input older than this is stale
+    :param end_time: the reference's last stamp [s] if known, else None
+    :return: the status; every status but TRACKING and FINISHED means zero velocity
+    """
+    if odometry_stamp is None:
+        return Status.NO_ODOMETRY
+    if now - odometry_stamp > timeout:
+        return Status.STALE_ODOMETRY
+    if end_time is not None and odometry_stamp > end_time:
+        return Status.FINISHED
+    if reference_stamp is None:
+        return Status.NO_REFERENCE
+    if now - reference_stamp > timeout:
+        return Status.STALE_REFERENCE
+    return Status.TRACKING
+
+
+def reference_at(samples: Sequence[ReferenceSample], t: float) -> ReferenceSample:
+    """
+    Return the reference at time t [s] from received samples (oldest first).
+
+    The latest sample stamped at or before t is moved to t by :meth:`ReferenceSample.shifted`;
+    if all samples are later than t, the earliest one is moved back. A sample stamped
+    exactly at t is returned unchanged.
+
+    :raises ValueError: if there are no samples
+    """
+    if not samples:
+        msg = 'reference_at needs at least one reference sample'
+        raise ValueError(msg)
+    base = samples[0]
+    for sample in samples:
+        if sample.t <= t:
+            base = sample
+        else:
+            break
+    return base if base.t == t else base.shifted(t - base.t)
+
+
+def ramp_to_rest(v: float, max_linear_acceleration: float, dt: float) -> Twist2D:
+    """
+    Return the next command on the way to rest: |v| reduced by at most a_max dt, omega 0.
+
+    :param v: the speed commanded last [m/s]
+    :param max_linear_acceleration: the deceleration to use [m/s^2], > 0
+    :param dt: the control period [s]
+    :return: the command; exactly (0, 0) once the robot is at rest
+    """
+    step = max_linear_acceleration * dt
+    return Twist2D(0.0 if abs(v) <= step else v - math.copysign(step, v), 0.0)

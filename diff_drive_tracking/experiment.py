@@ -1,0 +1,202 @@
+"""
+Launch-free runs of the three nodes, the way a user scripts an integration test.
+
+- :func:`node_parameters` turns a scenario into the parameters of the three nodes, and
+  :func:`write_parameter_file` into the ROS parameter YAML that ``--params-file`` reads.
+- :class:`RunCollector` is a node that listens to a run (ground truth, reference, tracking
+  error) and computes the run's metrics with the core's functions.
+- :func:`run_in_process` runs trajectory publisher, controller, simulator and collector on
+  one SingleThreadedExecutor, in lockstep, in a context of its own.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+import time
+from typing import Any, Dict, List, Optional, Union
+
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray
+import yaml
+
+from . import conversions as conv
+from .controller import Controller
+from .core.control import Law
+from .core.metrics import tracking_metrics, TrackingMetrics
+from .core.scenario import Scenario
+from .core.supervision import reference_at
+from .core.trajectory import ReferenceSample
+from .scenario_file import find_scenario, load_scenario
+from .simulator import Simulator
+from .trajectory_publisher import TrajectoryPublisher
+
+
+def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
+                    lockstep: bool = True) -> Dict[str, Dict[str, Any]]:
+    """
+    Return the parameters of the three nodes that run ``scenario``.
+
+    :param scenario_path: the scenario file (given to simulator and trajectory publisher)
+    :param scenario: the same scenario, loaded (its controller section is used)
+    :param lockstep: simulator owns the clock, controller runs per odometry message
+    :return: {node name: {parameter: value}}
+    """
+    c = scenario.controller
+    controller = {
+        'law': c.law.value, 'gain_source': 'gains',
+        'k1': c.gains.k1, 'k2': c.gains.k2, 'k3': c.gains.k3, 'k4': c.gains.k4,
+        'min_speed': c.min_speed, 'max_linear_speed': c.max_linear_speed,
+        'max_angular_speed': c.max_angular_speed,
+        'max_linear_acceleration': c.max_linear_acceleration,
+        'control_rate': scenario.control_rate,
+        'trigger': 'odometry' if lockstep else 'timer',
+        'cmd_vel_stamped': lockstep,
+    }
+    simulator = {'scenario': str(scenario_path), 'lockstep': lockstep,
+                 'cmd_vel_stamped': lockstep}
+    publisher = {'scenario': str(scenario_path), 'publish_rate': scenario.control_rate}
+    if lockstep:
+        controller['use_sim_time'] = True
+        publisher['use_sim_time'] = True
+    return {'trajectory_publisher': publisher, 'controller': controller,
+            'simulator': simulator}
+
+
+def write_parameter_file(path: Union[str, Path], parameters: Dict[str, Dict[str, Any]]) -> Path:
+    """Write node parameters as a ROS 2 parameter file (``--params-file``); return its path."""
+    path = Path(path)
+    document = {node: {'ros__parameters': values} for node, values in parameters.items()}
+    with path.open('w', encoding='utf-8') as stream:
+        yaml.safe_dump(document, stream, sort_keys=False)
+    return path
+
+
+def node_metrics(truth_stamps: np.ndarray, truth_poses: np.ndarray,
+                 references: List[ReferenceSample]) -> TrackingMetrics:
+    """
+    Compute a node run's metrics from ground truth and the received reference.
+
+    The reference is taken at every ground-truth stamp inside the reference's time span
+    (exactly, in lockstep, where the stamps coincide); times are counted from the first
+    reference sample.
+
+    :param truth_stamps: ground-truth stamps [s], shape (n,)
+    :param truth_poses: ground-truth poses (x, y, theta), shape (n, 3)
+    :param references: the received reference samples, oldest first
+    """
+    start, end = references[0].t, references[-1].t
+    keep = (truth_stamps >= start) & (truth_stamps <= end)
+    stamps, poses = truth_stamps[keep], truth_poses[keep]
+    refs = [reference_at(references, t) for t in stamps]
+    return tracking_metrics(stamps - start, poses[:, 0], poses[:, 1], poses[:, 2],
+                            np.array([r.x for r in refs]), np.array([r.y for r in refs]),
+                            np.array([r.heading for r in refs]))
+
+
+class RunCollector(Node):
+    """Listens to a run and keeps what its metrics need."""
+
+    def __init__(self, **kwargs):
+        super().__init__('run_collector', **kwargs)
+        self.truth: Dict[int, tuple] = {}
+        self.references: Dict[int, ReferenceSample] = {}
+        self.errors: Dict[float, Dict[str, float]] = {}
+        self._assembler = conv.ReferenceAssembler()
+        self.create_subscription(Odometry, 'ground_truth', self._on_truth, 100)
+        self.create_subscription(Odometry, 'reference/odom',
+                                 lambda m: self._on_reference('odom', m), 100)
+        self.create_subscription(AccelStamped, 'reference/accel',
+                                 lambda m: self._on_reference('accel', m), 100)
+        self.create_subscription(Float64MultiArray, 'tracking_error', self._on_error, 100)
+
+    def _on_truth(self, msg: Odometry) -> None:
+        self.truth[conv.stamp_to_nanoseconds(msg.header.stamp)] = conv.pose_from_odometry(msg)
+
+    def _on_reference(self, kind: str, msg) -> None:
+        sample = self._assembler.add(kind, msg)
+        if sample is not None:
+            self.references[conv.seconds_to_nanoseconds(sample.t)] = sample
+
+    def _on_error(self, msg: Float64MultiArray) -> None:
+        values = conv.tracking_error_from_message(msg)
+        self.errors[values['stamp']] = values
+
+    def metrics(self) -> TrackingMetrics:
+        """Compute the run's metrics: ground truth against the reference (eq. 17)."""
+        stamps = sorted(self.truth)
+        truth_t = np.array(stamps, dtype=float) / conv.NANOSECONDS
+        poses = np.array([self.truth[s] for s in stamps])
+        references = [self.references[s] for s in sorted(self.references)]
+        return node_metrics(truth_t, poses, references)
+
+    def last_error(self) -> Optional[Dict[str, float]]:
+        """Return the controller's last published tracking error, if any."""
+        return self.errors[max(self.errors)] if self.errors else None
+
+
+@dataclass(frozen=True)
+class NodeRun:
+    """The outcome of a run through the nodes."""
+
+    scenario: Scenario
+    metrics: TrackingMetrics
+    steps: int                  # ground-truth samples received
+    wall_time: float            # [s]
+    last_error: Optional[Dict[str, float]]
+
+
+def _overrides(values: Dict[str, Any]) -> List[Parameter]:
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None,
+                   timeout: float = 300.0) -> NodeRun:
+    """
+    Run a scenario through the three nodes in this process, in lockstep.
+
+    :param scenario_name: scenario file or name
+    :param law: run this variant instead of the scenario's
+    :param timeout: wall-clock limit [s]; a run that does not finish raises TimeoutError
+    :return: metrics from ground truth and reference, computed by the core
+    """
+    path = find_scenario(scenario_name)
+    scenario = load_scenario(path)
+    if law is not None:
+        scenario = scenario.with_law(law)
+    parameters = node_parameters(path, scenario, lockstep=True)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    nodes = []
+    try:
+        collector = RunCollector(context=context)
+        nodes.append(collector)
+        for cls, name in ((TrajectoryPublisher, 'trajectory_publisher'),
+                          (Controller, 'controller')):
+            nodes.append(cls(context=context, parameter_overrides=_overrides(parameters[name])))
+        simulator = Simulator(context=context,
+                              parameter_overrides=_overrides(parameters['simulator']))
+        nodes.append(simulator)
+        executor = SingleThreadedExecutor(context=context)
+        for node in nodes:
+            executor.add_node(node)
+        expected = int(round(scenario.duration * scenario.control_rate)) + 1
+        start = time.monotonic()
+        while not (simulator.finished and len(collector.truth) >= expected and
+                   len(collector.references) >= expected):
+            if time.monotonic() - start > timeout:
+                msg = (f'run of {scenario.name!r} did not finish within {timeout:g} s '
+                       f'({len(collector.truth)} of {expected} steps)')
+                raise TimeoutError(msg)
+            executor.spin_once(timeout_sec=0.1)
+        wall = time.monotonic() - start
+        return NodeRun(scenario, collector.metrics(), len(collector.truth), wall,
+                       collector.last_error())
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)

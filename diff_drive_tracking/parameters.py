@@ -1,0 +1,135 @@
+"""
+ROS parameters declared once, from a table, with descriptors and one validation path.
+
+Each node lists its parameters as :class:`Spec` rows (name, default, description, range or
+choices). :func:`declare` declares them with a ParameterDescriptor and returns their values;
+:func:`validated` checks one value against its row, and is used both at start-up and by
+the nodes' set-parameters callbacks, so a value refused at start-up is refused the same way
+at run time. A float parameter accepts an integer (``-p k1:=3``) and stores it as a float.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Any, Dict, Iterable, Optional, Sequence, Tuple
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+
+
+class ParameterError(ValueError):
+    """A parameter value the node cannot run with."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One ROS parameter: its default fixes its type (float, int, bool or str)."""
+
+    name: str
+    default: Any
+    description: str
+    minimum: Optional[float] = None      # inclusive
+    maximum: Optional[float] = None      # inclusive
+    choices: Tuple[str, ...] = ()
+    read_only: bool = False
+    exclusive_minimum: bool = False      # minimum itself not allowed (e.g. rates > 0)
+
+    def descriptor(self) -> ParameterDescriptor:
+        """Return the descriptor shown by ``ros2 param describe``."""
+        constraints = []
+        if self.minimum is not None or self.maximum is not None:
+            low = '-inf' if self.minimum is None else f'{self.minimum:g}'
+            high = 'inf' if self.maximum is None else f'{self.maximum:g}'
+            bracket = '(' if self.exclusive_minimum else '['
+            constraints.append(f'range {bracket}{low}, {high}]')
+        if self.choices:
+            constraints.append('one of ' + ', '.join(self.choices))
+        descriptor = ParameterDescriptor(
+            description=self.description, read_only=self.read_only,
+            additional_constraints='; '.join(constraints))
+        if isinstance(self.default, float):
+            # dynamic typing lets an integer override stand for a float; validated() types it
+            descriptor.dynamic_typing = True
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=-math.inf if self.minimum is None else float(self.minimum),
+                to_value=math.inf if self.maximum is None else float(self.maximum),
+                step=0.0)]
+        elif isinstance(self.default, int) and not isinstance(self.default, bool):
+            descriptor.type = ParameterType.PARAMETER_INTEGER
+            if self.minimum is not None and self.maximum is not None:
+                descriptor.integer_range = [IntegerRange(
+                    from_value=int(self.minimum), to_value=int(self.maximum), step=1)]
+        return descriptor
+
+
+def validated(spec: Spec, value: Any) -> Any:
+    """
+    Return ``value`` checked against ``spec`` and converted to its type.
+
+    :raises ParameterError: naming the parameter, what is allowed and what was given
+    """
+    kind = type(spec.default)
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if type(value) is not kind:
+        msg = (f'parameter {spec.name!r} must be of type {kind.__name__}, '
+               f'got {value!r} ({type(value).__name__})')
+        raise ParameterError(msg)
+    if kind is float and math.isnan(value):
+        msg = f'parameter {spec.name!r} must be a number, got nan'
+        raise ParameterError(msg)
+    if spec.minimum is not None and (value < spec.minimum or
+                                     (spec.exclusive_minimum and value == spec.minimum)):
+        relation = '>' if spec.exclusive_minimum else '>='
+        msg = f'parameter {spec.name!r} must be {relation} {spec.minimum:g}, got {value!r}'
+        raise ParameterError(msg)
+    if spec.maximum is not None and value > spec.maximum:
+        msg = f'parameter {spec.name!r} must be <= {spec.maximum:g}, got {value!r}'
+        raise ParameterError(msg)
+    if spec.choices and value not in spec.choices:
+        msg = (f'parameter {spec.name!r} must be one of {", ".join(spec.choices)}, '
+               f'got {value!r}')
+        raise ParameterError(msg)
+    return value
+
+
+def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
+    """
+    Declare every parameter of ``specs`` on ``node`` and return the validated values.
+
+    :raises ParameterError: for the first value (override or file) that is refused
+    """
+    values = {}
+    for spec in specs:
+        try:
+            node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        except ParameterException as error:
+            msg = f'parameter {spec.name!r} refused: {error}'
+            raise ParameterError(msg) from None
+        values[spec.name] = validated(spec, node.get_parameter(spec.name).value)
+    return values
+
+
+def updated(specs: Sequence[Spec], current: Dict[str, Any],
+            changes: Iterable[Any]) -> Dict[str, Any]:
+    """
+    Return ``current`` with the rclpy Parameters in ``changes`` applied and validated.
+
+    :raises ParameterError: if a change is refused
+    """
+    by_name = {spec.name: spec for spec in specs}
+    values = dict(current)
+    for parameter in changes:
+        spec = by_name.get(parameter.name)
+        if spec is None:
+            continue  # use_sim_time and other parameters the node does not own
+        values[spec.name] = validated(spec, parameter.value)
+    return values
+
+
+def result(error: Optional[Exception]) -> SetParametersResult:
+    """Return the set-parameters answer: accepted, or refused with the error's text."""
+    if error is None:
+        return SetParametersResult(successful=True)
+    return SetParametersResult(successful=False, reason=str(error))

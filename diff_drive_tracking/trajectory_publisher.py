@@ -1,0 +1,149 @@
+"""
+trajectory_publisher: the reference trajectory as ROS 2 messages.
+
+Publishes, in ``frame_id`` (default ``odom``):
+
+- ``reference/path`` (nav_msgs/Path, reliable, transient local): the whole reference once,
+  each pose stamped with its time, so a late subscriber (RViz, the controller) still gets it;
+- ``reference/odom`` (nav_msgs/Odometry) at ``publish_rate``: the reference pose, and the
+  reference twist in ``child_frame_id`` (v_d, omega_d);
+- ``reference/accel`` (geometry_msgs/AccelStamped), same stamp: the reference acceleration
+  (xdd_d, ydd_d) in the odom frame for the exact feedforward of eq. (11), and omegadot_d.
+
+The trajectory comes from a scenario file (``scenario``) or from the ``trajectory.*``
+parameters. Its time origin is ``start_time`` on the node clock, or, when that is negative,
+the first nonzero clock reading (with ``use_sim_time``: the first /clock received). After
+``duration`` the stream stops; the Path's last stamp tells the controller the end.
+"""
+
+from dataclasses import fields, MISSING
+import math
+from typing import Dict, Optional
+
+from geometry_msgs.msg import AccelStamped, PoseStamped
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from . import conversions as conv
+from . import parameters
+from .core.trajectory import Trajectory, TRAJECTORY_TYPES
+from .node_main import run
+from .parameters import ParameterError, Spec
+from .scenario_file import load_scenario
+
+
+def _trajectory_specs():
+    """One ``trajectory.<field>`` parameter per field of any trajectory type."""
+    specs = {}
+    for kind, cls in TRAJECTORY_TYPES.items():
+        for f in fields(cls):
+            if f.name in specs or f.default is MISSING:
+                continue
+            unit = cls.UNITS.get(f.name, '')
+            specs[f.name] = Spec(f'trajectory.{f.name}', f.default,
+                                 f'{f.name} of the trajectory ({unit or "ccw or cw"}); used by '
+                                 f'the types that have it, see README.')
+    return tuple(specs.values())
+
+
+SPECS = (
+    Spec('scenario', '', 'Scenario file or name in config/scenarios; when set, the '
+         'trajectory and duration come from it and trajectory.* is ignored.'),
+    Spec('trajectory.type', 'circle', 'Trajectory type.', choices=tuple(TRAJECTORY_TYPES)),
+    *_trajectory_specs(),
+    Spec('duration', 60.0, 'How long the reference runs [s] (ignored with a scenario).',
+         0.0, 1e6, exclusive_minimum=True),
+    Spec('publish_rate', 50.0, 'Reference samples per second [Hz]; at least the '
+         'controller rate, or the controller waits or extrapolates.', 0.0, 1000.0,
+         read_only=True, exclusive_minimum=True),
+    Spec('path_period', 0.1, 'Time between the poses of the published Path [s].', 0.0, 10.0,
+         read_only=True, exclusive_minimum=True),
+    Spec('start_time', -1.0, 'Trajectory time origin on the node clock [s]; negative: the '
+         'first nonzero clock reading.', read_only=True),
+    Spec('frame_id', 'odom', 'Frame of the reference poses (REP 105).', read_only=True),
+    Spec('child_frame_id', 'base_link', 'Frame of the reference twist (REP 105).',
+         read_only=True),
+)
+
+
+def trajectory_from(values: Dict) -> Trajectory:
+    """Build the trajectory from the trajectory.* parameter values."""
+    cls = TRAJECTORY_TYPES[values['trajectory.type']]
+    kwargs = {f.name: values[f'trajectory.{f.name}'] for f in fields(cls)}
+    try:
+        return cls(**kwargs)
+    except ValueError as error:
+        raise ParameterError(f'trajectory.{error}') from None
+
+
+class TrajectoryPublisher(Node):
+    """Publishes the reference as Path, Odometry and AccelStamped."""
+
+    def __init__(self, **kwargs):
+        super().__init__('trajectory_publisher', **kwargs)
+        values = parameters.declare(self, SPECS)
+        if values['scenario']:
+            scenario = load_scenario(values['scenario'])
+            self.trajectory, self.duration = scenario.trajectory, scenario.duration
+        else:
+            self.trajectory, self.duration = trajectory_from(values), values['duration']
+        self._values = values
+        self._start_ns: Optional[int] = (None if values['start_time'] < 0.0 else
+                                         conv.seconds_to_nanoseconds(values['start_time']))
+        self._finished = False
+        self._path: Optional[Path] = None
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._path_pub = self.create_publisher(Path, 'reference/path', latched)
+        self._odom_pub = self.create_publisher(Odometry, 'reference/odom', 10)
+        self._accel_pub = self.create_publisher(AccelStamped, 'reference/accel', 10)
+        self.create_timer(1.0 / values['publish_rate'], self._on_timer)
+        self.get_logger().info(f'{type(self.trajectory).__name__} for {self.duration:g} s at '
+                               f'{values["publish_rate"]:g} Hz in {values["frame_id"]}')
+
+    def _on_timer(self) -> None:
+        now_ns = self.get_clock().now().nanoseconds
+        if self._start_ns is None:
+            if now_ns <= 0:
+                return  # no clock yet (sim time before the first /clock)
+            self._start_ns = now_ns
+        if self._finished:
+            return
+        if self._path is None:
+            self._publish_path()
+        tau = (now_ns - self._start_ns) / conv.NANOSECONDS
+        if tau < 0.0:
+            return
+        if tau > self.duration + 1e-9:
+            self._finished = True
+            self.get_logger().info('reference finished')
+            return
+        odom, accel = Odometry(), AccelStamped()
+        conv.fill_reference(odom, accel, self.trajectory.sample(tau), stamp_ns=now_ns,
+                            frame_id=self._values['frame_id'],
+                            child_frame_id=self._values['child_frame_id'])
+        self._odom_pub.publish(odom)
+        self._accel_pub.publish(accel)
+
+    def _publish_path(self) -> None:
+        count = int(math.floor(self.duration / self._values['path_period'] + 1e-9)) + 1
+        times = np.linspace(0.0, (count - 1) * self._values['path_period'], count)
+        if times[-1] < self.duration:
+            times = np.append(times, self.duration)
+        path = Path()
+        stamps = [self._start_ns + conv.seconds_to_nanoseconds(t) for t in times]
+        conv.fill_path(path, [PoseStamped() for _ in times], self.trajectory.sample(times),
+                       stamps_ns=stamps, frame_id=self._values['frame_id'])
+        self._path = path
+        self._path_pub.publish(path)
+
+
+def main(args=None) -> int:
+    """Run the trajectory publisher node."""
+    return run('trajectory_publisher', TrajectoryPublisher, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
