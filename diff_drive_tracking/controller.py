@@ -151,6 +151,17 @@ class Controller(Node):
             f'law {self.settings.law.law.value}, trigger {self.settings.trigger}, '
             f'{self.settings.control_rate:g} Hz, input timeout {self.settings.input_timeout:g} s')
 
+    @property
+    def status(self) -> Optional[Status]:
+        """Return what the last cycle did (None before the first cycle)."""
+        return self._status
+
+    @property
+    def input_stamps(self) -> Tuple[Optional[float], Optional[float]]:
+        """Return the stamps [s] of the latest valid odometry and reference (None if none)."""
+        return (self._odometry.stamp if self._odometry else None,
+                self._references[-1].t if self._references else None)
+
     # --- inputs ---------------------------------------------------------------------------
 
     def _on_odometry(self, msg: OdometryMsg) -> None:

@@ -2,7 +2,8 @@
 ROS parameters declared once, from a table, with descriptors and one validation path.
 
 Each node lists its parameters as :class:`Spec` rows (name, default, description, range or
-choices). :func:`declare` declares them with a ParameterDescriptor and returns their values;
+choices). :func:`declare` declares them with a ParameterDescriptor (the range and choices
+in its ``additional_constraints``) and returns their values;
 :func:`validated` checks one value against its row, and is used both at start-up and by
 the nodes' set-parameters callbacks, so a value refused at start-up is refused the same way
 at run time. A float parameter accepts an integer (``-p k1:=3``) and stores it as a float.
@@ -12,8 +13,7 @@ from dataclasses import dataclass
 import math
 from typing import Any, Dict, Iterable, Optional, Sequence, Tuple
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 
@@ -49,17 +49,10 @@ class Spec:
             description=self.description, read_only=self.read_only,
             additional_constraints='; '.join(constraints))
         if isinstance(self.default, float):
-            # dynamic typing lets an integer override stand for a float; validated() types it
+            # an integer override may stand for a float; validated() types and ranges it
             descriptor.dynamic_typing = True
-            descriptor.floating_point_range = [FloatingPointRange(
-                from_value=-math.inf if self.minimum is None else float(self.minimum),
-                to_value=math.inf if self.maximum is None else float(self.maximum),
-                step=0.0)]
         elif isinstance(self.default, int) and not isinstance(self.default, bool):
             descriptor.type = ParameterType.PARAMETER_INTEGER
-            if self.minimum is not None and self.maximum is not None:
-                descriptor.integer_range = [IntegerRange(
-                    from_value=int(self.minimum), to_value=int(self.maximum), step=1)]
         return descriptor
 
 

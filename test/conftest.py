@@ -8,3 +8,16 @@ os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='ddt_ros_log_'))
 # Two test sessions on one domain hear each other: give each its own (0..101 on Linux).
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def ros_context():
+    """Yield an initialized rclpy context of the test's own; shut it down afterwards."""
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    rclpy.try_shutdown(context=context)

@@ -1,0 +1,102 @@
+"""A test node that drives /clock and plays the inputs of the node under test."""
+
+import time
+
+from diff_drive_tracking import conversions as conv
+from diff_drive_tracking.core.model import Pose2D, Twist2D
+from geometry_msgs.msg import AccelStamped, PoseStamped, Twist, TwistStamped
+from nav_msgs.msg import Odometry, Path
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray
+
+WAIT = 10.0   # [s] wall-clock bound on waiting for a message (a bound, not a measurement)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class Harness(Node):
+    """Publishes clock, odometry and reference; records commands and errors."""
+
+    def __init__(self, context, *, stamped_commands=False):
+        super().__init__('harness', context=context)
+        self.clock_pub = self.create_publisher(Clock, '/clock', 10)
+        self.odom_pub = self.create_publisher(Odometry, 'odom', 10)
+        self.ref_odom_pub = self.create_publisher(Odometry, 'reference/odom', 10)
+        self.ref_accel_pub = self.create_publisher(AccelStamped, 'reference/accel', 10)
+        self.path_pub = self.create_publisher(Path, 'reference/path', LATCHED)
+        self.cmd_pub = self.create_publisher(Twist, 'cmd_vel', 10)
+        self.commands, self.errors, self.odometry, self.truth = [], [], [], []
+        cmd_type = TwistStamped if stamped_commands else Twist
+        self.subscriptions_by_topic = {
+            'cmd_vel': self.create_subscription(cmd_type, 'cmd_vel', self.commands.append, 100),
+            'tracking_error': self.create_subscription(Float64MultiArray, 'tracking_error',
+                                                       self.errors.append, 100),
+            'odom': self.create_subscription(Odometry, 'odom', self.odometry.append, 100),
+            'ground_truth': self.create_subscription(Odometry, 'ground_truth',
+                                                     self.truth.append, 100),
+        }
+        self.spinner = SingleThreadedExecutor(context=context)
+        self.spinner.add_node(self)
+
+    def add(self, node):
+        self.spinner.add_node(node)
+        return node
+
+    def spin_until(self, condition, what='condition'):
+        start = time.monotonic()
+        while not condition():
+            if time.monotonic() - start > WAIT:
+                raise AssertionError(f'timed out waiting for {what}')
+            self.spinner.spin_once(timeout_sec=0.01)
+
+    def spin_for(self, count=20):
+        for _ in range(count):
+            self.spinner.spin_once(timeout_sec=0.005)
+
+    def set_clock(self, seconds):
+        msg = Clock()
+        conv.fill_clock(msg, conv.seconds_to_nanoseconds(seconds))
+        self.clock_pub.publish(msg)
+
+    def tick(self, seconds, node_clock):
+        """Publish /clock and spin until the node under test sees that time."""
+        target = conv.seconds_to_nanoseconds(seconds)
+        self.set_clock(seconds)
+        self.spin_until(lambda: node_clock.now().nanoseconds >= target, f'clock {seconds}')
+        self.spin_for(5)
+
+    def publish_odometry(self, t, pose, v, omega=0.0):
+        msg = Odometry()
+        conv.fill_odometry(msg, stamp_ns=conv.seconds_to_nanoseconds(t), frame_id='odom',
+                           child_frame_id='base_link', pose=Pose2D(*pose),
+                           twist=Twist2D(v, omega))
+        self.odom_pub.publish(msg)
+        return msg
+
+    def publish_reference(self, trajectory, t, t0=0.0):
+        odom, accel = Odometry(), AccelStamped()
+        sample = trajectory.sample(t - t0)
+        conv.fill_reference(odom, accel, sample, stamp_ns=conv.seconds_to_nanoseconds(t),
+                            frame_id='odom', child_frame_id='base_link')
+        self.ref_odom_pub.publish(odom)
+        self.ref_accel_pub.publish(accel)
+        return sample
+
+    def publish_path_ending_at(self, end):
+        path = Path()
+        pose = PoseStamped()
+        conv.fill_stamp(pose.header.stamp, conv.seconds_to_nanoseconds(end))
+        path.poses = [pose]
+        self.path_pub.publish(path)
+
+    def wait_matched(self, publisher, count=1):
+        self.spin_until(lambda: publisher.get_subscription_count() >= count, 'a subscriber')
+
+    def wait_publishers(self, *topics):
+        for topic in topics:
+            subscription = self.subscriptions_by_topic[topic]
+            self.spin_until(lambda: subscription.get_publisher_count() >= 1,
+                            f'a publisher on {topic}')

@@ -1,0 +1,216 @@
+"""The three nodes in one process: safety behaviour, parameters, and the lockstep loop."""
+
+from diff_drive_tracking import conversions as conv
+from diff_drive_tracking.controller import Controller
+from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.core.simulation import simulate
+from diff_drive_tracking.core.supervision import Status
+from diff_drive_tracking.core.trajectory import Circle
+from diff_drive_tracking.experiment import run_in_process
+from diff_drive_tracking.parameters import ParameterError
+from diff_drive_tracking.scenario_file import load_scenario
+from diff_drive_tracking.simulator import Simulator
+from diff_drive_tracking.trajectory_publisher import TrajectoryPublisher
+from node_harness import Harness, LATCHED
+from nav_msgs.msg import Path
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_srvs.srv import Trigger
+
+pytestmark = pytest.mark.ros
+AGREEMENT = 0.02          # relative, the issue's node vs offline tolerance
+AGREEMENT_FLOOR = 0.0002  # [m]
+CIRCLE = Circle(radius=1.0, period=20.0)
+
+
+def sim_time(**values):
+    return [Parameter('use_sim_time', value=True)] + \
+        [Parameter(k, value=v) for k, v in values.items()]
+
+
+def feed(harness, controller, t, *, t0=0.0, end=None):
+    """Publish reference and odometry (on the reference) at t; wait until both arrived."""
+    ref = harness.publish_reference(CIRCLE, t if end is None else min(t, end), t0=t0)
+    harness.publish_odometry(t, (ref.x, ref.y, ref.heading), ref.speed)
+    expected = (t, t if end is None else min(t, end))
+    harness.spin_until(lambda: controller.input_stamps == pytest.approx(expected), 'inputs')
+
+
+def last_command(harness):
+    return conv.twist_from_command(harness.commands[-1])
+
+
+@pytest.fixture
+def controller_rig(ros_context):
+    harness = Harness(ros_context)
+    controller = harness.add(Controller(context=ros_context, parameter_overrides=sim_time(
+        control_rate=50.0, input_timeout=0.5)))
+    harness.wait_matched(harness.odom_pub)
+    harness.wait_matched(harness.ref_accel_pub)
+    harness.wait_publishers('cmd_vel', 'tracking_error')
+    yield harness, controller
+    controller.destroy_node()
+    harness.destroy_node()
+
+
+def test_controller_commands_zero_until_it_has_odometry(controller_rig):
+    harness, controller = controller_rig
+    harness.tick(1.0, controller.get_clock())
+    harness.tick(1.02, controller.get_clock())
+    assert controller.status is Status.NO_ODOMETRY
+    assert harness.commands and last_command(harness) == (0.0, 0.0)
+
+
+def test_controller_tracks_then_stops_when_odometry_goes_stale(controller_rig):
+    harness, controller = controller_rig
+    harness.tick(1.0, controller.get_clock())
+    for k in range(5):
+        t = 1.0 + 0.02 * k
+        feed(harness, controller, t, t0=1.0)
+        harness.tick(t + 0.02, controller.get_clock())
+    assert controller.status is Status.TRACKING
+    assert last_command(harness).v == pytest.approx(CIRCLE.sample(0).speed, rel=1e-3)
+    assert harness.errors, 'no tracking error published'
+    assert conv.tracking_error_from_message(harness.errors[-1])['rmse_x'] < 1e-6
+    harness.tick(1.7, controller.get_clock())   # 0.6 s without odometry > input_timeout
+    assert controller.status is Status.STALE_ODOMETRY
+    assert last_command(harness) == (0.0, 0.0)
+
+
+def test_controller_ignores_nan_odometry_and_stays_safe(controller_rig):
+    harness, controller = controller_rig
+    harness.tick(1.0, controller.get_clock())
+    harness.publish_reference(CIRCLE, 1.0)
+    harness.publish_odometry(1.0, (float('nan'), 0.0, 0.0), 0.3)
+    harness.tick(1.02, controller.get_clock())
+    assert controller.status is Status.NO_ODOMETRY
+    assert last_command(harness) == (0.0, 0.0)
+
+
+def test_controller_ramps_to_rest_after_the_path_ends(controller_rig):
+    harness, controller = controller_rig
+    harness.publish_path_ending_at(1.1)
+    harness.tick(1.0, controller.get_clock())
+    t = 1.0
+    speeds = []
+    while t < 1.6:
+        feed(harness, controller, t, t0=1.0, end=1.1)
+        t = round(t + 0.02, 6)
+        harness.tick(t, controller.get_clock())
+        speeds.append(last_command(harness).v)
+    assert controller.status is Status.FINISHED
+    assert speeds[-1] == 0.0 and max(speeds) > 0.3
+    assert all(b <= a + 1e-12 for a, b in zip(speeds[6:], speeds[7:]))
+
+
+def test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_value(
+        controller_rig):
+    _, controller = controller_rig
+    refused = controller.set_parameters([Parameter('k1', value=-1.0)])[0]
+    assert not refused.successful and "parameter 'k1' must be > 0, got -1.0" in refused.reason
+    assert controller.get_parameter('k1').value == 4.0
+    refused = controller.set_parameters([Parameter('law', value='pid')])[0]
+    assert not refused.successful and 'ff, fb, ff_fb' in refused.reason
+    assert controller.get_parameter('law').value == 'ff_fb'
+    accepted = controller.set_parameters([Parameter('law', value='fb'),
+                                          Parameter('natural_frequency_x', value=3)])
+    assert all(r.successful for r in accepted)
+    assert controller.tracker.config.law is Law.FB
+    assert controller.tracker.config.gains.k1 == pytest.approx(9.0)
+    read_only = controller.set_parameters([Parameter('control_rate', value=10.0)])[0]
+    assert not read_only.successful
+
+
+@pytest.mark.parametrize('name, value, message', [
+    ('law', 'pid', "parameter 'law' must be one of ff, fb, ff_fb, got 'pid'"),
+    ('k2', -3.0, "parameter 'k2' must be > 0, got -3.0"),
+    ('input_timeout', 'soon', "parameter 'input_timeout' must be of type float"),
+])
+def test_invalid_parameters_are_refused_at_start_up(ros_context, name, value, message):
+    with pytest.raises(ParameterError) as caught:
+        Controller(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
+    assert str(caught.value).startswith(message)
+
+
+def test_integer_for_a_float_parameter_is_accepted(ros_context):
+    node = Controller(context=ros_context, parameter_overrides=[
+        Parameter('gain_source', value='gains'), Parameter('k1', value=3)])
+    k1 = node.settings.law.gains.k1
+    assert k1 == 3.0 and isinstance(k1, float)
+    node.destroy_node()
+
+
+def test_simulator_stops_the_robot_when_commands_stop_and_reset_puts_it_back(ros_context):
+    harness = Harness(ros_context)
+    sim = harness.add(Simulator(context=ros_context, parameter_overrides=sim_time(
+        physics_rate=100.0, odom_rate=50.0, cmd_timeout=0.2, initial_x=1.0)))
+    harness.wait_matched(harness.cmd_pub)
+    harness.wait_publishers('odom')
+    harness.tick(1.0, sim.get_clock())
+    cmd = conv.Twist2D(0.5, 0.0)
+    msg = harness.cmd_pub.msg_type()
+    conv.fill_command(msg, cmd)
+    harness.cmd_pub.publish(msg)
+    harness.spin_for()
+    t = 1.0
+    while t < 1.6:
+        t = round(t + 0.01, 6)
+        harness.tick(t, sim.get_clock())
+    # moved for about cmd_timeout (0.2 s at 0.5 m/s), then stopped
+    assert sim.pose.x == pytest.approx(1.1, abs=0.011)
+    assert sim.twist == (0.0, 0.0)
+    odom = harness.odometry[-1]
+    assert (odom.header.frame_id, odom.child_frame_id) == ('odom', 'base_link')
+    client = harness.create_client(Trigger, 'simulator/reset')
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    harness.spin_until(future.done, 'the reset answer')
+    assert future.result().success and sim.pose == (1.0, 0.0, 0.0)
+    sim.destroy_node()
+    harness.destroy_node()
+
+
+def test_lockstep_needs_stamped_commands(ros_context):
+    with pytest.raises(ParameterError, match='needs cmd_vel_stamped: true'):
+        Simulator(context=ros_context, parameter_overrides=[Parameter('lockstep', value=True)])
+
+
+def test_late_subscriber_gets_the_latched_path(ros_context):
+    harness = Harness(ros_context)
+    publisher = harness.add(TrajectoryPublisher(context=ros_context, parameter_overrides=sim_time(
+        duration=5.0, path_period=0.5)))
+    harness.tick(2.0, publisher.get_clock())
+    harness.spin_for()
+    late = Node('late_subscriber', context=ros_context)
+    paths = []
+    late.create_subscription(Path, 'reference/path', paths.append, LATCHED)
+    harness.add(late)
+    harness.spin_until(lambda: paths, 'the latched path')
+    path = paths[0]
+    assert len(path.poses) == 11 and path.header.frame_id == 'odom'
+    assert conv.stamp_to_seconds(path.poses[0].header.stamp) == pytest.approx(2.0)
+    assert conv.path_end_seconds(path) == pytest.approx(7.0)
+    late.destroy_node()
+    publisher.destroy_node()
+    harness.destroy_node()
+
+
+def within_agreement(node_value, offline_value):
+    return abs(node_value - offline_value) <= max(AGREEMENT * offline_value, AGREEMENT_FLOOR)
+
+
+@pytest.mark.parametrize('law', list(Law))
+def test_lockstep_nodes_agree_with_the_offline_runner(law):
+    node = run_in_process('paper_circle', law=law, timeout=240.0)
+    offline = simulate(load_scenario('paper_circle').with_law(law)).metrics
+    assert node.metrics.samples == offline.samples
+    assert within_agreement(node.metrics.rmse_x, offline.rmse_x)
+    assert within_agreement(node.metrics.rmse_y, offline.rmse_y)
+
+
+def test_lockstep_runs_are_deterministic():
+    first = run_in_process('paper_infinity', timeout=240.0)
+    second = run_in_process('paper_infinity', timeout=240.0)
+    assert first.metrics == second.metrics
+    assert first.last_error == second.last_error
