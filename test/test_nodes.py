@@ -11,8 +11,8 @@ from diff_drive_tracking.parameters import ParameterError
 from diff_drive_tracking.scenario_file import load_scenario
 from diff_drive_tracking.simulator import Simulator
 from diff_drive_tracking.trajectory_publisher import TrajectoryPublisher
-from node_harness import Harness, LATCHED
 from nav_msgs.msg import Path
+from node_harness import Harness, LATCHED
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
