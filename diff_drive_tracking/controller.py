@@ -21,6 +21,7 @@ from typing import Deque, Dict, Optional, Tuple
 
 from geometry_msgs.msg import AccelStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry as OdometryMsg, Path
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -37,6 +38,7 @@ from .parameters import ParameterError, Spec
 
 REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
 UNPAIRED_LIMIT = 64     # reference halves waiting for their partner
+STOP_ACK_TIMEOUT = 1.0  # [s] how long shutdown waits for the final zero to be delivered
 LAWS = tuple(law.value for law in Law)
 
 SPECS = (
@@ -128,6 +130,7 @@ class Controller(Node):
         self._odometry_ns: Optional[int] = None
         self._pending = False
         self._pending_since = 0.0
+        self._clock_start: Optional[float] = None
         self._answered: Optional[Tuple[int, object]] = None
         self._references: Deque[ReferenceSample] = deque(maxlen=REFERENCE_BUFFER)
         self._assembler = conv.ReferenceAssembler(UNPAIRED_LIMIT)
@@ -224,15 +227,28 @@ class Controller(Node):
             self._cycle(dt=None, stamp_ns=self._odometry_ns)
 
     def _on_timer(self) -> None:
+        now = self._now()
+        if self._clock_start is None:
+            self._clock_start = now
         if self.settings.trigger == 'timer':
             self._cycle(dt=self.tracker.period,
                         stamp_ns=self.get_clock().now().nanoseconds)
         elif self._pending:
             self._try_cycle()
-        elif self._odometry is None or \
-                self._now() - self._odometry.stamp > self.settings.input_timeout:
+        elif self._odometry_overdue(now):
             # odometry trigger: a watchdog, since no odometry means no cycles
             self._cycle(dt=self.tracker.period, stamp_ns=self.get_clock().now().nanoseconds)
+
+    def _odometry_overdue(self, now: float) -> bool:
+        """
+        Return whether odometry is missing or stale for longer than input_timeout.
+
+        Missing counts from the first clock reading, so that a zero from this watchdog is
+        never stamped with the lockstep simulator's first step, which it would take for an
+        answer.
+        """
+        last = self._odometry.stamp if self._odometry is not None else self._clock_start
+        return now - last > self.settings.input_timeout
 
     def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
         out = self.tracker.step(self._now(), self._odometry, self._references,
@@ -283,6 +299,7 @@ class Controller(Node):
         """Send a final zero command (called on shutdown, while the context is valid)."""
         if self.context.ok():
             self._publish_command(Twist2D(0.0, 0.0), self.get_clock().now().nanoseconds)
+            self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
 
 
 def main(args=None) -> int:

@@ -36,14 +36,20 @@ from .simulator import Simulator
 from .trajectory_publisher import TrajectoryPublisher
 
 
+REAL_TIME_START_DELAY = 1.0   # [s] real time: the reference starts once the loop is up
+REAL_TIME_REFERENCE_FACTOR = 4  # real time: reference samples per control period
+
+
 def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
-                    lockstep: bool = True) -> Dict[str, Dict[str, Any]]:
+                    lockstep: bool = True, listeners: int = 0) -> Dict[str, Dict[str, Any]]:
     """
     Return the parameters of the three nodes that run ``scenario``.
 
     :param scenario_path: the scenario file (given to simulator and trajectory publisher)
     :param scenario: the same scenario, loaded (its controller section is used)
     :param lockstep: simulator owns the clock, controller runs per odometry message
+    :param listeners: lockstep: odometry subscribers besides the controller (collectors,
+        recorders) that the simulator waits for before the first step
     :return: {node name: {parameter: value}}
     """
     c = scenario.controller
@@ -54,12 +60,18 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
         'max_angular_speed': c.max_angular_speed,
         'max_linear_acceleration': c.max_linear_acceleration,
         'control_rate': scenario.control_rate,
-        'trigger': 'odometry' if lockstep else 'timer',
+        'trigger': 'odometry',
         'cmd_vel_stamped': lockstep,
     }
     simulator = {'scenario': str(scenario_path), 'lockstep': lockstep,
-                 'cmd_vel_stamped': lockstep}
+                 'cmd_vel_stamped': lockstep, 'lockstep_subscribers': 1 + listeners}
     publisher = {'scenario': str(scenario_path), 'publish_rate': scenario.control_rate}
+    if not lockstep:
+        # the controller answers each odometry message as soon as a reference at or after
+        # its stamp is in: publishing the reference faster keeps that wait short
+        publisher['start_delay'] = REAL_TIME_START_DELAY
+        publisher['publish_rate'] = REAL_TIME_REFERENCE_FACTOR * scenario.control_rate
+        simulator['start_delay'] = REAL_TIME_START_DELAY
     if lockstep:
         controller['use_sim_time'] = True
         publisher['use_sim_time'] = True
@@ -107,7 +119,9 @@ class RunCollector(Node):
         self.references: Dict[int, ReferenceSample] = {}
         self.errors: Dict[float, Dict[str, float]] = {}
         self._assembler = conv.ReferenceAssembler()
+        self.odometry: Dict[int, tuple] = {}
         self.create_subscription(Odometry, 'ground_truth', self._on_truth, 100)
+        self.create_subscription(Odometry, 'odom', self._on_odometry, 100)
         self.create_subscription(Odometry, 'reference/odom',
                                  lambda m: self._on_reference('odom', m), 100)
         self.create_subscription(AccelStamped, 'reference/accel',
@@ -116,6 +130,9 @@ class RunCollector(Node):
 
     def _on_truth(self, msg: Odometry) -> None:
         self.truth[conv.stamp_to_nanoseconds(msg.header.stamp)] = conv.pose_from_odometry(msg)
+
+    def _on_odometry(self, msg: Odometry) -> None:
+        self.odometry[conv.stamp_to_nanoseconds(msg.header.stamp)] = conv.pose_from_odometry(msg)
 
     def _on_reference(self, kind: str, msg) -> None:
         sample = self._assembler.add(kind, msg)
@@ -155,12 +172,14 @@ def _overrides(values: Dict[str, Any]) -> List[Parameter]:
 
 
 def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None,
-                   timeout: float = 300.0) -> NodeRun:
+                   lockstep: bool = True, timeout: float = 300.0) -> NodeRun:
     """
-    Run a scenario through the three nodes in this process, in lockstep.
+    Run a scenario through the three nodes in this process.
 
     :param scenario_name: scenario file or name
     :param law: run this variant instead of the scenario's
+    :param lockstep: simulator owns the clock (deterministic, faster than real time);
+        False runs everything on the wall clock at the scenario's rates
     :param timeout: wall-clock limit [s]; a run that does not finish raises TimeoutError
     :return: metrics from ground truth and reference, computed by the core
     """
@@ -168,16 +187,18 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
     scenario = load_scenario(path)
     if law is not None:
         scenario = scenario.with_law(law)
-    parameters = node_parameters(path, scenario, lockstep=True)
+    parameters = node_parameters(path, scenario, lockstep=lockstep, listeners=1)
     context = rclpy.Context()
     rclpy.init(context=context)
     nodes = []
     try:
         collector = RunCollector(context=context)
         nodes.append(collector)
-        for cls, name in ((TrajectoryPublisher, 'trajectory_publisher'),
-                          (Controller, 'controller')):
-            nodes.append(cls(context=context, parameter_overrides=_overrides(parameters[name])))
+        publisher = TrajectoryPublisher(
+            context=context, parameter_overrides=_overrides(parameters['trajectory_publisher']))
+        controller = Controller(context=context,
+                                parameter_overrides=_overrides(parameters['controller']))
+        nodes += [publisher, controller]
         simulator = Simulator(context=context,
                               parameter_overrides=_overrides(parameters['simulator']))
         nodes.append(simulator)
@@ -185,9 +206,17 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
         for node in nodes:
             executor.add_node(node)
         expected = int(round(scenario.duration * scenario.control_rate)) + 1
+
+        def done():
+            if lockstep:
+                return (simulator.finished and len(collector.truth) >= expected and
+                        len(collector.references) >= expected)
+            return publisher.finished and collector.truth and collector.references and \
+                max(collector.truth) / conv.NANOSECONDS >= max(collector.references.values(),
+                                                               key=lambda r: r.t).t
+
         start = time.monotonic()
-        while not (simulator.finished and len(collector.truth) >= expected and
-                   len(collector.references) >= expected):
+        while not done():
             if time.monotonic() - start > timeout:
                 msg = (f'run of {scenario.name!r} did not finish within {timeout:g} s '
                        f'({len(collector.truth)} of {expected} steps)')

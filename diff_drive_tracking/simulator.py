@@ -14,7 +14,8 @@ Modes:
 
 - real time (default): integrates on a timer at ``physics_rate`` on the node clock and
   publishes odometry at ``odom_rate``; a command older than ``cmd_timeout`` stops the robot.
-- lockstep (``lockstep: true``): the simulator owns time. It publishes /clock = t_k and the
+- lockstep (``lockstep: true``): the simulator owns time. Once ``odom`` has
+  ``lockstep_subscribers`` subscribers, it publishes /clock = t_k and the
   odometry at t_k, waits for the command stamped t_k (so ``cmd_vel_stamped`` must be true),
   advances one odometry period and repeats: deterministic and as fast as the loop answers.
   Until the answer comes the step is re-sent every ``resend_period`` (wall time), and after
@@ -78,10 +79,16 @@ SPECS = (
          read_only=True),
     Spec('clock_start', 1.0, 'Lockstep: the first /clock value [s] (ROS time 0 means "no '
          'clock yet").', 0.0, 1e9, read_only=True, exclusive_minimum=True),
+    Spec('lockstep_subscribers', 1, 'Lockstep: publish the first step only once odom has '
+         'this many subscribers (the controller, plus any recorder or listener that must '
+         'not miss the start).', 1, 1000, read_only=True),
     Spec('resend_period', 0.5, 'Lockstep: re-send an unanswered step after this long '
          '[s, wall time].', 0.0, 60.0, exclusive_minimum=True),
     Spec('lockstep_timeout', 5.0, 'Lockstep: take an unanswered step with zero velocity '
          'after this long [s, wall time].', 0.0, 600.0, exclusive_minimum=True),
+    Spec('start_delay', 0.0, 'Real time: the disturbance schedule starts this long [s] after '
+         'the first clock reading; give it the trajectory publisher\'s start_delay so both '
+         'count time from the same instant.', 0.0, 3600.0, read_only=True),
     Spec('cmd_timeout', 0.5, 'Real time: a command older than this [s] stops the robot.',
          0.0, 60.0, exclusive_minimum=True),
     Spec('cmd_vel_stamped', False, 'Subscribe to geometry_msgs/TwistStamped instead of '
@@ -166,7 +173,6 @@ class Simulator(Node):
             self._wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(0.05, self._on_lockstep_watchdog, clock=self._wall)
             self._start_ns = conv.seconds_to_nanoseconds(self._values['clock_start'])
-            self._publish_step()
         else:
             self._last_tick_ns: Optional[int] = None
             self._tick = 0
@@ -244,7 +250,11 @@ class Simulator(Node):
         self._publish_step()
 
     def _on_lockstep_watchdog(self) -> None:
-        if self.finished or self._sent is None:
+        if self._sent is None:
+            if self._odom_pub.get_subscription_count() >= self._values['lockstep_subscribers']:
+                self._publish_step()   # the audience is there: the first step
+            return
+        if self.finished:
             return
         now = time.monotonic()
         if now - self._first_sent > self._values['lockstep_timeout']:
@@ -262,7 +272,7 @@ class Simulator(Node):
         if now_ns <= 0:
             return
         if self._origin_ns is None:
-            self._origin_ns = now_ns
+            self._origin_ns = now_ns + conv.seconds_to_nanoseconds(self._values['start_delay'])
         if self._last_tick_ns is not None:
             dt = (now_ns - self._last_tick_ns) / conv.NANOSECONDS
             stale = (self._command_ns is None or
@@ -272,7 +282,7 @@ class Simulator(Node):
             self._timed_out = stale
             command = Twist2D(0.0, 0.0) if stale else self._command
             self.pose, self.twist = plant_advance(
-                self.pose, command, self.run_time(self._last_tick_ns), dt, 1,
+                self.pose, command, max(self.run_time(self._last_tick_ns), 0.0), dt, 1,
                 self.settings.robot, self.settings.disturbances)
         self._last_tick_ns = now_ns
         if self._tick % self.settings.substeps == 0:

@@ -12,7 +12,8 @@ Publishes, in ``frame_id`` (default ``odom``):
 
 The trajectory comes from a scenario file (``scenario``) or from the ``trajectory.*``
 parameters. Its time origin is ``start_time`` on the node clock, or, when that is negative,
-the first nonzero clock reading (with ``use_sim_time``: the first /clock received). After
+the first nonzero clock reading (with ``use_sim_time``: the first /clock received) plus
+``start_delay``. After
 ``duration`` the stream stops; the Path's last stamp tells the controller the end.
 """
 
@@ -61,7 +62,10 @@ SPECS = (
     Spec('path_period', 0.1, 'Time between the poses of the published Path [s].', 0.0, 10.0,
          read_only=True, exclusive_minimum=True),
     Spec('start_time', -1.0, 'Trajectory time origin on the node clock [s]; negative: the '
-         'first nonzero clock reading.', read_only=True),
+         'first nonzero clock reading plus start_delay.', read_only=True),
+    Spec('start_delay', 0.0, 'With a negative start_time: wait this long [s] after the first '
+         'clock reading, so that the loop is up before the reference moves.', 0.0, 3600.0,
+         read_only=True),
     Spec('frame_id', 'odom', 'Frame of the reference poses (REP 105).', read_only=True),
     Spec('child_frame_id', 'base_link', 'Frame of the reference twist (REP 105).',
          read_only=True),
@@ -103,12 +107,17 @@ class TrajectoryPublisher(Node):
         self.get_logger().info(f'{type(self.trajectory).__name__} for {self.duration:g} s at '
                                f'{values["publish_rate"]:g} Hz in {values["frame_id"]}')
 
+    @property
+    def finished(self) -> bool:
+        """Return whether the reference has run to its end."""
+        return self._finished
+
     def _on_timer(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
         if self._start_ns is None:
             if now_ns <= 0:
                 return  # no clock yet (sim time before the first /clock)
-            self._start_ns = now_ns
+            self._start_ns = now_ns + conv.seconds_to_nanoseconds(self._values['start_delay'])
         if self._finished:
             return
         if self._path is None:

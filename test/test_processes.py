@@ -1,0 +1,176 @@
+"""End-to-end: the console scripts as separate processes, as a user runs them."""
+
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from diff_drive_tracking import conversions as conv
+from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.core.simulation import simulate
+from diff_drive_tracking.experiment import node_parameters, RunCollector, write_parameter_file
+from diff_drive_tracking.scenario_file import find_scenario, load_scenario
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from process_harness import Processes
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter_client import AsyncParameterClient
+import yaml
+
+pytestmark = pytest.mark.ros
+RUN_TIMEOUT = 180.0   # [s] bound on one lockstep run (measured: about 10 s)
+AGREEMENT, AGREEMENT_FLOOR = 0.02, 0.0002
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def processes(tmp_path):
+    started = Processes(tmp_path)
+    yield started
+    started.stop_all()
+
+
+@pytest.fixture
+def listener(ros_context):
+    collector = RunCollector(context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(collector)
+    yield collector, executor
+    collector.destroy_node()
+
+
+def spin_until(executor, condition, timeout, what, processes=()):
+    start = time.monotonic()
+    while not condition():
+        for process in processes:
+            assert process.poll() is None, f'{process.args[0]} exited:\n' + \
+                Processes.log(process)[-2000:]
+        if time.monotonic() - start > timeout:
+            raise AssertionError(f'timed out waiting for {what}')
+        executor.spin_once(timeout_sec=0.05)
+
+
+def lockstep_run(processes, tmp_path, scenario_name, law, *, remap=()):
+    path = find_scenario(scenario_name)
+    scenario = load_scenario(path).with_law(law)
+    params = write_parameter_file(tmp_path / f'{law.value}.yaml',
+                                  node_parameters(path, scenario, lockstep=True, listeners=1))
+    started = [processes.start(name, '--params-file', str(params), *remap)
+               for name in ('trajectory_publisher', 'controller', 'simulator')]
+    return scenario, started
+
+
+@pytest.mark.parametrize('law', list(Law))
+def test_three_processes_in_lockstep_match_offline(processes, listener, tmp_path, law):
+    collector, executor = listener
+    scenario, started = lockstep_run(processes, tmp_path, 'paper_infinity', law)
+    expected = int(round(scenario.duration * scenario.control_rate)) + 1
+    spin_until(executor, lambda: (collector.last_error() or {}).get('samples', 0) >= expected,
+               RUN_TIMEOUT, 'the last tracking error', started)
+    spin_until(executor, lambda: len(collector.truth) >= expected, RUN_TIMEOUT,
+               'the last ground truth', started)
+    node, offline = collector.metrics(), simulate(scenario).metrics
+    for axis in ('rmse_x', 'rmse_y'):
+        ours, theirs = getattr(node, axis), getattr(offline, axis)
+        assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR)
+    record = tmp_path.parent / 'tracking_error_rmse.yaml'
+    rows = yaml.safe_load(record.read_text()) if record.exists() else {}
+    error = collector.last_error()
+    rows[law.value] = [error['rmse_x'], error['rmse_y']]
+    record.write_text(yaml.safe_dump(rows))
+    for process in started:
+        assert processes.stop(process) == 0, Processes.log(process)[-2000:]
+
+
+def test_tracking_error_topic_keeps_the_paper_ordering(tmp_path):
+    # reads what the three runs above published on tracking_error (same session directory)
+    record = tmp_path.parent / 'tracking_error_rmse.yaml'
+    if not record.exists():
+        pytest.fail('run test_three_processes_in_lockstep_match_offline first (same session)')
+    rows = yaml.safe_load(record.read_text())
+    for axis in (0, 1):
+        assert rows['ff_fb'][axis] < rows['fb'][axis] < rows['ff'][axis]
+
+
+def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
+        processes, listener, tmp_path, ros_context):
+    collector, executor = listener
+    remapped = []
+    probe = Node('probe', context=ros_context)
+    probe.create_subscription(Odometry, '/robot/odom', remapped.append, 10)
+    executor.add_node(probe)
+    scenario, started = lockstep_run(processes, tmp_path, 'paper_circle', Law.FF_FB,
+                                     remap=('-r', '/odom:=/robot/odom'))
+    expected = int(round(scenario.duration * scenario.control_rate)) + 1
+    spin_until(executor, lambda: len(collector.truth) >= expected, RUN_TIMEOUT,
+               'the end of the run', started)
+    assert len(remapped) >= expected
+    assert probe.count_publishers('/odom') == 0
+    assert collector.metrics().rmse_x < 0.005
+    probe.destroy_node()
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_controller_sends_a_final_zero_on_shutdown(processes, ros_context, sig, tmp_path):
+    commands = []
+    node = Node('cmd_listener', context=ros_context)
+    node.create_subscription(Twist, 'cmd_vel', commands.append, 100)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    params = write_parameter_file(tmp_path / 'rt.yaml', node_parameters(
+        find_scenario('paper_circle'), load_scenario('paper_circle'), lockstep=False))
+    started = [processes.start(name, '--params-file', str(params))
+               for name in ('trajectory_publisher', 'controller', 'simulator')]
+    moving = (lambda: commands and conv.twist_from_command(commands[-1]).v > 0.1)
+    spin_until(executor, moving, 30.0, 'a moving command', started)
+    controller = started[1]
+    assert processes.stop(controller, sig) == 0
+    count = len(commands)
+    deadline = time.monotonic() + 1.0
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    assert len(commands) >= count and conv.twist_from_command(commands[-1]) == (0.0, 0.0)
+    assert 'Traceback' not in Processes.log(controller)
+    node.destroy_node()
+
+
+def test_invalid_parameter_exits_with_one_line_and_no_traceback(processes):
+    process = processes.start('controller', '-p', 'law:=pid')
+    assert process.wait(timeout=30) == 2
+    log = Processes.log(process).strip().splitlines()
+    assert log == ["controller: error: parameter 'law' must be one of ff, fb, ff_fb, "
+                   "got 'pid'"]
+
+
+def test_colcon_build_installs_executables_where_ros2_run_looks(processes, tmp_path,
+                                                                 ros_context):
+    workspace = tmp_path / 'ws'
+    (workspace / 'src').mkdir(parents=True)
+    (workspace / 'src' / 'diff_drive_tracking').symlink_to(ROOT)
+    build = subprocess.run([str(Path(sys.executable).parent / 'colcon'), 'build',
+                            '--build-base', 'build', '--install-base', 'install',
+                            '--base-paths', 'src'], cwd=workspace, capture_output=True,
+                           text=True, timeout=300)
+    assert build.returncode == 0, build.stdout + build.stderr
+    prefix = workspace / 'install' / 'diff_drive_tracking'
+    lib = prefix / 'lib' / 'diff_drive_tracking'
+    for executable in ('controller', 'simulator', 'trajectory_publisher', 'ddt'):
+        assert (lib / executable).is_file()
+    assert (prefix / 'share' / 'diff_drive_tracking' / 'config' / 'scenarios' /
+            'paper_circle.yaml').is_file()
+    site = next(prefix.glob('lib/python3*/site-packages'))
+    controller = processes.start('controller', '-p', 'law:=fb', bin_dir=lib,
+                                 env={'PYTHONPATH': str(site),
+                                      'AMENT_PREFIX_PATH': str(prefix)})
+    node = Node('param_probe', context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    client = AsyncParameterClient(node, 'controller')
+    assert client.wait_for_services(timeout_sec=30.0), Processes.log(controller)
+    future = client.get_parameters(['law'])
+    executor.spin_until_future_complete(future, timeout_sec=10.0)
+    assert future.result().values[0].string_value == 'fb'
+    node.destroy_node()
