@@ -110,6 +110,9 @@ def node_metrics(truth_stamps: np.ndarray, truth_poses: np.ndarray,
                             np.array([r.heading for r in refs]))
 
 
+QUEUE = 5000   # subscription depth: a listener that falls behind a lockstep run loses nothing
+
+
 class RunCollector(Node):
     """Listens to a run and keeps what its metrics need."""
 
@@ -120,13 +123,13 @@ class RunCollector(Node):
         self.errors: Dict[float, Dict[str, float]] = {}
         self._assembler = conv.ReferenceAssembler()
         self.odometry: Dict[int, tuple] = {}
-        self.create_subscription(Odometry, 'ground_truth', self._on_truth, 100)
-        self.create_subscription(Odometry, 'odom', self._on_odometry, 100)
+        self.create_subscription(Odometry, 'ground_truth', self._on_truth, QUEUE)
+        self.create_subscription(Odometry, 'odom', self._on_odometry, QUEUE)
         self.create_subscription(Odometry, 'reference/odom',
-                                 lambda m: self._on_reference('odom', m), 100)
+                                 lambda m: self._on_reference('odom', m), QUEUE)
         self.create_subscription(AccelStamped, 'reference/accel',
-                                 lambda m: self._on_reference('accel', m), 100)
-        self.create_subscription(Float64MultiArray, 'tracking_error', self._on_error, 100)
+                                 lambda m: self._on_reference('accel', m), QUEUE)
+        self.create_subscription(Float64MultiArray, 'tracking_error', self._on_error, QUEUE)
 
     def _on_truth(self, msg: Odometry) -> None:
         self.truth[conv.stamp_to_nanoseconds(msg.header.stamp)] = conv.pose_from_odometry(msg)

@@ -9,7 +9,9 @@ down.
 rclpy's own signal handler shuts the context down before ``finally`` runs, and a node can
 then publish nothing: the controller could not send its final zero. So SIGINT and SIGTERM
 are turned into KeyboardInterrupt here instead, and the context stays valid until
-:func:`rclpy.try_shutdown`.
+:func:`rclpy.try_shutdown`. Python runs that handler only between bytecodes, and
+``rclpy.spin`` can block in C for ever (a sim-time timer whose clock has stopped), so the
+loop below is ``rclpy.spin`` with a bounded wait: ``spin_once(timeout_sec=WAKE_PERIOD)``.
 """
 
 import signal
@@ -17,12 +19,14 @@ import sys
 from typing import Callable, List, Optional
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .core.scenario import ScenarioError
 from .parameters import ParameterError
+
+WAKE_PERIOD = 0.1   # [s] longest time a signal waits to be seen
 
 
 def _interrupt(signum, frame):
@@ -46,14 +50,18 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         print(f'{name}: error: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=WAKE_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         stop = getattr(node, 'stop', None)
         if stop is not None:
             stop()
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

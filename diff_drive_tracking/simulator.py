@@ -14,8 +14,8 @@ Modes:
 
 - real time (default): integrates on a timer at ``physics_rate`` on the node clock and
   publishes odometry at ``odom_rate``; a command older than ``cmd_timeout`` stops the robot.
-- lockstep (``lockstep: true``): the simulator owns time. Once ``odom`` has
-  ``lockstep_subscribers`` subscribers, it publishes /clock = t_k and the
+- lockstep (``lockstep: true``): the simulator owns time. Once ``odom`` has had
+  ``lockstep_subscribers`` subscribers for ``lockstep_settle``, it publishes /clock = t_k and the
   odometry at t_k, waits for the command stamped t_k (so ``cmd_vel_stamped`` must be true),
   advances one odometry period and repeats: deterministic and as fast as the loop answers.
   Until the answer comes the step is re-sent every ``resend_period`` (wall time), and after
@@ -82,13 +82,16 @@ SPECS = (
     Spec('lockstep_subscribers', 1, 'Lockstep: publish the first step only once odom has '
          'this many subscribers (the controller, plus any recorder or listener that must '
          'not miss the start).', 1, 1000, read_only=True),
+    Spec('lockstep_settle', 0.5, 'Lockstep: once the subscribers are there, wait this long '
+         '[s, wall time] before the first step, so that their other subscriptions match too.',
+         0.0, 60.0, read_only=True),
     Spec('resend_period', 0.5, 'Lockstep: re-send an unanswered step after this long '
          '[s, wall time].', 0.0, 60.0, exclusive_minimum=True),
     Spec('lockstep_timeout', 5.0, 'Lockstep: take an unanswered step with zero velocity '
          'after this long [s, wall time].', 0.0, 600.0, exclusive_minimum=True),
     Spec('start_delay', 0.0, 'Real time: the disturbance schedule starts this long [s] after '
-         'the first clock reading; give it the trajectory publisher\'s start_delay so both '
-         'count time from the same instant.', 0.0, 3600.0, read_only=True),
+         'the first clock reading; give it the start_delay of the trajectory publisher so '
+         'both count time from the same instant.', 0.0, 3600.0, read_only=True),
     Spec('cmd_timeout', 0.5, 'Real time: a command older than this [s] stops the robot.',
          0.0, 60.0, exclusive_minimum=True),
     Spec('cmd_vel_stamped', False, 'Subscribe to geometry_msgs/TwistStamped instead of '
@@ -173,6 +176,7 @@ class Simulator(Node):
             self._wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(0.05, self._on_lockstep_watchdog, clock=self._wall)
             self._start_ns = conv.seconds_to_nanoseconds(self._values['clock_start'])
+            self._audience_since: Optional[float] = None
         else:
             self._last_tick_ns: Optional[int] = None
             self._tick = 0
@@ -251,8 +255,12 @@ class Simulator(Node):
 
     def _on_lockstep_watchdog(self) -> None:
         if self._sent is None:
-            if self._odom_pub.get_subscription_count() >= self._values['lockstep_subscribers']:
-                self._publish_step()   # the audience is there: the first step
+            if self._odom_pub.get_subscription_count() < self._values['lockstep_subscribers']:
+                self._audience_since = None
+            elif self._audience_since is None:
+                self._audience_since = time.monotonic()
+            elif time.monotonic() - self._audience_since >= self._values['lockstep_settle']:
+                self._publish_step()   # the audience is there and settled: the first step
             return
         if self.finished:
             return

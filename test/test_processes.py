@@ -18,7 +18,6 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
-import yaml
 
 pytestmark = pytest.mark.ros
 RUN_TIMEOUT = 180.0   # [s] bound on one lockstep run (measured: about 10 s)
@@ -53,46 +52,42 @@ def spin_until(executor, condition, timeout, what, processes=()):
         executor.spin_once(timeout_sec=0.05)
 
 
-def lockstep_run(processes, tmp_path, scenario_name, law, *, remap=()):
+def lockstep_run(processes, tmp_path, scenario_name, law, *, remap=(), listeners=1):
     path = find_scenario(scenario_name)
     scenario = load_scenario(path).with_law(law)
-    params = write_parameter_file(tmp_path / f'{law.value}.yaml',
-                                  node_parameters(path, scenario, lockstep=True, listeners=1))
+    params = write_parameter_file(tmp_path / f'{law.value}.yaml', node_parameters(
+        path, scenario, lockstep=True, listeners=listeners))
     started = [processes.start(name, '--params-file', str(params), *remap)
                for name in ('trajectory_publisher', 'controller', 'simulator')]
     return scenario, started
 
 
-@pytest.mark.parametrize('law', list(Law))
-def test_three_processes_in_lockstep_match_offline(processes, listener, tmp_path, law):
+def test_three_processes_in_lockstep_match_offline_and_keep_the_paper_ordering(
+        processes, listener, tmp_path):
     collector, executor = listener
-    scenario, started = lockstep_run(processes, tmp_path, 'paper_infinity', law)
-    expected = int(round(scenario.duration * scenario.control_rate)) + 1
-    spin_until(executor, lambda: (collector.last_error() or {}).get('samples', 0) >= expected,
-               RUN_TIMEOUT, 'the last tracking error', started)
-    spin_until(executor, lambda: len(collector.truth) >= expected, RUN_TIMEOUT,
-               'the last ground truth', started)
-    node, offline = collector.metrics(), simulate(scenario).metrics
-    for axis in ('rmse_x', 'rmse_y'):
-        ours, theirs = getattr(node, axis), getattr(offline, axis)
-        assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR)
-    record = tmp_path.parent / 'tracking_error_rmse.yaml'
-    rows = yaml.safe_load(record.read_text()) if record.exists() else {}
-    error = collector.last_error()
-    rows[law.value] = [error['rmse_x'], error['rmse_y']]
-    record.write_text(yaml.safe_dump(rows))
-    for process in started:
-        assert processes.stop(process) == 0, Processes.log(process)[-2000:]
-
-
-def test_tracking_error_topic_keeps_the_paper_ordering(tmp_path):
-    # reads what the three runs above published on tracking_error (same session directory)
-    record = tmp_path.parent / 'tracking_error_rmse.yaml'
-    if not record.exists():
-        pytest.fail('run test_three_processes_in_lockstep_match_offline first (same session)')
-    rows = yaml.safe_load(record.read_text())
+    published = {}
+    for law in Law:
+        collector.truth.clear()
+        collector.references.clear()
+        collector.errors.clear()
+        scenario, started = lockstep_run(processes, tmp_path, 'paper_infinity', law)
+        expected = int(round(scenario.duration * scenario.control_rate)) + 1
+        spin_until(executor,
+                   lambda: (collector.last_error() or {}).get('samples', 0) >= expected,
+                   RUN_TIMEOUT, f'the last tracking error of {law.value}', started)
+        spin_until(executor, lambda: len(collector.truth) >= expected, RUN_TIMEOUT,
+                   f'the last ground truth of {law.value}', started)
+        node, offline = collector.metrics(), simulate(scenario).metrics
+        for axis in ('rmse_x', 'rmse_y'):
+            ours, theirs = getattr(node, axis), getattr(offline, axis)
+            assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR), law
+        error = collector.last_error()
+        published[law] = (error['rmse_x'], error['rmse_y'])
+        for process in started:
+            assert processes.stop(process) == 0, Processes.log(process)[-2000:]
+    # what the controller published on tracking_error keeps the paper's ordering
     for axis in (0, 1):
-        assert rows['ff_fb'][axis] < rows['fb'][axis] < rows['ff'][axis]
+        assert published[Law.FF_FB][axis] < published[Law.FB][axis] < published[Law.FF][axis]
 
 
 def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
@@ -100,14 +95,16 @@ def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
     collector, executor = listener
     remapped = []
     probe = Node('probe', context=ros_context)
-    probe.create_subscription(Odometry, '/robot/odom', remapped.append, 10)
+    probe.create_subscription(Odometry, '/robot/odom', remapped.append, 5000)
     executor.add_node(probe)
+    # on /robot/odom the simulator waits for the controller and the probe
     scenario, started = lockstep_run(processes, tmp_path, 'paper_circle', Law.FF_FB,
-                                     remap=('-r', '/odom:=/robot/odom'))
+                                     remap=('-r', '/odom:=/robot/odom'), listeners=1)
     expected = int(round(scenario.duration * scenario.control_rate)) + 1
     spin_until(executor, lambda: len(collector.truth) >= expected, RUN_TIMEOUT,
                'the end of the run', started)
-    assert len(remapped) >= expected
+    spin_until(executor, lambda: len(remapped) >= expected, RUN_TIMEOUT,
+               'every step on /robot/odom', started)
     assert probe.count_publishers('/odom') == 0
     assert collector.metrics().rmse_x < 0.005
     probe.destroy_node()
@@ -127,7 +124,7 @@ def test_controller_sends_a_final_zero_on_shutdown(processes, ros_context, sig, 
     moving = (lambda: commands and conv.twist_from_command(commands[-1]).v > 0.1)
     spin_until(executor, moving, 30.0, 'a moving command', started)
     controller = started[1]
-    assert processes.stop(controller, sig) == 0
+    assert processes.stop(controller, sig) == 0, Processes.log(controller)[-3000:]
     count = len(commands)
     deadline = time.monotonic() + 1.0
     while time.monotonic() < deadline:
@@ -145,8 +142,8 @@ def test_invalid_parameter_exits_with_one_line_and_no_traceback(processes):
                    "got 'pid'"]
 
 
-def test_colcon_build_installs_executables_where_ros2_run_looks(processes, tmp_path,
-                                                                 ros_context):
+def test_colcon_build_installs_executables_where_ros2_run_looks(
+        processes, tmp_path, ros_context):
     workspace = tmp_path / 'ws'
     (workspace / 'src').mkdir(parents=True)
     (workspace / 'src' / 'diff_drive_tracking').symlink_to(ROOT)
