@@ -4,6 +4,7 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt simulate SCENARIO [--law ff|fb|ff_fb] [--json]   one offline run and its metrics
   ddt table [--json]                                   the paper's Table 1, offline
   ddt calibrate SCENARIO [--top N]                     FF-only disturbance calibration
+  ddt nodes SCENARIO [--law L] [--real-time] [--json]  the same run through the ROS nodes
 
 A SCENARIO is a YAML file or the name of one in config/scenarios (e.g. paper_circle).
 All distances are in metres, angles in radians, times in seconds.
@@ -75,6 +76,37 @@ def run_calibrate(scenario_name: str, *, top: int) -> str:
     return '\n'.join(lines)
 
 
+def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
+              as_json: bool) -> str:
+    """Run a scenario through the three nodes in this process; compare with offline."""
+    import tempfile
+    from .experiment import run_in_process
+    from .scenario_file import write_from_rest
+    with tempfile.TemporaryDirectory() as directory:
+        path = write_from_rest(scenario_name, directory) if real_time else scenario_name
+        scenario = load_scenario(path)
+        chosen = Law(law) if law is not None else scenario.controller.law
+        node = run_in_process(path, law=chosen, lockstep=not real_time,
+                              timeout=10.0 * scenario.duration + 60.0)
+        offline = simulate(scenario.with_law(chosen)).metrics
+    mode = 'real time' if real_time else 'lockstep'
+    if as_json:
+        return json.dumps({'scenario': scenario.name, 'law': chosen.value, 'mode': mode,
+                           'wall_time': node.wall_time, 'nodes': node.metrics.as_dict(),
+                           'offline': offline.as_dict()})
+    lines = [f'scenario {scenario.name}, law {chosen.value}, {mode}'
+             + (' (robot starting from rest)' if real_time else '') + ':',
+             f'  {scenario.duration:g} s of robot time in {node.wall_time:.1f} s wall '
+             f'({scenario.duration / node.wall_time:.1f}x real time), '
+             f'{node.metrics.samples} samples',
+             f'{"":>16}{"nodes":>10}{"offline":>10}{"difference":>12}']
+    for axis in ('rmse_x', 'rmse_y'):
+        ours, theirs = getattr(node.metrics, axis), getattr(offline, axis)
+        lines.append(f'  {axis + " [m]":<14}{ours:>10.5f}{theirs:>10.5f}'
+                     f'{100.0 * (ours / theirs - 1.0):>+11.1f}%')
+    return '\n'.join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``ddt``."""
     parser = argparse.ArgumentParser(prog='ddt', description=__doc__,
@@ -92,6 +124,15 @@ def build_parser() -> argparse.ArgumentParser:
                               'FF matches the paper (takes about 1.5 min)')
     cal.add_argument('scenario', help='paper_circle or paper_infinity (or a file of that name)')
     cal.add_argument('--top', type=int, default=5, help='how many candidates to print')
+    nodes = commands.add_parser('nodes', help='run a scenario through the trajectory '
+                                'publisher, controller and simulator nodes (one process) '
+                                'and compare with the offline run [m]')
+    nodes.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
+    nodes.add_argument('--law', choices=LAWS, help="override the scenario's law")
+    nodes.add_argument('--real-time', action='store_true',
+                       help='run on the wall clock at the scenario rates (robot from rest) '
+                            'instead of lockstep')
+    nodes.add_argument('--json', action='store_true', help='print one JSON object')
     return parser
 
 
@@ -101,6 +142,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         if args.command == 'simulate':
             text = run_simulate(args.scenario, law=args.law, as_json=args.json)
+        elif args.command == 'nodes':
+            text = run_nodes(args.scenario, law=args.law, real_time=args.real_time,
+                             as_json=args.json)
         elif args.command == 'calibrate':
             text = run_calibrate(args.scenario, top=args.top)
         else:

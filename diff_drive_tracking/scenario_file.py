@@ -43,18 +43,10 @@ def find_scenario(name: Union[str, os.PathLike]) -> Path:
     raise ScenarioError(msg)
 
 
-def load_scenario(name: Union[str, os.PathLike]) -> Scenario:
-    """
-    Load and validate a scenario file.
-
-    :param name: a path, or a scenario name from config/scenarios
-    :return: the validated scenario
-    :raises ScenarioError: one line naming the file, the key and what is allowed
-    """
-    path = find_scenario(name)
+def _read(path: Path):
     try:
         with path.open(encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
+            return yaml.safe_load(stream)
     except yaml.YAMLError as error:
         mark = getattr(error, 'problem_mark', None)
         where = f' at line {mark.line + 1}' if mark is not None else ''
@@ -64,4 +56,35 @@ def load_scenario(name: Union[str, os.PathLike]) -> Scenario:
     except (OSError, UnicodeDecodeError) as error:
         msg = f'scenario {path.name!r}: cannot be read: {error}'
         raise ScenarioError(msg) from None
+
+
+def write_from_rest(name: Union[str, os.PathLike], directory: Union[str, os.PathLike]) -> Path:
+    """
+    Write a copy of a scenario whose robot starts at rest, for real-time runs.
+
+    A real-time simulator holds the robot still until the first command, so a fair offline
+    comparison starts from rest too.
+
+    :return: the path of the copy (same file name, in ``directory``)
+    """
+    path = find_scenario(name)
+    data = _read(path)
+    load_scenario(path)   # refuse a malformed scenario before copying it
+    data.setdefault('initial', {})['speed'] = 0.0
+    copy = Path(directory) / path.name
+    with copy.open('w', encoding='utf-8') as stream:
+        yaml.safe_dump(data, stream, sort_keys=False)
+    return copy
+
+
+def load_scenario(name: Union[str, os.PathLike]) -> Scenario:
+    """
+    Load and validate a scenario file.
+
+    :param name: a path, or a scenario name from config/scenarios
+    :return: the validated scenario
+    :raises ScenarioError: one line naming the file, the key and what is allowed
+    """
+    path = find_scenario(name)
+    data = _read(path)
     return scenario_from_dict(data, source=path.name)

@@ -49,25 +49,27 @@ from .scenario_file import load_scenario
 
 VARIANCE_FLOOR = 1e-9   # reported variance when a channel has no noise
 
+# The robot and the run are read once at start-up (read-only); the timeouts can change.
 SPECS = (
     Spec('scenario', '', 'Scenario file or name; when set, robot, initial state, rates, '
          'duration, disturbances, noise and seed come from it (the parameters below that '
-         'say "without a scenario" are then ignored).'),
-    Spec('initial_x', 0.0, 'Initial x [m] (without a scenario).'),
-    Spec('initial_y', 0.0, 'Initial y [m] (without a scenario).'),
-    Spec('initial_theta', 0.0, 'Initial heading [rad] (without a scenario).'),
-    Spec('initial_speed', 0.0, 'Initial linear speed [m/s] (without a scenario).'),
+         'say "without a scenario" are then ignored).', read_only=True),
+    Spec('initial_x', 0.0, 'Initial x [m] (without a scenario).', read_only=True),
+    Spec('initial_y', 0.0, 'Initial y [m] (without a scenario).', read_only=True),
+    Spec('initial_theta', 0.0, 'Initial heading [rad] (without a scenario).', read_only=True),
+    Spec('initial_speed', 0.0, 'Initial linear speed [m/s] (without a scenario).', read_only=True),
     Spec('wheel_radius', 0.033, 'Wheel radius r [m] (without a scenario).', 0.0, 10.0,
-         exclusive_minimum=True),
+         read_only=True, exclusive_minimum=True),
     Spec('track_width', 0.160, 'Track width L [m] (without a scenario).', 0.0, 10.0,
-         exclusive_minimum=True),
+         read_only=True, exclusive_minimum=True),
     Spec('max_wheel_speed', 1e3, 'Wheel speed limit [rad/s] (without a scenario).', 0.0,
-         1e6, exclusive_minimum=True),
+         1e6, read_only=True, exclusive_minimum=True),
     Spec('position_noise_std', 0.0, 'Odometry noise on x and y [m] (without a scenario).',
-         0.0, 10.0),
+         0.0, 10.0, read_only=True),
     Spec('heading_noise_std', 0.0, 'Odometry noise on heading [rad] (without a scenario).',
-         0.0, 10.0),
-    Spec('seed', 0, 'Noise generator seed (without a scenario).', 0, 2 ** 31 - 1),
+         0.0, 10.0, read_only=True),
+    Spec('seed', 0, 'Noise generator seed (without a scenario).', 0, 2 ** 31 - 1,
+         read_only=True),
     Spec('physics_rate', 200.0, 'Integration steps per second [Hz] (without a scenario); '
          'an integer multiple of odom_rate.', 0.0, 1e5, read_only=True,
          exclusive_minimum=True),

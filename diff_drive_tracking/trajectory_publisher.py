@@ -45,17 +45,19 @@ def _trajectory_specs():
             unit = cls.UNITS.get(f.name, '')
             specs[f.name] = Spec(f'trajectory.{f.name}', f.default,
                                  f'{f.name} of the trajectory ({unit or "ccw or cw"}); used by '
-                                 f'the types that have it, see README.')
+                                 f'the types that have it, see README.', read_only=True)
     return tuple(specs.values())
 
 
+# Every parameter is read once at start-up, so all are read-only.
 SPECS = (
     Spec('scenario', '', 'Scenario file or name in config/scenarios; when set, the '
-         'trajectory and duration come from it and trajectory.* is ignored.'),
-    Spec('trajectory.type', 'circle', 'Trajectory type.', choices=tuple(TRAJECTORY_TYPES)),
+         'trajectory and duration come from it and trajectory.* is ignored.', read_only=True),
+    Spec('trajectory.type', 'circle', 'Trajectory type.', choices=tuple(TRAJECTORY_TYPES),
+         read_only=True),
     *_trajectory_specs(),
     Spec('duration', 60.0, 'How long the reference runs [s] (ignored with a scenario).',
-         0.0, 1e6, exclusive_minimum=True),
+         0.0, 1e6, read_only=True, exclusive_minimum=True),
     Spec('publish_rate', 50.0, 'Reference samples per second [Hz]; at least the '
          'controller rate, or the controller waits or extrapolates.', 0.0, 1000.0,
          read_only=True, exclusive_minimum=True),

@@ -45,3 +45,38 @@ def test_unknown_law_is_an_argparse_error(capsys):
         main(['simulate', 'paper_circle', '--law', 'pid'])
     assert caught.value.code == 2
     assert "invalid choice: 'pid'" in capsys.readouterr().err
+
+
+SHORT = """\
+name: short
+trajectory: {type: figure_eight, amplitude_x: 1.0, amplitude_y: 0.5, period: 30.0}
+duration: 3.0
+control_rate: 50.0
+physics_rate: 200.0
+disturbances:
+  - {type: velocity, start: 1.0, duration: 0.5, angular: 0.1}
+noise: {position_std: 0.001}
+seed: 2
+"""
+
+
+@pytest.mark.ros
+def test_nodes_json_reports_the_node_run_beside_the_offline_one(tmp_path, capsys):
+    path = tmp_path / 'short.yaml'
+    path.write_text(SHORT)
+    assert main(['nodes', str(path), '--law', 'fb', '--json']) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report['mode'] == 'lockstep' and report['law'] == 'fb'
+    assert report['nodes']['samples'] == report['offline']['samples'] == 151
+    for axis in ('rmse_x', 'rmse_y'):
+        ours, theirs = report['nodes'][axis], report['offline'][axis]
+        assert abs(ours - theirs) <= max(0.02 * theirs, 0.0002)
+
+
+def test_from_rest_copy_differs_only_in_the_initial_speed(tmp_path):
+    from diff_drive_tracking.scenario_file import load_scenario, write_from_rest
+    copy = write_from_rest('paper_circle', tmp_path)
+    original, rest = load_scenario('paper_circle'), load_scenario(copy)
+    assert rest.initial_speed() == 0.0 and original.initial_speed() > 0.1
+    assert rest.trajectory == original.trajectory
+    assert rest.disturbances == original.disturbances

@@ -1,0 +1,21 @@
+# controller: FF+FB tracking for a real or simulated diff-drive base.
+#   ros2 run diff_drive_tracking controller --ros-args --params-file config/controller.yaml
+# Topics (remap as your robot needs): odom, reference/odom, reference/accel,
+# reference/path in; cmd_vel, tracking_error out.
+controller:
+  ros__parameters:
+    law: ff_fb                    # ff | fb | ff_fb (eq. 12)
+    gain_source: poles            # poles | gains
+    natural_frequency_x: 2.0      # [rad/s] k1 = wn^2, k2 = 2 zeta wn
+    damping_x: 1.0
+    natural_frequency_y: 2.0      # [rad/s] k3, k4 likewise
+    damping_y: 1.0
+    min_speed: 0.05               # [m/s] zero-speed guard of eq. 16
+    max_linear_speed: 0.22        # [m/s] TurtleBot3 Burger limit
+    max_angular_speed: 2.84       # [rad/s] TurtleBot3 Burger limit
+    max_linear_acceleration: 1.0  # [m/s^2]
+    control_rate: 50.0            # [Hz]
+    trigger: timer                # timer | odometry
+    input_timeout: 0.5            # [s] older odometry or reference stops the robot
+    cmd_vel_stamped: false        # true for ros2_control's diff_drive_controller on Jazzy
+    base_frame_id: base_link

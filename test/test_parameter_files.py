@@ -1,0 +1,29 @@
+"""The shipped parameter files load into the nodes exactly as written."""
+
+from pathlib import Path
+
+from diff_drive_tracking.controller import Controller
+from diff_drive_tracking.simulator import Simulator
+from diff_drive_tracking.trajectory_publisher import TrajectoryPublisher
+import pytest
+import rclpy
+import yaml
+
+pytestmark = pytest.mark.ros
+CONFIG = Path(__file__).resolve().parent.parent / 'config'
+
+
+@pytest.mark.parametrize('name, cls', [('controller', Controller), ('simulator', Simulator),
+                                       ('trajectory_publisher', TrajectoryPublisher)])
+def test_parameter_file_is_what_the_node_runs_with(name, cls):
+    path = CONFIG / f'{name}.yaml'
+    written = yaml.safe_load(path.read_text())[name]['ros__parameters']
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '--params-file', str(path)], context=context)
+    try:
+        node = cls(context=context)
+        for key, value in written.items():
+            assert node.get_parameter(key).value == value, key
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
