@@ -11,7 +11,8 @@ Two triggers: ``timer`` runs one cycle per control period on the node clock with
 inputs; ``odometry`` runs one cycle per odometry message, once a reference at or after its
 stamp has arrived (used for lockstep simulation and for bases whose odometry sets the
 pace). Inputs older than ``input_timeout``, missing, or holding NaN give zero velocity, and
-the reason is logged once; after the reference's last stamp the robot is ramped to rest;
+the reason is logged once; so does odometry stamped before the Path's first pose (the
+trajectory has not started); after the Path's last stamp the robot is ramped to rest;
 on shutdown a final zero is sent.
 """
 
@@ -134,6 +135,7 @@ class Controller(Node):
         self._answered: Optional[Tuple[int, object]] = None
         self._references: Deque[ReferenceSample] = deque(maxlen=REFERENCE_BUFFER)
         self._assembler = conv.ReferenceAssembler(UNPAIRED_LIMIT)
+        self._start_time: Optional[float] = None
         self._end_time: Optional[float] = None
         self._status: Optional[Status] = None
         self._bad_inputs = set()
@@ -199,7 +201,7 @@ class Controller(Node):
             self._try_cycle()
 
     def _on_path(self, msg: Path) -> None:
-        self._end_time = conv.path_end_seconds(msg)
+        self._start_time, self._end_time = conv.path_span_seconds(msg)
 
     def _refuse_input(self, what: str, error: Exception) -> None:
         if what not in self._bad_inputs:
@@ -222,6 +224,7 @@ class Controller(Node):
         stamp = self._odometry.stamp
         if (self.tracker.ready(stamp, self._references) or
                 (self._end_time is not None and stamp > self._end_time) or
+                (self._start_time is not None and stamp < self._start_time) or
                 self._now() - self._pending_since > self.settings.input_timeout):
             self._pending = False
             self._cycle(dt=None, stamp_ns=self._odometry_ns)
@@ -252,7 +255,7 @@ class Controller(Node):
 
     def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
         out = self.tracker.step(self._now(), self._odometry, self._references,
-                                self._end_time, dt=dt)
+                                self._end_time, dt=dt, start_time=self._start_time)
         self._report(out.status)
         msg = self._publish_command(out.command, stamp_ns)
         if self.settings.trigger == 'odometry' and self._odometry_ns is not None:

@@ -221,11 +221,12 @@ def fill_path(path, poses: Sequence, samples: ReferenceSample, *, stamps_ns: Seq
     path.poses = list(poses)
 
 
-def path_end_seconds(path) -> Optional[float]:
-    """Return the stamp of a Path's last pose [s], or None for an empty path."""
+def path_span_seconds(path) -> Tuple[Optional[float], Optional[float]]:
+    """Return the stamps [s] of a Path's first and last pose, (None, None) when empty."""
     if not path.poses:
-        return None
-    return stamp_to_seconds(path.poses[-1].header.stamp)
+        return None, None
+    return (stamp_to_seconds(path.poses[0].header.stamp),
+            stamp_to_seconds(path.poses[-1].header.stamp))
 
 
 # --- commands ---------------------------------------------------------------------------

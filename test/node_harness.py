@@ -85,11 +85,13 @@ class Harness(Node):
         self.ref_accel_pub.publish(accel)
         return sample
 
-    def publish_path_ending_at(self, end):
+    def publish_path(self, start, end):
+        """Publish a Path that only marks the reference's first and last stamp."""
         path = Path()
-        pose = PoseStamped()
-        conv.fill_stamp(pose.header.stamp, conv.seconds_to_nanoseconds(end))
-        path.poses = [pose]
+        for t in (start, end):
+            pose = PoseStamped()
+            conv.fill_stamp(pose.header.stamp, conv.seconds_to_nanoseconds(t))
+            path.poses.append(pose)
         self.path_pub.publish(path)
 
     def wait_matched(self, publisher, count=1):

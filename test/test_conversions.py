@@ -113,9 +113,10 @@ def test_path_poses_are_stamped_with_their_time():
     stamps = [10 * conv.NANOSECONDS + conv.seconds_to_nanoseconds(t) for t in times]
     conv.fill_path(path, [PoseStamped() for _ in times], eight.sample(times), stamps_ns=stamps,
                    frame_id='odom')
-    assert len(path.poses) == 3 and conv.path_end_seconds(path) == pytest.approx(11.0)
+    assert len(path.poses) == 3
+    assert conv.path_span_seconds(path) == pytest.approx((10.0, 11.0))
     assert path.poses[1].pose.position.x == pytest.approx(eight.sample(0.5).x)
-    assert conv.path_end_seconds(Path()) is None
+    assert conv.path_span_seconds(Path()) == (None, None)
 
 
 def test_tracking_error_round_trip_by_name():

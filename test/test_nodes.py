@@ -90,7 +90,7 @@ def test_controller_ignores_nan_odometry_and_stays_safe(controller_rig):
 
 def test_controller_ramps_to_rest_after_the_path_ends(controller_rig):
     harness, controller = controller_rig
-    harness.publish_path_ending_at(1.1)
+    harness.publish_path(1.0, 1.1)
     harness.tick(1.0, controller.get_clock())
     t = 1.0
     speeds = []
@@ -102,6 +102,22 @@ def test_controller_ramps_to_rest_after_the_path_ends(controller_rig):
     assert controller.status is Status.FINISHED
     assert speeds[-1] == 0.0 and max(speeds) > 0.3
     assert all(b <= a + 1e-12 for a, b in zip(speeds[6:], speeds[7:]))
+
+
+def test_controller_holds_still_before_the_path_starts(controller_rig):
+    harness, controller = controller_rig
+    harness.publish_path(2.0, 5.0)
+    harness.tick(1.0, controller.get_clock())
+    for k in range(3):
+        t = round(1.9 + 0.02 * k, 6)
+        feed(harness, controller, t, t0=2.0)
+        harness.tick(round(t + 0.02, 6), controller.get_clock())
+    # odometry at 1.9 and 1.92 s is before the start: no reference to follow yet
+    assert controller.status is Status.NOT_STARTED
+    assert last_command(harness) == (0.0, 0.0)
+    feed(harness, controller, 2.0, t0=2.0)
+    harness.tick(2.02, controller.get_clock())
+    assert controller.status is Status.TRACKING and last_command(harness).v > 0.3
 
 
 def test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_value(
@@ -189,8 +205,7 @@ def test_late_subscriber_gets_the_latched_path(ros_context):
     harness.spin_until(lambda: paths, 'the latched path')
     path = paths[0]
     assert len(path.poses) == 11 and path.header.frame_id == 'odom'
-    assert conv.stamp_to_seconds(path.poses[0].header.stamp) == pytest.approx(2.0)
-    assert conv.path_end_seconds(path) == pytest.approx(7.0)
+    assert conv.path_span_seconds(path) == pytest.approx((2.0, 7.0))
     late.destroy_node()
     publisher.destroy_node()
     harness.destroy_node()

@@ -27,6 +27,12 @@ def test_input_status_table(now, odom, ref, end, status):
     assert input_status(now, odom, ref, TIMEOUT, end) is status
 
 
+@pytest.mark.parametrize('odom, status', [(0.89, Status.NOT_STARTED), (0.9, Status.TRACKING),
+                                          (2.1, Status.FINISHED)])
+def test_odometry_before_the_start_is_not_tracked(odom, status):
+    assert input_status(1.0, odom, 0.95, TIMEOUT, end_time=2.0, start_time=0.9) is status
+
+
 def test_only_tracking_and_finished_are_not_a_zero_command():
     assert {s for s in Status if not s.commands_zero} == {Status.TRACKING, Status.FINISHED}
 

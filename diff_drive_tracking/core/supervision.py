@@ -27,6 +27,7 @@ class Status(str, enum.Enum):
     NO_REFERENCE = 'no reference received yet'
     STALE_ODOMETRY = 'odometry is older than the input timeout'
     STALE_REFERENCE = 'reference is older than the input timeout'
+    NOT_STARTED = 'the trajectory has not started yet'
     FINISHED = 'the trajectory has ended'
 
     @property
@@ -37,7 +38,7 @@ class Status(str, enum.Enum):
 
 def input_status(now: float, odometry_stamp: Optional[float],
                  reference_stamp: Optional[float], timeout: float,
-                 end_time: Optional[float]) -> Status:
+                 end_time: Optional[float], start_time: Optional[float] = None) -> Status:
     """
     Decide from the input stamps whether the controller may track.
 
@@ -46,6 +47,8 @@ def input_status(now: float, odometry_stamp: Optional[float],
     :param reference_stamp: stamp of the latest valid reference [s], None if none yet
     :param timeout: the input timeout [s]; an input older than this is stale
     :param end_time: the reference's last stamp [s] if known, else None
+    :param start_time: the reference's first stamp [s] if known, else None; odometry
+        stamped before it gets zero velocity (no reference exists yet to extrapolate to)
     :return: the status; every status but TRACKING and FINISHED means zero velocity
     """
     if odometry_stamp is None:
@@ -54,6 +57,8 @@ def input_status(now: float, odometry_stamp: Optional[float],
         return Status.STALE_ODOMETRY
     if end_time is not None and odometry_stamp > end_time:
         return Status.FINISHED
+    if start_time is not None and odometry_stamp < start_time:
+        return Status.NOT_STARTED
     if reference_stamp is None:
         return Status.NO_REFERENCE
     if now - reference_stamp > timeout:

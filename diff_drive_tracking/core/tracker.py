@@ -51,7 +51,7 @@ class Tracker:
 
     def step(self, now: float, odometry: Optional[Odometry],
              references: Sequence[ReferenceSample], end_time: Optional[float], *,
-             dt: Optional[float] = None) -> CycleOutput:
+             dt: Optional[float] = None, start_time: Optional[float] = None) -> CycleOutput:
         """
         Run one cycle and return the command to publish.
 
@@ -59,13 +59,14 @@ class Tracker:
         :param odometry: the latest valid odometry, None if none yet
         :param references: received reference samples, oldest first
         :param end_time: the last reference stamp [s] if known
+        :param start_time: the first reference stamp [s] if known
         :param dt: integration step [s]; None uses the odometry stamp difference when it is
             in (0, timeout], else the nominal period
         :return: the command, the status and, when tracking, the error at the stamp
         """
         reference_stamp = references[-1].t if references else None
         status = input_status(now, odometry.stamp if odometry else None, reference_stamp,
-                              self.timeout, end_time)
+                              self.timeout, end_time, start_time)
         if dt is None:
             dt = self.period
             if odometry is not None and self.last_stamp is not None:
