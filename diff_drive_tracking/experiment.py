@@ -36,6 +36,7 @@ from .simulator import Simulator
 from .trajectory_publisher import TrajectoryPublisher
 
 
+LOCKSTEP_CLOCK_START = 1.0    # [s] first /clock of a lockstep run (0 means "no clock")
 REAL_TIME_START_DELAY = 1.0   # [s] real time: the reference starts once the loop is up
 REAL_TIME_REFERENCE_FACTOR = 4  # real time: reference samples per control period
 
@@ -75,6 +76,9 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
     if lockstep:
         controller['use_sim_time'] = True
         publisher['use_sim_time'] = True
+        # the trajectory starts at the simulator's first step, whichever /clock it sees first
+        publisher['start_time'] = LOCKSTEP_CLOCK_START
+        simulator['clock_start'] = LOCKSTEP_CLOCK_START
     return {'trajectory_publisher': publisher, 'controller': controller,
             'simulator': simulator}
 
@@ -114,22 +118,36 @@ QUEUE = 5000   # subscription depth: a listener that falls behind a lockstep run
 
 
 class RunCollector(Node):
-    """Listens to a run and keeps what its metrics need."""
+    """
+    Listens to a run and keeps what its metrics need.
+
+    It subscribes to ``odom`` only once its reference and ground-truth subscriptions have
+    publishers: a lockstep simulator waiting for its odometry subscribers then also waits
+    for this listener to be matched to the trajectory publisher, which it cannot see
+    itself (discovery between processes can take seconds).
+    """
 
     def __init__(self, **kwargs):
         super().__init__('run_collector', **kwargs)
         self.truth: Dict[int, tuple] = {}
+        self.odometry: Dict[int, tuple] = {}
         self.references: Dict[int, ReferenceSample] = {}
         self.errors: Dict[float, Dict[str, float]] = {}
         self._assembler = conv.ReferenceAssembler()
-        self.odometry: Dict[int, tuple] = {}
-        self.create_subscription(Odometry, 'ground_truth', self._on_truth, QUEUE)
-        self.create_subscription(Odometry, 'odom', self._on_odometry, QUEUE)
-        self.create_subscription(Odometry, 'reference/odom',
-                                 lambda m: self._on_reference('odom', m), QUEUE)
-        self.create_subscription(AccelStamped, 'reference/accel',
-                                 lambda m: self._on_reference('accel', m), QUEUE)
+        self._needed = [
+            self.create_subscription(Odometry, 'ground_truth', self._on_truth, QUEUE),
+            self.create_subscription(Odometry, 'reference/odom',
+                                     lambda m: self._on_reference('odom', m), QUEUE),
+            self.create_subscription(AccelStamped, 'reference/accel',
+                                     lambda m: self._on_reference('accel', m), QUEUE),
+        ]
         self.create_subscription(Float64MultiArray, 'tracking_error', self._on_error, QUEUE)
+        self._gate = self.create_timer(0.02, self._subscribe_odometry_when_matched)
+
+    def _subscribe_odometry_when_matched(self) -> None:
+        if all(s.get_publisher_count() >= 1 for s in self._needed):
+            self.destroy_timer(self._gate)
+            self.create_subscription(Odometry, 'odom', self._on_odometry, QUEUE)
 
     def _on_truth(self, msg: Odometry) -> None:
         self.truth[conv.stamp_to_nanoseconds(msg.header.stamp)] = conv.pose_from_odometry(msg)

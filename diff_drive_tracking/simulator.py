@@ -15,7 +15,8 @@ Modes:
 - real time (default): integrates on a timer at ``physics_rate`` on the node clock and
   publishes odometry at ``odom_rate``; a command older than ``cmd_timeout`` stops the robot.
 - lockstep (``lockstep: true``): the simulator owns time. Once ``odom`` has had
-  ``lockstep_subscribers`` subscribers for ``lockstep_settle``, it publishes /clock = t_k and the
+  ``lockstep_subscribers`` and /clock ``lockstep_clock_subscribers`` subscribers for
+  ``lockstep_settle``, it publishes /clock = t_k and the
   odometry at t_k, waits for the command stamped t_k (so ``cmd_vel_stamped`` must be true),
   advances one odometry period and repeats: deterministic and as fast as the loop answers.
   Until the answer comes the step is re-sent every ``resend_period`` (wall time), and after
@@ -84,6 +85,10 @@ SPECS = (
     Spec('lockstep_subscribers', 1, 'Lockstep: publish the first step only once odom has '
          'this many subscribers (the controller, plus any recorder or listener that must '
          'not miss the start).', 1, 1000, read_only=True),
+    Spec('lockstep_clock_subscribers', 2, 'Lockstep: publish the first step only once /clock '
+         'has this many subscribers (every node on sim time: by default the trajectory '
+         'publisher and the controller), so none of them misses the first time.', 0, 1000,
+         read_only=True),
     Spec('lockstep_settle', 0.5, 'Lockstep: once the subscribers are there, wait this long '
          '[s, wall time] before the first step, so that their other subscriptions match too.',
          0.0, 60.0, read_only=True),
@@ -257,7 +262,11 @@ class Simulator(Node):
 
     def _on_lockstep_watchdog(self) -> None:
         if self._sent is None:
-            if self._odom_pub.get_subscription_count() < self._values['lockstep_subscribers']:
+            audience = (self._odom_pub.get_subscription_count() >=
+                        self._values['lockstep_subscribers'] and
+                        self._clock_pub.get_subscription_count() >=
+                        self._values['lockstep_clock_subscribers'])
+            if not audience:
                 self._audience_since = None
             elif self._audience_since is None:
                 self._audience_since = time.monotonic()

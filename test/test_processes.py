@@ -52,6 +52,20 @@ def spin_until(executor, condition, timeout, what, processes=()):
         executor.spin_once(timeout_sec=0.05)
 
 
+def first_departure(collector, offline_run):
+    """Say where the node run's true x first differs from the offline run's."""
+    stamps = sorted(collector.truth)
+    x = [collector.truth[s].x for s in stamps]
+    for k, (ours, theirs) in enumerate(zip(x, offline_run.log.x)):
+        if abs(ours - theirs) > 1e-9:
+            return (f'true x departs from offline at step {k} (stamp {stamps[k]} ns): '
+                    f'{ours} vs {theirs}; {len(stamps)} truth, '
+                    f'{len(collector.references)} reference samples')
+    refs = sorted(collector.references)
+    return (f'no departure in true x; truth {len(stamps)} from {stamps[0]} to {stamps[-1]} ns, '
+            f'reference {len(refs)} from {refs[0]} to {refs[-1]} ns')
+
+
 def lockstep_run(processes, tmp_path, scenario_name, law, *, remap=(), listeners=1):
     path = find_scenario(scenario_name)
     scenario = load_scenario(path).with_law(law)
@@ -63,13 +77,14 @@ def lockstep_run(processes, tmp_path, scenario_name, law, *, remap=(), listeners
 
 
 def test_three_processes_in_lockstep_match_offline_and_keep_the_paper_ordering(
-        processes, listener, tmp_path):
-    collector, executor = listener
+        processes, tmp_path, ros_context):
+    executor = SingleThreadedExecutor(context=ros_context)
     published = {}
     for law in Law:
-        collector.truth.clear()
-        collector.references.clear()
-        collector.errors.clear()
+        # a new listener per run: it subscribes to odom only once matched to the run's
+        # publishers, and the lockstep simulator waits for that subscription
+        collector = RunCollector(context=ros_context)
+        executor.add_node(collector)
         scenario, started = lockstep_run(processes, tmp_path, 'paper_infinity', law)
         expected = int(round(scenario.duration * scenario.control_rate)) + 1
         spin_until(executor,
@@ -77,14 +92,17 @@ def test_three_processes_in_lockstep_match_offline_and_keep_the_paper_ordering(
                    RUN_TIMEOUT, f'the last tracking error of {law.value}', started)
         spin_until(executor, lambda: len(collector.truth) >= expected, RUN_TIMEOUT,
                    f'the last ground truth of {law.value}', started)
-        node, offline = collector.metrics(), simulate(scenario).metrics
+        node, offline_run = collector.metrics(), simulate(scenario)
         for axis in ('rmse_x', 'rmse_y'):
-            ours, theirs = getattr(node, axis), getattr(offline, axis)
-            assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR), law
+            ours, theirs = getattr(node, axis), getattr(offline_run.metrics, axis)
+            assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR), \
+                f'{law.value}: {first_departure(collector, offline_run)}'
         error = collector.last_error()
         published[law] = (error['rmse_x'], error['rmse_y'])
         for process in started:
             assert processes.stop(process) == 0, Processes.log(process)[-2000:]
+        executor.remove_node(collector)
+        collector.destroy_node()
     # what the controller published on tracking_error keeps the paper's ordering
     for axis in (0, 1):
         assert published[Law.FF_FB][axis] < published[Law.FB][axis] < published[Law.FF][axis]
