@@ -22,8 +22,12 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 # The pure core on the other supported stack: Python 3.12 with numpy 1.26 (Ubuntu 24.04's).
+# No ROS there: the modules that import ROS messages or nodes are left out by name, and
+# the ROS tests of the remaining modules are deselected by their marker.
 COMPAT_PYTHON ?= python3.12
 COMPAT_VENV := .venv-compat
+ROS_TEST_MODULES := test_flake8 test_pep257 test_conversions test_nodes test_parameter_files \
+                    test_processes
 compat:
 	@$(COMPAT_PYTHON) -c 'import sys' 2>/dev/null || \
 	    { echo "compat: no working $(COMPAT_PYTHON); set COMPAT_PYTHON=/path/to/python3.12"; exit 1; }
@@ -31,7 +35,7 @@ compat:
 	$(COMPAT_VENV)/bin/pip install --quiet --disable-pip-version-check \
 	    numpy==1.26.4 PyYAML==6.0.4 pytest==9.2.0 pytest-timeout==2.4.0
 	$(COMPAT_VENV)/bin/python -m pytest -q -p no:cacheprovider -m "not ros" \
-	    --ignore=test/test_flake8.py --ignore=test/test_pep257.py
+	    $(foreach m,$(ROS_TEST_MODULES),--ignore=test/$(m).py)
 
 clean:
 	rm -rf $(VENV) $(COMPAT_VENV) build install log *.egg-info
