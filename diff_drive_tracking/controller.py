@@ -175,7 +175,7 @@ class Controller(Node):
         except conv.MessageError as error:
             self._refuse_input('odometry', error)
             return
-        stamp_ns = conv.stamp_to_nanoseconds(msg.header.stamp)
+        stamp_ns = conv.header_stamp_nanoseconds(msg)
         if self._answered is not None and self._answered[0] == stamp_ns:
             # the same odometry again (a lockstep resend): answer it the same way
             self._cmd_pub.publish(self._answered[1])

@@ -60,6 +60,11 @@ def stamp_to_nanoseconds(stamp) -> int:
     return int(stamp.sec) * NANOSECONDS + int(stamp.nanosec)
 
 
+def header_stamp_nanoseconds(msg) -> int:
+    """Return the header stamp of any stamped message as integer nanoseconds."""
+    return stamp_to_nanoseconds(msg.header.stamp)
+
+
 def stamp_to_seconds(stamp) -> float:
     """Return a builtin_interfaces/Time as seconds [s]."""
     return stamp_to_nanoseconds(stamp) / NANOSECONDS
@@ -174,7 +179,7 @@ class ReferenceAssembler:
 
         :raises MessageError: if the completed pair holds NaN or Inf
         """
-        stamp_ns = stamp_to_nanoseconds(msg.header.stamp)
+        stamp_ns = header_stamp_nanoseconds(msg)
         partner = self._unpaired['accel' if kind == 'odom' else 'odom'].pop(stamp_ns, None)
         if partner is None:
             mine = self._unpaired[kind]

@@ -150,10 +150,10 @@ class RunCollector(Node):
             self.create_subscription(Odometry, 'odom', self._on_odometry, QUEUE)
 
     def _on_truth(self, msg: Odometry) -> None:
-        self.truth[conv.stamp_to_nanoseconds(msg.header.stamp)] = conv.pose_from_odometry(msg)
+        self.truth[conv.header_stamp_nanoseconds(msg)] = conv.pose_from_odometry(msg)
 
     def _on_odometry(self, msg: Odometry) -> None:
-        self.odometry[conv.stamp_to_nanoseconds(msg.header.stamp)] = conv.pose_from_odometry(msg)
+        self.odometry[conv.header_stamp_nanoseconds(msg)] = conv.pose_from_odometry(msg)
 
     def _on_reference(self, kind: str, msg) -> None:
         sample = self._assembler.add(kind, msg)
