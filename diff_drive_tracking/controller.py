@@ -31,7 +31,7 @@ from . import conversions as conv
 from . import parameters
 from .core.control import ControllerConfig, Gains, Law, MeasuredState
 from .core.model import Twist2D
-from .core.supervision import Status
+from .core.supervision import may_answer, Status
 from .core.tracker import Odometry, Tracker
 from .core.trajectory import ReferenceSample
 from .node_main import run
@@ -217,15 +217,12 @@ class Controller(Node):
         """
         Odometry trigger: run the cycle for the pending odometry once it can be answered.
 
-        It waits for a reference at or after the odometry stamp, for at most input_timeout
-        on the node clock (in lockstep that clock stands still while the loop waits);
-        past the reference's end it answers at once.
+        See :func:`.core.supervision.may_answer`; the waiting time is counted on the node
+        clock, which in lockstep stands still while the loop waits.
         """
-        stamp = self._odometry.stamp
-        if (self.tracker.ready(stamp, self._references) or
-                (self._end_time is not None and stamp > self._end_time) or
-                (self._start_time is not None and stamp < self._start_time) or
-                self._now() - self._pending_since > self.settings.input_timeout):
+        latest = self._references[-1].t if self._references else None
+        if may_answer(self._odometry.stamp, latest, self._now() - self._pending_since,
+                      self.settings.input_timeout, self._start_time, self._end_time):
             self._pending = False
             self._cycle(dt=None, stamp_ns=self._odometry_ns)
 

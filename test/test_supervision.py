@@ -2,8 +2,8 @@
 
 from diff_drive_tracking.core.control import control_step, ControllerConfig, Law, MeasuredState
 from diff_drive_tracking.core.model import Pose2D, Twist2D
-from diff_drive_tracking.core.supervision import (input_status, ramp_to_rest, reference_at,
-                                                  Status)
+from diff_drive_tracking.core.supervision import (input_status, may_answer, ramp_to_rest,
+                                                  reference_at, Status)
 from diff_drive_tracking.core.tracker import Odometry, Tracker
 from diff_drive_tracking.core.trajectory import Circle, FigureEight
 import numpy as np
@@ -31,6 +31,20 @@ def test_input_status_table(now, odom, ref, end, status):
                                           (2.1, Status.FINISHED)])
 def test_odometry_before_the_start_is_not_tracked(odom, status):
     assert input_status(1.0, odom, 0.95, TIMEOUT, end_time=2.0, start_time=0.9) is status
+
+
+@pytest.mark.parametrize('stamp, latest, waited, start, end, answer', [
+    (1.0, None, 0.0, None, None, False),   # no reference yet: wait
+    (1.0, 0.98, 0.1, None, None, False),   # only an older reference: wait
+    (1.0, 1.0, 0.0, None, None, True),     # a reference at the stamp
+    (1.0, 1.02, 0.0, None, None, True),    # or after it
+    (1.0, 0.98, 0.6, None, None, True),    # waited past the timeout: answer (with a stop)
+    (1.0, None, 0.0, 1.5, None, True),     # before the start: answer (hold still)
+    (2.5, 2.0, 0.0, 1.0, 2.0, True),       # after the end: answer (ramp to rest)
+    (1.5, 1.48, 0.0, 1.0, 2.0, False),     # inside the span: wait for the reference
+])
+def test_may_answer_table(stamp, latest, waited, start, end, answer):
+    assert may_answer(stamp, latest, waited, TIMEOUT, start, end) is answer
 
 
 def test_only_tracking_and_finished_are_not_a_zero_command():

@@ -7,6 +7,7 @@ stream whose samples do not fall on the odometry stamps, and with the end of the
 trajectory. This module holds those decisions as pure functions:
 
 - :func:`input_status`: track, wait, or stop, and why;
+- :func:`may_answer`: whether an odometry message can be answered now or must wait;
 - :func:`reference_at`: the reference at the odometry stamp, from received samples;
 - :func:`ramp_to_rest`: the command that brings the robot to rest at the end.
 """
@@ -64,6 +65,30 @@ def input_status(now: float, odometry_stamp: Optional[float],
     if now - reference_stamp > timeout:
         return Status.STALE_REFERENCE
     return Status.TRACKING
+
+
+def may_answer(stamp: float, latest_reference: Optional[float], waited: float,
+               timeout: float, start_time: Optional[float] = None,
+               end_time: Optional[float] = None) -> bool:
+    """
+    Decide whether an odometry sample can be answered now (odometry trigger).
+
+    It can once a reference stamped at or after it has arrived; at once when it lies
+    before the reference's start or after its end (the answer does not need one); and,
+    so that a missing reference still stops the robot, once it has waited longer than
+    the input timeout.
+
+    :param stamp: the odometry stamp [s]
+    :param latest_reference: stamp of the latest reference received [s], None if none
+    :param waited: how long this odometry has waited, on the controller clock [s]
+    :param timeout: the input timeout [s]
+    :param start_time: the reference's first stamp [s] if known
+    :param end_time: the reference's last stamp [s] if known
+    """
+    return ((latest_reference is not None and latest_reference >= stamp) or
+            (start_time is not None and stamp < start_time) or
+            (end_time is not None and stamp > end_time) or
+            waited > timeout)
 
 
 def reference_at(samples: Sequence[ReferenceSample], t: float) -> ReferenceSample:

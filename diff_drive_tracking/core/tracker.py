@@ -96,7 +96,3 @@ class Tracker:
             self.command = Twist2D(0.0, 0.0)
             self.v_integrated = None
         return CycleOutput(self.command, status, error)
-
-    def ready(self, stamp: float, references: Sequence[ReferenceSample]) -> bool:
-        """Return whether a reference at or after ``stamp`` [s] has been received."""
-        return bool(references) and references[-1].t >= stamp
