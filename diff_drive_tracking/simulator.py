@@ -208,23 +208,18 @@ class Simulator(Node):
         self._last_sent = 0.0           # lockstep: wall time it was last (re)sent
 
     def run_time(self, stamp_ns: int) -> float:
-        """Return the time since the start (or the last reset) that stamp_ns is at [s]."""
-        origin = self._origin_ns if self._origin_ns is not None else stamp_ns
-        return (stamp_ns - origin) / conv.NANOSECONDS
+        """Real time: return the schedule time [s] of stamp_ns (negative before the start)."""
+        return (stamp_ns - self._origin_ns) / conv.NANOSECONDS
 
     def _odometry_messages(self, stamp_ns: int):
         s = self.settings
         measured_pose, measured_twist = s.noise.corrupt(self.pose, self.twist, self._rng)
         odom, truth = Odometry(), Odometry()
-        n = s.noise
-        pose_var = tuple(max(v * v, VARIANCE_FLOOR) for v in
-                         (n.position_std, n.position_std, n.heading_std))
-        twist_var = tuple(max(v * v, VARIANCE_FLOOR) for v in
-                          (n.linear_speed_std, n.angular_speed_std))
         frames = {'frame_id': self._values['frame_id'],
                   'child_frame_id': self._values['child_frame_id']}
         conv.fill_odometry(odom, stamp_ns=stamp_ns, pose=measured_pose, twist=measured_twist,
-                           pose_variance=pose_var, twist_variance=twist_var, **frames)
+                           pose_variance=s.noise.pose_variance(VARIANCE_FLOOR),
+                           twist_variance=s.noise.twist_variance(VARIANCE_FLOOR), **frames)
         conv.fill_odometry(truth, stamp_ns=stamp_ns, pose=self.pose, twist=self.twist,
                            pose_variance=(VARIANCE_FLOOR,) * 3,
                            twist_variance=(VARIANCE_FLOOR,) * 2, **frames)

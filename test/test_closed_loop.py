@@ -110,3 +110,9 @@ def test_calibrated_ff_row_is_within_30_percent_of_the_paper(paper_runs, name):
     ours = paper_runs[(name, Law.FF)]
     for got, want in zip((ours.rmse_x, ours.rmse_y), PAPER_TABLE_1[(name, Law.FF)]):
         assert abs(got / want - 1.0) < CALIBRATION
+
+
+def test_odometry_noise_reports_its_variances_with_a_floor():
+    noise = OdometryNoise(position_std=0.01, heading_std=0.0, linear_speed_std=0.1)
+    assert noise.pose_variance(1e-9) == pytest.approx((1e-4, 1e-4, 1e-9))
+    assert noise.twist_variance(1e-9) == pytest.approx((1e-2, 1e-9))

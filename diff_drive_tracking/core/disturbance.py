@@ -115,6 +115,15 @@ class OdometryNoise:
                 msg = f'{name} must be >= 0, got {value!r}'
                 raise ValueError(msg)
 
+    def pose_variance(self, floor: float) -> Tuple[float, float, float]:
+        """Return the variances of x, y [m^2] and yaw [rad^2], at least ``floor`` each."""
+        return tuple(max(v * v, floor) for v in
+                     (self.position_std, self.position_std, self.heading_std))
+
+    def twist_variance(self, floor: float) -> Tuple[float, float]:
+        """Return the variances of v [m^2/s^2] and omega [rad^2/s^2], at least ``floor``."""
+        return tuple(max(v * v, floor) for v in (self.linear_speed_std, self.angular_speed_std))
+
     def corrupt(self, pose: Pose2D, twist: Twist2D,
                 rng: np.random.Generator) -> Tuple[Pose2D, Twist2D]:
         """Return pose and twist with noise drawn from ``rng`` (always 5 draws per call)."""
