@@ -18,18 +18,16 @@ the first nonzero clock reading (with ``use_sim_time``: the first /clock receive
 """
 
 from dataclasses import fields, MISSING
-import math
 from typing import Dict, Optional
 
 from geometry_msgs.msg import AccelStamped, PoseStamped
 from nav_msgs.msg import Odometry, Path
-import numpy as np
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from . import conversions as conv
 from . import parameters
-from .core.trajectory import Trajectory, TRAJECTORY_TYPES
+from .core.trajectory import sample_times, Trajectory, TRAJECTORY_TYPES
 from .node_main import run
 from .parameters import ParameterError, Spec
 from .scenario_file import load_scenario
@@ -139,10 +137,7 @@ class TrajectoryPublisher(Node):
         self._accel_pub.publish(accel)
 
     def _publish_path(self) -> None:
-        count = int(math.floor(self.duration / self._values['path_period'] + 1e-9)) + 1
-        times = np.linspace(0.0, (count - 1) * self._values['path_period'], count)
-        if times[-1] < self.duration:
-            times = np.append(times, self.duration)
+        times = sample_times(self.duration, self._values['path_period'])
         path = Path()
         stamps = [self._start_ns + conv.seconds_to_nanoseconds(t) for t in times]
         conv.fill_path(path, [PoseStamped() for _ in times], self.trajectory.sample(times),

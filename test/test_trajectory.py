@@ -2,7 +2,7 @@
 
 import math
 
-from diff_drive_tracking.core.trajectory import Circle, FigureEight, Line
+from diff_drive_tracking.core.trajectory import Circle, FigureEight, Line, sample_times
 import numpy as np
 import pytest
 
@@ -95,3 +95,12 @@ def test_scalar_time_gives_scalar_sample():
 def test_invalid_parameters_are_refused_by_name(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+@pytest.mark.parametrize('duration, spacing, expected', [
+    (1.0, 0.5, [0.0, 0.5, 1.0]),
+    (1.2, 0.5, [0.0, 0.5, 1.0, 1.2]),   # the last pose is always the end
+    (0.3, 0.5, [0.0, 0.3]),
+])
+def test_path_sample_times_end_at_the_duration(duration, spacing, expected):
+    np.testing.assert_allclose(sample_times(duration, spacing), expected, atol=1e-12)

@@ -225,6 +225,17 @@ class Line:
         )
 
 
+def sample_times(duration: float, spacing: float) -> np.ndarray:
+    """
+    Return 0, spacing, 2 spacing, ... up to duration [s], always ending exactly at duration.
+
+    These are the times of a published Path's poses, so that its last stamp is the end.
+    """
+    count = int(math.floor(duration / spacing + 1e-9)) + 1
+    times = np.arange(count) * spacing
+    return times if times[-1] >= duration else np.append(times, duration)
+
+
 Trajectory = Union[Circle, FigureEight, Line]
 
 TRAJECTORY_TYPES = {
