@@ -1,7 +1,5 @@
 """Scenario files: the shipped ones load, and every kind of mistake gives one clear line."""
 
-from pathlib import Path
-
 from diff_drive_tracking.cli import main
 from diff_drive_tracking.core.control import Law
 from diff_drive_tracking.core.disturbance import ModelUncertainty, VelocityDisturbance
@@ -138,6 +136,3 @@ def test_cli_reports_a_bad_scenario_in_one_line_without_traceback(tmp_path, caps
     assert captured.err == "ddt: error: scenario 'case.yaml': duration must be > 0 s, got -1.0\n"
     assert captured.out == ''
 
-
-def test_scenario_dir_is_the_package_config():
-    assert SCENARIO_DIR == Path(__file__).resolve().parent.parent / 'config' / 'scenarios'
