@@ -135,4 +135,3 @@ def test_cli_reports_a_bad_scenario_in_one_line_without_traceback(tmp_path, caps
     captured = capsys.readouterr()
     assert captured.err == "ddt: error: scenario 'case.yaml': duration must be > 0 s, got -1.0\n"
     assert captured.out == ''
-
