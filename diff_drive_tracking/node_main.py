@@ -8,14 +8,17 @@ down.
 
 rclpy's own signal handler shuts the context down before ``finally`` runs, and a node can
 then publish nothing: the controller could not send its final zero. So SIGINT and SIGTERM
-are turned into KeyboardInterrupt here instead, and the context stays valid until
-:func:`rclpy.try_shutdown`. Python runs that handler only between bytecodes, and
-``rclpy.spin`` can block in C for ever (a sim-time timer whose clock has stopped), so the
-loop below is ``rclpy.spin`` with a bounded wait: ``spin_once(timeout_sec=WAKE_PERIOD)``.
+are turned into a stop request here instead (:func:`stop_on_signals`), and the context
+stays valid until :func:`rclpy.try_shutdown`. The request is a flag, not an exception, so a
+signal never cuts a callback in half (a recorder writing a message, for one). Python runs
+the handler only between bytecodes, and ``rclpy.spin`` can block in C for ever (a sim-time
+timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bounded wait:
+``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
 """
 
 import signal
 import sys
+import threading
 from typing import Callable, List, Optional
 
 import rclpy
@@ -29,8 +32,16 @@ from .parameters import ParameterError
 WAKE_PERIOD = 0.1   # [s] longest time a signal waits to be seen
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
+def stop_on_signals() -> threading.Event:
+    """Make SIGINT and SIGTERM request a stop; return the event they set."""
+    stop = threading.Event()
+
+    def request(signum, frame):
+        stop.set()
+
+    signal.signal(signal.SIGINT, request)
+    signal.signal(signal.SIGTERM, request)
+    return stop
 
 
 def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None) -> int:
@@ -42,8 +53,7 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
     :param args: command-line arguments (``--ros-args ...``), None for sys.argv
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
+    stop_requested = stop_on_signals()
     try:
         node = factory()
     except (ParameterError, ScenarioError) as error:
@@ -53,7 +63,7 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while rclpy.ok():
+        while rclpy.ok() and not stop_requested.is_set():
             executor.spin_once(timeout_sec=WAKE_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

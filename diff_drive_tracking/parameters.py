@@ -14,8 +14,9 @@ import math
 from typing import Any, Dict, Iterable, Optional, Sequence, Tuple
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 
 class ParameterError(ValueError):
@@ -24,7 +25,7 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True)
 class Spec:
-    """One ROS parameter: its default fixes its type (float, int, bool or str)."""
+    """One ROS parameter: its default fixes its type (float, int, bool, str, or a tuple of str)."""
 
     name: str
     default: Any
@@ -53,6 +54,9 @@ class Spec:
             descriptor.dynamic_typing = True
         elif isinstance(self.default, int) and not isinstance(self.default, bool):
             descriptor.type = ParameterType.PARAMETER_INTEGER
+        elif isinstance(self.default, tuple):
+            # an empty default has no type of its own: say it is a string array
+            descriptor.type = ParameterType.PARAMETER_STRING_ARRAY
         return descriptor
 
 
@@ -65,8 +69,12 @@ def validated(spec: Spec, value: Any) -> Any:
     kind = type(spec.default)
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
+    if kind is tuple and isinstance(value, (list, tuple)) and \
+            all(isinstance(item, str) for item in value):
+        value = tuple(value)
     if type(value) is not kind:
-        msg = (f'parameter {spec.name!r} must be of type {kind.__name__}, '
+        kind_name = 'list of strings' if kind is tuple else kind.__name__
+        msg = (f'parameter {spec.name!r} must be of type {kind_name}, '
                f'got {value!r} ({type(value).__name__})')
         raise ParameterError(msg)
     if kind is float and math.isnan(value):
@@ -95,12 +103,21 @@ def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
     """
     values = {}
     for spec in specs:
+        default = spec.default
+        if default == ():
+            # rclpy cannot infer a type from an empty list: declare the type, no value
+            default = Parameter.Type.STRING_ARRAY
+        elif isinstance(default, tuple):
+            default = list(default)
         try:
-            node.declare_parameter(spec.name, spec.default, spec.descriptor())
+            node.declare_parameter(spec.name, default, spec.descriptor())
+            value = node.get_parameter(spec.name).value
+        except ParameterUninitializedException:
+            value = spec.default
         except ParameterException as error:
             msg = f'parameter {spec.name!r} refused: {error}'
             raise ParameterError(msg) from None
-        values[spec.name] = validated(spec, node.get_parameter(spec.name).value)
+        values[spec.name] = validated(spec, value)
     return values
 
 
