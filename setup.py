@@ -25,6 +25,7 @@ setup(
         'console_scripts': [
             'ddt = diff_drive_tracking.cli:main',
             'controller = diff_drive_tracking.controller:main',
+            'recorder = diff_drive_tracking.recorder:main',
             'simulator = diff_drive_tracking.simulator:main',
             'trajectory_publisher = diff_drive_tracking.trajectory_publisher:main',
         ],

@@ -5,6 +5,13 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt table [--json]                                   the paper's Table 1, offline
   ddt calibrate SCENARIO [--top N]                     FF-only disturbance calibration
   ddt nodes SCENARIO [--law L] [--real-time] [--json]  the same run through the ROS nodes
+  ddt experiment [--output DIR] [--jobs N]             the paper's six runs through the
+                                                       nodes, recorded, analysed, plotted
+  ddt record [-o BAG] [--topics T ...] [--scenario S] [--law L] [--ros-args ...]
+                                                       record a run to a rosbag2 MCAP bag
+  ddt analyze BAG [BAG ...] [--json] [--plots DIR]     metrics (and figures) from bags
+  ddt recover BAG [--output NEW]                       rebuild a bag whose recorder was killed
+  ddt replay BAG [--rate F] [--clock] [--topics T ...] republish a bag with its timing
 
 A SCENARIO is a YAML file or the name of one in config/scenarios (e.g. paper_circle).
 All distances are in metres, angles in radians, times in seconds.
@@ -12,17 +19,48 @@ All distances are in metres, angles in radians, times in seconds.
 
 import argparse
 import json
+import os
 import sys
 from typing import List, Optional
 
 from .calibration import calibrate, GRID
 from .core.control import Law
+from .core.metrics import TrackingMetrics
 from .core.scenario import ScenarioError
 from .core.simulation import simulate
 from .scenario_file import load_scenario
 from .table import format_table, PAPER_SCENARIOS, PAPER_TABLE_1
 
 LAWS = [law.value for law in Law]
+
+
+class CommandError(Exception):
+    """A command that cannot go on; its message is printed as one line."""
+
+    def __init__(self, message: str, status: int = 2):
+        super().__init__(message)
+        self.status = status   # the exit status: 2 for bad input, 130 when interrupted
+
+
+def confine_to_this_machine() -> None:
+    """
+    Keep the in-process runs' discovery on this machine.
+
+    Their simulator publishes /clock and odom, their controller cmd_vel: on a shared
+    network such a run must not reach a real robot on the same ROS domain.
+    """
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+
+def format_metrics(title: str, m: TrackingMetrics) -> str:
+    """Return the metrics of one run as a few lines under ``title``."""
+    return '\n'.join([
+        f'{title}, {m.samples} samples over {m.t_start:.2f}..{m.t_end:.2f} s',
+        f'  rmse x / y        {m.rmse_x:.4f} / {m.rmse_y:.4f} m   (eq. 17)',
+        f'  rmse position     {m.rmse_position:.4f} m,  max {m.max_position_error:.4f} m',
+        f'  rmse along/cross  {m.rmse_along_track:.4f} / {m.rmse_cross_track:.4f} m',
+        f'  rmse heading      {m.rmse_heading:.4f} rad',
+    ])
 
 
 def run_simulate(scenario_name: str, *, law: Optional[str], as_json: bool) -> str:
@@ -34,15 +72,7 @@ def run_simulate(scenario_name: str, *, law: Optional[str], as_json: bool) -> st
     if as_json:
         return json.dumps({'scenario': scenario.name, 'law': result.law.value,
                            **result.metrics.as_dict()})
-    m = result.metrics
-    return '\n'.join([
-        f'scenario {scenario.name}, law {result.law.value}, '
-        f'{m.samples} samples over {m.t_start:.2f}..{m.t_end:.2f} s',
-        f'  rmse x / y        {m.rmse_x:.4f} / {m.rmse_y:.4f} m   (eq. 17)',
-        f'  rmse position     {m.rmse_position:.4f} m,  max {m.max_position_error:.4f} m',
-        f'  rmse along/cross  {m.rmse_along_track:.4f} / {m.rmse_cross_track:.4f} m',
-        f'  rmse heading      {m.rmse_heading:.4f} rad',
-    ])
+    return format_metrics(f'scenario {scenario.name}, law {result.law.value}', result.metrics)
 
 
 def run_table(*, as_json: bool) -> str:
@@ -82,6 +112,7 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
     import tempfile
     from .experiment import run_in_process
     from .scenario_file import write_from_rest
+    confine_to_this_machine()
     with tempfile.TemporaryDirectory() as directory:
         path = write_from_rest(scenario_name, directory) if real_time else scenario_name
         scenario = load_scenario(path)
@@ -105,6 +136,121 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
         lines.append(f'  {axis + " [m]":<14}{ours:>10.5f}{theirs:>10.5f}'
                      f'{100.0 * (ours / theirs - 1.0):>+11.1f}%')
     return '\n'.join(lines)
+
+
+def run_experiment_command(output: str, *, jobs: int) -> str:
+    """Run the paper's experiment through the nodes; return Table 1 from the bags."""
+    from .bag import BagError
+    from .experiment import run_experiment, RunInterrupted
+    from .node_main import stop_on_signals
+    confine_to_this_machine()
+    stop = stop_on_signals()
+    try:
+        experiment = run_experiment(output, progress=lambda line: print(line, file=sys.stderr),
+                                    should_stop=stop.is_set, jobs=jobs)
+    except RunInterrupted:
+        raise CommandError(f'interrupted; the bags recorded so far are closed in {output}',
+                           status=130)
+    except BagError as error:
+        raise CommandError(str(error))
+    results = {key: run.metrics for key, run in experiment.bags.items()}
+    return format_table(results) + '\n'.join([
+        f'Six lockstep runs through the nodes in {experiment.wall_time:.1f} s; metrics from '
+        'the recorded bags,',
+        f"equal to the live runs' within {experiment.largest_difference():.1e} m. "
+        f'Bags and figures in {experiment.output}/.',
+    ])
+
+
+def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
+    """Analyse bags; return one run's metrics, or the comparison table of several."""
+    from .analysis import analyze_bag
+    from .bag import BagError
+    try:
+        runs = [analyze_bag(path) for path in bags]
+    except BagError as error:
+        raise CommandError(str(error))
+    lines = []
+    if plots:
+        from .figures import write_figures
+        written = write_figures(runs, plots)
+        lines.append(f'{len(written)} figures -> {plots}')
+    if as_json:
+        return json.dumps([{'bag': str(run.path), 'scenario': run.scenario,
+                            'law': run.law.value if run.law else None,
+                            'pose_source': run.record.source, 'refused': run.record.refused,
+                            'counts': run.counts, **run.metrics.as_dict()} for run in runs],
+                          indent=2)
+    if len(runs) == 1:
+        run = runs[0]
+        lines.insert(0, format_metrics(
+            f'bag {run.path} ({run.label}, actual pose from {run.record.source})',
+            run.metrics))
+    elif all((run.scenario, run.law) in PAPER_TABLE_1 for run in runs):
+        lines.insert(0, format_table({(run.scenario, run.law): run.metrics
+                                      for run in runs}).rstrip('\n'))
+    else:
+        table = [f'{"run":<28}{"rmse x":>9}{"rmse y":>9}{"position":>10}{"max":>9}'
+                 f'{"heading":>9}']
+        for run in runs:
+            m = run.metrics
+            table.append(f'{run.label:<28}{m.rmse_x:>9.4f}{m.rmse_y:>9.4f}'
+                         f'{m.rmse_position:>10.4f}{m.max_position_error:>9.4f}'
+                         f'{m.rmse_heading:>9.4f}')
+        lines.insert(0, '\n'.join(table) + '\n(metres, radians; eq. 17 per axis)')
+    refused = sum(run.record.refused for run in runs)
+    if refused:
+        lines.append(f'{refused} messages held NaN or Inf and were left out')
+    return '\n'.join(lines)
+
+
+def run_recover(bag_path: str, *, output: Optional[str]) -> str:
+    """Rebuild a bag whose recorder was killed; return what was recovered."""
+    from .bag import BagError, recover_bag
+    try:
+        recovery = recover_bag(bag_path, output)
+    except BagError as error:
+        raise CommandError(str(error))
+    lines = [f'recovered {recovery.messages} messages on {len(recovery.counts)} topics '
+             f'into {recovery.output}'
+             + ('' if recovery.complete else ' (the source ends in mid-record; what '
+                'follows its last complete record is lost)')]
+    lines += [f'  {topic:<24}{count:>8}' for topic, count in recovery.counts.items()]
+    if recovery.skipped:
+        lines.append('not recovered (type unknown): ' + ', '.join(recovery.skipped))
+    return '\n'.join(lines)
+
+
+def _overrides(values: dict) -> list:
+    from rclpy.parameter import Parameter
+    return [Parameter(name, value=value) for name, value in values.items()
+            if value is not None]
+
+
+def run_record(args: argparse.Namespace, ros_args: List[str]) -> int:
+    """Record until SIGINT or SIGTERM (the recorder node, configured from the flags)."""
+    from .node_main import run
+    from .recorder import Recorder
+    values = {'output': args.output, 'topics': args.topics, 'scenario': args.scenario,
+              'law': args.law, 'subscribe_last': args.subscribe_last,
+              'use_sim_time': True if args.sim_time else None}
+    return run('ddt record', lambda: Recorder(parameter_overrides=_overrides(values)),
+               ['ddt', '--ros-args', *ros_args])
+
+
+def run_replay(args: argparse.Namespace, ros_args: List[str]) -> int:
+    """Play a bag on the ROS graph with its timing."""
+    from .node_main import run
+    from .replay import play, Player
+    values = {'bag': args.bag, 'rate': args.rate, 'clock': args.clock, 'topics': args.topics,
+              'start_delay': args.start_delay}
+
+    def spin(node, executor, stop):
+        count = play(node, executor, stop.is_set)
+        print(f'played {count} messages of {node.info.message_count}', file=sys.stderr)
+
+    return run('ddt replay', lambda: Player(parameter_overrides=_overrides(values)),
+               ['ddt', '--ros-args', *ros_args], loop=spin)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -133,14 +279,70 @@ def build_parser() -> argparse.ArgumentParser:
                        help='run on the wall clock at the scenario rates (robot from rest) '
                             'instead of lockstep')
     nodes.add_argument('--json', action='store_true', help='print one JSON object')
+    experiment = commands.add_parser(
+        'experiment', help="run the paper's six runs through the nodes in lockstep, record "
+        'each to a bag, print Table 1 from the bags and write the figures')
+    experiment.add_argument('--output', default='bags/experiment',
+                            help='directory for the bags and figures/ (default %(default)s); '
+                            'bags of an earlier experiment there are replaced')
+    experiment.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
+                            help='runs at a time, each in a process and ROS domain of its own '
+                            '(default: the number of CPUs, %(default)s here)')
+    record = commands.add_parser('record', help='record topics to a rosbag2 MCAP bag until '
+                                 'Ctrl-C (the recorder node; ROS arguments after --ros-args)')
+    record.add_argument('-o', '--output', help='bag directory to create '
+                        '(default bags/rosbag2_<date>-<time>)')
+    record.add_argument('--topics', nargs='+', help='topics to record (default: the run '
+                        'topics: /clock, reference/*, odom, ground_truth, cmd_vel, '
+                        'tracking_error)')
+    record.add_argument('--scenario', help='scenario of the run, kept in the bag')
+    record.add_argument('--law', choices=LAWS, help="the controller's law, kept in the bag")
+    record.add_argument('--subscribe-last', nargs='+',
+                        help='topics to subscribe to after all others (lockstep: odom)')
+    record.add_argument('--sim-time', action='store_true',
+                        help='stamp messages with /clock time (use_sim_time)')
+    analyze = commands.add_parser('analyze', help='compute the metrics of recorded runs '
+                                  '[m, rad]; several bags give a comparison table')
+    analyze.add_argument('bags', nargs='+', metavar='BAG', help='bag directories')
+    analyze.add_argument('--json', action='store_true', help='print the runs as JSON')
+    analyze.add_argument('--plots', metavar='DIR', help='write the figures (PNG) here')
+    recover = commands.add_parser('recover', help='rebuild a complete bag from one whose '
+                                  'recorder was killed (no metadata.yaml, no MCAP footer)')
+    recover.add_argument('bag', help='the unfinished bag directory')
+    recover.add_argument('--output', help='the new bag (default <bag>_recovered)')
+    replay = commands.add_parser('replay', help='republish a bag on the ROS graph with its '
+                                 'original timing (ROS arguments after --ros-args)')
+    replay.add_argument('bag', help='bag directory')
+    replay.add_argument('--rate', type=float, default=1.0,
+                        help='speed factor (default 1.0: recorded timing)')
+    replay.add_argument('--clock', action='store_true',
+                        help="publish /clock from the bag's time (for use_sim_time nodes)")
+    replay.add_argument('--topics', nargs='+', help='play only these topics')
+    replay.add_argument('--start-delay', type=float, default=1.0,
+                        help='wait this long [s] before the first message (default 1.0)')
     return parser
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Run the ``ddt`` command line; return the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args: List[str] = []
+    if '--ros-args' in argv:
+        cut = argv.index('--ros-args')
+        argv, ros_args = argv[:cut], argv[cut + 1:]
     args = build_parser().parse_args(argv)
     try:
-        if args.command == 'simulate':
+        if args.command == 'record':
+            return run_record(args, ros_args)
+        if args.command == 'replay':
+            return run_replay(args, ros_args)
+        if args.command == 'experiment':
+            text = run_experiment_command(args.output, jobs=args.jobs)
+        elif args.command == 'analyze':
+            text = run_analyze(args.bags, as_json=args.json, plots=args.plots)
+        elif args.command == 'recover':
+            text = run_recover(args.bag, output=args.output)
+        elif args.command == 'simulate':
             text = run_simulate(args.scenario, law=args.law, as_json=args.json)
         elif args.command == 'nodes':
             text = run_nodes(args.scenario, law=args.law, real_time=args.real_time,
@@ -149,9 +351,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             text = run_calibrate(args.scenario, top=args.top)
         else:
             text = run_table(as_json=args.json)
-    except ScenarioError as error:
+    except (ScenarioError, CommandError) as error:
         print(f'ddt: error: {error}', file=sys.stderr)
-        return 2
+        return getattr(error, 'status', 2)
     print(text.rstrip('\n'))
     return 0
 

@@ -4,35 +4,46 @@ Launch-free runs of the three nodes, the way a user scripts an integration test.
 - :func:`node_parameters` turns a scenario into the parameters of the three nodes, and
   :func:`write_parameter_file` into the ROS parameter YAML that ``--params-file`` reads.
 - :class:`RunCollector` is a node that listens to a run (ground truth, reference, tracking
-  error) and computes the run's metrics with the core's functions.
-- :func:`run_in_process` runs trajectory publisher, controller, simulator and collector on
-  one SingleThreadedExecutor, in lockstep, in a context of its own.
+  error) and computes the run's metrics with :class:`~.analysis.RunRecord`, the same code
+  that analyses a bag.
+- :func:`run_in_process` runs trajectory publisher, controller, simulator, collector and
+  (optionally) the recorder on one executor, in lockstep, in a context of its own.
+- :func:`run_experiment` is the paper's experiment: six recorded runs, analysed from their
+  bags, and the figures.
 """
 
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+import multiprocessing
+import os
 from pathlib import Path
+import shutil
+import signal
 import time
-from typing import Any, Dict, List, Optional, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
-import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 import yaml
 
 from . import conversions as conv
+from .analysis import analyze_bag, BagRun, RunRecord
+from .bag import bag_info, BagError
 from .controller import Controller
 from .core.control import Law
-from .core.metrics import tracking_metrics, TrackingMetrics
+from .core.metrics import TrackingMetrics
 from .core.scenario import Scenario
-from .core.supervision import reference_at
-from .core.trajectory import ReferenceSample
+from .figures import write_figures
+from .recorder import RECORDED_BY, Recorder
 from .scenario_file import find_scenario, load_scenario
 from .simulator import Simulator
+from .table import LAW_LABELS, PAPER_SCENARIOS
 from .trajectory_publisher import TrajectoryPublisher
 
 
@@ -42,7 +53,8 @@ REAL_TIME_REFERENCE_FACTOR = 4  # real time: reference samples per control perio
 
 
 def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
-                    lockstep: bool = True, listeners: int = 0) -> Dict[str, Dict[str, Any]]:
+                    lockstep: bool = True, listeners: int = 0,
+                    clock_listeners: int = 0) -> Dict[str, Dict[str, Any]]:
     """
     Return the parameters of the three nodes that run ``scenario``.
 
@@ -51,6 +63,8 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
     :param lockstep: simulator owns the clock, controller runs per odometry message
     :param listeners: lockstep: odometry subscribers besides the controller (collectors,
         recorders) that the simulator waits for before the first step
+    :param clock_listeners: lockstep: /clock subscriptions besides the trajectory
+        publisher's and the controller's (a recorder on sim time has two)
     :return: {node name: {parameter: value}}
     """
     c = scenario.controller
@@ -65,7 +79,8 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
         'cmd_vel_stamped': lockstep,
     }
     simulator = {'scenario': str(scenario_path), 'lockstep': lockstep,
-                 'cmd_vel_stamped': lockstep, 'lockstep_subscribers': 1 + listeners}
+                 'cmd_vel_stamped': lockstep, 'lockstep_subscribers': 1 + listeners,
+                 'lockstep_clock_subscribers': 2 + clock_listeners}
     publisher = {'scenario': str(scenario_path), 'publish_rate': scenario.control_rate}
     if not lockstep:
         # the controller answers each odometry message as soon as a reference at or after
@@ -83,6 +98,25 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
             'simulator': simulator}
 
 
+RECORDER_CLOCK_SUBSCRIPTIONS = 2   # a recorder on sim time: its time source and /clock itself
+
+
+def recorder_parameters(output: Union[str, Path], scenario_path: Union[str, Path],
+                        scenario: Scenario, *, lockstep: bool = True) -> Dict[str, Any]:
+    """
+    Return the recorder's parameters for recording ``scenario`` into the bag ``output``.
+
+    In lockstep the recorder is on sim time and subscribes to ``odom`` last, so the
+    simulator (counting it in ``lockstep_subscribers``) starts once it hears everything.
+    """
+    values = {'output': str(output), 'scenario': str(scenario_path),
+              'law': scenario.controller.law.value}
+    if lockstep:
+        values['use_sim_time'] = True
+        values['subscribe_last'] = ['odom']
+    return values
+
+
 def write_parameter_file(path: Union[str, Path], parameters: Dict[str, Dict[str, Any]]) -> Path:
     """Write node parameters as a ROS 2 parameter file (``--params-file``); return its path."""
     path = Path(path)
@@ -92,34 +126,12 @@ def write_parameter_file(path: Union[str, Path], parameters: Dict[str, Dict[str,
     return path
 
 
-def node_metrics(truth_stamps: np.ndarray, truth_poses: np.ndarray,
-                 references: List[ReferenceSample]) -> TrackingMetrics:
-    """
-    Compute a node run's metrics from ground truth and the received reference.
-
-    The reference is taken at every ground-truth stamp inside the reference's time span
-    (exactly, in lockstep, where the stamps coincide); times are counted from the first
-    reference sample.
-
-    :param truth_stamps: ground-truth stamps [s], shape (n,)
-    :param truth_poses: ground-truth poses (x, y, theta), shape (n, 3)
-    :param references: the received reference samples, oldest first
-    """
-    start, end = references[0].t, references[-1].t
-    keep = (truth_stamps >= start) & (truth_stamps <= end)
-    stamps, poses = truth_stamps[keep], truth_poses[keep]
-    refs = [reference_at(references, t) for t in stamps]
-    return tracking_metrics(stamps - start, poses[:, 0], poses[:, 1], poses[:, 2],
-                            np.array([r.x for r in refs]), np.array([r.y for r in refs]),
-                            np.array([r.heading for r in refs]))
-
-
 QUEUE = 5000   # subscription depth: a listener that falls behind a lockstep run loses nothing
 
 
 class RunCollector(Node):
     """
-    Listens to a run and keeps what its metrics need.
+    Listens to a run and keeps what its metrics need, in a :class:`~.analysis.RunRecord`.
 
     It subscribes to ``odom`` only once its reference and ground-truth subscriptions have
     publishers: a lockstep simulator waiting for its odometry subscribers then also waits
@@ -129,52 +141,31 @@ class RunCollector(Node):
 
     def __init__(self, **kwargs):
         super().__init__('run_collector', **kwargs)
-        self.truth: Dict[int, tuple] = {}
-        self.odometry: Dict[int, tuple] = {}
-        self.references: Dict[int, ReferenceSample] = {}
-        self.errors: Dict[float, Dict[str, float]] = {}
-        self._assembler = conv.ReferenceAssembler()
+        self.record = RunRecord()
         self._needed = [
-            self.create_subscription(Odometry, 'ground_truth', self._on_truth, QUEUE),
-            self.create_subscription(Odometry, 'reference/odom',
-                                     lambda m: self._on_reference('odom', m), QUEUE),
-            self.create_subscription(AccelStamped, 'reference/accel',
-                                     lambda m: self._on_reference('accel', m), QUEUE),
+            self._listen(Odometry, 'ground_truth'),
+            self._listen(Odometry, 'reference/odom'),
+            self._listen(AccelStamped, 'reference/accel'),
         ]
-        self.create_subscription(Float64MultiArray, 'tracking_error', self._on_error, QUEUE)
+        self._listen(Float64MultiArray, 'tracking_error')
         self._gate = self.create_timer(0.02, self._subscribe_odometry_when_matched)
+
+    def _listen(self, msg_type, role: str):
+        return self.create_subscription(msg_type, role,
+                                        lambda msg: self.record.add(role, msg), QUEUE)
 
     def _subscribe_odometry_when_matched(self) -> None:
         if all(s.get_publisher_count() >= 1 for s in self._needed):
             self.destroy_timer(self._gate)
-            self.create_subscription(Odometry, 'odom', self._on_odometry, QUEUE)
-
-    def _on_truth(self, msg: Odometry) -> None:
-        self.truth[conv.header_stamp_nanoseconds(msg)] = conv.pose_from_odometry(msg)
-
-    def _on_odometry(self, msg: Odometry) -> None:
-        self.odometry[conv.header_stamp_nanoseconds(msg)] = conv.pose_from_odometry(msg)
-
-    def _on_reference(self, kind: str, msg) -> None:
-        sample = self._assembler.add(kind, msg)
-        if sample is not None:
-            self.references[conv.seconds_to_nanoseconds(sample.t)] = sample
-
-    def _on_error(self, msg: Float64MultiArray) -> None:
-        values = conv.tracking_error_from_message(msg)
-        self.errors[values['stamp']] = values
+            self._listen(Odometry, 'odom')
 
     def metrics(self) -> TrackingMetrics:
         """Compute the run's metrics: ground truth against the reference (eq. 17)."""
-        stamps = sorted(self.truth)
-        truth_t = np.array(stamps, dtype=float) / conv.NANOSECONDS
-        poses = np.array([self.truth[s] for s in stamps])
-        references = [self.references[s] for s in sorted(self.references)]
-        return node_metrics(truth_t, poses, references)
+        return self.record.metrics()
 
     def last_error(self) -> Optional[Dict[str, float]]:
         """Return the controller's last published tracking error, if any."""
-        return self.errors[max(self.errors)] if self.errors else None
+        return self.record.last_error()
 
 
 @dataclass(frozen=True)
@@ -186,14 +177,26 @@ class NodeRun:
     steps: int                  # ground-truth samples received
     wall_time: float            # [s]
     last_error: Optional[Dict[str, float]]
+    bag: Optional[Path] = None              # the run's bag, when it was recorded
+    bag_counts: Optional[Dict[str, int]] = None   # messages written per topic
+
+
+class RunInterrupted(Exception):
+    """A run stopped on request (SIGINT, SIGTERM) before it finished; its bag is closed."""
 
 
 def _overrides(values: Dict[str, Any]) -> List[Parameter]:
     return [Parameter(name, value=value) for name, value in values.items()]
 
 
+QUIET_PERIOD = 0.2   # [s] a finished run is over once the recorder got nothing for this long
+
+
 def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None,
-                   lockstep: bool = True, timeout: float = 300.0) -> NodeRun:
+                   lockstep: bool = True, timeout: float = 300.0,
+                   bag_path: Optional[Union[str, Path]] = None, events_executor: bool = False,
+                   should_stop: Optional[Callable[[], bool]] = None,
+                   log_level: str = 'info', domain_id: Optional[int] = None) -> NodeRun:
     """
     Run a scenario through the three nodes in this process.
 
@@ -202,16 +205,30 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
     :param lockstep: simulator owns the clock (deterministic, faster than real time);
         False runs everything on the wall clock at the scenario's rates
     :param timeout: wall-clock limit [s]; a run that does not finish raises TimeoutError
+    :param bag_path: record the run with the recorder node into this new bag directory
+    :param events_executor: spin with rclpy's EventsExecutor instead of the
+        SingleThreadedExecutor (about 3x faster here, same messages; used by the
+        experiment)
+    :param should_stop: polled while the run goes; True ends it with RunInterrupted
+    :param log_level: the nodes' log level (debug, info, warn, error, fatal)
+    :param domain_id: the ROS domain of the run; None for ROS_DOMAIN_ID
     :return: metrics from ground truth and reference, computed by the core
+    :raises BagError: if ``bag_path`` exists already
     """
     path = find_scenario(scenario_name)
     scenario = load_scenario(path)
     if law is not None:
         scenario = scenario.with_law(law)
-    parameters = node_parameters(path, scenario, lockstep=lockstep, listeners=1)
+    recording = bag_path is not None
+    parameters = node_parameters(path, scenario, lockstep=lockstep,
+                                 listeners=2 if recording else 1,
+                                 clock_listeners=RECORDER_CLOCK_SUBSCRIPTIONS
+                                 if recording and lockstep else 0)
     context = rclpy.Context()
-    rclpy.init(context=context)
+    rclpy.init(args=['--ros-args', '--log-level', log_level], context=context,
+               domain_id=domain_id)
     nodes = []
+    recorder = None
     try:
         collector = RunCollector(context=context)
         nodes.append(collector)
@@ -223,30 +240,203 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
         simulator = Simulator(context=context,
                               parameter_overrides=_overrides(parameters['simulator']))
         nodes.append(simulator)
-        executor = SingleThreadedExecutor(context=context)
+        if recording:
+            recorder = Recorder(context=context, parameter_overrides=_overrides(
+                recorder_parameters(bag_path, path, scenario, lockstep=lockstep)))
+            nodes.append(recorder)
+        executor = (EventsExecutor if events_executor else SingleThreadedExecutor)(
+            context=context)
         for node in nodes:
             executor.add_node(node)
         expected = int(round(scenario.duration * scenario.control_rate)) + 1
+        record = collector.record
 
         def done():
             if lockstep:
-                return (simulator.finished and len(collector.truth) >= expected and
-                        len(collector.references) >= expected)
-            return publisher.finished and collector.truth and collector.references and \
-                max(collector.truth) / conv.NANOSECONDS >= max(collector.references.values(),
-                                                               key=lambda r: r.t).t
+                return (simulator.finished and len(record.truth) >= expected and
+                        len(record.references) >= expected)
+            return publisher.finished and record.truth and record.references and \
+                max(record.truth) / conv.NANOSECONDS >= max(record.references.values(),
+                                                            key=lambda r: r.t).t
+
+        def spin(condition):
+            while not condition():
+                if should_stop is not None and should_stop():
+                    msg = f'run of {scenario.name!r} interrupted'
+                    raise RunInterrupted(msg)
+                if time.monotonic() - start > timeout:
+                    msg = (f'run of {scenario.name!r} did not finish within {timeout:g} s '
+                           f'({len(record.truth)} of {expected} steps)')
+                    raise TimeoutError(msg)
+                executor.spin_once(timeout_sec=0.1)
 
         start = time.monotonic()
-        while not done():
-            if time.monotonic() - start > timeout:
-                msg = (f'run of {scenario.name!r} did not finish within {timeout:g} s '
-                       f'({len(collector.truth)} of {expected} steps)')
-                raise TimeoutError(msg)
-            executor.spin_once(timeout_sec=0.1)
+        spin(done)
         wall = time.monotonic() - start
-        return NodeRun(scenario, collector.metrics(), len(collector.truth), wall,
-                       collector.last_error())
+        if recorder is not None:
+            # the recorder's copies of the last messages may still be on their way
+            state = {'total': -1, 'since': time.monotonic()}
+
+            def quiet():
+                total = sum(recorder.counts.values())
+                if total != state['total']:
+                    state['total'], state['since'] = total, time.monotonic()
+                return time.monotonic() - state['since'] >= QUIET_PERIOD
+
+            spin(quiet)
+        counts = recorder.counts if recorder is not None else None
+        return NodeRun(scenario, collector.metrics(), len(record.truth), wall,
+                       collector.last_error(), recorder.output if recorder else None, counts)
     finally:
+        if recorder is not None:
+            recorder.stop()
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+# --- the paper's experiment -------------------------------------------------------------
+
+EXPERIMENT_RUNS = tuple((name, law) for name in PAPER_SCENARIOS for law in Law)
+
+
+def run_name(scenario: str, law: Law) -> str:
+    """Return the bag name of one run of the experiment, e.g. ``paper_circle_ff_fb``."""
+    return f'{scenario}_{law.value}'
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """The paper's six runs: live metrics, the analysed bags, the figures."""
+
+    output: Path
+    live: Dict[Tuple[str, Law], NodeRun]
+    bags: Dict[Tuple[str, Law], BagRun]
+    figures: List[Path]
+    wall_time: float          # [s]
+
+    def largest_difference(self) -> float:
+        """Return the largest |bag - live| over the RMSE of eq. 17 on x and y [m]."""
+        return max(abs(getattr(self.bags[key].metrics, axis) - getattr(run.metrics, axis))
+                   for key, run in self.live.items() for axis in ('rmse_x', 'rmse_y'))
+
+
+def _clear_previous_run(path: Path) -> None:
+    """Remove a bag of an earlier experiment at ``path``; refuse anything else."""
+    if not path.exists():
+        return
+    mcaps = list(path.glob('*.mcap')) if path.is_dir() else []
+    ours = False
+    if path.is_dir() and mcaps:
+        try:
+            ours = bag_info(path).custom_data.get('recorded_by') == RECORDED_BY
+        except BagError:
+            # an unclosed bag of an interrupted experiment holds only its MCAP file
+            ours = sorted(p.name for p in path.iterdir()) == [f'{path.name}.mcap']
+    if not ours:
+        msg = (f'{str(path)!r} exists and is not a bag of an earlier experiment; '
+               'move it away or choose another --output')
+        raise BagError(msg)
+    shutil.rmtree(path)
+
+
+def _experiment_run(name: str, law: Law, path: Path, *,
+                    should_stop: Optional[Callable[[], bool]] = None,
+                    domain_id: Optional[int] = None) -> Tuple[NodeRun, BagRun]:
+    """Run, record and analyse one run of the experiment."""
+    scenario = load_scenario(name)
+    run = run_in_process(name, law=law, bag_path=path, events_executor=True,
+                         should_stop=should_stop, timeout=10.0 * scenario.duration + 60.0,
+                         log_level='warn', domain_id=domain_id)
+    return run, analyze_bag(path)
+
+
+MAX_DOMAIN_ID = 101   # the highest ROS domain whose ports are valid on Linux
+
+# A worker process of a parallel experiment keeps its ROS domain and the stop request.
+_WORKER: Dict[str, Any] = {}
+
+
+def _worker_start(domains, stop) -> None:
+    # the parent handles SIGINT/SIGTERM and passes the request on through ``stop``
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _WORKER['domain'] = domains.get()
+    _WORKER['stop'] = stop
+
+
+def _worker_run(name: str, law: Law, path: str) -> Tuple[NodeRun, BagRun]:
+    return _experiment_run(name, law, Path(path), should_stop=_WORKER['stop'].is_set,
+                           domain_id=_WORKER['domain'])
+
+
+def _worker_domains(jobs: int) -> List[int]:
+    """Return one ROS domain per worker: this one and the next ones (0..101 on Linux)."""
+    base = int(os.environ.get('ROS_DOMAIN_ID') or 0)
+    return [(base + k) % (MAX_DOMAIN_ID + 1) for k in range(jobs)]
+
+
+def _in_parallel(tasks, jobs: int, should_stop: Optional[Callable[[], bool]]):
+    """Yield ((name, law), (NodeRun, BagRun)) as worker processes finish the runs."""
+    context = multiprocessing.get_context('spawn')
+    stop = context.Event()
+    domains = context.Queue()
+    for domain in _worker_domains(jobs):
+        domains.put(domain)
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_worker_start,
+                             initargs=(domains, stop)) as pool:
+        futures = {pool.submit(_worker_run, name, law, str(path)): (name, law)
+                   for name, law, path in tasks}
+        pending = set(futures)
+        try:
+            while pending:
+                if should_stop is not None and should_stop():
+                    stop.set()
+                done, pending = wait(pending, timeout=0.1, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield futures[future], future.result()
+        finally:
+            stop.set()
+            for future in pending:
+                future.cancel()
+
+
+def run_experiment(output: Union[str, Path], *, progress: Callable[[str], None] = print,
+                   should_stop: Optional[Callable[[], bool]] = None, jobs: int = 1,
+                   runs: Sequence[Tuple[str, Law]] = EXPERIMENT_RUNS) -> Experiment:
+    """
+    Run FF, FB and FF+FB on both paper scenarios through the nodes, record and analyse.
+
+    Each run goes through trajectory publisher, controller, simulator and recorder in
+    lockstep into ``output/<scenario>_<law>/``; its bag is then read back and analysed,
+    and the figures are written to ``output/figures/``. Bags of an earlier experiment in
+    ``output`` are replaced.
+
+    :param progress: called with one line per finished run
+    :param should_stop: polled during the runs; True ends the experiment (RunInterrupted)
+    :param jobs: runs at a time; above 1 each runs in a worker process of its own on a ROS
+        domain of its own (lockstep runs are deterministic, so the results do not change)
+    :param runs: the (scenario, law) pairs to run, by default the paper's six
+    """
+    output = Path(output)
+    start = time.monotonic()
+    tasks = [(name, law, output / run_name(name, law)) for name, law in runs]
+    for _, _, path in tasks:
+        _clear_previous_run(path)
+    if jobs > 1:
+        outcomes = _in_parallel(tasks, min(jobs, len(tasks)), should_stop)
+    else:
+        outcomes = (((name, law), _experiment_run(name, law, path, should_stop=should_stop))
+                    for name, law, path in tasks)
+    live, bags = {}, {}
+    for k, (key, (run, analysed)) in enumerate(outcomes, start=1):
+        live[key], bags[key] = run, analysed
+        progress(f'[{k}/{len(tasks)}] {key[0]:<15}{LAW_LABELS[key[1]]:<6} '
+                 f'{run.scenario.duration:g} s in {run.wall_time:.1f} s, '
+                 f'{sum(run.bag_counts.values())} messages -> {analysed.path}')
+    order = [(name, law) for name, law, _ in tasks]
+    live = {key: live[key] for key in order}
+    bags = {key: bags[key] for key in order}
+    figures = write_figures(list(bags.values()), output / 'figures')
+    progress(f'{len(figures)} figures -> {output / "figures"}')
+    return Experiment(output, live, bags, figures, time.monotonic() - start)

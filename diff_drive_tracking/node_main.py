@@ -22,7 +22,7 @@ import threading
 from typing import Callable, List, Optional
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -44,13 +44,16 @@ def stop_on_signals() -> threading.Event:
     return stop
 
 
-def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None) -> int:
+def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None,
+        loop: Optional[Callable[[Node, Executor, threading.Event], None]] = None) -> int:
     """
     Run one node until shutdown; return the process exit status.
 
     :param name: the executable's name, for error messages
     :param factory: builds the node (after rclpy.init)
     :param args: command-line arguments (``--ros-args ...``), None for sys.argv
+    :param loop: ``loop(node, executor, stop_requested)`` does the work instead of spinning
+        until a stop is requested (a player that ends with its bag, for one)
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop_requested = stop_on_signals()
@@ -63,7 +66,9 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        while rclpy.ok() and not stop_requested.is_set():
+        if loop is not None:
+            loop(node, executor, stop_requested)
+        while loop is None and rclpy.ok() and not stop_requested.is_set():
             executor.spin_once(timeout_sec=WAKE_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 from diff_drive_tracking.controller import Controller
+from diff_drive_tracking.recorder import Recorder
 from diff_drive_tracking.simulator import Simulator
 from diff_drive_tracking.trajectory_publisher import TrajectoryPublisher
 import pytest
@@ -24,6 +25,25 @@ def test_parameter_file_is_what_the_node_runs_with(name, cls):
         node = cls(context=context)
         for key, value in written.items():
             assert node.get_parameter(key).value == value, key
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def test_recorder_parameter_file_is_what_the_recorder_runs_with(tmp_path):
+    path = CONFIG / 'recorder.yaml'
+    written = yaml.safe_load(path.read_text())['recorder']['ros__parameters']
+    context = rclpy.Context()
+    output = tmp_path / 'bag'   # instead of a new bag in the working directory
+    rclpy.init(args=['--ros-args', '--params-file', str(path), '-p', f'output:={output}'],
+               context=context)
+    try:
+        node = Recorder(context=context)
+        for key, value in written.items():
+            if key != 'output':
+                assert node.get_parameter(key).value == value, key
+        assert node.output == output
+        node.stop()
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)

@@ -54,14 +54,14 @@ def spin_until(executor, condition, timeout, what, processes=()):
 
 def first_departure(collector, offline_run):
     """Say where the node run's true x first differs from the offline run's."""
-    stamps = sorted(collector.truth)
-    x = [collector.truth[s].x for s in stamps]
+    stamps = sorted(collector.record.truth)
+    x = [collector.record.truth[s].x for s in stamps]
     for k, (ours, theirs) in enumerate(zip(x, offline_run.log.x)):
         if abs(ours - theirs) > 1e-9:
             return (f'true x departs from offline at step {k} (stamp {stamps[k]} ns): '
                     f'{ours} vs {theirs}; {len(stamps)} truth, '
-                    f'{len(collector.references)} reference samples')
-    refs = sorted(collector.references)
+                    f'{len(collector.record.references)} reference samples')
+    refs = sorted(collector.record.references)
     return (f'no departure in true x; truth {len(stamps)} from {stamps[0]} to {stamps[-1]} ns, '
             f'reference {len(refs)} from {refs[0]} to {refs[-1]} ns')
 
@@ -90,7 +90,7 @@ def test_three_processes_in_lockstep_match_offline_and_keep_the_paper_ordering(
         spin_until(executor,
                    lambda: (collector.last_error() or {}).get('samples', 0) >= expected,
                    RUN_TIMEOUT, f'the last tracking error of {law.value}', started)
-        spin_until(executor, lambda: len(collector.truth) >= expected, RUN_TIMEOUT,
+        spin_until(executor, lambda: len(collector.record.truth) >= expected, RUN_TIMEOUT,
                    f'the last ground truth of {law.value}', started)
         node, offline_run = collector.metrics(), simulate(scenario)
         for axis in ('rmse_x', 'rmse_y'):
@@ -119,7 +119,7 @@ def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
     scenario, started = lockstep_run(processes, tmp_path, 'paper_circle', Law.FF_FB,
                                      remap=('-r', '/odom:=/robot/odom'), listeners=1)
     expected = int(round(scenario.duration * scenario.control_rate)) + 1
-    spin_until(executor, lambda: len(collector.truth) >= expected, RUN_TIMEOUT,
+    spin_until(executor, lambda: len(collector.record.truth) >= expected, RUN_TIMEOUT,
                'the end of the run', started)
     spin_until(executor, lambda: len(remapped) >= expected, RUN_TIMEOUT,
                'every step on /robot/odom', started)

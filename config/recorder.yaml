@@ -1,0 +1,15 @@
+# recorder: every topic of a run, to a rosbag2 MCAP bag under bags/.
+#   ros2 run diff_drive_tracking recorder --ros-args --params-file config/recorder.yaml \
+#       -p output:=bags/my_run
+# For a lockstep run also set use_sim_time: true and subscribe_last: [odom], and count the
+# recorder in the simulator's lockstep_subscribers (and 2 more lockstep_clock_subscribers).
+recorder:
+  ros__parameters:
+    topics: ['/clock', reference/path, reference/odom, reference/accel, odom, ground_truth,
+             cmd_vel, tracking_error]
+    output: ''                    # '' for bags/rosbag2_<date>-<time> in the working directory
+    scenario: ''                  # the run's scenario, kept in the bag for analysis
+    law: ''                       # the controller's law (ff, fb, ff_fb), kept in the bag
+    queue_depth: 1000             # [messages] per subscription
+    flush_period: 0.2             # [s] a SIGKILL loses at most this much
+    discovery_period: 0.1         # [s]

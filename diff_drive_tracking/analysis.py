@@ -1,0 +1,231 @@
+"""
+A run's analysis from its messages, live or read back from a bag: one implementation.
+
+:class:`RunRecord` takes the messages of a run by the role of their topic (ground truth,
+odometry, the two reference halves, commands, tracking error) through the conversion
+module, and computes the core's metrics (eq. 17 and the rest of
+:func:`~diff_drive_tracking.core.metrics.tracking_metrics`): the live
+:class:`~diff_drive_tracking.experiment.RunCollector` feeds it from subscriptions, and
+:func:`analyze_bag` feeds it from a bag, so both report the same numbers from the same
+messages.
+
+The actual pose is the ground truth when the run has it (simulation), else the odometry (a
+real base). The reference is taken at every such stamp inside the reference's time span
+(exactly, in lockstep, where the stamps coincide); times are counted from the first
+reference sample, the trajectory's own clock, as in the scenario files.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+import yaml
+
+from . import bag
+from . import conversions as conv
+from .core.control import Law
+from .core.metrics import error_components, ErrorComponents, tracking_metrics, TrackingMetrics
+from .core.model import Pose2D, Twist2D
+from .core.scenario import scenario_from_dict, ScenarioError
+from .core.supervision import reference_at
+from .core.trajectory import ReferenceSample
+
+# topic roles, longest first: a topic takes the first role its name ends with
+ROLES = ('reference/odom', 'reference/accel', 'reference/path', 'ground_truth',
+         'tracking_error', 'cmd_vel', 'odom', 'clock')
+
+
+def topic_role(topic: str) -> Optional[str]:
+    """Return the role of a topic by the end of its name (``/robot/odom`` is odometry)."""
+    name = topic.strip('/')
+    for role in ROLES:
+        if name == role or name.endswith('/' + role):
+            return role
+    return None
+
+
+def aligned(stamps: np.ndarray, poses: np.ndarray, references: List[ReferenceSample]
+            ) -> Tuple[np.ndarray, np.ndarray, List[ReferenceSample]]:
+    """
+    Pair each actual pose inside the reference's time span with the reference at its stamp.
+
+    :param stamps: stamps of the actual poses [s], shape (n,)
+    :param poses: actual poses (x, y, theta), shape (n, 3)
+    :param references: the received reference samples, oldest first
+    :return: trajectory times [s] (from the first reference sample), the poses kept, and
+        the reference at each
+    """
+    start, end = references[0].t, references[-1].t
+    keep = (stamps >= start) & (stamps <= end)
+    stamps, poses = stamps[keep], poses[keep]
+    return stamps - start, poses, [reference_at(references, t) for t in stamps]
+
+
+def run_metrics(stamps: np.ndarray, poses: np.ndarray,
+                references: List[ReferenceSample]) -> TrackingMetrics:
+    """
+    Compute a run's metrics from the actual poses and the received reference.
+
+    :param stamps: stamps of the actual poses [s], shape (n,)
+    :param poses: actual poses (x, y, theta), shape (n, 3)
+    :param references: the received reference samples, oldest first
+    :raises ValueError: if no pose lies inside the reference's time span
+    """
+    t, poses, refs = aligned(stamps, poses, references)
+    return tracking_metrics(t, poses[:, 0], poses[:, 1], poses[:, 2],
+                            np.array([r.x for r in refs]), np.array([r.y for r in refs]),
+                            np.array([r.heading for r in refs]))
+
+
+@dataclass
+class RunRecord:
+    """The messages of one run that its metrics and figures need, keyed by stamp [ns]."""
+
+    truth: Dict[int, Pose2D] = field(default_factory=dict)
+    odometry: Dict[int, Pose2D] = field(default_factory=dict)
+    references: Dict[int, ReferenceSample] = field(default_factory=dict)
+    commands: Dict[int, Twist2D] = field(default_factory=dict)   # stamp, else receive time
+    errors: Dict[float, Dict[str, float]] = field(default_factory=dict)
+    refused: int = 0          # messages that could not be used (NaN, Inf)
+    _assembler: conv.ReferenceAssembler = field(default_factory=conv.ReferenceAssembler)
+
+    def add(self, role: str, msg, receive_ns: Optional[int] = None) -> None:
+        """
+        Take one message of a topic of the given role (see :data:`ROLES`).
+
+        :param receive_ns: its receive time [ns]; the key of an unstamped command
+        """
+        try:
+            if role == 'ground_truth':
+                self.truth[conv.header_stamp_nanoseconds(msg)] = conv.pose_from_odometry(msg)
+            elif role == 'odom':
+                self.odometry[conv.header_stamp_nanoseconds(msg)] = conv.pose_from_odometry(msg)
+            elif role in ('reference/odom', 'reference/accel'):
+                sample = self._assembler.add(role.split('/')[1], msg)
+                if sample is not None:
+                    self.references[conv.seconds_to_nanoseconds(sample.t)] = sample
+            elif role == 'cmd_vel':
+                stamp = conv.command_stamp_nanoseconds(msg)
+                key = stamp if stamp is not None else receive_ns
+                if key is not None:
+                    self.commands[key] = conv.twist_from_command(msg)
+            elif role == 'tracking_error':
+                values = conv.tracking_error_from_message(msg)
+                self.errors[values['stamp']] = values
+        except conv.MessageError:
+            self.refused += 1
+
+    @property
+    def source(self) -> str:
+        """Return where the actual pose comes from: 'ground_truth' or 'odometry'."""
+        return 'ground_truth' if self.truth else 'odometry'
+
+    def actual(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Return the actual poses: stamps [s] (n,) and (x, y, theta) (n, 3), by stamp."""
+        poses = self.truth or self.odometry
+        stamps = sorted(poses)
+        return (np.array(stamps, dtype=float) / conv.NANOSECONDS,
+                np.array([poses[s] for s in stamps], dtype=float).reshape(-1, 3))
+
+    def reference_samples(self) -> List[ReferenceSample]:
+        """Return the reference samples, oldest first."""
+        return [self.references[s] for s in sorted(self.references)]
+
+    def metrics(self) -> TrackingMetrics:
+        """
+        Compute the run's metrics: the actual pose against the reference (eq. 17).
+
+        :raises ValueError: if the run has no reference or no pose inside its span
+        """
+        references = self.reference_samples()
+        if not references:
+            msg = 'the run has no reference samples (reference/odom + reference/accel)'
+            raise ValueError(msg)
+        stamps, poses = self.actual()
+        return run_metrics(stamps, poses, references)
+
+    def errors_over_time(self) -> Tuple[np.ndarray, ErrorComponents]:
+        """Return trajectory times [s] and the error of the actual pose at each (figures)."""
+        references = self.reference_samples()
+        if not references:
+            return np.zeros(0), error_components(*[np.zeros(0)] * 6)
+        t, poses, refs = aligned(*self.actual(), references)
+        return t, error_components(poses[:, 0], poses[:, 1], poses[:, 2],
+                                   np.array([r.x for r in refs]),
+                                   np.array([r.y for r in refs]),
+                                   np.array([r.heading for r in refs]))
+
+    def commands_over_time(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return trajectory times [s], v [m/s] and omega [rad/s] of the commands."""
+        references = self.reference_samples()
+        stamps = sorted(self.commands)
+        if not references or not stamps:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        start, end = references[0].t, references[-1].t
+        t = np.array(stamps, dtype=float) / conv.NANOSECONDS
+        keep = (t >= start) & (t <= end)
+        v = np.array([self.commands[s].v for s in stamps])
+        omega = np.array([self.commands[s].omega for s in stamps])
+        return t[keep] - start, v[keep], omega[keep]
+
+    def last_error(self) -> Optional[Dict[str, float]]:
+        """Return the controller's last published tracking error, if any."""
+        return self.errors[max(self.errors)] if self.errors else None
+
+
+# --- bags -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class BagRun:
+    """An analysed bag: what ran, and what was measured."""
+
+    path: Path
+    scenario: Optional[str]            # scenario name, if the recorder was told
+    law: Optional[Law]
+    event_times: Tuple[float, ...]     # [s] disturbance onsets, from the embedded scenario
+    record: RunRecord
+    metrics: TrackingMetrics
+    counts: Dict[str, int]             # messages per topic
+
+    @property
+    def label(self) -> str:
+        """Return a short name of the run: scenario and law, else the bag's name."""
+        from .table import LAW_LABELS
+        if self.scenario and self.law:
+            return f'{self.scenario} {LAW_LABELS[self.law]}'
+        return self.path.name
+
+
+def _event_times(custom: Dict[str, str]) -> Tuple[float, ...]:
+    text = custom.get('scenario_yaml')
+    if not text:
+        return ()
+    try:
+        return scenario_from_dict(yaml.safe_load(text), source='bag').disturbances.event_times
+    except (ScenarioError, yaml.YAMLError):
+        return ()
+
+
+def analyze_bag(path) -> BagRun:
+    """
+    Read a bag and compute its run's metrics with :class:`RunRecord`.
+
+    :raises bag.BagError: if the bag cannot be read, or holds no usable run
+    """
+    info = bag.bag_info(path)
+    record = RunRecord()
+    for topic, msgtype, log_time, data in bag.read_messages(info.path):
+        role = topic_role(topic)
+        if role is not None:
+            record.add(role, bag.deserialize(data, msgtype), log_time)
+    try:
+        metrics = record.metrics()
+    except ValueError as error:
+        msg = f'bag {str(info.path)!r}: no run to analyse: {error}'
+        raise bag.BagError(msg) from None
+    law_text = info.custom_data.get('law')
+    return BagRun(info.path, info.custom_data.get('scenario'),
+                  Law(law_text) if law_text in {law.value for law in Law} else None,
+                  _event_times(info.custom_data), record, metrics,
+                  {name: topic.count for name, topic in info.topics.items()})

@@ -1,0 +1,284 @@
+"""
+rosbag2 bags in MCAP storage: write, read back, recover.
+
+A bag is a directory holding ``metadata.yaml`` (rosbag2 metadata version 9) and one
+``<name>.mcap`` file (storage ``mcap``, profile ``ros2``, ros2msg schemas, ``cdr`` messages,
+each channel carrying the publishers' offered QoS), which is what ``ros2 bag info`` and
+``ros2 bag play`` of a Jazzy install read. Writing and reading go through rosbags with its
+Jazzy type store; recovery of a bag whose writer was killed reads the MCAP with ``mcap``'s
+stream reader, which needs no footer.
+
+rosbags keeps the MCAP chunk being written in memory until it reaches 1 MiB, so a killed
+writer would lose it. :meth:`BagWriter.flush` closes that chunk and hands it to the
+operating system; a recorder calls it periodically, and a SIGKILL then loses at most what
+arrived since the last flush.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+import struct
+from typing import Dict, Iterator, Mapping, Optional, Sequence, Tuple, Union
+
+from mcap.exceptions import McapError
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+from rosbags.interfaces import Qos
+from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.rosbag2.metadata import parse_qos
+from rosbags.typesys import get_typestore, Stores
+import yaml
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+METADATA_FILE = 'metadata.yaml'
+
+PathLike = Union[str, Path]
+
+
+class BagError(Exception):
+    """A bag that cannot be written, read or recovered; the message says why and what to do."""
+
+
+def known_type(msgtype: str) -> bool:
+    """Return whether a message type (``pkg/msg/Name``) can be written and read back."""
+    return msgtype in TYPESTORE.fielddefs
+
+
+class BagWriter:
+    """
+    Writes one rosbag2 MCAP bag from already serialized messages (no re-encoding).
+
+    Use as a context manager, or call :meth:`close`; a bag that is not closed has no
+    ``metadata.yaml`` and no MCAP footer (see :func:`recover_bag`).
+    """
+
+    def __init__(self, path: PathLike, *, custom_data: Optional[Mapping[str, str]] = None):
+        """
+        Create the bag directory ``path``, which must not exist yet.
+
+        :param custom_data: strings kept in metadata.yaml's ``custom_data``
+        :raises BagError: if ``path`` exists or cannot be created
+        """
+        self.path = Path(path).expanduser()
+        if self.path.exists():
+            msg = f'bag {str(self.path)!r} exists already; choose another name or remove it'
+            raise BagError(msg)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+            for key, value in (custom_data or {}).items():
+                self._writer.set_custom_data(key, value)
+            self._writer.open()
+        except (OSError, WriterError) as error:
+            msg = f'bag {str(self.path)!r} cannot be created: {error}'
+            raise BagError(msg) from None
+        storage = self._writer.storage
+        if not (hasattr(storage, 'close_chunk') and hasattr(storage, 'chunk')):
+            msg = 'this rosbags version has no MCAP chunk control; install the pinned one'
+            raise BagError(msg)
+        self._connections: Dict[str, object] = {}
+        self.counts: Dict[str, int] = {}
+        self.closed = False
+
+    def add_topic(self, topic: str, msgtype: str, offered_qos: Sequence[Qos] = ()) -> None:
+        """
+        Add a topic before writing its first message.
+
+        :param msgtype: ``pkg/msg/Name``; its ros2msg schema and type hash come from the
+            Jazzy type store
+        :raises BagError: if the type is unknown to the type store
+        """
+        if not known_type(msgtype):
+            msg = f'topic {topic!r}: message type {msgtype!r} is not in the Jazzy type store'
+            raise BagError(msg)
+        self._connections[topic] = self._writer.add_connection(
+            topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=list(offered_qos))
+        self.counts[topic] = 0
+
+    def has_topic(self, topic: str) -> bool:
+        """Return whether ``topic`` was added."""
+        return topic in self._connections
+
+    def write(self, topic: str, log_time_ns: int, data: bytes) -> None:
+        """Write one serialized message received at ``log_time_ns`` [ns]."""
+        self._writer.write(self._connections[topic], int(log_time_ns), data)
+        self.counts[topic] += 1
+
+    def flush(self) -> None:
+        """Complete the pending MCAP chunk and pass it to the operating system."""
+        if self.closed:
+            return
+        storage = self._writer.storage
+        if storage.chunk.bio.tell():
+            storage.close_chunk()
+        storage.bio.flush()
+
+    def close(self) -> None:
+        """Finish the bag: MCAP summary and footer, then metadata.yaml."""
+        if not self.closed:
+            self.closed = True
+            self._writer.close()
+
+    def __enter__(self) -> 'BagWriter':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# --- reading ----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class BagTopic:
+    """One recorded topic, as metadata.yaml lists it."""
+
+    name: str
+    msgtype: str
+    count: int
+    offered_qos: Tuple[Qos, ...]
+
+
+@dataclass(frozen=True)
+class BagInfo:
+    """What a closed bag holds."""
+
+    path: Path
+    topics: Dict[str, BagTopic]
+    custom_data: Dict[str, str]
+    start_ns: int          # [ns] first log time
+    duration_ns: int       # [ns]
+    message_count: int
+
+
+def _bag_directory(path: PathLike) -> Path:
+    path = Path(path).expanduser()
+    if path.is_file() and path.suffix == '.mcap':
+        path = path.parent
+    if not path.is_dir():
+        msg = f'bag {str(path)!r}: no such directory'
+        raise BagError(msg)
+    if not (path / METADATA_FILE).is_file():
+        msg = (f'bag {str(path)!r} has no {METADATA_FILE}: it was not closed (recorder '
+               f'killed?); `ddt recover {path}` rebuilds it from the MCAP file')
+        raise BagError(msg)
+    return path
+
+
+def bag_info(path: PathLike) -> BagInfo:
+    """
+    Return the topics, counts and custom data of a closed bag.
+
+    :raises BagError: if ``path`` is not a readable, closed rosbag2 bag
+    """
+    path = _bag_directory(path)
+    try:
+        with (path / METADATA_FILE).open(encoding='utf-8') as stream:
+            metadata = yaml.safe_load(stream)['rosbag2_bagfile_information']
+        custom = metadata.get('custom_data') or {}
+        with Reader(path) as reader:
+            topics = {}
+            for name, info in reader.topics.items():
+                connection = info.connections[0]
+                topics[name] = BagTopic(name, info.msgtype or '', info.msgcount,
+                                        tuple(connection.ext.offered_qos_profiles))
+        return BagInfo(path, topics, {str(k): str(v) for k, v in custom.items()},
+                       int(metadata['starting_time']['nanoseconds_since_epoch']),
+                       int(metadata['duration']['nanoseconds']),
+                       int(metadata['message_count']))
+    except (ReaderError, OSError, KeyError, TypeError, yaml.YAMLError) as error:
+        msg = f'bag {str(path)!r} cannot be read: {error}'
+        raise BagError(msg) from None
+
+
+def read_messages(path: PathLike, topics: Optional[Sequence[str]] = None
+                  ) -> Iterator[Tuple[str, str, int, bytes]]:
+    """
+    Yield (topic, msgtype, log time [ns], serialized bytes) of a closed bag, by log time.
+
+    :param topics: only these topics; None for all
+    :raises BagError: if the bag cannot be read
+    """
+    path = _bag_directory(path)
+    try:
+        with Reader(path) as reader:
+            connections = [c for c in reader.connections
+                           if topics is None or c.topic in topics]
+            for connection, timestamp, data in reader.messages(connections=connections):
+                yield connection.topic, connection.msgtype, timestamp, data
+    except (ReaderError, OSError) as error:
+        msg = f'bag {str(path)!r} cannot be read: {error}'
+        raise BagError(msg) from None
+
+
+def deserialize(data: bytes, msgtype: str):
+    """Return a serialized message as a rosbags message object (attribute access)."""
+    return TYPESTORE.deserialize_cdr(data, msgtype)
+
+
+# --- recovery ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Recovery:
+    """The outcome of :func:`recover_bag`."""
+
+    output: Path
+    counts: Dict[str, int]     # messages recovered per topic
+    complete: bool             # the source MCAP had its footer (nothing was cut off)
+    skipped: Tuple[str, ...]   # topics whose type the type store does not know
+
+    @property
+    def messages(self) -> int:
+        """Return the number of recovered messages."""
+        return sum(self.counts.values())
+
+
+def recover_bag(path: PathLike, output: Optional[PathLike] = None) -> Recovery:
+    """
+    Rebuild a complete bag from the MCAP file of a bag whose writer never closed it.
+
+    Reads the file record by record up to where it was cut off and writes every complete
+    message, with its topic, type, offered QoS and log time, into a new bag.
+
+    :param path: the unfinished bag directory (or its .mcap file)
+    :param output: the new bag directory; default ``<path>_recovered``
+    :raises BagError: if there is no MCAP file to read or the output exists
+    """
+    path = Path(path).expanduser()
+    files = [path] if path.suffix == '.mcap' else sorted(path.glob('*.mcap'))
+    if len(files) != 1 or not files[0].is_file():
+        msg = f'bag {str(path)!r}: expected one .mcap file to recover, found {len(files)}'
+        raise BagError(msg)
+    source = files[0]
+    directory = source.parent
+    output = Path(output) if output is not None else \
+        directory.with_name(directory.name + '_recovered')
+    schemas: Dict[int, Schema] = {}
+    topics: Dict[int, str] = {}
+    skipped = []
+    complete = False
+    with source.open('rb') as stream, BagWriter(output) as writer:
+        records = StreamReader(stream).records
+        try:
+            for record in records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    _recover_channel(writer, record, schemas, topics, skipped)
+                elif isinstance(record, Message) and record.channel_id in topics:
+                    writer.write(topics[record.channel_id], record.log_time, record.data)
+            complete = True
+        except (McapError, struct.error, ValueError):
+            pass   # the file ends (or is damaged) here: keep what came before
+        return Recovery(output, dict(writer.counts), complete, tuple(skipped))
+
+
+def _recover_channel(writer: BagWriter, channel: Channel, schemas: Dict[int, Schema],
+                     topics: Dict[int, str], skipped: list) -> None:
+    schema = schemas.get(channel.schema_id)
+    msgtype = schema.name if schema is not None else ''
+    if not known_type(msgtype):
+        skipped.append(channel.topic)
+        return
+    offered = parse_qos(channel.metadata.get('offered_qos_profiles', ''))
+    if not writer.has_topic(channel.topic):
+        writer.add_topic(channel.topic, msgtype, offered)
+    topics[channel.id] = channel.topic

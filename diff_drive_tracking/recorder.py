@@ -1,0 +1,174 @@
+"""
+recorder: writes a run's topics to a rosbag2 MCAP bag, as ``ros2 bag record`` would.
+
+Subscribes to each topic of ``topics`` (relative names follow the node's namespace and
+``-r`` remapping) as soon as it has a publisher, with the type the graph reports and a QoS
+every publisher can serve (so the transient-local Path is received even when it was
+published before the recorder started), and writes each message's bytes as received, with
+its receive time on the node clock (sim time when ``use_sim_time`` is on), to the bag
+``output`` (see :mod:`.bag`). Every ``flush_period`` the written data is handed to the
+operating system; SIGINT or SIGTERM closes the bag (index, footer, metadata.yaml); after a
+SIGKILL, ``ddt recover`` rebuilds the bag from what was flushed.
+
+For a lockstep run, list the simulator's trigger topic in ``subscribe_last`` and count the
+recorder in the simulator's ``lockstep_subscribers``: the recorder then subscribes to
+``odom`` only after every other topic, and the simulator does not start before.
+"""
+
+from datetime import datetime
+import importlib
+from pathlib import Path
+from typing import Dict, List, Optional
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from . import bag
+from . import parameters
+from . import qos
+from .core.control import Law
+from .node_main import run
+from .parameters import ParameterError, Spec
+from .scenario_file import find_scenario, load_scenario
+
+RUN_TOPICS = ('/clock', 'reference/path', 'reference/odom', 'reference/accel', 'odom',
+              'ground_truth', 'cmd_vel', 'tracking_error')
+LAWS = ('',) + tuple(law.value for law in Law)
+RECORDED_BY = 'diff_drive_tracking recorder'   # custom_data 'recorded_by' of our bags
+
+SPECS = (
+    Spec('topics', RUN_TOPICS, 'Topics to record; relative names follow the namespace and '
+         'remapping. A topic without publishers is recorded from when one appears.',
+         read_only=True),
+    Spec('output', '', 'Bag directory to create (must not exist); empty for '
+         'bags/rosbag2_<date>-<time> in the working directory.', read_only=True),
+    Spec('subscribe_last', (), 'Topics subscribed to only once every other listed topic is '
+         "(lockstep: the simulator's odom, so that it starts only when the recorder hears "
+         'everything).', read_only=True),
+    Spec('scenario', '', 'Scenario file or name of the run, kept in the bag (custom_data) '
+         'so that analysis can name the run and mark its disturbances.', read_only=True),
+    Spec('law', '', "The controller's law in this run, kept in the bag (ff, fb, ff_fb; "
+         'empty if unknown).', choices=LAWS, read_only=True),
+    Spec('queue_depth', 1000, 'Subscription queue [messages]; too small loses messages '
+         'when a burst arrives during a write.', 1, 1_000_000, read_only=True),
+    Spec('flush_period', 0.2, 'Hand written data to the operating system this often [s, '
+         'wall time]; a SIGKILL loses at most this much.', 0.0, 60.0, read_only=True,
+         exclusive_minimum=True),
+    Spec('discovery_period', 0.1, 'Look for publishers of the listed topics this often '
+         '[s, wall time].', 0.0, 60.0, read_only=True, exclusive_minimum=True),
+)
+
+
+def default_output(now: Optional[datetime] = None) -> Path:
+    """Return ``bags/rosbag2_YYYY_MM_DD-HH_MM_SS``, rosbag2's default name, under bags/."""
+    now = now or datetime.now()
+    return Path('bags') / now.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+
+
+def message_class(msgtype: str):
+    """Return the rclpy message class of ``pkg/msg/Name``; None if it cannot be imported."""
+    package, _, name = msgtype.partition('/msg/')
+    try:
+        return getattr(importlib.import_module(f'{package}.msg'), name)
+    except (ImportError, AttributeError, ValueError):
+        return None
+
+
+def custom_data(scenario: str, law: str) -> Dict[str, str]:
+    """Return the bag's custom data: who wrote it, and the run's scenario and law."""
+    data = {'recorded_by': RECORDED_BY}
+    if scenario:
+        path = find_scenario(scenario)
+        data['scenario'] = load_scenario(path).name
+        data['scenario_yaml'] = path.read_text(encoding='utf-8')
+    if law:
+        data['law'] = law
+    return data
+
+
+class Recorder(Node):
+    """Records the listed topics to one bag."""
+
+    def __init__(self, **kwargs):
+        super().__init__('recorder', **kwargs)
+        values = parameters.declare(self, SPECS)
+        self._depth = values['queue_depth']
+        self._wanted = [self.resolve_topic_name(t) for t in values['topics']]
+        self._last = {self.resolve_topic_name(t) for t in values['subscribe_last']}
+        self.output = Path(values['output']) if values['output'] else default_output()
+        self._recording: Dict[str, object] = {}
+        self._refused: Dict[str, str] = {}   # topic -> reason, logged once
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(values['discovery_period'], self._discover, clock=wall)
+        self.create_timer(values['flush_period'], self._flush, clock=wall)
+        # the bag is created last, so that a refused parameter leaves no file behind
+        try:
+            self.bag: Optional[bag.BagWriter] = bag.BagWriter(
+                self.output, custom_data=custom_data(values['scenario'], values['law']))
+        except bag.BagError as error:
+            raise ParameterError(f"parameter 'output': {error}") from None
+        self.get_logger().info(f'recording {len(self._wanted)} topics to {self.output}')
+
+    @property
+    def counts(self) -> Dict[str, int]:
+        """Return the messages written per topic."""
+        return dict(self.bag.counts) if self.bag is not None else {}
+
+    def pending_topics(self) -> List[str]:
+        """Return the listed topics not subscribed to yet (and not refused)."""
+        return [t for t in self._wanted
+                if t not in self._recording and t not in self._refused]
+
+    def _discover(self) -> None:
+        if self.bag is None:
+            return
+        types = dict(self.get_topic_names_and_types())
+        for topic in self.pending_topics():
+            if topic in self._last and any(t not in self._last for t in self.pending_topics()):
+                continue
+            if topic in types:
+                self._subscribe(topic, types[topic])
+
+    def _subscribe(self, topic: str, msgtypes: List[str]) -> None:
+        publishers = self.get_publishers_info_by_topic(topic)
+        if not publishers:
+            return
+        msgtype = msgtypes[0]
+        cls = message_class(msgtype)
+        if len(msgtypes) > 1 or cls is None or not bag.known_type(msgtype):
+            reason = (f'its publishers use several types ({", ".join(msgtypes)})'
+                      if len(msgtypes) > 1 else f'type {msgtype} is unknown here')
+            self._refused[topic] = reason
+            self.get_logger().error(f'not recording {topic}: {reason}')
+            return
+        offered = [p.qos_profile for p in publishers]
+        self.bag.add_topic(topic, msgtype, [qos.to_bag(p) for p in offered])
+        self._recording[topic] = self.create_subscription(
+            cls, topic, lambda data, name=topic: self._on_message(name, data),
+            qos.recording_profile(offered, self._depth), raw=True)
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if self.bag is not None:
+            self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+
+    def _flush(self) -> None:
+        if self.bag is not None:
+            self.bag.flush()
+
+    def stop(self) -> None:
+        """Close the bag; messages arriving afterwards are not recorded."""
+        if self.bag is not None:
+            written, self.bag = self.bag, None
+            written.close()
+            self.get_logger().info(
+                f'bag {written.path} closed: {sum(written.counts.values())} messages on '
+                f'{len(written.counts)} topics')
+
+
+def main(args=None) -> int:
+    """Run the recorder node until SIGINT or SIGTERM."""
+    return run('recorder', Recorder, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

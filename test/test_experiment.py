@@ -1,0 +1,121 @@
+"""The paper's experiment: six recorded runs through the nodes, analysed from their bags."""
+
+import json
+
+from diff_drive_tracking import bag, cli
+from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.core.simulation import simulate
+from diff_drive_tracking.experiment import (_clear_previous_run, EXPERIMENT_RUNS,
+                                            run_experiment, run_in_process, run_name)
+from diff_drive_tracking.scenario_file import load_scenario
+from diff_drive_tracking.table import PAPER_SCENARIOS
+import matplotlib.image
+import pytest
+
+pytestmark = pytest.mark.ros
+AGREEMENT, AGREEMENT_FLOOR = 0.02, 0.0002   # the nodes issue's tolerance: 2 % or 0.2 mm
+SAME = 1e-9                                 # [m] bag against live: the same numbers
+
+
+@pytest.fixture(scope='module')
+def experiment(tmp_path_factory):
+    lines = []
+    result = run_experiment(tmp_path_factory.mktemp('experiment'), progress=lines.append,
+                            jobs=2)
+    return result, lines
+
+
+def test_the_table_from_the_bags_matches_the_offline_runner(experiment):
+    result, _ = experiment
+    assert set(result.bags) == set(EXPERIMENT_RUNS)
+    for (name, law), run in result.bags.items():
+        offline = simulate(load_scenario(name).with_law(law)).metrics
+        for axis in ('rmse_x', 'rmse_y'):
+            ours, theirs = getattr(run.metrics, axis), getattr(offline, axis)
+            assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR), \
+                f'{name} {law.value} {axis}: bag {ours}, offline {theirs}'
+    for name in PAPER_SCENARIOS:
+        for axis in ('rmse_x', 'rmse_y'):
+            ff, fb, ff_fb = (getattr(result.bags[(name, law)].metrics, axis)
+                             for law in (Law.FF, Law.FB, Law.FF_FB))
+            assert ff_fb < fb < ff, f'{name} {axis}: the paper ordering FF+FB < FB < FF'
+
+
+def test_the_metrics_of_each_bag_equal_what_the_live_run_reported(experiment):
+    result, _ = experiment
+    for key, live in result.live.items():
+        analysed = result.bags[key].metrics
+        for field, value in live.metrics.as_dict().items():
+            assert getattr(analysed, field) == pytest.approx(value, abs=SAME), (key, field)
+    assert result.largest_difference() <= SAME
+
+
+def test_each_bag_holds_every_step_of_its_run(experiment):
+    result, _ = experiment
+    for key, live in result.live.items():
+        scenario = load_scenario(key[0])
+        steps = int(round(scenario.duration * scenario.control_rate)) + 1
+        counts = result.bags[key].counts
+        assert live.steps == steps
+        for topic in ('/ground_truth', '/odom', '/reference/odom', '/reference/accel',
+                      '/cmd_vel', '/tracking_error', '/clock'):
+            assert counts[topic] == steps, (key, topic, counts)
+        assert counts['/reference/path'] == 1
+        assert counts == live.bag_counts
+        info = bag.bag_info(result.output / run_name(*key))
+        assert info.custom_data['scenario'] == key[0] and info.custom_data['law'] == key[1].value
+
+
+def test_the_figures_are_written_for_both_scenarios(experiment):
+    result, lines = experiment
+    names = sorted(p.name for p in result.figures)
+    assert names == sorted(f'{s}_{kind}.png' for s in PAPER_SCENARIOS
+                           for kind in ('trajectory', 'error', 'velocity'))
+    for path in result.figures:
+        height, width, _ = matplotlib.image.imread(path).shape
+        assert width >= 600 and height >= 500
+    assert len(lines) == len(EXPERIMENT_RUNS) + 1 and lines[0].startswith('[1/6] paper_circle')
+
+
+def test_ddt_analyze_reads_the_bags_into_the_same_table(experiment, capsys):
+    result, _ = experiment
+    paths = [str(result.output / run_name(*key)) for key in EXPERIMENT_RUNS]
+    assert cli.main(['analyze', *paths, '--json']) == 0
+    rows = json.loads(capsys.readouterr().out)
+    for row, key in zip(rows, EXPERIMENT_RUNS):
+        assert (row['scenario'], row['law']) == (key[0], key[1].value)
+        assert row['rmse_x'] == result.bags[key].metrics.rmse_x
+        assert row['pose_source'] == 'ground_truth' and row['refused'] == 0
+    assert cli.main(['analyze', *paths]) == 0
+    table = capsys.readouterr().out
+    assert table.startswith('Table 1') and table.count('paper_') == 6
+    assert cli.main(['analyze', paths[0]]) == 0
+    assert 'rmse x / y' in capsys.readouterr().out
+
+
+def test_an_earlier_experiment_is_replaced_but_nothing_else(experiment, tmp_path):
+    result, _ = experiment
+    ours = result.output / run_name('paper_circle', Law.FF)
+    _clear_previous_run(tmp_path / 'absent')   # nothing there: nothing to do
+    foreign = tmp_path / 'paper_circle_ff'
+    foreign.mkdir()
+    (foreign / 'notes.txt').write_text('mine')
+    with pytest.raises(bag.BagError, match='not a bag of an earlier experiment'):
+        _clear_previous_run(foreign)
+    assert (foreign / 'notes.txt').exists()
+    unclosed = tmp_path / 'unclosed'
+    unclosed.mkdir()
+    (unclosed / 'unclosed.mcap').write_bytes((ours / f'{ours.name}.mcap').read_bytes()[:5000])
+    _clear_previous_run(unclosed)
+    assert not unclosed.exists()
+
+
+def test_one_run_in_this_process_gives_what_the_worker_processes_gave(experiment, tmp_path):
+    """Lockstep is deterministic: worker process or not, EventsExecutor or not."""
+    result, _ = experiment
+    key = ('paper_infinity', Law.FB)
+    alone = run_experiment(tmp_path, progress=lambda line: None, jobs=1, runs=[key])
+    assert alone.bags[key].metrics == result.bags[key].metrics
+    assert alone.bags[key].counts == result.bags[key].counts
+    single = run_in_process(key[0], law=key[1])   # the SingleThreadedExecutor, no recorder
+    assert single.metrics == result.live[key].metrics
