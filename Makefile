@@ -16,18 +16,18 @@ $(STAMP): requirements.txt setup.py
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/ddt table
+	$(BIN)/ddt experiment
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
 # The pure core on the other supported stack: Python 3.12 with numpy 1.26 (Ubuntu 24.04's).
-# No ROS there: the modules that import ROS messages or nodes are left out by name, and
+# No ROS there: the modules that import ROS or the bag libraries are left out by name, and
 # the ROS tests of the remaining modules are deselected by their marker.
 COMPAT_PYTHON ?= python3.12
 COMPAT_VENV := .venv-compat
 ROS_TEST_MODULES := test_flake8 test_pep257 test_conversions test_nodes test_parameter_files \
-                    test_processes
+                    test_processes test_bag_file test_recorder test_experiment
 compat:
 	@$(COMPAT_PYTHON) -c 'import sys' 2>/dev/null || \
 	    { echo "compat: no working $(COMPAT_PYTHON); set COMPAT_PYTHON=/path/to/python3.12"; exit 1; }
