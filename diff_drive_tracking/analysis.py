@@ -36,6 +36,11 @@ ROLES = ('reference/odom', 'reference/accel', 'reference/path', 'ground_truth',
          'tracking_error', 'cmd_vel', 'odom', 'clock')
 
 
+# the roles RunRecord takes (the clock and the Path add nothing to the metrics)
+RECORD_ROLES = ('reference/odom', 'reference/accel', 'ground_truth', 'tracking_error',
+                'cmd_vel', 'odom')
+
+
 def topic_role(topic: str) -> Optional[str]:
     """Return the role of a topic by the end of its name (``/robot/odom`` is odometry)."""
     name = topic.strip('/')
@@ -215,10 +220,10 @@ def analyze_bag(path) -> BagRun:
     """
     info = bag.bag_info(path)
     record = RunRecord()
-    for topic, msgtype, log_time, data in bag.read_messages(info.path):
-        role = topic_role(topic)
-        if role is not None:
-            record.add(role, bag.deserialize(data, msgtype), log_time)
+    roles = {topic: topic_role(topic) for topic in info.topics}
+    used = [topic for topic, role in roles.items() if role in RECORD_ROLES]
+    for topic, msgtype, log_time, data in bag.read_messages(info.path, used):
+        record.add(roles[topic], bag.deserialize(data, msgtype), log_time)
     try:
         metrics = record.metrics()
     except ValueError as error:

@@ -282,7 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment = commands.add_parser(
         'experiment', help="run the paper's six runs through the nodes in lockstep, record "
         'each to a bag, print Table 1 from the bags and write the figures')
-    experiment.add_argument('--output', default='bags/experiment',
+    experiment.add_argument('--output', default='bags',
                             help='directory for the bags and figures/ (default %(default)s); '
                             'bags of an earlier experiment there are replaced')
     experiment.add_argument('--jobs', type=int, default=os.cpu_count() or 1,

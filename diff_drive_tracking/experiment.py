@@ -190,6 +190,7 @@ def _overrides(values: Dict[str, Any]) -> List[Parameter]:
 
 
 QUIET_PERIOD = 0.2   # [s] a finished run is over once the recorder got nothing for this long
+IN_PROCESS_SETTLE = 0.1   # [s] the simulator's lockstep_settle when all nodes share a process
 
 
 def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None,
@@ -224,6 +225,9 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
                                  listeners=2 if recording else 1,
                                  clock_listeners=RECORDER_CLOCK_SUBSCRIPTIONS
                                  if recording and lockstep else 0)
+    if lockstep:
+        # one process, one participant: the nodes find each other at once
+        parameters['simulator']['lockstep_settle'] = IN_PROCESS_SETTLE
     context = rclpy.Context()
     rclpy.init(args=['--ros-args', '--log-level', log_level], context=context,
                domain_id=domain_id)
