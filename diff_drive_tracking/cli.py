@@ -140,6 +140,7 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
 
 def run_experiment_command(output: str, *, jobs: int) -> str:
     """Run the paper's experiment through the nodes; return Table 1 from the bags."""
+    from concurrent.futures.process import BrokenProcessPool
     from .bag import BagError
     from .experiment import run_experiment, RunInterrupted
     from .node_main import stop_on_signals
@@ -148,10 +149,12 @@ def run_experiment_command(output: str, *, jobs: int) -> str:
     try:
         experiment = run_experiment(output, progress=lambda line: print(line, file=sys.stderr),
                                     should_stop=stop.is_set, jobs=jobs)
-    except RunInterrupted:
+    except (RunInterrupted, BrokenProcessPool) as error:
+        if isinstance(error, BrokenProcessPool) and not stop.is_set():
+            raise CommandError(f'a worker process of the experiment died: {error}')
         raise CommandError(f'interrupted; the bags recorded so far are closed in {output}',
                            status=130)
-    except BagError as error:
+    except (BagError, TimeoutError) as error:
         raise CommandError(str(error))
     results = {key: run.metrics for key, run in experiment.bags.items()}
     return format_table(results) + '\n'.join([

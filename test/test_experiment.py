@@ -1,6 +1,10 @@
 """The paper's experiment: six recorded runs through the nodes, analysed from their bags."""
 
 import json
+from pathlib import Path
+import signal
+import subprocess
+import sys
 
 from diff_drive_tracking import bag, cli
 from diff_drive_tracking.core.control import Law
@@ -119,3 +123,25 @@ def test_one_run_in_this_process_gives_what_the_worker_processes_gave(experiment
     assert alone.bags[key].counts == result.bags[key].counts
     single = run_in_process(key[0], law=key[1])   # the SingleThreadedExecutor, no recorder
     assert single.metrics == result.live[key].metrics
+
+
+def test_ctrl_c_stops_the_experiment_with_every_bag_closed(tmp_path):
+    """SIGINT in the middle: exit status 130, one line, and no bag left without its index."""
+    process = subprocess.Popen([str(Path(sys.executable).parent / 'ddt'), 'experiment',
+                                '--output', str(tmp_path), '--jobs', '2'],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = process.stderr.readline()   # the first finished run; the others are under way
+    assert first.startswith('[1/6]'), first
+    process.send_signal(signal.SIGINT)
+    try:
+        _, err = process.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        raise
+    assert process.returncode == 130
+    assert err.strip().splitlines()[-1] == \
+        f'ddt: error: interrupted; the bags recorded so far are closed in {tmp_path}'
+    assert 'Traceback' not in err
+    bags = [p for p in tmp_path.iterdir() if p.name != 'figures']
+    assert bags and all((p / 'metadata.yaml').is_file() for p in bags), \
+        [sorted(q.name for q in p.iterdir()) for p in bags]
