@@ -238,7 +238,7 @@ def run_record(args: argparse.Namespace, ros_args: List[str]) -> int:
               'law': args.law, 'subscribe_last': args.subscribe_last,
               'use_sim_time': True if args.sim_time else None}
     return run('ddt record', lambda: Recorder(parameter_overrides=_overrides(values)),
-               ['ddt', '--ros-args', *ros_args])
+               ['ddt', '--ros-args', *ros_args], events=True)
 
 
 def run_replay(args: argparse.Namespace, ros_args: List[str]) -> int:

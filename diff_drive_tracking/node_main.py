@@ -23,6 +23,7 @@ from typing import Callable, List, Optional
 
 import rclpy
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -45,7 +46,8 @@ def stop_on_signals() -> threading.Event:
 
 
 def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None,
-        loop: Optional[Callable[[Node, Executor, threading.Event], None]] = None) -> int:
+        loop: Optional[Callable[[Node, Executor, threading.Event], None]] = None,
+        events: bool = False) -> int:
     """
     Run one node until shutdown; return the process exit status.
 
@@ -54,6 +56,8 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
     :param args: command-line arguments (``--ros-args ...``), None for sys.argv
     :param loop: ``loop(node, executor, stop_requested)`` does the work instead of spinning
         until a stop is requested (a player that ends with its bag, for one)
+    :param events: spin with rclpy's EventsExecutor (several times the callback rate of
+        the SingleThreadedExecutor here; the recorder uses it)
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop_requested = stop_on_signals()
@@ -63,7 +67,7 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         print(f'{name}: error: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = SingleThreadedExecutor()
+    executor = EventsExecutor() if events else SingleThreadedExecutor()
     executor.add_node(node)
     try:
         if loop is not None:

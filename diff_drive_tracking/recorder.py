@@ -167,7 +167,7 @@ class Recorder(Node):
 
 def main(args=None) -> int:
     """Run the recorder node until SIGINT or SIGTERM."""
-    return run('recorder', Recorder, args)
+    return run('recorder', Recorder, args, events=True)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,84 @@
+"""
+Benchmark: how many messages per second the recorder process keeps, without loss.
+
+Starts the ``recorder`` console script, publishes nav_msgs/Odometry from this process at a
+series of rates for a few seconds each (one bag per rate), stops the recorder with SIGINT
+and counts what the bag holds. Prints one row per rate; asserts nothing.
+
+    .venv/bin/python test/bench_recorder.py [--seconds 3] [--rates 1000 2000 5000 ...]
+"""
+
+import argparse
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+from diff_drive_tracking import bag, conversions as conv
+from diff_drive_tracking.core.model import Pose2D, Twist2D
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.node import Node
+
+BIN = Path(sys.executable).parent
+
+
+def measure(node: Node, directory: Path, rate: float, seconds: float) -> tuple:
+    """Record ``rate`` odometry messages per second for ``seconds``; return the counts."""
+    output = directory / f'rate_{int(rate)}'
+    recorder = subprocess.Popen([str(BIN / 'recorder'), '--ros-args', '-p',
+                                 f'output:={output}', '-p', 'topics:=[bench_odom]'],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    publisher = node.create_publisher(Odometry, 'bench_odom', 10)
+    deadline = time.monotonic() + 30.0
+    while publisher.get_subscription_count() < 1:
+        if time.monotonic() > deadline:
+            raise RuntimeError('the recorder never subscribed')
+        time.sleep(0.05)
+    msg = Odometry()
+    count = int(rate * seconds)
+    start = next_time = time.perf_counter()
+    for k in range(count):
+        conv.fill_odometry(msg, stamp_ns=k, frame_id='odom', child_frame_id='base_link',
+                           pose=Pose2D(float(k), 0.0, 0.0), twist=Twist2D(0.0, 0.0))
+        publisher.publish(msg)
+        next_time += 1.0 / rate
+        delay = next_time - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+    achieved = count / (time.perf_counter() - start)
+    time.sleep(1.0)
+    recorder.send_signal(signal.SIGINT)
+    recorder.wait(timeout=30)
+    node.destroy_publisher(publisher)
+    recorded = bag.bag_info(output).topics.get('/bench_odom')
+    return count, achieved, recorded.count if recorded else 0
+
+
+def main() -> int:
+    """Run the benchmark and print its table."""
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--seconds', type=float, default=3.0, help='per rate [s]')
+    parser.add_argument('--rates', type=float, nargs='+', default=[1000, 2000, 5000, 10000, 20000],
+                        help='publishing rates [messages/s]')
+    args = parser.parse_args()
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    rclpy.init()
+    node = Node('bench_publisher')
+    print(f'{"asked [msg/s]":>14}{"achieved":>10}{"published":>11}{"recorded":>10}{"lost":>7}')
+    with tempfile.TemporaryDirectory() as directory:
+        for rate in args.rates:
+            count, achieved, recorded = measure(node, Path(directory), rate, args.seconds)
+            print(f'{rate:>14.0f}{achieved:>10.0f}{count:>11}{recorded:>10}'
+                  f'{count - recorded:>7}')
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
