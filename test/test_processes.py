@@ -172,7 +172,7 @@ def test_colcon_build_installs_executables_where_ros2_run_looks(
     assert build.returncode == 0, build.stdout + build.stderr
     prefix = workspace / 'install' / 'diff_drive_tracking'
     lib = prefix / 'lib' / 'diff_drive_tracking'
-    for executable in ('controller', 'simulator', 'trajectory_publisher', 'ddt'):
+    for executable in ('controller', 'simulator', 'trajectory_publisher', 'recorder', 'ddt'):
         assert (lib / executable).is_file()
     assert (prefix / 'share' / 'diff_drive_tracking' / 'config' / 'scenarios' /
             'paper_circle.yaml').is_file()
