@@ -149,17 +149,33 @@ class Recorder(Node):
 
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.bag is not None:
-            self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+            try:
+                self.bag.write(topic, self.get_clock().now().nanoseconds, data)
+            except OSError as error:
+                self._write_failed(error)
 
     def _flush(self) -> None:
         if self.bag is not None:
-            self.bag.flush()
+            try:
+                self.bag.flush()
+            except OSError as error:
+                self._write_failed(error)
+
+    def _write_failed(self, error: OSError) -> None:
+        # a full disk, say: what was flushed stays recoverable; stop writing, say so once
+        self.get_logger().error(f'cannot write bag {self.output}: {error}; recording stopped '
+                                f'(`ddt recover {self.output}` keeps what was flushed)')
+        self.bag = None
 
     def stop(self) -> None:
         """Close the bag; messages arriving afterwards are not recorded."""
         if self.bag is not None:
             written, self.bag = self.bag, None
-            written.close()
+            try:
+                written.close()
+            except OSError as error:
+                self.get_logger().error(f'cannot close bag {written.path}: {error}')
+                return
             self.get_logger().info(
                 f'bag {written.path} closed: {sum(written.counts.values())} messages on '
                 f'{len(written.counts)} topics')

@@ -310,3 +310,32 @@ def test_ddt_replay_of_a_missing_bag_says_so_in_one_line(tmp_path):
     assert played.returncode == 2
     assert played.stderr.strip().splitlines() == [
         f"ddt replay: error: parameter 'bag': bag '{tmp_path / 'none'}': no such directory"]
+
+
+def test_a_write_error_stops_recording_without_a_crash(ros_context, tmp_path):
+    """A full disk: the recorder says so and stops writing; what was flushed stays."""
+    source = Node('source', context=ros_context)
+    odom_pub = source.create_publisher(Odometry, 'odom', 10)
+    recorder = Recorder(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'bag')), Parameter('topics', value=['odom'])])
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(source)
+    executor.add_node(recorder)
+    spin_until(executor, lambda: odom_pub.get_subscription_count() >= 1, 'the recorder')
+    odom_pub.publish(odometry(0))
+    spin_until(executor, lambda: recorder.counts.get('/odom') == 1, 'the first message')
+    recorder.bag.flush()
+
+    def disk_full(*args):
+        raise OSError(28, 'No space left on device')
+
+    recorder.bag.write = disk_full
+    odom_pub.publish(odometry(1))
+    spin_until(executor, lambda: recorder.bag is None, 'the recorder to give up')
+    odom_pub.publish(odometry(2))
+    for _ in range(20):
+        executor.spin_once(timeout_sec=0.01)   # no exception escapes the callbacks
+    recorder.stop()
+    assert bag.recover_bag(tmp_path / 'bag').counts == {'/odom': 1}
+    recorder.destroy_node()
+    source.destroy_node()
