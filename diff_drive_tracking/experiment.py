@@ -25,6 +25,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -191,6 +192,7 @@ def _overrides(values: Dict[str, Any]) -> List[Parameter]:
 
 QUIET_PERIOD = 0.2   # [s] a finished run is over once the recorder got nothing for this long
 IN_PROCESS_SETTLE = 0.1   # [s] the simulator's lockstep_settle when all nodes share a process
+ACK_TIMEOUT = 5.0   # [s] bound on waiting for a publisher's samples to be acknowledged
 
 
 def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None,
@@ -278,7 +280,12 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
         spin(done)
         wall = time.monotonic() - start
         if recorder is not None:
-            # the recorder's copies of the last messages may still be on their way
+            # the recorder's copies of the last messages may still be on their way: wait
+            # until every publisher's samples are acknowledged (then they are in the
+            # recorder's queues), and spin until its count stays put
+            for node in nodes:
+                for publisher in node.publishers:
+                    publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
             state = {'total': -1, 'since': time.monotonic()}
 
             def quiet():
