@@ -30,6 +30,7 @@ from .core.model import Pose2D, Twist2D
 from .core.scenario import scenario_from_dict, ScenarioError
 from .core.supervision import reference_at
 from .core.trajectory import ReferenceSample
+from .table import LAW_LABELS
 
 # topic roles, longest first: a topic takes the first role its name ends with
 ROLES = ('reference/odom', 'reference/accel', 'reference/path', 'ground_truth',
@@ -196,7 +197,6 @@ class BagRun:
     @property
     def label(self) -> str:
         """Return a short name of the run: scenario and law, else the bag's name."""
-        from .table import LAW_LABELS
         if self.scenario and self.law:
             return f'{self.scenario} {LAW_LABELS[self.law]}'
         return self.path.name

@@ -224,35 +224,31 @@ def run_recover(bag_path: str, *, output: Optional[str]) -> str:
     return '\n'.join(lines)
 
 
-def _overrides(values: dict) -> list:
-    from rclpy.parameter import Parameter
-    return [Parameter(name, value=value) for name, value in values.items()
-            if value is not None]
-
-
 def run_record(args: argparse.Namespace, ros_args: List[str]) -> int:
     """Record until SIGINT or SIGTERM (the recorder node, configured from the flags)."""
     from .node_main import run
+    from .parameters import overrides
     from .recorder import Recorder
     values = {'output': args.output, 'topics': args.topics, 'scenario': args.scenario,
               'law': args.law, 'subscribe_last': args.subscribe_last,
               'use_sim_time': True if args.sim_time else None}
-    return run('ddt record', lambda: Recorder(parameter_overrides=_overrides(values)),
+    return run('ddt record', lambda: Recorder(parameter_overrides=overrides(values)),
                ['ddt', '--ros-args', *ros_args], events=True)
 
 
 def run_replay(args: argparse.Namespace, ros_args: List[str]) -> int:
     """Play a bag on the ROS graph with its timing."""
     from .node_main import run
+    from .parameters import overrides
     from .replay import play, Player
     values = {'bag': args.bag, 'rate': args.rate, 'clock': args.clock, 'topics': args.topics,
               'start_delay': args.start_delay}
 
     def spin(node, executor, stop):
         count = play(node, executor, stop.is_set)
-        print(f'played {count} messages of {node.info.message_count}', file=sys.stderr)
+        print(f'played {count} messages of {node.scheduled}', file=sys.stderr)
 
-    return run('ddt replay', lambda: Player(parameter_overrides=_overrides(values)),
+    return run('ddt replay', lambda: Player(parameter_overrides=overrides(values)),
                ['ddt', '--ros-args', *ros_args], loop=spin)
 
 

@@ -24,11 +24,11 @@ from geometry_msgs.msg import AccelStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry as OdometryMsg, Path
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from . import conversions as conv
 from . import parameters
+from . import qos
 from .core.control import ControllerConfig, Gains, Law, MeasuredState
 from .core.model import Twist2D
 from .core.supervision import may_answer, Status
@@ -148,9 +148,7 @@ class Controller(Node):
                                  lambda msg: self._on_reference_half('odom', msg), 10)
         self.create_subscription(AccelStamped, 'reference/accel',
                                  lambda msg: self._on_reference_half('accel', msg), 10)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(Path, 'reference/path', self._on_path, latched)
+        self.create_subscription(Path, 'reference/path', self._on_path, qos.LATCHED)
         self.create_timer(period, self._on_timer)
         self.get_logger().info(
             f'law {self.settings.law.law.value}, trigger {self.settings.trigger}, '

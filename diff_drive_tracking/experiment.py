@@ -29,7 +29,6 @@ from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 import yaml
 
@@ -41,6 +40,7 @@ from .core.control import Law
 from .core.metrics import TrackingMetrics
 from .core.scenario import Scenario
 from .figures import write_figures
+from .parameters import overrides
 from .recorder import RECORDED_BY, Recorder
 from .scenario_file import find_scenario, load_scenario
 from .simulator import Simulator
@@ -186,10 +186,6 @@ class RunInterrupted(Exception):
     """A run stopped on request (SIGINT, SIGTERM) before it finished; its bag is closed."""
 
 
-def _overrides(values: Dict[str, Any]) -> List[Parameter]:
-    return [Parameter(name, value=value) for name, value in values.items()]
-
-
 QUIET_PERIOD = 0.2   # [s] a finished run is over once the recorder got nothing for this long
 IN_PROCESS_SETTLE = 0.1   # [s] the simulator's lockstep_settle when all nodes share a process
 ACK_TIMEOUT = 5.0   # [s] bound on waiting for a publisher's samples to be acknowledged
@@ -239,15 +235,15 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
         collector = RunCollector(context=context)
         nodes.append(collector)
         publisher = TrajectoryPublisher(
-            context=context, parameter_overrides=_overrides(parameters['trajectory_publisher']))
+            context=context, parameter_overrides=overrides(parameters['trajectory_publisher']))
         controller = Controller(context=context,
-                                parameter_overrides=_overrides(parameters['controller']))
+                                parameter_overrides=overrides(parameters['controller']))
         nodes += [publisher, controller]
         simulator = Simulator(context=context,
-                              parameter_overrides=_overrides(parameters['simulator']))
+                              parameter_overrides=overrides(parameters['simulator']))
         nodes.append(simulator)
         if recording:
-            recorder = Recorder(context=context, parameter_overrides=_overrides(
+            recorder = Recorder(context=context, parameter_overrides=overrides(
                 recorder_parameters(bag_path, path, scenario, lockstep=lockstep)))
             nodes.append(recorder)
         executor = (EventsExecutor if events_executor else SingleThreadedExecutor)(

@@ -18,6 +18,7 @@ from typing import Dict, List, Sequence
 import numpy as np
 
 from .analysis import BagRun
+from .table import LAW_LABELS
 
 
 def _pyplot():
@@ -41,7 +42,6 @@ def _group(runs: Sequence[BagRun]) -> Dict[str, List[BagRun]]:
 
 
 def _curve_label(run: BagRun) -> str:
-    from .table import LAW_LABELS
     return LAW_LABELS[run.law] if run.law is not None else run.path.name
 
 

@@ -72,8 +72,9 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
     try:
         if loop is not None:
             loop(node, executor, stop_requested)
-        while loop is None and rclpy.ok() and not stop_requested.is_set():
-            executor.spin_once(timeout_sec=WAKE_PERIOD)
+        else:
+            while rclpy.ok() and not stop_requested.is_set():
+                executor.spin_once(timeout_sec=WAKE_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -11,7 +11,7 @@ at run time. A float parameter accepts an integer (``-p k1:=3``) and stores it a
 
 from dataclasses import dataclass
 import math
-from typing import Any, Dict, Iterable, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
@@ -136,6 +136,12 @@ def updated(specs: Sequence[Spec], current: Dict[str, Any],
             continue  # use_sim_time and other parameters the node does not own
         values[spec.name] = validated(spec, parameter.value)
     return values
+
+
+def overrides(values: Dict[str, Any]) -> List[Parameter]:
+    """Return {name: value} as parameter overrides for a node; None values are left out."""
+    return [Parameter(name, value=value) for name, value in values.items()
+            if value is not None]
 
 
 def result(error: Optional[Exception]) -> SetParametersResult:

@@ -19,6 +19,10 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
 
 NANOSECONDS = 1_000_000_000
 
+# the reference Path: sent once, kept for subscribers that come later
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
 
 def _bag_time(duration: Duration) -> QosTime:
     sec, nsec = divmod(int(duration.nanoseconds), NANOSECONDS)

@@ -74,6 +74,8 @@ class Player(Node):
         self._start_wall = time.monotonic() + values['start_delay']
         self._last_clock: Optional[int] = None
         self.published = 0
+        # the messages of the topics it plays
+        self.scheduled = sum(self.info.topics[name].count for name in self._players)
         self.get_logger().info(
             f'playing {len(self._players)} topics of {self.info.path} at {self._rate:g}x'
             + (' with /clock' if self._clock_ns is not None else ''))

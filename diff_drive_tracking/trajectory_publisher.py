@@ -23,10 +23,10 @@ from typing import Dict, Optional
 from geometry_msgs.msg import AccelStamped, PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from . import conversions as conv
 from . import parameters
+from . import qos
 from .core.trajectory import sample_times, Trajectory, TRAJECTORY_TYPES
 from .node_main import run
 from .parameters import ParameterError, Spec
@@ -98,9 +98,7 @@ class TrajectoryPublisher(Node):
                                          conv.seconds_to_nanoseconds(values['start_time']))
         self._finished = False
         self._path: Optional[Path] = None
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._path_pub = self.create_publisher(Path, 'reference/path', latched)
+        self._path_pub = self.create_publisher(Path, 'reference/path', qos.LATCHED)
         self._odom_pub = self.create_publisher(Odometry, 'reference/odom', 10)
         self._accel_pub = self.create_publisher(AccelStamped, 'reference/accel', 10)
         self.create_timer(1.0 / values['publish_rate'], self._on_timer)

@@ -6,6 +6,10 @@ series of rates for a few seconds each (one bag per rate), stops the recorder wi
 and counts what the bag holds. Prints one row per rate; asserts nothing.
 
     .venv/bin/python test/bench_recorder.py [--seconds 3] [--rates 1000 2000 5000 ...]
+        [--single-threaded]
+
+``--single-threaded`` runs the same recorder node on rclpy's SingleThreadedExecutor instead
+of the EventsExecutor its console script uses, for comparison.
 """
 
 import argparse
@@ -24,13 +28,20 @@ import rclpy
 from rclpy.node import Node
 
 BIN = Path(sys.executable).parent
+# the recorder's main, but on the SingleThreadedExecutor
+SINGLE_THREADED = ('import sys; from diff_drive_tracking.node_main import run; '
+                   'from diff_drive_tracking.recorder import Recorder; '
+                   "sys.exit(run('recorder', Recorder, sys.argv, events=False))")
 
 
-def measure(node: Node, directory: Path, rate: float, seconds: float) -> tuple:
+def measure(node: Node, directory: Path, rate: float, seconds: float,
+            single_threaded: bool) -> tuple:
     """Record ``rate`` odometry messages per second for ``seconds``; return the counts."""
     output = directory / f'rate_{int(rate)}'
-    recorder = subprocess.Popen([str(BIN / 'recorder'), '--ros-args', '-p',
-                                 f'output:={output}', '-p', 'topics:=[bench_odom]'],
+    command = ([sys.executable, '-c', SINGLE_THREADED] if single_threaded
+               else [str(BIN / 'recorder')])
+    recorder = subprocess.Popen([*command, '--ros-args', '-p', f'output:={output}',
+                                 '-p', 'topics:=[bench_odom]'],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     publisher = node.create_publisher(Odometry, 'bench_odom', 10)
     deadline = time.monotonic() + 30.0
@@ -65,6 +76,8 @@ def main() -> int:
     parser.add_argument('--seconds', type=float, default=3.0, help='per rate [s]')
     parser.add_argument('--rates', type=float, nargs='+', default=[1000, 2000, 5000, 10000, 20000],
                         help='publishing rates [messages/s]')
+    parser.add_argument('--single-threaded', action='store_true',
+                        help='run the recorder on the SingleThreadedExecutor')
     args = parser.parse_args()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     rclpy.init()
@@ -72,7 +85,8 @@ def main() -> int:
     print(f'{"asked [msg/s]":>14}{"achieved":>10}{"published":>11}{"recorded":>10}{"lost":>7}')
     with tempfile.TemporaryDirectory() as directory:
         for rate in args.rates:
-            count, achieved, recorded = measure(node, Path(directory), rate, args.seconds)
+            count, achieved, recorded = measure(node, Path(directory), rate, args.seconds,
+                                                args.single_threaded)
             print(f'{rate:>14.0f}{achieved:>10.0f}{count:>11}{recorded:>10}'
                   f'{count - recorded:>7}')
     node.destroy_node()

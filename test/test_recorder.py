@@ -179,6 +179,7 @@ def test_player_republishes_every_message_in_order_with_its_timing_and_clock(
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(listener)
     executor.add_node(player)
+    assert player.scheduled == len(sent) + 1
     assert play(player, executor) == len(sent) + 1
     elapsed = time.monotonic() - start
     spin_until(executor, lambda: len(got) == len(sent), 'every replayed odometry message')
