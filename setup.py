@@ -24,10 +24,10 @@ setup(
     entry_points={
         'console_scripts': [
             'ddt = diff_drive_tracking.cli:main',
-            'controller = diff_drive_tracking.controller:main',
-            'recorder = diff_drive_tracking.recorder:main',
-            'simulator = diff_drive_tracking.simulator:main',
-            'trajectory_publisher = diff_drive_tracking.trajectory_publisher:main',
+            'controller = diff_drive_tracking.nodes.controller:main',
+            'recorder = diff_drive_tracking.nodes.recorder:main',
+            'simulator = diff_drive_tracking.nodes.simulator:main',
+            'trajectory_publisher = diff_drive_tracking.nodes.trajectory_publisher:main',
         ],
     },
 )

@@ -23,13 +23,13 @@ import os
 import sys
 from typing import List, Optional
 
-from .calibration import calibrate, GRID
+from .boundary.scenario_file import load_scenario
 from .core.control import Law
 from .core.metrics import TrackingMetrics
 from .core.scenario import ScenarioError
 from .core.simulation import simulate
-from .scenario_file import load_scenario
-from .table import format_table, PAPER_SCENARIOS, PAPER_TABLE_1
+from .studies.calibration import calibrate, GRID
+from .studies.table import format_table, PAPER_SCENARIOS, PAPER_TABLE_1
 
 LAWS = [law.value for law in Law]
 
@@ -110,8 +110,8 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
               as_json: bool) -> str:
     """Run a scenario through the three nodes in this process; compare with offline."""
     import tempfile
-    from .experiment import run_in_process
-    from .scenario_file import write_from_rest
+    from .studies.experiment import run_in_process
+    from .boundary.scenario_file import write_from_rest
     confine_to_this_machine()
     with tempfile.TemporaryDirectory() as directory:
         path = write_from_rest(scenario_name, directory) if real_time else scenario_name
@@ -141,9 +141,9 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
 def run_experiment_command(output: str, *, jobs: int) -> str:
     """Run the paper's experiment through the nodes; return Table 1 from the bags."""
     from concurrent.futures.process import BrokenProcessPool
-    from .bag import BagError
-    from .experiment import run_experiment, RunInterrupted
-    from .node_main import stop_on_signals
+    from .bags.bag import BagError
+    from .studies.experiment import run_experiment, RunInterrupted
+    from .nodes.node_main import stop_on_signals
     confine_to_this_machine()
     stop = stop_on_signals()
     try:
@@ -167,15 +167,15 @@ def run_experiment_command(output: str, *, jobs: int) -> str:
 
 def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
     """Analyse bags; return one run's metrics, or the comparison table of several."""
-    from .analysis import analyze_bag
-    from .bag import BagError
+    from .bags.analysis import analyze_bag
+    from .bags.bag import BagError
     try:
         runs = [analyze_bag(path) for path in bags]
     except BagError as error:
         raise CommandError(str(error))
     lines = []
     if plots:
-        from .figures import write_figures
+        from .bags.figures import write_figures
         written = write_figures(runs, plots)
         lines.append(f'{len(written)} figures -> {plots}')
     if as_json:
@@ -209,7 +209,7 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
 
 def run_recover(bag_path: str, *, output: Optional[str]) -> str:
     """Rebuild a bag whose recorder was killed; return what was recovered."""
-    from .bag import BagError, recover_bag
+    from .bags.bag import BagError, recover_bag
     try:
         recovery = recover_bag(bag_path, output)
     except BagError as error:
@@ -226,9 +226,9 @@ def run_recover(bag_path: str, *, output: Optional[str]) -> str:
 
 def run_record(args: argparse.Namespace, ros_args: List[str]) -> int:
     """Record until SIGINT or SIGTERM (the recorder node, configured from the flags)."""
-    from .node_main import run
-    from .parameters import overrides
-    from .recorder import Recorder
+    from .nodes.node_main import run
+    from .nodes.parameters import overrides
+    from .nodes.recorder import Recorder
     values = {'output': args.output, 'topics': args.topics, 'scenario': args.scenario,
               'law': args.law, 'subscribe_last': args.subscribe_last,
               'use_sim_time': True if args.sim_time else None}
@@ -238,9 +238,9 @@ def run_record(args: argparse.Namespace, ros_args: List[str]) -> int:
 
 def run_replay(args: argparse.Namespace, ros_args: List[str]) -> int:
     """Play a bag on the ROS graph with its timing."""
-    from .node_main import run
-    from .parameters import overrides
-    from .replay import play, Player
+    from .nodes.node_main import run
+    from .nodes.parameters import overrides
+    from .nodes.replay import play, Player
     values = {'bag': args.bag, 'rate': args.rate, 'clock': args.clock, 'topics': args.topics,
               'start_delay': args.start_delay}
 

@@ -21,7 +21,8 @@ import sys
 import tempfile
 import time
 
-from diff_drive_tracking import bag, conversions as conv
+from diff_drive_tracking.bags import bag
+from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D, Twist2D
 from nav_msgs.msg import Odometry
 import rclpy
@@ -29,8 +30,8 @@ from rclpy.node import Node
 
 BIN = Path(sys.executable).parent
 # the recorder's main, but on the SingleThreadedExecutor
-SINGLE_THREADED = ('import sys; from diff_drive_tracking.node_main import run; '
-                   'from diff_drive_tracking.recorder import Recorder; '
+SINGLE_THREADED = ('import sys; from diff_drive_tracking.nodes.node_main import run; '
+                   'from diff_drive_tracking.nodes.recorder import Recorder; '
                    "sys.exit(run('recorder', Recorder, sys.argv, events=False))")
 
 

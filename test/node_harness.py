@@ -2,7 +2,7 @@
 
 import time
 
-from diff_drive_tracking import conversions as conv
+from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D, Twist2D
 from geometry_msgs.msg import AccelStamped, PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path

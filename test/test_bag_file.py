@@ -3,7 +3,8 @@
 import math
 import shutil
 
-from diff_drive_tracking import analysis, bag, conversions as conv
+from diff_drive_tracking.bags import analysis, bag
+from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D, Twist2D
 from diff_drive_tracking.core.trajectory import Circle
 import numpy as np

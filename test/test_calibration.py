@@ -1,9 +1,9 @@
 """The FF-only calibration of the paper scenarios' disturbances."""
 
-from diff_drive_tracking.calibration import calibrate, schedule_for
+from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.control import Law
-from diff_drive_tracking.scenario_file import load_scenario
-from diff_drive_tracking.table import PAPER_TABLE_1
+from diff_drive_tracking.studies.calibration import calibrate, schedule_for
+from diff_drive_tracking.studies.table import PAPER_TABLE_1
 import pytest
 
 # rank 1 of `ddt calibrate NAME`, as written into the scenario files (README)

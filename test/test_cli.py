@@ -74,7 +74,7 @@ def test_nodes_json_reports_the_node_run_beside_the_offline_one(tmp_path, capsys
 
 
 def test_from_rest_copy_differs_only_in_the_initial_speed(tmp_path):
-    from diff_drive_tracking.scenario_file import load_scenario, write_from_rest
+    from diff_drive_tracking.boundary.scenario_file import load_scenario, write_from_rest
     copy = write_from_rest('paper_circle', tmp_path)
     original, rest = load_scenario('paper_circle'), load_scenario(copy)
     assert rest.initial_speed() == 0.0 and original.initial_speed() > 0.1

@@ -2,7 +2,7 @@
 
 import math
 
-from diff_drive_tracking import conversions as conv
+from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D, Twist2D
 from diff_drive_tracking.core.trajectory import FigureEight
 from geometry_msgs.msg import AccelStamped, PoseStamped, Quaternion, Twist, TwistStamped

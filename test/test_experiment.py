@@ -6,13 +6,14 @@ import signal
 import subprocess
 import sys
 
-from diff_drive_tracking import bag, cli
+from diff_drive_tracking import cli
+from diff_drive_tracking.bags import bag
+from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.control import Law
 from diff_drive_tracking.core.simulation import simulate
-from diff_drive_tracking.experiment import (_clear_previous_run, EXPERIMENT_RUNS,
-                                            run_experiment, run_in_process, run_name)
-from diff_drive_tracking.scenario_file import load_scenario
-from diff_drive_tracking.table import PAPER_SCENARIOS
+from diff_drive_tracking.studies.experiment import (_clear_previous_run, EXPERIMENT_RUNS,
+                                                    run_experiment, run_in_process, run_name)
+from diff_drive_tracking.studies.table import PAPER_SCENARIOS
 import matplotlib.image
 import pytest
 

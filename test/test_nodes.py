@@ -1,16 +1,16 @@
 """The three nodes in one process: safety behaviour, parameters, and the lockstep loop."""
 
-from diff_drive_tracking import conversions as conv
-from diff_drive_tracking.controller import Controller
+from diff_drive_tracking.boundary import conversions as conv
+from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.control import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.core.supervision import Status
 from diff_drive_tracking.core.trajectory import Circle
-from diff_drive_tracking.experiment import run_in_process
-from diff_drive_tracking.parameters import ParameterError
-from diff_drive_tracking.scenario_file import load_scenario
-from diff_drive_tracking.simulator import Simulator
-from diff_drive_tracking.trajectory_publisher import TrajectoryPublisher
+from diff_drive_tracking.nodes.controller import Controller
+from diff_drive_tracking.nodes.parameters import ParameterError
+from diff_drive_tracking.nodes.simulator import Simulator
+from diff_drive_tracking.nodes.trajectory_publisher import TrajectoryPublisher
+from diff_drive_tracking.studies.experiment import run_in_process
 from nav_msgs.msg import Path
 from node_harness import Harness, LATCHED
 import pytest

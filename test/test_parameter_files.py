@@ -2,10 +2,10 @@
 
 from pathlib import Path
 
-from diff_drive_tracking.controller import Controller
-from diff_drive_tracking.recorder import Recorder
-from diff_drive_tracking.simulator import Simulator
-from diff_drive_tracking.trajectory_publisher import TrajectoryPublisher
+from diff_drive_tracking.nodes.controller import Controller
+from diff_drive_tracking.nodes.recorder import Recorder
+from diff_drive_tracking.nodes.simulator import Simulator
+from diff_drive_tracking.nodes.trajectory_publisher import TrajectoryPublisher
 import pytest
 import rclpy
 import yaml

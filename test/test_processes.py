@@ -6,11 +6,12 @@ import subprocess
 import sys
 import time
 
-from diff_drive_tracking import conversions as conv
+from diff_drive_tracking.boundary import conversions as conv
+from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
 from diff_drive_tracking.core.control import Law
 from diff_drive_tracking.core.simulation import simulate
-from diff_drive_tracking.experiment import node_parameters, RunCollector, write_parameter_file
-from diff_drive_tracking.scenario_file import find_scenario, load_scenario
+from diff_drive_tracking.studies.experiment import (node_parameters, RunCollector,
+                                                    write_parameter_file)
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from process_harness import Processes

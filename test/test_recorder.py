@@ -5,10 +5,12 @@ import subprocess
 import sys
 import time
 
-from diff_drive_tracking import bag, conversions as conv, qos
+from diff_drive_tracking.bags import bag
+from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D, Twist2D
-from diff_drive_tracking.recorder import Recorder
-from diff_drive_tracking.replay import play, Player
+from diff_drive_tracking.nodes import qos
+from diff_drive_tracking.nodes.recorder import Recorder
+from diff_drive_tracking.nodes.replay import play, Player
 from geometry_msgs.msg import PoseStamped, Twist
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory

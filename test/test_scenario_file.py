@@ -1,10 +1,10 @@
 """Scenario files: the shipped ones load, and every kind of mistake gives one clear line."""
 
+from diff_drive_tracking.boundary.scenario_file import load_scenario, SCENARIO_DIR
 from diff_drive_tracking.cli import main
 from diff_drive_tracking.core.control import Law
 from diff_drive_tracking.core.disturbance import ModelUncertainty, VelocityDisturbance
 from diff_drive_tracking.core.scenario import ScenarioError
-from diff_drive_tracking.scenario_file import load_scenario, SCENARIO_DIR
 import pytest
 
 MINIMAL = """\

@@ -60,6 +60,10 @@ class Law(str, enum.Enum):
         return self in (Law.FB, Law.FF_FB)
 
 
+# how tables, figures and bag labels name each law
+LAW_LABELS = {Law.FF: 'FF', Law.FB: 'FB', Law.FF_FB: 'FF+FB'}
+
+
 @dataclass(frozen=True)
 class Gains:
     """The four non-zero entries of K in eq. (13)."""

@@ -24,13 +24,13 @@ from geometry_msgs.msg import AccelStamped, PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 
-from . import conversions as conv
 from . import parameters
 from . import qos
-from .core.trajectory import sample_times, Trajectory, TRAJECTORY_TYPES
 from .node_main import run
 from .parameters import ParameterError, Spec
-from .scenario_file import load_scenario
+from ..boundary import conversions as conv
+from ..boundary.scenario_file import load_scenario
+from ..core.trajectory import sample_times, Trajectory, TRAJECTORY_TYPES
 
 
 def _trajectory_specs():

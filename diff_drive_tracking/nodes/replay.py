@@ -18,12 +18,12 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from . import bag
-from . import conversions as conv
 from . import parameters
 from . import qos
 from .parameters import ParameterError, Spec
 from .recorder import message_class
+from ..bags import bag
+from ..boundary import conversions as conv
 
 QUEUE = 100   # publisher queue [messages]
 

@@ -39,14 +39,14 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
-from . import conversions as conv
 from . import parameters
-from .core.disturbance import DisturbanceSchedule, OdometryNoise
-from .core.model import DiffDriveGeometry, Pose2D, Twist2D
-from .core.plant import plant_advance
 from .node_main import run
 from .parameters import ParameterError, Spec
-from .scenario_file import load_scenario
+from ..boundary import conversions as conv
+from ..boundary.scenario_file import load_scenario
+from ..core.disturbance import DisturbanceSchedule, OdometryNoise
+from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
+from ..core.plant import plant_advance
 
 VARIANCE_FLOOR = 1e-9   # reported variance when a channel has no noise
 

@@ -12,10 +12,10 @@ from dataclasses import replace
 import itertools
 from typing import List, Mapping, NamedTuple, Sequence, Tuple
 
-from .core.control import Law
-from .core.disturbance import DisturbanceSchedule, ModelUncertainty, VelocityDisturbance
-from .core.scenario import Scenario
-from .core.simulation import simulate
+from ..core.control import Law
+from ..core.disturbance import DisturbanceSchedule, ModelUncertainty, VelocityDisturbance
+from ..core.scenario import Scenario
+from ..core.simulation import simulate
 
 FIRST_EVENT = 5.0     # [s] the paper's first disturbance time
 SECOND_EVENT = 20.0   # [s] the paper's second disturbance time

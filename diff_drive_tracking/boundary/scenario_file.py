@@ -1,7 +1,7 @@
 """
 Read scenario files (YAML) into :class:`~diff_drive_tracking.core.scenario.Scenario`.
 
-The schema and its validation live in the pure core (:mod:`.core.scenario`); this module
+The schema and its validation live in the pure core (:mod:`..core.scenario`); this module
 only does the file I/O and turns YAML syntax errors into the same one-line
 :class:`~diff_drive_tracking.core.scenario.ScenarioError`.
 """
@@ -12,9 +12,9 @@ from typing import Union
 
 import yaml
 
-from .core.scenario import Scenario, scenario_from_dict, ScenarioError
+from ..core.scenario import Scenario, scenario_from_dict, ScenarioError
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / 'config' / 'scenarios'
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / 'config' / 'scenarios'
 
 
 def find_scenario(name: Union[str, os.PathLike]) -> Path:

@@ -23,8 +23,8 @@ Topics carrying the reference (published by the trajectory publisher):
 import math
 from typing import Dict, Iterable, Optional, Sequence, Tuple
 
-from .core.model import Pose2D, Twist2D
-from .core.trajectory import ReferenceSample
+from ..core.model import Pose2D, Twist2D
+from ..core.trajectory import ReferenceSample
 
 NANOSECONDS = 1_000_000_000
 

@@ -8,8 +8,8 @@ FF+FB on the circular and the infinity trajectory. ``PAPER_TABLE_1`` holds those
 
 from typing import Dict, Mapping, Tuple
 
-from .core.control import Law
-from .core.metrics import TrackingMetrics
+from ..core.control import Law, LAW_LABELS
+from ..core.metrics import TrackingMetrics
 
 # (scenario name, law) -> (x-axis RMSE [m], y-axis RMSE [m]), from the paper's Table 1
 PAPER_TABLE_1: Dict[Tuple[str, Law], Tuple[float, float]] = {
@@ -22,7 +22,6 @@ PAPER_TABLE_1: Dict[Tuple[str, Law], Tuple[float, float]] = {
 }
 
 PAPER_SCENARIOS = ('paper_circle', 'paper_infinity')
-LAW_LABELS = {Law.FF: 'FF', Law.FB: 'FB', Law.FF_FB: 'FF+FB'}
 
 
 def format_table(results: Mapping[Tuple[str, Law], TrackingMetrics]) -> str:

@@ -26,16 +26,16 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from . import conversions as conv
 from . import parameters
 from . import qos
-from .core.control import ControllerConfig, Gains, Law, MeasuredState
-from .core.model import Twist2D
-from .core.supervision import may_answer, Status
-from .core.tracker import Odometry, Tracker
-from .core.trajectory import ReferenceSample
 from .node_main import run
 from .parameters import ParameterError, Spec
+from ..boundary import conversions as conv
+from ..core.control import ControllerConfig, Gains, Law, MeasuredState
+from ..core.model import Twist2D
+from ..core.supervision import may_answer, Status
+from ..core.tracker import Odometry, Tracker
+from ..core.trajectory import ReferenceSample
 
 REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
 UNPAIRED_LIMIT = 64     # reference halves waiting for their partner
@@ -215,7 +215,7 @@ class Controller(Node):
         """
         Odometry trigger: run the cycle for the pending odometry once it can be answered.
 
-        See :func:`.core.supervision.may_answer`; the waiting time is counted on the node
+        See :func:`..core.supervision.may_answer`; the waiting time is counted on the node
         clock, which in lockstep stands still while the loop waits.
         """
         latest = self._references[-1].t if self._references else None

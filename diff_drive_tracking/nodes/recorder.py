@@ -6,7 +6,7 @@ Subscribes to each topic of ``topics`` (relative names follow the node's namespa
 every publisher can serve (so the transient-local Path is received even when it was
 published before the recorder started), and writes each message's bytes as received, with
 its receive time on the node clock (sim time when ``use_sim_time`` is on), to the bag
-``output`` (see :mod:`.bag`). Every ``flush_period`` the written data is handed to the
+``output`` (see :mod:`..bags.bag`). Every ``flush_period`` the written data is handed to the
 operating system; SIGINT or SIGTERM closes the bag (index, footer, metadata.yaml); after a
 SIGKILL, ``ddt recover`` rebuilds the bag from what was flushed.
 
@@ -23,13 +23,13 @@ from typing import Dict, List, Optional
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from . import bag
 from . import parameters
 from . import qos
-from .core.control import Law
 from .node_main import run
 from .parameters import ParameterError, Spec
-from .scenario_file import find_scenario, load_scenario
+from ..bags import bag
+from ..boundary.scenario_file import find_scenario, load_scenario
+from ..core.control import Law
 
 RUN_TOPICS = ('/clock', 'reference/path', 'reference/odom', 'reference/accel', 'odom',
               'ground_truth', 'cmd_vel', 'tracking_error')

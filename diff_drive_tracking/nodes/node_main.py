@@ -27,8 +27,8 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from .core.scenario import ScenarioError
 from .parameters import ParameterError
+from ..core.scenario import ScenarioError
 
 WAKE_PERIOD = 0.1   # [s] longest time a signal waits to be seen
 

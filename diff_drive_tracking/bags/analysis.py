@@ -5,7 +5,7 @@ A run's analysis from its messages, live or read back from a bag: one implementa
 odometry, the two reference halves, commands, tracking error) through the conversion
 module, and computes the core's metrics (eq. 17 and the rest of
 :func:`~diff_drive_tracking.core.metrics.tracking_metrics`): the live
-:class:`~diff_drive_tracking.experiment.RunCollector` feeds it from subscriptions, and
+:class:`~diff_drive_tracking.studies.experiment.RunCollector` feeds it from subscriptions, and
 :func:`analyze_bag` feeds it from a bag, so both report the same numbers from the same
 messages.
 
@@ -23,14 +23,13 @@ import numpy as np
 import yaml
 
 from . import bag
-from . import conversions as conv
-from .core.control import Law
-from .core.metrics import error_components, ErrorComponents, tracking_metrics, TrackingMetrics
-from .core.model import Pose2D, Twist2D
-from .core.scenario import scenario_from_dict, ScenarioError
-from .core.supervision import reference_at
-from .core.trajectory import ReferenceSample
-from .table import LAW_LABELS
+from ..boundary import conversions as conv
+from ..core.control import Law, LAW_LABELS
+from ..core.metrics import error_components, ErrorComponents, tracking_metrics, TrackingMetrics
+from ..core.model import Pose2D, Twist2D
+from ..core.scenario import scenario_from_dict, ScenarioError
+from ..core.supervision import reference_at
+from ..core.trajectory import ReferenceSample
 
 # topic roles, longest first: a topic takes the first role its name ends with
 ROLES = ('reference/odom', 'reference/accel', 'reference/path', 'ground_truth',

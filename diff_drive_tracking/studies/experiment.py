@@ -4,7 +4,7 @@ Launch-free runs of the three nodes, the way a user scripts an integration test.
 - :func:`node_parameters` turns a scenario into the parameters of the three nodes, and
   :func:`write_parameter_file` into the ROS parameter YAML that ``--params-file`` reads.
 - :class:`RunCollector` is a node that listens to a run (ground truth, reference, tracking
-  error) and computes the run's metrics with :class:`~.analysis.RunRecord`, the same code
+  error) and computes the run's metrics with :class:`~..bags.analysis.RunRecord`, the same code
   that analyses a bag.
 - :func:`run_in_process` runs trajectory publisher, controller, simulator, collector and
   (optionally) the recorder on one executor, in lockstep, in a context of its own.
@@ -32,20 +32,20 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 import yaml
 
-from . import conversions as conv
-from .analysis import analyze_bag, BagRun, RunRecord
-from .bag import bag_info, BagError
-from .controller import Controller
-from .core.control import Law
-from .core.metrics import TrackingMetrics
-from .core.scenario import Scenario
-from .figures import write_figures
-from .parameters import overrides
-from .recorder import RECORDED_BY, Recorder
-from .scenario_file import find_scenario, load_scenario
-from .simulator import Simulator
-from .table import LAW_LABELS, PAPER_SCENARIOS
-from .trajectory_publisher import TrajectoryPublisher
+from .table import PAPER_SCENARIOS
+from ..bags.analysis import analyze_bag, BagRun, RunRecord
+from ..bags.bag import bag_info, BagError
+from ..bags.figures import write_figures
+from ..boundary import conversions as conv
+from ..boundary.scenario_file import find_scenario, load_scenario
+from ..core.control import Law, LAW_LABELS
+from ..core.metrics import TrackingMetrics
+from ..core.scenario import Scenario
+from ..nodes.controller import Controller
+from ..nodes.parameters import overrides
+from ..nodes.recorder import RECORDED_BY, Recorder
+from ..nodes.simulator import Simulator
+from ..nodes.trajectory_publisher import TrajectoryPublisher
 
 
 LOCKSTEP_CLOCK_START = 1.0    # [s] first /clock of a lockstep run (0 means "no clock")
@@ -132,7 +132,7 @@ QUEUE = 5000   # subscription depth: a listener that falls behind a lockstep run
 
 class RunCollector(Node):
     """
-    Listens to a run and keeps what its metrics need, in a :class:`~.analysis.RunRecord`.
+    Listens to a run and keeps what its metrics need, in a :class:`~..bags.analysis.RunRecord`.
 
     It subscribes to ``odom`` only once its reference and ground-truth subscriptions have
     publishers: a lockstep simulator waiting for its odometry subscribers then also waits
