@@ -24,7 +24,7 @@ import sys
 from typing import List, Optional
 
 from .boundary.scenario_file import load_scenario
-from .core.control import Law
+from .core.laws import Law
 from .core.metrics import TrackingMetrics
 from .core.scenario import ScenarioError
 from .core.simulation import simulate

@@ -6,7 +6,7 @@ import shutil
 from diff_drive_tracking.bags import analysis, bag
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D, Twist2D
-from diff_drive_tracking.core.trajectory import Circle
+from diff_drive_tracking.core.trajectories import Circle
 import numpy as np
 import pytest
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,

@@ -1,7 +1,7 @@
 """The FF-only calibration of the paper scenarios' disturbances."""
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario
-from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.studies.calibration import calibrate, schedule_for
 from diff_drive_tracking.studies.table import PAPER_TABLE_1
 import pytest

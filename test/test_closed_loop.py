@@ -3,12 +3,12 @@
 from dataclasses import replace
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario
-from diff_drive_tracking.core.control import ControllerConfig, Law
 from diff_drive_tracking.core.disturbance import DisturbanceSchedule, OdometryNoise
+from diff_drive_tracking.core.laws import ControllerConfig, Law
 from diff_drive_tracking.core.model import DiffDriveGeometry
 from diff_drive_tracking.core.scenario import InitialState, Scenario
 from diff_drive_tracking.core.simulation import simulate
-from diff_drive_tracking.core.trajectory import Circle, FigureEight, Line
+from diff_drive_tracking.core.trajectories import Circle, FigureEight, Line
 from diff_drive_tracking.studies.table import PAPER_TABLE_1
 import numpy as np
 import pytest

@@ -2,11 +2,10 @@
 
 import math
 
-from diff_drive_tracking.core.control import (control_input, control_step, ControllerConfig,
-                                              Gains, Law, measured_state_vector,
-                                              MeasuredState)
+from diff_drive_tracking.core.laws import (control_input, control_step, ControllerConfig,
+                                           Gains, Law, measured_state_vector, MeasuredState)
 from diff_drive_tracking.core.model import Pose2D
-from diff_drive_tracking.core.trajectory import Circle, FigureEight
+from diff_drive_tracking.core.trajectories import Circle, FigureEight
 import numpy as np
 import pytest
 

@@ -4,7 +4,7 @@ import math
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D, Twist2D
-from diff_drive_tracking.core.trajectory import FigureEight
+from diff_drive_tracking.core.trajectories import FigureEight
 from geometry_msgs.msg import AccelStamped, PoseStamped, Quaternion, Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np

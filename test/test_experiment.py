@@ -9,7 +9,7 @@ import sys
 from diff_drive_tracking import cli
 from diff_drive_tracking.bags import bag
 from diff_drive_tracking.boundary.scenario_file import load_scenario
-from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.experiment import (_clear_previous_run, EXPERIMENT_RUNS,
                                                     run_experiment, run_in_process, run_name)

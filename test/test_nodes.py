@@ -2,10 +2,10 @@
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.boundary.scenario_file import load_scenario
-from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.core.supervision import Status
-from diff_drive_tracking.core.trajectory import Circle
+from diff_drive_tracking.core.trajectories import Circle
 from diff_drive_tracking.nodes.controller import Controller
 from diff_drive_tracking.nodes.parameters import ParameterError
 from diff_drive_tracking.nodes.simulator import Simulator

@@ -8,7 +8,7 @@ import time
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
-from diff_drive_tracking.core.control import Law
+from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.experiment import (node_parameters, RunCollector,
                                                     write_parameter_file)

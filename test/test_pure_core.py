@@ -12,9 +12,9 @@ BLOCKED = ('rclpy', 'yaml', 'rosbags', 'mcap', 'matplotlib', 'geometry_msgs', 'n
 for name in BLOCKED:
     sys.modules[name] = None          # any import of it now raises ImportError
 import diff_drive_tracking.core as core
-names = [m.name for m in pkgutil.iter_modules(core.__path__)]
+names = [m.name for m in pkgutil.walk_packages(core.__path__, 'diff_drive_tracking.core.')]
 for name in names:
-    importlib.import_module('diff_drive_tracking.core.' + name)
+    importlib.import_module(name)
 print(len(names))
 """
 
@@ -23,5 +23,7 @@ def test_every_core_module_imports_with_ros_and_io_packages_blocked():
     result = subprocess.run([sys.executable, '-c', PROBE], capture_output=True, text=True,
                             cwd=CORE.parent.parent, timeout=60)
     assert result.returncode == 0, result.stderr
-    modules = sorted(p.stem for p in CORE.glob('*.py') if p.stem != '__init__')
-    assert int(result.stdout.strip()) == len(modules) > 0
+    # every module and subpackage below core/, each counted once
+    modules = [p for p in CORE.rglob('*.py') if p.stem != '__init__']
+    packages = [p.parent for p in CORE.rglob('__init__.py') if p.parent != CORE]
+    assert int(result.stdout.strip()) == len(modules) + len(packages) > 0

@@ -2,8 +2,8 @@
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario, SCENARIO_DIR
 from diff_drive_tracking.cli import main
-from diff_drive_tracking.core.control import Law
 from diff_drive_tracking.core.disturbance import ModelUncertainty, VelocityDisturbance
+from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.scenario import ScenarioError
 import pytest
 

@@ -1,11 +1,11 @@
 """The controller's supervision and cycle logic, without ROS."""
 
-from diff_drive_tracking.core.control import control_step, ControllerConfig, Law, MeasuredState
+from diff_drive_tracking.core.laws import control_step, ControllerConfig, Law, MeasuredState
 from diff_drive_tracking.core.model import Pose2D, Twist2D
 from diff_drive_tracking.core.supervision import (input_status, may_answer, ramp_to_rest,
                                                   reference_at, Status)
 from diff_drive_tracking.core.tracker import Odometry, Tracker
-from diff_drive_tracking.core.trajectory import Circle, FigureEight
+from diff_drive_tracking.core.trajectories import Circle, FigureEight
 import numpy as np
 import pytest
 
@@ -107,7 +107,7 @@ def test_tracker_stops_on_stale_input_and_restarts_the_integrator():
     assert tracker.step(1.0, odometry, refs, None).command.v > 0.1
     out = tracker.step(2.0, odometry, refs, None)
     assert out.status is Status.STALE_ODOMETRY and out.command == Twist2D(0.0, 0.0)
-    assert tracker.v_integrated is None
+    assert tracker.memory is None
     fresh, refs = tracking_input(2.0, speed=0.0)
     out = tracker.step(2.0, fresh, refs, None)
     # restarted from the measured speed 0, not from the speed before the stop
@@ -144,5 +144,5 @@ def test_tracker_integrates_over_the_odometry_interval():
     first = control_step(config, inputs[0][0].state, inputs[0][1], inputs[0][0].state.v, 0.02)
     second = control_step(config, inputs[1][0].state, inputs[1][1], first.v_integrated, 0.1)
     assert second.vdot != 0.0
-    assert tracker.v_integrated == pytest.approx(second.v_integrated, abs=1e-15)
-    assert tracker.v_integrated == pytest.approx(first.v_integrated + 0.1 * second.vdot)
+    assert tracker.memory.v_integrated == pytest.approx(second.v_integrated, abs=1e-15)
+    assert tracker.memory.v_integrated == pytest.approx(first.v_integrated + 0.1 * second.vdot)

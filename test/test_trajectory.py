@@ -2,7 +2,7 @@
 
 import math
 
-from diff_drive_tracking.core.trajectory import Circle, FigureEight, Line, sample_times
+from diff_drive_tracking.core.trajectories import Circle, FigureEight, Line, sample_times
 import numpy as np
 import pytest
 

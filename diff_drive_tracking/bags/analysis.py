@@ -24,12 +24,12 @@ import yaml
 
 from . import bag
 from ..boundary import conversions as conv
-from ..core.control import Law, LAW_LABELS
+from ..core.laws import Law, LAW_LABELS
 from ..core.metrics import error_components, ErrorComponents, tracking_metrics, TrackingMetrics
 from ..core.model import Pose2D, Twist2D
 from ..core.scenario import scenario_from_dict, ScenarioError
 from ..core.supervision import reference_at
-from ..core.trajectory import ReferenceSample
+from ..core.trajectories import ReferenceSample
 
 # topic roles, longest first: a topic takes the first role its name ends with
 ROLES = ('reference/odom', 'reference/accel', 'reference/path', 'ground_truth',

@@ -18,7 +18,7 @@ from typing import Dict, List, Sequence
 import numpy as np
 
 from .analysis import BagRun
-from ..core.control import LAW_LABELS
+from ..core.laws import LAW_LABELS
 
 
 def _pyplot():

@@ -24,7 +24,7 @@ import math
 from typing import Dict, Iterable, Optional, Sequence, Tuple
 
 from ..core.model import Pose2D, Twist2D
-from ..core.trajectory import ReferenceSample
+from ..core.trajectories import ReferenceSample
 
 NANOSECONDS = 1_000_000_000
 

@@ -13,11 +13,11 @@ from dataclasses import dataclass, fields, MISSING, replace
 import math
 from typing import Any, Mapping, Optional, Tuple
 
-from .control import ControllerConfig, Gains, Law
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
+from .laws import ControllerConfig, Gains, Law
 from .model import DiffDriveGeometry, Pose2D
-from .trajectory import Trajectory, TRAJECTORY_TYPES
+from .trajectories import Trajectory, TRAJECTORY_TYPES
 
 
 class ScenarioError(ValueError):

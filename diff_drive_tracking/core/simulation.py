@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .control import Law, MeasuredState
+from .laws import Law, MeasuredState
 from .metrics import tracking_metrics, TrackingMetrics
 from .model import Twist2D
 from .plant import plant_advance

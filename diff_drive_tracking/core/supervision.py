@@ -17,7 +17,7 @@ import math
 from typing import Optional, Sequence
 
 from .model import Twist2D
-from .trajectory import ReferenceSample
+from .trajectories import ReferenceSample
 
 
 class Status(str, enum.Enum):

@@ -1,25 +1,27 @@
 """
 One control cycle of the controller node, without ROS: supervision plus the law.
 
-:class:`Tracker` keeps what persists between cycles (the speed integrator of eq. 16, the
-last command, the running RMSE) and turns the latest inputs into one command:
+:class:`Tracker` keeps what persists between cycles (the law's memory, for the paper's law
+the speed integrator of eq. 16; the last command; the running RMSE) and turns the latest
+inputs into one command, the same way for every law of :mod:`.laws`:
 
 1. :func:`.supervision.input_status` decides whether to track;
 2. if tracking, the reference is taken at the odometry stamp
-   (:func:`.supervision.reference_at`) and :func:`.control.control_step` runs;
+   (:func:`.supervision.reference_at`) and the configured law
+   (:func:`.laws.make_law`) runs one step;
 3. at the end of the trajectory :func:`.supervision.ramp_to_rest` brings the robot to
-   rest; on any other status the command is zero and the integrator restarts from the
-   measured speed when tracking resumes.
+   rest; on any other status the command is zero and the law starts afresh from the
+   measured state when tracking resumes.
 """
 
 from dataclasses import dataclass, field
-from typing import NamedTuple, Optional, Sequence
+from typing import Any, NamedTuple, Optional, Sequence
 
-from .control import control_step, ControllerConfig, MeasuredState
+from .laws import ControllerConfig, make_law, MeasuredState
 from .metrics import error_components, ErrorComponents, RunningRmse
 from .model import Twist2D
 from .supervision import input_status, ramp_to_rest, reference_at, Status
-from .trajectory import ReferenceSample
+from .trajectories import ReferenceSample
 
 
 class Odometry(NamedTuple):
@@ -44,7 +46,7 @@ class Tracker:
     config: ControllerConfig
     period: float                   # [s] nominal control period
     timeout: float                  # [s] input timeout
-    v_integrated: Optional[float] = None
+    memory: Optional[Any] = None    # the law's memory; None until tracking (re)starts
     command: Twist2D = Twist2D(0.0, 0.0)
     last_stamp: Optional[float] = None
     rmse: RunningRmse = field(default_factory=RunningRmse)
@@ -78,11 +80,12 @@ class Tracker:
         error = None
         if status is Status.TRACKING:
             reference = reference_at(references, odometry.stamp)
-            if self.v_integrated is None:
-                # the speed integrator starts from the measured speed
-                self.v_integrated = odometry.state.v
-            out = control_step(self.config, odometry.state, reference, self.v_integrated, dt)
-            self.v_integrated = out.v_integrated
+            law = make_law(self.config)
+            if self.memory is None:
+                # the law starts from the measured state (the paper's: its speed)
+                self.memory = law.start(odometry.state)
+            out = law.step(odometry.state, reference, self.memory, dt)
+            self.memory = out.memory
             self.command = out.command
             pose = odometry.state.pose
             error = error_components(pose.x, pose.y, pose.theta, reference.x, reference.y,
@@ -91,8 +94,8 @@ class Tracker:
         elif status is Status.FINISHED:
             self.command = ramp_to_rest(self.command.v, self.config.max_linear_acceleration,
                                         dt)
-            self.v_integrated = None
+            self.memory = None
         else:
             self.command = Twist2D(0.0, 0.0)
-            self.v_integrated = None
+            self.memory = None
         return CycleOutput(self.command, status, error)

@@ -31,11 +31,11 @@ from . import qos
 from .node_main import run
 from .parameters import ParameterError, Spec
 from ..boundary import conversions as conv
-from ..core.control import ControllerConfig, Gains, Law, MeasuredState
+from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
 from ..core.model import Twist2D
 from ..core.supervision import may_answer, Status
 from ..core.tracker import Odometry, Tracker
-from ..core.trajectory import ReferenceSample
+from ..core.trajectories import ReferenceSample
 
 REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
 UNPAIRED_LIMIT = 64     # reference halves waiting for their partner

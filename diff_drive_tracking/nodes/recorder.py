@@ -29,7 +29,7 @@ from .node_main import run
 from .parameters import ParameterError, Spec
 from ..bags import bag
 from ..boundary.scenario_file import find_scenario, load_scenario
-from ..core.control import Law
+from ..core.laws import Law
 
 RUN_TOPICS = ('/clock', 'reference/path', 'reference/odom', 'reference/accel', 'odom',
               'ground_truth', 'cmd_vel', 'tracking_error')

@@ -30,7 +30,7 @@ from .node_main import run
 from .parameters import ParameterError, Spec
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario
-from ..core.trajectory import sample_times, Trajectory, TRAJECTORY_TYPES
+from ..core.trajectories import sample_times, Trajectory, TRAJECTORY_TYPES
 
 
 def _trajectory_specs():

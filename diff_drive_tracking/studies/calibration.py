@@ -12,8 +12,8 @@ from dataclasses import replace
 import itertools
 from typing import List, Mapping, NamedTuple, Sequence, Tuple
 
-from ..core.control import Law
 from ..core.disturbance import DisturbanceSchedule, ModelUncertainty, VelocityDisturbance
+from ..core.laws import Law
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
 

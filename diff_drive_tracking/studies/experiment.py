@@ -38,7 +38,7 @@ from ..bags.bag import bag_info, BagError
 from ..bags.figures import write_figures
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import find_scenario, load_scenario
-from ..core.control import Law, LAW_LABELS
+from ..core.laws import Law, LAW_LABELS
 from ..core.metrics import TrackingMetrics
 from ..core.scenario import Scenario
 from ..nodes.controller import Controller

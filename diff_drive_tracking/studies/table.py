@@ -8,7 +8,7 @@ FF+FB on the circular and the infinity trajectory. ``PAPER_TABLE_1`` holds those
 
 from typing import Dict, Mapping, Tuple
 
-from ..core.control import Law, LAW_LABELS
+from ..core.laws import Law, LAW_LABELS
 from ..core.metrics import TrackingMetrics
 
 # (scenario name, law) -> (x-axis RMSE [m], y-axis RMSE [m]), from the paper's Table 1

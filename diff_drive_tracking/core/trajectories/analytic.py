@@ -1,11 +1,9 @@
 """
-Time-parameterized reference trajectories with exact derivatives.
+Analytic reference trajectories: closed-form curves with exact derivatives.
 
-Every trajectory maps time t [s] to a planar point and its first three time derivatives in
-closed form (no finite differences). From these, :class:`ReferenceSample` derives what the
-controller and the robot model need: the reference state X_d = [x_d, xdot_d, y_d, ydot_d]
-of eq. (9), the feedforward input u_inv = [xdd_d, ydd_d] of eq. (11), and the unicycle
-quantities of eq. (1) (heading, linear speed v_d and angular rate omega_d) with their rates.
+Every trajectory here maps time t [s] to a planar point and its first three time
+derivatives in closed form (no finite differences), returned as a
+:class:`~.reference.ReferenceSample`.
 
 The paper's Fig. 3 uses a circle and a figure-eight ("infinity"); a straight line is added
 for commissioning a real base. Times may be scalars or numpy arrays.
@@ -13,89 +11,11 @@ for commissioning a real base. Times may be scalars or numpy arrays.
 
 from dataclasses import dataclass
 import math
-from typing import ClassVar, Dict, NamedTuple, Tuple, Union
+from typing import ClassVar, Dict, Tuple
 
 import numpy as np
 
-Time = Union[float, np.ndarray]
-
-
-class ReferenceSample(NamedTuple):
-    """A reference point and its exact time derivatives, in the odom frame."""
-
-    t: Time    # [s]
-    x: Time    # [m]
-    y: Time    # [m]
-    vx: Time   # [m/s]
-    vy: Time   # [m/s]
-    ax: Time   # [m/s^2]
-    ay: Time   # [m/s^2]
-    jx: Time   # [m/s^3]
-    jy: Time   # [m/s^3]
-
-    @property
-    def heading(self) -> Time:
-        """Return the reference heading theta_d = atan2(ydot, xdot) [rad]."""
-        return np.arctan2(self.vy, self.vx)
-
-    @property
-    def speed(self) -> Time:
-        """Return the reference linear speed v_d = |pdot| [m/s]."""
-        return np.hypot(self.vx, self.vy)
-
-    @property
-    def angular_rate(self) -> Time:
-        """Return omega_d = (xdot*ydd - ydot*xdd) / v_d^2 [rad/s] (0 where v_d = 0)."""
-        v2 = self.vx ** 2 + self.vy ** 2
-        cross = self.vx * self.ay - self.vy * self.ax
-        return np.divide(cross, v2, out=np.zeros_like(np.asarray(cross, dtype=float)),
-                         where=np.asarray(v2) > 0.0)[()]
-
-    @property
-    def acceleration(self) -> Time:
-        """Return vdot_d = (xdot*xdd + ydot*ydd) / v_d [m/s^2] (0 where v_d = 0)."""
-        v = self.speed
-        dot = self.vx * self.ax + self.vy * self.ay
-        return np.divide(dot, v, out=np.zeros_like(np.asarray(dot, dtype=float)),
-                         where=np.asarray(v) > 0.0)[()]
-
-    @property
-    def angular_acceleration(self) -> Time:
-        """Return omegadot_d, the exact time derivative of omega_d [rad/s^2]."""
-        v2 = self.vx ** 2 + self.vy ** 2
-        cross = self.vx * self.ay - self.vy * self.ax
-        cross_rate = self.vx * self.jy - self.vy * self.jx
-        dot = self.vx * self.ax + self.vy * self.ay
-        num = cross_rate * v2 - 2.0 * cross * dot
-        return np.divide(num, v2 ** 2, out=np.zeros_like(np.asarray(num, dtype=float)),
-                         where=np.asarray(v2) > 0.0)[()]
-
-    def shifted(self, dt: float) -> 'ReferenceSample':
-        """
-        Return the sample moved by dt [s] along its own Taylor expansion.
-
-        Uses the exact derivatives it carries (up to jerk; a sample read from messages has
-        zero jerk, so the shift is then second order). This moves a received reference to
-        the odometry stamp; nothing is differentiated.
-        """
-        half, sixth = 0.5 * dt * dt, dt * dt * dt / 6.0
-        return ReferenceSample(
-            t=self.t + dt,
-            x=self.x + self.vx * dt + self.ax * half + self.jx * sixth,
-            y=self.y + self.vy * dt + self.ay * half + self.jy * sixth,
-            vx=self.vx + self.ax * dt + self.jx * half,
-            vy=self.vy + self.ay * dt + self.jy * half,
-            ax=self.ax + self.jx * dt, ay=self.ay + self.jy * dt, jx=self.jx, jy=self.jy)
-
-    @property
-    def state(self) -> np.ndarray:
-        """Return X_d = [x_d, xdot_d, y_d, ydot_d] of eq. (9), shape (4,) or (4, n)."""
-        return np.array([self.x, self.vx, self.y, self.vy], dtype=float)
-
-    @property
-    def u_inv(self) -> np.ndarray:
-        """Return the feedforward input u_inv = [xdd_d, ydd_d] of eq. (11)."""
-        return np.array([self.ax, self.ay], dtype=float)
+from .reference import ReferenceSample, Time
 
 
 def _direction_sign(direction: str) -> float:
@@ -223,23 +143,3 @@ class Line:
             vx=(zero + vx)[()], vy=(zero + vy)[()],
             ax=zero[()], ay=zero[()], jx=zero[()], jy=zero[()],
         )
-
-
-def sample_times(duration: float, spacing: float) -> np.ndarray:
-    """
-    Return 0, spacing, 2 spacing, ... up to duration [s], always ending exactly at duration.
-
-    These are the times of a published Path's poses, so that its last stamp is the end.
-    """
-    count = int(math.floor(duration / spacing + 1e-9)) + 1
-    times = np.arange(count) * spacing
-    return times if times[-1] >= duration else np.append(times, duration)
-
-
-Trajectory = Union[Circle, FigureEight, Line]
-
-TRAJECTORY_TYPES = {
-    'circle': Circle,
-    'figure_eight': FigureEight,
-    'line': Line,
-}

@@ -1,6 +1,9 @@
 """
 The feedforward-feedback tracking law of the paper (``shared/PAPER.md``, section 3).
 
+One member of :mod:`diff_drive_tracking.core.laws` (:class:`FeedforwardFeedback`); its
+memory is the speed integrator of eq. (16).
+
 The robot's position is treated as two double integrators, eq. (9): state
 X = [x, xdot, y, ydot], input U = [xdd, ydd], output Y = [x, y] (eq. 10). The law is
 
@@ -38,8 +41,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .model import Pose2D, Twist2D
-from .trajectory import ReferenceSample
+from .base import LawStep, MeasuredState, TrackingLaw
+from ..model import Twist2D
+from ..trajectories import ReferenceSample
 
 
 class Law(str, enum.Enum):
@@ -127,13 +131,6 @@ class ControllerConfig:
                 raise ValueError(msg)
 
 
-class MeasuredState(NamedTuple):
-    """What the controller knows of the robot: pose and speed from odometry."""
-
-    pose: Pose2D
-    v: float      # [m/s] measured linear speed along the body x axis
-
-
 class ControlOutput(NamedTuple):
     """One step of the law: the command to send and its intermediate terms."""
 
@@ -204,6 +201,29 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
     v = _clamp(v_integrated + vdot * dt, config.max_linear_speed)
     omega = _clamp(omega, config.max_angular_speed)
     return ControlOutput(Twist2D(v, omega), v, vdot, u)
+
+
+class Memory(NamedTuple):
+    """What the law keeps between periods."""
+
+    v_integrated: float   # [m/s] the speed integrator of eq. (16) (the last commanded v)
+
+
+@dataclass(frozen=True)
+class FeedforwardFeedback(TrackingLaw):
+    """The paper's law as a :class:`~.base.TrackingLaw`; the variant is ``config.law``."""
+
+    config: ControllerConfig
+
+    def start(self, measured: MeasuredState) -> Memory:
+        """Start the speed integrator from the measured speed."""
+        return Memory(v_integrated=measured.v)
+
+    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: Memory,
+             dt: float) -> LawStep:
+        """Run :func:`control_step` with the integrator from ``memory``."""
+        out = control_step(self.config, measured, reference, memory.v_integrated, dt)
+        return LawStep(out.command, Memory(out.v_integrated))
 
 
 def _clamp(value: float, limit: float) -> float:

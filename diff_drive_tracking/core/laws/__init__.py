@@ -1,0 +1,34 @@
+"""
+The tracking laws, each one a :class:`~.base.TrackingLaw`.
+
+- :mod:`.base`: the interface (state, reference and memory in; command and memory out);
+- :mod:`.feedforward_feedback`: the paper's law, eqs. (9)-(16), in its three variants
+  ``ff``, ``fb`` and ``ff_fb`` (:class:`Law`).
+
+:func:`make_law` builds the law a :class:`ControllerConfig` selects. A new law gets a
+module here, a member of :class:`Law` and an entry in ``_FACTORIES``; the supervision, the
+tracker and the nodes then run it unchanged.
+"""
+
+from typing import Callable, Dict
+
+from .base import LawStep, MeasuredState, TrackingLaw
+from .feedforward_feedback import (control_input, control_step, ControllerConfig,
+                                   ControlOutput, FeedforwardFeedback, Gains, Law, LAW_LABELS,
+                                   measured_state_vector)
+
+_FACTORIES: Dict[Law, Callable[[ControllerConfig], TrackingLaw]] = {
+    Law.FF: FeedforwardFeedback,
+    Law.FB: FeedforwardFeedback,
+    Law.FF_FB: FeedforwardFeedback,
+}
+
+
+def make_law(config: ControllerConfig) -> TrackingLaw:
+    """Return the tracking law that ``config.law`` names, configured by ``config``."""
+    return _FACTORIES[config.law](config)
+
+
+__all__ = ['control_input', 'control_step', 'ControllerConfig', 'ControlOutput',
+           'FeedforwardFeedback', 'Gains', 'Law', 'LAW_LABELS', 'LawStep', 'make_law',
+           'measured_state_vector', 'MeasuredState', 'TrackingLaw']

@@ -1,0 +1,57 @@
+"""
+The interface every tracking law implements.
+
+A law turns what the controller knows into one command, and keeps whatever it must
+remember from one control period to the next (an integrator, a filter state) in a value
+of its own, its *memory*. The memory goes in and comes out explicitly, so a law object
+holds only its configuration and a step is a pure function:
+
+    step(measured state, reference at the same instant, memory, dt) -> (command, new memory)
+
+:meth:`TrackingLaw.start` gives the memory with which tracking starts, and starts again
+after any pause (a stale input, the end of a trajectory). Everything around the law (which
+inputs are fresh, the reference at the odometry stamp, ramping to rest at the end) is the
+supervision's (:mod:`..supervision`, :mod:`..tracker`), written once for every law.
+"""
+
+import abc
+from typing import Any, NamedTuple
+
+from ..model import Pose2D, Twist2D
+from ..trajectories import ReferenceSample
+
+
+class MeasuredState(NamedTuple):
+    """What the controller knows of the robot: pose and speed from odometry."""
+
+    pose: Pose2D
+    v: float      # [m/s] measured linear speed along the body x axis
+
+
+class LawStep(NamedTuple):
+    """One step of a law: the command to hold for the next period and the new memory."""
+
+    command: Twist2D   # (v, omega) to send, within the law's limits
+    memory: Any        # handed back to the law at its next step
+
+
+class TrackingLaw(abc.ABC):
+    """A tracking law: (measured state, reference, memory, dt) -> (command, memory)."""
+
+    @abc.abstractmethod
+    def start(self, measured: MeasuredState) -> Any:
+        """Return the memory with which tracking (re)starts from the measured state."""
+
+    @abc.abstractmethod
+    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: Any,
+             dt: float) -> LawStep:
+        """
+        Run one control period.
+
+        :param measured: the robot's pose and speed at the sampling instant
+        :param reference: the reference at the same instant (scalar sample)
+        :param memory: what the previous step (or :meth:`start`) returned
+        :param dt: the control period [s], > 0
+        :return: the command and the new memory
+        :raises ValueError: on a non-finite input or a non-positive dt
+        """
