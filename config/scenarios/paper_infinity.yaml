@@ -11,6 +11,11 @@ physics_rate: 200.0
 controller:
   law: ff_fb
   poles: {natural_frequency_x: 2.0, damping_x: 1.0, natural_frequency_y: 2.0, damping_y: 1.0}
+  # the paper's law as written (the defaults are for a real base; see README)
+  speed_source: odometry
+  latency_compensation: false
+  integral_time: 0.0
+  saturation: independent
 robot:
   wheel_radius: 0.05
   track_width: 0.30

@@ -13,10 +13,15 @@ from dataclasses import dataclass, fields, MISSING, replace
 import math
 from typing import Any, Mapping, Optional, Tuple
 
+from .defaults import REAL_BASE
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
+from .estimation import EstimatorConfig
 from .laws import ControllerConfig, Gains, Law
 from .model import DiffDriveGeometry, Pose2D
+from .plant import Actuators
+from .robot import RobotSpec
+from .sensors import Localization, OdometrySource
 from .trajectories import Trajectory, TRAJECTORY_TYPES
 
 
@@ -60,6 +65,9 @@ class Scenario:
     noise: OdometryNoise
     seed: int
     description: str = ''
+    actuators: Actuators = Actuators()
+    odometry: OdometrySource = OdometrySource()
+    localization: Localization = Localization()
 
     @property
     def control_period(self) -> float:
@@ -85,6 +93,12 @@ class Scenario:
             return float(self.trajectory.sample(0.0).speed)
         return self.initial.speed
 
+    def robot_spec(self) -> RobotSpec:
+        """Return the simulated base of this scenario (plant, actuators, sensors)."""
+        return RobotSpec(self.robot, self.disturbances, self.noise, self.control_period,
+                         self.substeps, self.initial_pose(), self.initial_speed(), self.seed,
+                         self.actuators, self.odometry, self.localization)
+
     def with_law(self, law: Law) -> 'Scenario':
         """Return the same scenario run with another variant of eq. (12)."""
         return replace(self, controller=replace(self.controller, law=Law(law)))
@@ -97,7 +111,8 @@ _DISTURBANCE_TYPES = {
 }
 
 _TOP_KEYS = ('name', 'description', 'trajectory', 'duration', 'control_rate', 'physics_rate',
-             'initial', 'controller', 'robot', 'disturbances', 'noise', 'seed')
+             'initial', 'controller', 'robot', 'actuators', 'odometry', 'localization',
+             'disturbances', 'noise', 'seed')
 _REQUIRED_TOP = ('name', 'trajectory', 'duration', 'control_rate')
 
 
@@ -150,6 +165,10 @@ def _convert(expected: Any, value: Any, where: _Where) -> Any:
         if isinstance(value, bool) or not isinstance(value, int):
             raise where.fail(f'must be an integer, got {value!r}')
         return value
+    if expected is bool:
+        if not isinstance(value, bool):
+            raise where.fail(f'must be true or false, got {value!r}')
+        return value
     if expected is str:
         if not isinstance(value, str):
             raise where.fail(f'must be a string, got {value!r}')
@@ -157,20 +176,29 @@ def _convert(expected: Any, value: Any, where: _Where) -> Any:
     raise where.fail(f'has an unsupported type {expected!r}')  # pragma: no cover
 
 
-def _build(cls: type, data: Any, where: _Where, *, skip: Tuple[str, ...] = ()) -> Any:
-    """Construct the frozen dataclass ``cls`` from a mapping, with located errors."""
+def _build(cls: type, data: Any, where: _Where, *, skip: Tuple[str, ...] = (),
+           given: Optional[Mapping[str, Any]] = None) -> Any:
+    """
+    Construct the frozen dataclass ``cls`` from a mapping, with located errors.
+
+    :param skip: keys read elsewhere: allowed in ``data``, not converted here
+    :param given: field values built elsewhere (nested values), passed on as they are;
+        they are no keys of the file
+    """
     data = _mapping(data, where)
-    names = tuple(f.name for f in fields(cls) if f.name not in skip)
+    given = dict(given or {})
+    names = tuple(f.name for f in fields(cls) if f.name not in skip and f.name not in given)
     _check_keys(data, where, names + skip)
     kwargs = {}
     for f in fields(cls):
-        if f.name in skip:
+        if f.name in skip or f.name in given:
             continue
         if f.name not in data:
             if f.default is MISSING and f.default_factory is MISSING:
                 raise where.key(f.name).fail('is required')
             continue
         kwargs[f.name] = _convert(f.type, data[f.name], where.key(f.name))
+    kwargs.update(given)
     try:
         return cls(**kwargs)
     except ValueError as error:
@@ -191,8 +219,12 @@ def _trajectory(data: Any, where: _Where) -> Trajectory:
     return _build(TRAJECTORY_TYPES[kind], data, where, skip=('type',))
 
 
+_ESTIMATOR_KEYS = tuple(f.name for f in fields(EstimatorConfig))
+
+
 def _controller(data: Any, where: _Where) -> ControllerConfig:
-    data = dict(_mapping(data, where))
+    # what the file leaves out is the real-base default (core.defaults)
+    data = {**REAL_BASE, **_mapping(data, where)}
     if 'gains' in data and 'poles' in data:
         raise where.fail('gives both gains and poles; give one of them')
     law = data.pop('law', Law.FF_FB.value)
@@ -209,9 +241,13 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
                                      poles.natural_frequency_y, poles.damping_y)
         except ValueError as error:
             raise where.key('poles').fail(f'give no stable gains: {error}') from None
-    config = _build(ControllerConfig, data, where, skip=('law', 'gains', 'poles'))
-    config = replace(config, law=Law(law))
-    return config if gains is None else replace(config, gains=gains)
+    estimator = _build(EstimatorConfig, {key: data.pop(key) for key in _ESTIMATOR_KEYS
+                                         if key in data}, where)
+    given = {'law': Law(law), 'estimator': estimator, 'geometry': DiffDriveGeometry()}
+    if gains is not None:
+        given['gains'] = gains
+    return _build(ControllerConfig, data, where, given=given,
+                  skip=('law', 'gains', 'poles') + _ESTIMATOR_KEYS)
 
 
 def _disturbances(data: Any, where: _Where) -> DisturbanceSchedule:
@@ -268,6 +304,9 @@ def scenario_from_dict(data: Any, *, source: str) -> Scenario:
     seed = _convert(int, data.get('seed', 0), where.key('seed'))
     if seed < 0:
         raise where.key('seed').fail(f'must be >= 0, got {seed}')
+    robot = _build(DiffDriveGeometry, data.get('robot', {}), where.key('robot'))
+    controller = replace(_controller(data.get('controller', {}), where.key('controller')),
+                         geometry=robot)
     return Scenario(
         name=name,
         description=description,
@@ -276,9 +315,13 @@ def scenario_from_dict(data: Any, *, source: str) -> Scenario:
         control_rate=control_rate,
         physics_rate=physics_rate,
         initial=_build(InitialState, data.get('initial', {}), where.key('initial')),
-        controller=_controller(data.get('controller', {}), where.key('controller')),
-        robot=_build(DiffDriveGeometry, data.get('robot', {}), where.key('robot')),
+        controller=controller,
+        robot=robot,
         disturbances=_disturbances(data.get('disturbances'), where.key('disturbances')),
         noise=_build(OdometryNoise, data.get('noise', {}), where.key('noise')),
         seed=seed,
+        actuators=_build(Actuators, data.get('actuators', {}), where.key('actuators')),
+        odometry=_build(OdometrySource, data.get('odometry', {}), where.key('odometry')),
+        localization=_build(Localization, data.get('localization', {}),
+                            where.key('localization')),
     )

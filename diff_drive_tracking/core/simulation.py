@@ -1,13 +1,14 @@
 """
 The offline closed loop: one scenario run without ROS, sample by sample.
 
-At each control instant t_k = k / control_rate the controller sees the (noisy) odometry
-and the reference at t_k and computes a command (:class:`.tracker.Tracker`, the same cycle
-the controller node runs); the command
-is held while the plant (:func:`plant.plant_step`) advances the true robot through
-``substeps`` steps to t_{k+1}. The metrics compare the true pose at every t_k with the
-reference, as eq. (17) compares p_i with p_ref. The node-level run of the simulator and
-controller nodes follows the same sequence.
+The base (:class:`.robot.SimulatedRobot`) samples its odometry at every control instant
+t_k = k / control_rate. When that odometry arrives (at t_k on an ideal base, later on one
+with latency), the controller takes it, with every localization fix that has arrived,
+and computes a command (:class:`.tracker.Tracker`, the same cycle the controller node
+runs); the base acts on it from then on (after its dead time), while it advances the true
+robot on its physics grid to the next delivery. The metrics compare the true pose at every
+t_k with the reference, as eq. (17) compares p_i with p_ref. The simulator and controller
+nodes in lockstep follow the same sequence.
 """
 
 from dataclasses import dataclass
@@ -17,10 +18,11 @@ import numpy as np
 
 from .laws import Law, MeasuredState
 from .metrics import tracking_metrics, TrackingMetrics
-from .model import Twist2D
-from .plant import plant_advance
+from .robot import OdometryReading, SimulatedRobot
 from .scenario import Scenario
 from .tracker import Odometry, Tracker
+
+INPUT_TIMEOUT = 0.5   # [s] the controller node's default; offline inputs are always fresh
 
 
 class RunLog(NamedTuple):
@@ -53,30 +55,36 @@ def simulate(scenario: Scenario) -> RunResult:
     """
     Run ``scenario`` offline and return the log and metrics.
 
-    Deterministic: the only randomness is the odometry noise, drawn from a generator
-    seeded with ``scenario.seed``.
+    Deterministic: the only randomness is the sensors' noise and timing, drawn from
+    generators seeded with ``scenario.seed``.
 
     :param scenario: the experiment, with the law variant to run in its controller config
     :return: the run's log and metrics
     """
-    rng = np.random.default_rng(scenario.seed)
     dt = scenario.control_period
     steps = int(round(scenario.duration * scenario.control_rate))
     t = np.arange(steps + 1) * dt
     reference = scenario.trajectory.sample(t)
-    pose = scenario.initial_pose()
-    twist = Twist2D(scenario.initial_speed(), 0.0)
+    robot = SimulatedRobot(scenario.robot_spec())
     rows = np.empty((steps + 1, 5))
-    tracker = Tracker(scenario.controller, dt, timeout=dt)
+    tracker = Tracker(scenario.controller, dt, timeout=INPUT_TIMEOUT)
     for k in range(steps + 1):
-        measured_pose, measured_twist = scenario.noise.corrupt(pose, twist, rng)
-        odometry = Odometry(t[k], MeasuredState(measured_pose, measured_twist.v))
-        out = tracker.step(t[k], odometry, [scenario.trajectory.sample(t[k])], None, dt=dt)
-        rows[k] = (*pose, *out.command)
-        if k == steps:
-            break
-        pose, twist = plant_advance(pose, out.command, t[k], dt, scenario.substeps,
-                                    scenario.robot, scenario.disturbances)
+        robot.advance_to(t[k])
+        # the odometry of t_k arrives after its delivery delay: the controller answers then
+        odometry = robot.last_sample
+        robot.advance_to(odometry.delivery)
+        for reading in robot.deliveries(odometry.delivery):
+            if not isinstance(reading, OdometryReading):
+                tracker.observe_fix(reading.stamp, reading.pose, reading.variance)
+        measured = Odometry(odometry.stamp, MeasuredState(odometry.pose, odometry.twist.v),
+                            odometry.twist.omega, odometry.pose_variance,
+                            odometry.twist_variance)
+        # the trajectory starts at 0: odometry stamped before it (a base clock that is
+        # behind) is answered with zero, as the controller node does
+        out = tracker.step(odometry.delivery, measured, [scenario.trajectory.sample(t[k])],
+                           None, dt=dt, start_time=0.0)
+        robot.command(odometry.delivery, out.command)
+        rows[k] = (*odometry.truth.pose, *out.command)
     log = RunLog(t=t, x=rows[:, 0], y=rows[:, 1], theta=rows[:, 2],
                  x_ref=reference.x, y_ref=reference.y, theta_ref=reference.heading,
                  v_ref=reference.speed, omega_ref=reference.angular_rate,

@@ -26,6 +26,7 @@ class Status(str, enum.Enum):
     TRACKING = 'tracking the reference'
     NO_ODOMETRY = 'no odometry received yet'
     NO_REFERENCE = 'no reference received yet'
+    NO_POSE = 'no localization pose received yet'
     STALE_ODOMETRY = 'odometry is older than the input timeout'
     STALE_REFERENCE = 'reference is older than the input timeout'
     NOT_STARTED = 'the trajectory has not started yet'

@@ -1,27 +1,37 @@
 """
-One control cycle of the controller node, without ROS: supervision plus the law.
+One control cycle of the controller node, without ROS: supervision, state, law.
 
 :class:`Tracker` keeps what persists between cycles (the law's memory, for the paper's law
-the speed integrator of eq. 16; the last command; the running RMSE) and turns the latest
-inputs into one command, the same way for every law of :mod:`.laws`:
+the speed integrator of eq. 16; the state estimate; the commands sent lately; the last
+command; the running RMSE) and turns the latest inputs into one command, the same way for
+every law of :mod:`.laws`:
 
 1. :func:`.supervision.input_status` decides whether to track;
-2. if tracking, the reference is taken at the odometry stamp
-   (:func:`.supervision.reference_at`) and the configured law
-   (:func:`.laws.make_law`) runs one step;
-3. at the end of the trajectory :func:`.supervision.ramp_to_rest` brings the robot to
+2. if tracking, the law's state is formed (:mod:`.estimation`): the measured pose and
+   speed as they come (the paper), or the filtered pose with a speed consistent with it,
+   and, with latency compensation, moved forward to the instant the command will act;
+3. the reference is taken at that instant (:func:`.supervision.reference_at`) and the
+   configured law (:func:`.laws.make_law`) runs one step;
+4. at the end of the trajectory :func:`.supervision.ramp_to_rest` brings the robot to
    rest; on any other status the command is zero and the law starts afresh from the
    measured state when tracking resumes.
+
+The tracking error and its running RMSE are those of the measured odometry against the
+reference at the odometry stamp, whatever the law's state is made of.
 """
 
+from collections import deque
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple, Optional, Sequence
+from typing import Any, Deque, NamedTuple, Optional, Sequence, Tuple
 
+from .estimation import CommandRecord, predict, SpeedScaleFilter
 from .laws import ControllerConfig, make_law, MeasuredState
 from .metrics import error_components, ErrorComponents, RunningRmse
-from .model import Twist2D
+from .model import Pose2D, Twist2D
 from .supervision import input_status, ramp_to_rest, reference_at, Status
 from .trajectories import ReferenceSample
+
+COMMAND_HISTORY = 2.0   # [s] commands kept for the latency prediction
 
 
 class Odometry(NamedTuple):
@@ -29,6 +39,9 @@ class Odometry(NamedTuple):
 
     stamp: float            # [s]
     state: MeasuredState
+    omega: float = 0.0      # [rad/s] the reported yaw rate
+    pose_variance: Optional[Tuple[float, float, float]] = None   # from the message
+    twist_variance: Optional[Tuple[float, float]] = None
 
 
 class CycleOutput(NamedTuple):
@@ -50,6 +63,62 @@ class Tracker:
     command: Twist2D = Twist2D(0.0, 0.0)
     last_stamp: Optional[float] = None
     rmse: RunningRmse = field(default_factory=RunningRmse)
+    commands: Deque[CommandRecord] = field(default_factory=deque)
+    estimator: Optional[SpeedScaleFilter] = None
+    _observed: Optional[float] = None   # stamp of the last odometry given to the filter
+
+    # --- inputs ---------------------------------------------------------------------------
+
+    def _filter(self) -> SpeedScaleFilter:
+        if self.estimator is None or self.estimator.config is not self.config.estimator:
+            self.estimator = SpeedScaleFilter(self.config.estimator)
+        return self.estimator
+
+    def observe_odometry(self, odometry: Odometry) -> None:
+        """Give one odometry message to the state estimate (once per stamp)."""
+        if not self.config.estimator.filtered or odometry.stamp == self._observed:
+            return
+        self._observed = odometry.stamp
+        from_localization = self.config.estimator.pose_source == 'localization'
+        self._filter().add_odometry(
+            odometry.stamp, None if from_localization else odometry.state.pose,
+            Twist2D(odometry.state.v, odometry.omega), odometry.pose_variance,
+            odometry.twist_variance)
+
+    def observe_fix(self, stamp: float, pose: Pose2D,
+                    variance: Optional[Sequence[float]] = None) -> None:
+        """Give one localization pose, stamped with the instant it describes [s]."""
+        if self.config.estimator.pose_source == 'localization':
+            self._filter().add_pose(stamp, pose, variance)
+
+    # --- the cycle ------------------------------------------------------------------------
+
+    def _law_state(self, now: float, odometry: Odometry) -> Tuple[MeasuredState, float]:
+        """Return the state the law works on and the instant [s] it belongs to."""
+        est = self.config.estimator
+        pose, t_state = odometry.state.pose, odometry.stamp
+        reported = Twist2D(odometry.state.v, odometry.omega)
+        scale = (1.0, 1.0)
+        if est.filtered:
+            estimate = self._filter().estimate
+            pose, t_state = estimate.pose, max(estimate.t, odometry.stamp)
+            scale = (estimate.scale_v, estimate.scale_omega)
+        if est.latency_compensation:
+            t_target = max(now, t_state) + est.actuator_dead_time
+            pose, reported = predict(pose, reported, t_state, t_target, self.commands, est,
+                                     scale)
+            t_state = t_target
+        if est.speed_source == 'estimate':
+            speed = scale[0] * reported.v
+        elif est.speed_source == 'commanded':
+            speed = self.command.v
+        else:
+            speed = reported.v
+        return MeasuredState(pose, speed), t_state
+
+    def _waiting_for_pose(self) -> bool:
+        return (self.config.estimator.filtered and
+                (self.estimator is None or not self.estimator.started))
 
     def step(self, now: float, odometry: Optional[Odometry],
              references: Sequence[ReferenceSample], end_time: Optional[float], *,
@@ -66,9 +135,13 @@ class Tracker:
             in (0, timeout], else the nominal period
         :return: the command, the status and, when tracking, the error at the stamp
         """
+        if odometry is not None:
+            self.observe_odometry(odometry)
         reference_stamp = references[-1].t if references else None
         status = input_status(now, odometry.stamp if odometry else None, reference_stamp,
                               self.timeout, end_time, start_time)
+        if status is Status.TRACKING and self._waiting_for_pose():
+            status = Status.NO_POSE
         if dt is None:
             dt = self.period
             if odometry is not None and self.last_stamp is not None:
@@ -79,17 +152,19 @@ class Tracker:
             self.last_stamp = odometry.stamp
         error = None
         if status is Status.TRACKING:
-            reference = reference_at(references, odometry.stamp)
+            measured, t_state = self._law_state(now, odometry)
+            reference = reference_at(references, t_state)
             law = make_law(self.config)
             if self.memory is None:
                 # the law starts from the measured state (the paper's: its speed)
-                self.memory = law.start(odometry.state)
-            out = law.step(odometry.state, reference, self.memory, dt)
+                self.memory = law.start(measured)
+            out = law.step(measured, reference, self.memory, dt)
             self.memory = out.memory
             self.command = out.command
             pose = odometry.state.pose
-            error = error_components(pose.x, pose.y, pose.theta, reference.x, reference.y,
-                                     reference.heading)
+            at_stamp = reference_at(references, odometry.stamp)
+            error = error_components(pose.x, pose.y, pose.theta, at_stamp.x, at_stamp.y,
+                                     at_stamp.heading)
             self.rmse.add(float(error.x), float(error.y))
         elif status is Status.FINISHED:
             self.command = ramp_to_rest(self.command.v, self.config.max_linear_acceleration,
@@ -98,4 +173,11 @@ class Tracker:
         else:
             self.command = Twist2D(0.0, 0.0)
             self.memory = None
+        self._remember(now, self.command)
         return CycleOutput(self.command, status, error)
+
+    def _remember(self, now: float, command: Twist2D) -> None:
+        """Keep the commands of the last COMMAND_HISTORY seconds for the prediction."""
+        self.commands.append(CommandRecord(now, command))
+        while self.commands and self.commands[0].t < now - COMMAND_HISTORY:
+            self.commands.popleft()

@@ -27,9 +27,22 @@ Corner cases handled here, not by the caller:
   by ``sign(v) max(|v|, min_speed)`` (v = 0 counts as forward), so omega stays finite
   and is at most |U| / min_speed; vdot needs no guard. The robot therefore pulls away
   along its current heading and starts turning as it gains speed.
-- **Saturation.** The speed integrator is clamped to [-max_linear_speed, max_linear_speed]
-  and its rate to max_linear_acceleration (this clamping is also the anti-windup); omega is
-  clamped to max_angular_speed.
+- **Saturation.** vdot is clamped to max_linear_acceleration. Then, with ``saturation:
+  independent`` (the paper's), the speed integrator is clamped to max_linear_speed and omega
+  to max_angular_speed, each on its own; with ``saturation: curvature`` v and omega are
+  scaled by one factor that keeps every limit, the wheels' included
+  (:func:`.limits.limit_scale`), so the curvature omega / v stays the commanded one. Either
+  way the integrator holds the speed that was sent (back-calculation: it cannot wind up
+  beyond what the base was asked to do).
+- **Integral action** (``integral_time`` T_i > 0, with feedback only). A persistent
+  disturbance (a speed the base does not reach, a push, a slope) leaves a steady error
+  with eq. (12) alone. The position error is integrated in the reference's frame (along
+  and across the direction of travel, where such errors stay constant on a curve) and
+  ki = min(k1, k3) / T_i times the integral is added to U, rotated back, as the integral
+  time of a PID adds e / T_i to the proportional term. The error polynomial
+  s^3 + k2 s^2 + k1 s + ki of each axis is stable for k1 k2 > ki, that is for
+  T_i > 1 / k2 (and 1 / k4). Anti-windup: the integral stops while the command is
+  saturated, and its term is bounded by ``integral_limit``.
 - **Non-finite input.** A NaN or Inf in the measured state or the reference raises
   ValueError instead of producing a NaN command.
 """
@@ -42,7 +55,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .base import LawStep, MeasuredState, TrackingLaw
-from ..model import Twist2D
+from .limits import clamp, limit_scale, SATURATIONS
+from ..estimation import EstimatorConfig
+from ..model import DiffDriveGeometry, Twist2D
 from ..trajectories import ReferenceSample
 
 
@@ -63,6 +78,8 @@ class Law(str, enum.Enum):
         """Return whether K (X_d - X) is part of U."""
         return self in (Law.FB, Law.FF_FB)
 
+
+MOVING = 1e-6   # [m/s] a reference slower than this has no direction of travel of its own
 
 # how tables, figures and bag labels name each law
 LAW_LABELS = {Law.FF: 'FF', Law.FB: 'FB', Law.FF_FB: 'FF+FB'}
@@ -120,15 +137,35 @@ class ControllerConfig:
     max_linear_speed: float = 1.0              # [m/s]
     max_angular_speed: float = 3.0             # [rad/s]
     max_linear_acceleration: float = 2.0       # [m/s^2]
+    integral_time: float = 0.0                 # [s] T_i; 0: no integral action
+    integral_limit: float = 0.5                # [m/s^2] bound of the integral term per axis
+    saturation: str = 'independent'            # independent | curvature
+    geometry: DiffDriveGeometry = DiffDriveGeometry()   # the base's wheels and limit
+    estimator: EstimatorConfig = EstimatorConfig()      # where the law's state comes from
 
     def __post_init__(self):
         object.__setattr__(self, 'law', Law(self.law))
         for name in ('min_speed', 'max_linear_speed', 'max_angular_speed',
-                     'max_linear_acceleration'):
+                     'max_linear_acceleration', 'integral_limit'):
             value = getattr(self, name)
             if not value > 0.0 or math.isnan(value):
                 msg = f'{name} must be > 0, got {value!r}'
                 raise ValueError(msg)
+        if self.saturation not in SATURATIONS:
+            msg = f'saturation must be one of {", ".join(SATURATIONS)}, got {self.saturation!r}'
+            raise ValueError(msg)
+        shortest = 1.0 / min(self.gains.k2, self.gains.k4)
+        if not (self.integral_time == 0.0 or shortest < self.integral_time <= 1e4):
+            msg = (f'integral_time must be 0 (off) or in ({shortest:g}, 1e4] s (longer than '
+                   f'1 / k2 and 1 / k4, or the loop is unstable), got {self.integral_time!r}')
+            raise ValueError(msg)
+
+    @property
+    def integral_gain(self) -> float:
+        """Return ki = min(k1, k3) / T_i [1/s^3] (0 without integral action)."""
+        if self.integral_time == 0.0:
+            return 0.0
+        return min(self.gains.k1, self.gains.k3) / self.integral_time
 
 
 class ControlOutput(NamedTuple):
@@ -138,6 +175,7 @@ class ControlOutput(NamedTuple):
     v_integrated: float  # [m/s] new state of the speed integrator (== command.v)
     vdot: float          # [m/s^2] the integrated rate from eq. (16), after limiting
     u: np.ndarray        # [m/s^2] U of eq. (12), shape (2,)
+    saturated: bool = False   # a limit cut the command this step
 
 
 def measured_state_vector(measured: MeasuredState) -> np.ndarray:
@@ -147,13 +185,15 @@ def measured_state_vector(measured: MeasuredState) -> np.ndarray:
 
 
 def control_input(config: ControllerConfig, measured: MeasuredState,
-                  reference: ReferenceSample) -> np.ndarray:
+                  reference: ReferenceSample, extra=None) -> np.ndarray:
     """
     Return U of eq. (12) for the configured variant.
 
     :param config: law variant and gains
     :param measured: the robot's pose and speed
     :param reference: the reference at the same time
+    :param extra: a further acceleration term [m/s^2] in the odom frame (the integral
+        action), added when the variant uses feedback
     :return: U = [u1, u2] [m/s^2]
     """
     u = np.zeros(2)
@@ -163,11 +203,15 @@ def control_input(config: ControllerConfig, measured: MeasuredState,
     if config.law.uses_feedback:
         # feedback on position and velocity error (eqs. 12, 13)
         u += config.gains.matrix @ (reference.state - measured_state_vector(measured))
+        if extra is not None:
+            # integral action on the position error (see the module doc)
+            u += extra
     return u
 
 
 def control_step(config: ControllerConfig, measured: MeasuredState,
-                 reference: ReferenceSample, v_integrated: float, dt: float) -> ControlOutput:
+                 reference: ReferenceSample, v_integrated: float, dt: float,
+                 extra=None) -> ControlOutput:
     """
     Run one control period of the law.
 
@@ -176,6 +220,7 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
     :param reference: the reference sampled at the same instant (scalar sample)
     :param v_integrated: the speed integrator's state [m/s] (the last commanded v)
     :param dt: the control period [s], > 0
+    :param extra: the integral action's acceleration [m/s^2] (odom frame), or None
     :return: the command to hold for the next period and the new integrator state
     :raises ValueError: on a non-finite input or a non-positive dt
     """
@@ -187,7 +232,7 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
         msg = f'dt must be > 0 s, got {dt!r}'
         raise ValueError(msg)
 
-    u = control_input(config, measured, reference)
+    u = control_input(config, measured, reference, extra)
     theta = measured.pose.theta
     c, s = math.cos(theta), math.sin(theta)
     # zero-speed guard: eq. (16) divides by v; keep the sign, floor the magnitude
@@ -196,17 +241,34 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
     # transform of eq. (16): U -> (vdot, omega)
     vdot = c * u[0] + s * u[1]
     omega = (-s * u[0] + c * u[1]) / divisor
-    # saturation: acceleration, then the integrated speed (anti-windup), then yaw rate
-    vdot = _clamp(vdot, config.max_linear_acceleration)
-    v = _clamp(v_integrated + vdot * dt, config.max_linear_speed)
-    omega = _clamp(omega, config.max_angular_speed)
-    return ControlOutput(Twist2D(v, omega), v, vdot, u)
+    # saturation: acceleration first
+    limited_vdot = clamp(vdot, config.max_linear_acceleration)
+    v = unlimited_v = v_integrated + limited_vdot * dt
+    if config.saturation == 'curvature':
+        # one factor for v and omega keeps the curvature; the wheels' limit included
+        scale = limit_scale(Twist2D(v, omega), config.max_linear_speed,
+                            config.max_angular_speed, config.geometry)
+        v, limited_omega = v * scale, omega * scale
+        saturated = scale < 1.0
+    else:
+        # the paper's: the integrated speed (anti-windup), then the yaw rate, each alone
+        v = clamp(v, config.max_linear_speed)
+        limited_omega = clamp(omega, config.max_angular_speed)
+        saturated = v != unlimited_v or limited_omega != omega
+    saturated = saturated or limited_vdot != vdot
+    # back-calculation: the integrator holds what is sent, and vdot says how it moved
+    rate = limited_vdot if v == unlimited_v else (v - v_integrated) / dt
+    return ControlOutput(Twist2D(v, limited_omega), v, rate, u, saturated)
 
 
 class Memory(NamedTuple):
     """What the law keeps between periods."""
 
     v_integrated: float   # [m/s] the speed integrator of eq. (16) (the last commanded v)
+    integral_along: float = 0.0    # [m s] integral of the error along the reference
+    integral_cross: float = 0.0    # [m s] and across it (to its left)
+    heading: float = 0.0           # [rad] the reference direction last seen moving
+    saturated: bool = False        # the last command was cut by a limit
 
 
 @dataclass(frozen=True)
@@ -216,15 +278,31 @@ class FeedforwardFeedback(TrackingLaw):
     config: ControllerConfig
 
     def start(self, measured: MeasuredState) -> Memory:
-        """Start the speed integrator from the measured speed."""
-        return Memory(v_integrated=measured.v)
+        """Start the speed integrator from the measured speed, the integral from zero."""
+        return Memory(v_integrated=measured.v, heading=measured.pose.theta)
 
     def step(self, measured: MeasuredState, reference: ReferenceSample, memory: Memory,
              dt: float) -> LawStep:
-        """Run :func:`control_step` with the integrator from ``memory``."""
-        out = control_step(self.config, measured, reference, memory.v_integrated, dt)
-        return LawStep(out.command, Memory(out.v_integrated))
-
-
-def _clamp(value: float, limit: float) -> float:
-    return min(max(value, -limit), limit)
+        """Run :func:`control_step` with the integrator and integral action of ``memory``."""
+        c = self.config
+        if c.integral_gain == 0.0 or not c.law.uses_feedback:
+            out = control_step(c, measured, reference, memory.v_integrated, dt)
+            return LawStep(out.command, memory._replace(v_integrated=out.v_integrated,
+                                                        saturated=out.saturated))
+        heading = memory.heading
+        if math.hypot(reference.vx, reference.vy) > MOVING:
+            heading = math.atan2(reference.vy, reference.vx)
+        cos_h, sin_h = math.cos(heading), math.sin(heading)
+        ex, ey = reference.x - measured.pose.x, reference.y - measured.pose.y
+        along, cross = memory.integral_along, memory.integral_cross
+        if not memory.saturated:
+            # anti-windup: integrate only while the last command was within the limits
+            along += (ex * cos_h + ey * sin_h) * dt
+            cross += (-ex * sin_h + ey * cos_h) * dt
+        bound = c.integral_limit / c.integral_gain
+        along, cross = clamp(along, bound), clamp(cross, bound)
+        a_along, a_cross = c.integral_gain * along, c.integral_gain * cross
+        extra = np.array([a_along * cos_h - a_cross * sin_h, a_along * sin_h + a_cross * cos_h])
+        out = control_step(c, measured, reference, memory.v_integrated, dt, extra)
+        return LawStep(out.command, Memory(out.v_integrated, along, cross, heading,
+                                           out.saturated))
