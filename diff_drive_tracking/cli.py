@@ -25,7 +25,7 @@ from typing import List, Optional
 
 from .boundary.scenario_file import load_scenario
 from .core.laws import Law
-from .core.metrics import TrackingMetrics
+from .core.metrics import tracking_metrics, TrackingMetrics
 from .core.scenario import ScenarioError
 from .core.simulation import simulate
 from .studies.calibration import calibrate, GRID
@@ -106,6 +106,9 @@ def run_calibrate(scenario_name: str, *, top: int) -> str:
     return '\n'.join(lines)
 
 
+STEADY_FROM = 10.0   # [s] the steady state: after the start-up transient
+
+
 def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
               as_json: bool) -> str:
     """Run a scenario through the three nodes in this process; compare with offline."""
@@ -119,23 +122,48 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
         chosen = Law(law) if law is not None else scenario.controller.law
         node = run_in_process(path, law=chosen, lockstep=not real_time,
                               timeout=10.0 * scenario.duration + 60.0)
-        offline = simulate(scenario.with_law(chosen)).metrics
+        result = simulate(scenario.with_law(chosen))
+    offline, log = result.metrics, result.log
+    # the steady state: after the transient, or the second half of a short run
+    steady_from = min(STEADY_FROM, 0.5 * scenario.duration)
+    node_steady = node.record.metrics(steady_from)
+    offline_steady = tracking_metrics(log.t, log.x, log.y, log.theta, log.x_ref, log.y_ref,
+                                      log.theta_ref, window_start=steady_from)
     mode = 'real time' if real_time else 'lockstep'
     if as_json:
         return json.dumps({'scenario': scenario.name, 'law': chosen.value, 'mode': mode,
                            'wall_time': node.wall_time, 'nodes': node.metrics.as_dict(),
-                           'offline': offline.as_dict()})
+                           'offline': offline.as_dict(), 'steady_from': steady_from,
+                           'nodes_steady': node_steady.as_dict(),
+                           'offline_steady': offline_steady.as_dict()})
     lines = [f'scenario {scenario.name}, law {chosen.value}, {mode}'
              + (' (robot starting from rest)' if real_time else '') + ':',
              f'  {scenario.duration:g} s of robot time in {node.wall_time:.1f} s wall '
              f'({scenario.duration / node.wall_time:.1f}x real time), '
              f'{node.metrics.samples} samples',
              f'{"":>16}{"nodes":>10}{"offline":>10}{"difference":>12}']
-    for axis in ('rmse_x', 'rmse_y'):
-        ours, theirs = getattr(node.metrics, axis), getattr(offline, axis)
-        lines.append(f'  {axis + " [m]":<14}{ours:>10.5f}{theirs:>10.5f}'
-                     f'{100.0 * (ours / theirs - 1.0):>+11.1f}%')
+    for title, ours_m, theirs_m in (('', node.metrics, offline),
+                                    (f'steady (after {steady_from:g} s) ', node_steady,
+                                     offline_steady)):
+        for axis in ('rmse_x', 'rmse_y'):
+            ours, theirs = getattr(ours_m, axis), getattr(theirs_m, axis)
+            lines.append(f'  {title + axis + " [m]":<14}{ours:>10.5f}{theirs:>10.5f}'
+                         f'{100.0 * (ours / theirs - 1.0):>+11.1f}%')
     return '\n'.join(lines)
+
+
+def run_ablate(scenarios: List[str], *, nodes: bool, as_json: bool) -> str:
+    """Run each realistic scenario with each real-base feature off in turn."""
+    from .studies.ablation import ablate, default_scenarios, format_rows
+    if nodes:
+        confine_to_this_machine()
+    rows = ablate(scenarios or default_scenarios(), nodes=nodes)
+    if as_json:
+        return json.dumps([{'scenario': r.scenario, 'controller': r.variant, 'mode': r.mode,
+                            'rmse_x': r.overall.rmse_x, 'rmse_y': r.overall.rmse_y,
+                            'steady_rmse_x': r.steady.rmse_x,
+                            'steady_rmse_y': r.steady.rmse_y} for r in rows], indent=2)
+    return format_rows(rows)
 
 
 def run_experiment_command(output: str, *, jobs: int) -> str:
@@ -278,6 +306,15 @@ def build_parser() -> argparse.ArgumentParser:
                        help='run on the wall clock at the scenario rates (robot from rest) '
                             'instead of lockstep')
     nodes.add_argument('--json', action='store_true', help='print one JSON object')
+    ablate = commands.add_parser(
+        'ablate', help='run realistic bases with each real-base feature of the controller '
+        'off in turn; print the RMSE, whole run and steady state [mm]')
+    ablate.add_argument('scenarios', nargs='*', metavar='SCENARIO',
+                        help='scenario files or names (default: turtlebot_encoders, '
+                        'localization_10hz, slipping_base)')
+    ablate.add_argument('--nodes', action='store_true',
+                        help='also run each variant through the nodes in lockstep')
+    ablate.add_argument('--json', action='store_true', help='print the rows as JSON')
     experiment = commands.add_parser(
         'experiment', help="run the paper's six runs through the nodes in lockstep, record "
         'each to a bag, print Table 1 from the bags and write the figures')
@@ -348,6 +385,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                              as_json=args.json)
         elif args.command == 'calibrate':
             text = run_calibrate(args.scenario, top=args.top)
+        elif args.command == 'ablate':
+            text = run_ablate(args.scenarios, nodes=args.nodes, as_json=args.json)
         else:
             text = run_table(as_json=args.json)
     except (ScenarioError, CommandError) as error:

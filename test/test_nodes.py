@@ -229,3 +229,12 @@ def test_lockstep_runs_are_deterministic():
     second = run_in_process('paper_infinity', timeout=240.0)
     assert first.metrics == second.metrics
     assert first.last_error == second.last_error
+
+
+@pytest.mark.parametrize('name', ['localization_10hz', 'turtlebot_encoders'])
+def test_lockstep_on_a_realistic_base_agrees_with_the_offline_runner(name):
+    # encoder odometry, latency, jitter, localization on its own topic, the default controller
+    node = run_in_process(name, timeout=240.0, events_executor=True)
+    offline = simulate(load_scenario(name)).metrics
+    assert within_agreement(node.metrics.rmse_x, offline.rmse_x)
+    assert within_agreement(node.metrics.rmse_y, offline.rmse_y)

@@ -68,19 +68,21 @@ def aligned(stamps: np.ndarray, poses: np.ndarray, references: List[ReferenceSam
 
 
 def run_metrics(stamps: np.ndarray, poses: np.ndarray,
-                references: List[ReferenceSample]) -> TrackingMetrics:
+                references: List[ReferenceSample], *,
+                window_start: Optional[float] = None) -> TrackingMetrics:
     """
     Compute a run's metrics from the actual poses and the received reference.
 
     :param stamps: stamps of the actual poses [s], shape (n,)
     :param poses: actual poses (x, y, theta), shape (n, 3)
     :param references: the received reference samples, oldest first
+    :param window_start: leave out what comes before this trajectory time [s]
     :raises ValueError: if no pose lies inside the reference's time span
     """
     t, poses, refs = aligned(stamps, poses, references)
     return tracking_metrics(t, poses[:, 0], poses[:, 1], poses[:, 2],
                             np.array([r.x for r in refs]), np.array([r.y for r in refs]),
-                            np.array([r.heading for r in refs]))
+                            np.array([r.heading for r in refs]), window_start=window_start)
 
 
 @dataclass
@@ -137,10 +139,12 @@ class RunRecord:
         """Return the reference samples, oldest first."""
         return [self.references[s] for s in sorted(self.references)]
 
-    def metrics(self) -> TrackingMetrics:
+    def metrics(self, window_start: Optional[float] = None) -> TrackingMetrics:
         """
         Compute the run's metrics: the actual pose against the reference (eq. 17).
 
+        :param window_start: leave out what comes before this trajectory time [s] (the
+            steady state after a start-up transient)
         :raises ValueError: if the run has no reference or no pose inside its span
         """
         references = self.reference_samples()
@@ -148,7 +152,7 @@ class RunRecord:
             msg = 'the run has no reference samples (reference/odom + reference/accel)'
             raise ValueError(msg)
         stamps, poses = self.actual()
-        return run_metrics(stamps, poses, references)
+        return run_metrics(stamps, poses, references, window_start=window_start)
 
     def errors_over_time(self) -> Tuple[np.ndarray, ErrorComponents]:
         """Return trajectory times [s] and the error of the actual pose at each (figures)."""

@@ -109,6 +109,24 @@ def twist_from_odometry(msg) -> Twist2D:
     return Twist2D(float(t.linear.x), float(t.angular.z))
 
 
+def pose_variance_from_odometry(msg) -> Tuple[float, float, float]:
+    """Return the variances of x [m^2], y [m^2] and yaw [rad^2] an Odometry reports."""
+    return _diagonal(msg.pose.covariance, (0, 7, 35))
+
+
+def twist_variance_from_odometry(msg) -> Tuple[float, float]:
+    """Return the variances of v [m^2/s^2] and omega [rad^2/s^2] an Odometry reports."""
+    return _diagonal(msg.twist.covariance, (0, 35))
+
+
+def _diagonal(covariance, indices) -> Tuple[float, ...]:
+    # a driver that fills no covariance leaves zeros: the estimator then uses its own
+    values = list(covariance)
+    if len(values) != 36:
+        return tuple(0.0 for _ in indices)
+    return tuple(float(values[i]) for i in indices)
+
+
 def fill_odometry(msg, *, stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose2D,
                   twist: Twist2D, pose_variance: Tuple[float, float, float] = (0.0, 0.0, 0.0),
                   twist_variance: Tuple[float, float] = (0.0, 0.0)) -> None:
@@ -138,6 +156,36 @@ def fill_odometry(msg, *, stamp_ns: int, frame_id: str, child_frame_id: str, pos
         pose_cov[i] = twist_cov[i] = 1e6
     msg.pose.covariance = pose_cov
     msg.twist.covariance = twist_cov
+
+
+# --- localization -----------------------------------------------------------------------
+
+def pose_from_pose_with_covariance(msg) -> Pose2D:
+    """Return the planar pose of a geometry_msgs/PoseWithCovarianceStamped."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    _finite((p.x, p.y, q.x, q.y, q.z, q.w), 'localization pose')
+    return Pose2D(float(p.x), float(p.y), yaw_from_quaternion(q))
+
+
+def variance_from_pose_with_covariance(msg) -> Tuple[float, float, float]:
+    """Return the variances of x, y [m^2] and yaw [rad^2] of a PoseWithCovarianceStamped."""
+    return _diagonal(msg.pose.covariance, (0, 7, 35))
+
+
+def fill_pose_with_covariance(msg, *, stamp_ns: int, frame_id: str, pose: Pose2D,
+                              variance: Tuple[float, float, float]) -> None:
+    """Fill a geometry_msgs/PoseWithCovarianceStamped (as AMCL publishes its pose)."""
+    fill_stamp(msg.header.stamp, stamp_ns)
+    msg.header.frame_id = frame_id
+    position = msg.pose.pose.position
+    position.x, position.y, position.z = float(pose.x), float(pose.y), 0.0
+    fill_quaternion(msg.pose.pose.orientation, pose.theta)
+    cov = [0.0] * 36
+    for i, value in zip((0, 7, 35), variance):
+        cov[i] = float(value)
+    for i in (14, 21, 28):
+        cov[i] = 1e6
+    msg.pose.covariance = cov
 
 
 # --- reference --------------------------------------------------------------------------

@@ -8,7 +8,7 @@ only does the file I/O and turns YAML syntax errors into the same one-line
 
 import os
 from pathlib import Path
-from typing import Union
+from typing import Any, Dict, Optional, Union
 
 import yaml
 
@@ -67,13 +67,31 @@ def write_from_rest(name: Union[str, os.PathLike], directory: Union[str, os.Path
 
     :return: the path of the copy (same file name, in ``directory``)
     """
+    return write_variant(name, directory, initial={'speed': 0.0})
+
+
+def write_variant(name: Union[str, os.PathLike], directory: Union[str, os.PathLike], *,
+                  controller: Optional[Dict[str, Any]] = None,
+                  initial: Optional[Dict[str, Any]] = None, file_name: str = '') -> Path:
+    """
+    Write a copy of a scenario with some controller or initial-state keys replaced.
+
+    :param controller: keys of the ``controller`` section to set
+    :param initial: keys of the ``initial`` section to set
+    :param file_name: the copy's file name (default: the original's)
+    :return: the path of the copy, in ``directory``
+    :raises ScenarioError: if the scenario, or the copy, is malformed
+    """
     path = find_scenario(name)
     data = _read(path)
     load_scenario(path)   # refuse a malformed scenario before copying it
-    data.setdefault('initial', {})['speed'] = 0.0
-    copy = Path(directory) / path.name
+    for section, values in (('controller', controller), ('initial', initial)):
+        if values:
+            data.setdefault(section, {}).update(values)
+    copy = Path(directory) / (file_name or path.name)
     with copy.open('w', encoding='utf-8') as stream:
         yaml.safe_dump(data, stream, sort_keys=False)
+    load_scenario(copy)
     return copy
 
 

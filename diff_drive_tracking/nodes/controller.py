@@ -20,7 +20,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Deque, Dict, Optional, Tuple
 
-from geometry_msgs.msg import AccelStamped, Twist, TwistStamped
+from geometry_msgs.msg import AccelStamped, PoseWithCovarianceStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry as OdometryMsg, Path
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -31,8 +31,11 @@ from . import qos
 from .node_main import run
 from .parameters import ParameterError, Spec
 from ..boundary import conversions as conv
+from ..core.defaults import REAL_BASE
+from ..core.estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
 from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
-from ..core.model import Twist2D
+from ..core.laws.limits import SATURATIONS
+from ..core.model import DiffDriveGeometry, Twist2D
 from ..core.supervision import may_answer, Status
 from ..core.tracker import Odometry, Tracker
 from ..core.trajectories import ReferenceSample
@@ -83,7 +86,60 @@ SPECS = (
     Spec('cmd_vel_stamped', False, 'Publish geometry_msgs/TwistStamped (ros2_control '
          'diff_drive_controller on Jazzy) instead of Twist.', read_only=True),
     Spec('base_frame_id', 'base_link', 'frame_id of stamped commands (REP 105).'),
+    # --- a real base (see the README, "Accuracy on a real base") ---
+    Spec('speed_source', REAL_BASE['speed_source'], 'Where the speed in X (eq. 9) comes '
+         'from: estimate (a filter that makes it agree with the pose; wheel odometry that '
+         'slips or has a wrong wheel radius otherwise holds a steady position error), '
+         'odometry (the raw twist, the paper) or commanded (the last command).',
+         choices=SPEED_SOURCES),
+    Spec('pose_source', 'odometry', 'Where the pose comes from: odometry, or localization '
+         '(geometry_msgs/PoseWithCovarianceStamped on "localization", e.g. AMCL or motion '
+         'capture, fused with the odometry twist, late poses at their own stamp). With '
+         'localization the robot holds still until the first pose.', choices=POSE_SOURCES,
+         read_only=True),
+    Spec('latency_compensation', REAL_BASE['latency_compensation'], 'Predict the state '
+         'from the odometry stamp to when the new command acts (now plus '
+         'actuator_dead_time) with the commands already sent; off, the command answers a '
+         'state that is already old.'),
+    Spec('actuator_dead_time', 0.0, 'Command dead time of the base [s] (bus, firmware); '
+         'the prediction looks this far ahead. Too large overshoots.', 0.0, 1.0),
+    Spec('actuator_time_constant', 0.0, "First-order lag of the base's speed [s], as the "
+         'prediction models it.', 0.0, 2.0),
+    Spec('integral_time', REAL_BASE['integral_time'], 'Integral time T_i of the integral '
+         'action on the position error [s] (ki = k1 / T_i); 0 switches it off and a '
+         'persistent disturbance then leaves a steady error; must exceed 1 / k2 and '
+         '1 / k4, or the loop is unstable.', 0.0, 1e4),
+    Spec('integral_limit', 0.5, 'Bound of the integral term [m/s^2] (anti-windup).', 0.0,
+         50.0, exclusive_minimum=True),
+    Spec('saturation', REAL_BASE['saturation'], 'curvature: scale v and omega together so '
+         'that no limit (wheels included) is passed and the robot stays on the commanded '
+         'arc; independent: clamp each alone (the paper), which bends the path.',
+         choices=SATURATIONS),
+    Spec('wheel_radius', 0.033, 'Wheel radius of the base [m], for the wheel limit.', 0.0,
+         10.0, exclusive_minimum=True),
+    Spec('track_width', 0.160, 'Distance between the wheels [m], for the wheel limit.', 0.0,
+         10.0, exclusive_minimum=True),
+    Spec('max_wheel_speed', 0.0, 'Wheel speed limit of the base [rad/s]; 0 for none. '
+         'With saturation curvature the command is scaled to stay within it.', 0.0, 1e4),
+    # --- the speed-scale filter (speed_source estimate, pose_source localization) ---
+    Spec('estimator.scale_drift', 0.01, 'How fast the speed scales may change '
+         '[1/sqrt(s)]; too small and a changing slip is followed slowly, too large and '
+         'noise moves them.', 0.0, 10.0),
+    Spec('estimator.initial_scale_std', 0.2, 'Prior spread of the speed scales around 1.',
+         0.0, 10.0),
+    Spec('estimator.pose_std', 0.01, 'Pose noise [m] assumed when a message has no '
+         'covariance.', 0.0, 100.0),
+    Spec('estimator.heading_std', 0.01, 'Heading noise [rad] assumed when a message has no '
+         'covariance.', 0.0, 10.0),
+    Spec('estimator.twist_std', 0.01, 'Twist noise [m/s, rad/s] assumed when a message has '
+         'no covariance.', 0.0, 100.0),
+    Spec('estimator.slip_std', 0.002, 'Unmodelled pose wander [m/sqrt(s)].', 0.0, 10.0),
+    Spec('estimator.gate', 8.0, 'A pose further than this many standard deviations from '
+         'the prediction resets the pose (a push, a re-localization).', 1.0, 1e3),
 )
+
+ESTIMATOR_TUNING = ('scale_drift', 'initial_scale_std', 'pose_std', 'heading_std',
+                    'twist_std', 'slip_std', 'gate')
 
 
 @dataclass(frozen=True)
@@ -101,6 +157,14 @@ class Settings:
 def settings_from(values: Dict) -> Settings:
     """Build the typed settings from parameter values; ParameterError if inconsistent."""
     try:
+        estimator = EstimatorConfig(
+            speed_source=values['speed_source'], pose_source=values['pose_source'],
+            latency_compensation=values['latency_compensation'],
+            actuator_dead_time=values['actuator_dead_time'],
+            actuator_time_constant=values['actuator_time_constant'],
+            **{name: values[f'estimator.{name}'] for name in ESTIMATOR_TUNING})
+        geometry = DiffDriveGeometry(values['wheel_radius'], values['track_width'],
+                                     values['max_wheel_speed'] or float('inf'))
         if values['gain_source'] == 'poles':
             gains = Gains.from_poles(values['natural_frequency_x'], values['damping_x'],
                                      values['natural_frequency_y'], values['damping_y'])
@@ -110,7 +174,11 @@ def settings_from(values: Dict) -> Settings:
                                min_speed=values['min_speed'],
                                max_linear_speed=values['max_linear_speed'],
                                max_angular_speed=values['max_angular_speed'],
-                               max_linear_acceleration=values['max_linear_acceleration'])
+                               max_linear_acceleration=values['max_linear_acceleration'],
+                               integral_time=values['integral_time'],
+                               integral_limit=values['integral_limit'],
+                               saturation=values['saturation'], geometry=geometry,
+                               estimator=estimator)
     except ValueError as error:
         raise ParameterError(str(error)) from None
     return Settings(law, values['control_rate'], values['trigger'], values['input_timeout'],
@@ -149,6 +217,9 @@ class Controller(Node):
         self.create_subscription(AccelStamped, 'reference/accel',
                                  lambda msg: self._on_reference_half('accel', msg), 10)
         self.create_subscription(Path, 'reference/path', self._on_path, qos.LATCHED)
+        if self.settings.law.estimator.pose_source == 'localization':
+            self.create_subscription(PoseWithCovarianceStamped, 'localization',
+                                     self._on_localization, 10)
         self.create_timer(period, self._on_timer)
         self.get_logger().info(
             f'law {self.settings.law.law.value}, trigger {self.settings.trigger}, '
@@ -179,7 +250,10 @@ class Controller(Node):
             self._cmd_pub.publish(self._answered[1])
             return
         self._odometry_ns = stamp_ns
-        self._odometry = Odometry(stamp_ns / conv.NANOSECONDS, MeasuredState(pose, twist.v))
+        self._odometry = Odometry(stamp_ns / conv.NANOSECONDS, MeasuredState(pose, twist.v),
+                                  twist.omega, conv.pose_variance_from_odometry(msg),
+                                  conv.twist_variance_from_odometry(msg))
+        self.tracker.observe_odometry(self._odometry)
         if self.settings.trigger == 'odometry':
             if not self._pending:
                 self._pending, self._pending_since = True, self._now()
@@ -197,6 +271,15 @@ class Controller(Node):
             self._references.append(sample)
         if self._pending:
             self._try_cycle()
+
+    def _on_localization(self, msg: PoseWithCovarianceStamped) -> None:
+        try:
+            pose = conv.pose_from_pose_with_covariance(msg)
+        except conv.MessageError as error:
+            self._refuse_input('localization', error)
+            return
+        self.tracker.observe_fix(conv.header_stamp_nanoseconds(msg) / conv.NANOSECONDS, pose,
+                                 conv.variance_from_pose_with_covariance(msg))
 
     def _on_path(self, msg: Path) -> None:
         self._start_time, self._end_time = conv.path_span_seconds(msg)

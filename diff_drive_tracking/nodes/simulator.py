@@ -1,38 +1,45 @@
 """
 simulator: a kinematic differential-drive base standing in for a real one.
 
-Subscribes to ``cmd_vel`` (Twist, or TwistStamped with ``cmd_vel_stamped``), moves the
-true robot with the core model (exact arcs of eq. 1, wheel mapping and limits of eqs. 2-5,
-the scenario's disturbances and model uncertainty) and publishes
+Subscribes to ``cmd_vel`` (Twist, or TwistStamped with ``cmd_vel_stamped``) and moves the
+true robot with the core's :class:`~..core.robot.SimulatedRobot` (exact arcs of eq. 1,
+wheel mapping and limits of eqs. 2-5, the actuators' lag, dead time and acceleration
+limit, the scenario's disturbances and model uncertainty). Publishes
 
 - ``odom`` (nav_msgs/Odometry, ``odom`` -> ``base_link``, twist in the body frame,
-  covariance from the noise levels): what the robot's odometry reports, with the seeded noise;
-- ``ground_truth`` (nav_msgs/Odometry): the noise-free true state;
+  covariance from the noise levels): what the robot's odometry reports: the truth with the
+  seeded noise, or wheel-encoder odometry dead-reckoned with the nominal geometry, stamped
+  on the base's clock and delivered after its latency and jitter;
+- ``ground_truth`` (nav_msgs/Odometry): the noise-free true state, stamped with the instant
+  it describes;
+- ``localization`` (geometry_msgs/PoseWithCovarianceStamped) when the scenario has a
+  localization source: the true pose plus noise, at its rate, after its latency;
 - ``/clock`` in lockstep mode.
 
 Modes:
 
 - real time (default): integrates on a timer at ``physics_rate`` on the node clock and
-  publishes odometry at ``odom_rate``; a command older than ``cmd_timeout`` stops the robot.
+  samples odometry at ``odom_rate``; a command older than ``cmd_timeout`` stops the robot.
 - lockstep (``lockstep: true``): the simulator owns time. Once ``odom`` has had
   ``lockstep_subscribers`` and /clock ``lockstep_clock_subscribers`` subscribers for
-  ``lockstep_settle``, it publishes /clock = t_k and the
-  odometry at t_k, waits for the command stamped t_k (so ``cmd_vel_stamped`` must be true),
-  advances one odometry period and repeats: deterministic and as fast as the loop answers.
-  Until the answer comes the step is re-sent every ``resend_period`` (wall time), and after
-  ``lockstep_timeout`` the step is taken with zero velocity, as a command timeout would.
+  ``lockstep_settle``, it publishes /clock at the arrival of the odometry of t_k (t_k
+  itself on an ideal base) and that odometry, waits for the command stamped like it (so
+  ``cmd_vel_stamped`` must be true), and goes on to the next: deterministic and as fast as
+  the loop answers. Until the answer comes the step is re-sent every ``resend_period``
+  (wall time), and after ``lockstep_timeout`` the step is taken with zero velocity, as a
+  command timeout would.
 
 ``~/reset`` (std_srvs/Trigger) puts the robot back at its initial state and restarts the
-disturbance schedule and the noise generator.
+disturbance schedule and the noise generators.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+import math
 import time
 from typing import Dict, Optional
 
-from geometry_msgs.msg import Twist, TwistStamped
+from geometry_msgs.msg import PoseWithCovarianceStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -44,11 +51,11 @@ from .node_main import run
 from .parameters import ParameterError, Spec
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario
-from ..core.disturbance import DisturbanceSchedule, OdometryNoise
+from ..core.disturbance import DisturbanceSchedule, ModelUncertainty, OdometryNoise
 from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
-from ..core.plant import plant_advance
-
-VARIANCE_FLOOR = 1e-9   # reported variance when a channel has no noise
+from ..core.plant import Actuators
+from ..core.robot import PoseFix, RobotSpec, SimulatedRobot, VARIANCE_FLOOR
+from ..core.sensors import Localization, OdometrySource, SOURCES
 
 # The robot and the run are read once at start-up (read-only); the timeouts can change.
 SPECS = (
@@ -105,6 +112,36 @@ SPECS = (
          'Twist (required in lockstep).', read_only=True),
     Spec('frame_id', 'odom', 'Odometry frame (REP 105).', read_only=True),
     Spec('child_frame_id', 'base_link', 'Body frame (REP 105).', read_only=True),
+    # --- a base like a real one (without a scenario; see the scenario schema) ---
+    Spec('wheel_radius_scale', 1.0, 'Real over nominal wheel radius (slip, wear; without '
+         'a scenario): the base moves this much faster than its encoders say.', 0.5, 2.0,
+         read_only=True),
+    Spec('track_width_scale', 1.0, 'Real over nominal track width (without a scenario).',
+         0.5, 2.0, read_only=True),
+    Spec('actuator_time_constant', 0.0, 'First-order lag of each wheel [s] (without a '
+         'scenario).', 0.0, 10.0, read_only=True),
+    Spec('actuator_dead_time', 0.0, 'Command dead time [s] (without a scenario).', 0.0,
+         10.0, read_only=True),
+    Spec('max_wheel_acceleration', 0.0, 'Wheel acceleration limit [rad/s^2], 0 for none '
+         '(without a scenario).', 0.0, 1e6, read_only=True),
+    Spec('odometry_pose', 'truth', 'Odometry pose: truth (plus noise) or encoders '
+         '(dead-reckoned; without a scenario).', choices=SOURCES, read_only=True),
+    Spec('odometry_twist', 'truth', 'Odometry twist: truth (plus noise) or encoders '
+         '(without a scenario).', choices=SOURCES, read_only=True),
+    Spec('encoder_resolution', 0, 'Encoder ticks per wheel turn, 0 for exact (without a '
+         'scenario).', 0, 10 ** 7, read_only=True),
+    Spec('odometry_latency', 0.0, 'Odometry delivered this long after it was sampled [s] '
+         '(without a scenario).', 0.0, 1.0, read_only=True),
+    Spec('clock_offset', 0.0, 'The base clock minus the controller clock [s]; stamps carry '
+         'it (without a scenario; lockstep: <= 0).', -10.0, 10.0, read_only=True),
+    Spec('localization_rate', 0.0, 'Rate of the localization pose [Hz], 0 for none '
+         '(without a scenario).', 0.0, 1000.0, read_only=True),
+    Spec('localization_latency', 0.0, 'Latency of the localization pose [s] (without a '
+         'scenario).', 0.0, 5.0, read_only=True),
+    Spec('localization_position_std', 0.0, 'Localization noise on x and y [m] (without a '
+         'scenario).', 0.0, 10.0, read_only=True),
+    Spec('localization_heading_std', 0.0, 'Localization noise on heading [rad] (without a '
+         'scenario).', 0.0, 3.2, read_only=True),
 )
 
 
@@ -112,41 +149,51 @@ SPECS = (
 class Settings:
     """The simulated robot and run, from a scenario or from the parameters."""
 
-    robot: DiffDriveGeometry
-    initial_pose: Pose2D
-    initial_speed: float
-    disturbances: DisturbanceSchedule
-    noise: OdometryNoise
-    seed: int
-    physics_rate: float
+    robot: RobotSpec
     odom_rate: float
     duration: float
-
-    @property
-    def substeps(self) -> int:
-        """Return the integration steps per odometry period."""
-        return int(round(self.physics_rate / self.odom_rate))
 
 
 def settings_from(values: Dict) -> Settings:
     """Build the settings from a scenario (if given) or the parameters."""
     if values['scenario']:
         s = load_scenario(values['scenario'])
-        return Settings(s.robot, s.initial_pose(), s.initial_speed(), s.disturbances, s.noise,
-                        s.seed, s.physics_rate, s.control_rate, s.duration)
+        return Settings(s.robot_spec(), s.control_rate, s.duration)
     ratio = values['physics_rate'] / values['odom_rate']
     if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:
         msg = (f"parameter 'physics_rate' must be an integer multiple of odom_rate "
                f'({values["odom_rate"]:g} Hz), got {values["physics_rate"]:g}')
         raise ParameterError(msg)
-    return Settings(
-        DiffDriveGeometry(values['wheel_radius'], values['track_width'],
-                          values['max_wheel_speed']),
-        Pose2D(values['initial_x'], values['initial_y'], values['initial_theta']),
-        values['initial_speed'], DisturbanceSchedule(),
-        OdometryNoise(position_std=values['position_noise_std'],
-                      heading_std=values['heading_noise_std']),
-        values['seed'], values['physics_rate'], values['odom_rate'], values['duration'])
+    events = ()
+    if values['wheel_radius_scale'] != 1.0 or values['track_width_scale'] != 1.0:
+        events = (ModelUncertainty(0.0, wheel_radius_scale=values['wheel_radius_scale'],
+                                   track_width_scale=values['track_width_scale']),)
+    try:
+        robot = RobotSpec(
+            geometry=DiffDriveGeometry(values['wheel_radius'], values['track_width'],
+                                       values['max_wheel_speed']),
+            schedule=DisturbanceSchedule(events),
+            noise=OdometryNoise(position_std=values['position_noise_std'],
+                                heading_std=values['heading_noise_std']),
+            period=1.0 / values['odom_rate'],
+            substeps=int(round(ratio)),
+            initial_pose=Pose2D(values['initial_x'], values['initial_y'],
+                                values['initial_theta']),
+            initial_speed=values['initial_speed'], seed=values['seed'],
+            actuators=Actuators(values['actuator_time_constant'],
+                                values['actuator_dead_time'],
+                                values['max_wheel_acceleration'] or math.inf),
+            odometry=OdometrySource(values['odometry_pose'], values['odometry_twist'],
+                                    values['encoder_resolution'],
+                                    latency=values['odometry_latency'],
+                                    clock_offset=values['clock_offset']),
+            localization=Localization(values['localization_rate'],
+                                      values['localization_latency'],
+                                      values['localization_position_std'],
+                                      values['localization_heading_std']))
+    except ValueError as error:
+        raise ParameterError(f'simulator parameters: {error}') from None
+    return Settings(robot, values['odom_rate'], values['duration'])
 
 
 class Simulator(Node):
@@ -162,13 +209,17 @@ class Simulator(Node):
             msg = ("parameter 'lockstep' needs cmd_vel_stamped: true (the stamp says which "
                    'step a command answers)')
             raise ParameterError(msg)
+        if self.lockstep and self.settings.robot.odometry.clock_offset > 0.0:
+            msg = ('a base clock ahead of the controller (clock_offset > 0) cannot run in '
+                   'lockstep: its odometry would come from the future; use real time')
+            raise ParameterError(msg)
         self._period_ns = conv.seconds_to_nanoseconds(1.0 / self.settings.odom_rate)
         self._steps = (int(round(self.settings.duration * self.settings.odom_rate))
                        if self.settings.duration > 0.0 else None)
         self.finished = False
+        self._time_offset_ns = 0     # lockstep: time before the last reset
         self._reset_state()
 
-        self._command = Twist2D(0.0, 0.0)
         self._command_ns: Optional[int] = None   # receive time of the last command
         self._timed_out = True
         self._bad_command = False
@@ -176,6 +227,8 @@ class Simulator(Node):
         self.create_subscription(cmd_type, 'cmd_vel', self._on_command, 10)
         self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
         self._truth_pub = self.create_publisher(Odometry, 'ground_truth', 10)
+        self._fix_pub = (self.create_publisher(PoseWithCovarianceStamped, 'localization', 10)
+                         if self.settings.robot.localization.enabled else None)
         self.create_service(Trigger, '~/reset', self._on_reset)
         if self.lockstep:
             self._clock_pub = self.create_publisher(
@@ -185,57 +238,83 @@ class Simulator(Node):
             self._start_ns = conv.seconds_to_nanoseconds(self._values['clock_start'])
             self._audience_since: Optional[float] = None
         else:
-            self._last_tick_ns: Optional[int] = None
-            self._tick = 0
-            self.create_timer(1.0 / self.settings.physics_rate, self._on_physics_timer)
+            self.create_timer(1.0 / (self.settings.odom_rate * self.settings.robot.substeps),
+                              self._on_physics_timer)
         self.get_logger().info(
             f'{"lockstep" if self.lockstep else "real time"}, odometry at '
-            f'{self.settings.odom_rate:g} Hz, {self.settings.substeps} integration steps each, '
-            f'{len(self.settings.disturbances.events)} scheduled disturbances')
+            f'{self.settings.odom_rate:g} Hz, {self.settings.robot.substeps} integration '
+            f'steps each, {len(self.settings.robot.schedule.events)} scheduled disturbances')
 
     # --- state ----------------------------------------------------------------------------
 
     def _reset_state(self) -> None:
-        s = self.settings
-        self.pose = s.initial_pose
-        self.twist = Twist2D(s.initial_speed, 0.0)
-        self._rng = np.random.default_rng(s.seed)
+        spec = self.settings.robot
+        if not self.lockstep:
+            spec = replace(spec, schedule_start=self._values['start_delay'])
+        self.robot = SimulatedRobot(spec)
         self._step = 0                  # lockstep: odometry periods since the (re)start
-        self._step_offset = 0           # lockstep: periods before the last reset
-        self._origin_ns: Optional[int] = None   # real time: schedule origin on the clock
+        self._origin_ns: Optional[int] = None   # real time: the robot's time 0 on the clock
+        self._expected_ns: Optional[int] = None  # lockstep: stamp the answer must carry
         self._sent: Optional[list] = None
         self._first_sent = 0.0          # lockstep: wall time the current step was sent
         self._last_sent = 0.0           # lockstep: wall time it was last (re)sent
 
-    def run_time(self, stamp_ns: int) -> float:
-        """Real time: return the schedule time [s] of stamp_ns (negative before the start)."""
-        return (stamp_ns - self._origin_ns) / conv.NANOSECONDS
+    @property
+    def pose(self) -> Pose2D:
+        """Return the robot's true pose."""
+        return self.robot.state.pose
 
-    def _odometry_messages(self, stamp_ns: int):
-        s = self.settings
-        measured_pose, measured_twist = s.noise.corrupt(self.pose, self.twist, self._rng)
-        odom, truth = Odometry(), Odometry()
+    @property
+    def twist(self) -> Twist2D:
+        """Return the robot's true body twist."""
+        return self.robot.state.twist
+
+    def _messages(self, reading, origin_ns: int):
+        """Return (publisher, message) pairs for a delivered reading."""
         frames = {'frame_id': self._values['frame_id'],
                   'child_frame_id': self._values['child_frame_id']}
-        conv.fill_odometry(odom, stamp_ns=stamp_ns, pose=measured_pose, twist=measured_twist,
-                           pose_variance=s.noise.pose_variance(VARIANCE_FLOOR),
-                           twist_variance=s.noise.twist_variance(VARIANCE_FLOOR), **frames)
-        conv.fill_odometry(truth, stamp_ns=stamp_ns, pose=self.pose, twist=self.twist,
-                           pose_variance=(VARIANCE_FLOOR,) * 3,
+        if isinstance(reading, PoseFix):
+            fix = PoseWithCovarianceStamped()
+            conv.fill_pose_with_covariance(
+                fix, stamp_ns=origin_ns + conv.seconds_to_nanoseconds(reading.stamp),
+                frame_id=frames['frame_id'], pose=reading.pose, variance=reading.variance)
+            return [(self._fix_pub, fix)]
+        odom, truth = Odometry(), Odometry()
+        sample_ns = origin_ns + conv.seconds_to_nanoseconds(reading.sample_time)
+        offset_ns = conv.seconds_to_nanoseconds(reading.stamp - reading.sample_time)
+        conv.fill_odometry(odom, stamp_ns=sample_ns + offset_ns, pose=reading.pose,
+                           twist=reading.twist, pose_variance=reading.pose_variance,
+                           twist_variance=reading.twist_variance, **frames)
+        conv.fill_odometry(truth, stamp_ns=sample_ns, pose=reading.truth.pose,
+                           twist=reading.truth.twist, pose_variance=(VARIANCE_FLOOR,) * 3,
                            twist_variance=(VARIANCE_FLOOR,) * 2, **frames)
-        return odom, truth
+        return [(self._odom_pub, odom), (self._truth_pub, truth)]
 
     # --- lockstep -------------------------------------------------------------------------
 
-    def _step_ns(self) -> int:
-        return self._start_ns + (self._step_offset + self._step) * self._period_ns
-
     def _publish_step(self) -> None:
-        stamp_ns = self._step_ns()
+        """Publish the odometry of step k (and what arrived with it) at its arrival."""
+        robot, period = self.robot, 1.0 / self.settings.odom_rate
+        robot.advance_to(self._step * period)
+        reading = robot.last_sample
+        robot.advance_to(reading.delivery)
+        base_ns = self._start_ns + self._time_offset_ns
+        # integer steps, so that the stamps of an ideal base are exact multiples
+        sample_ns = base_ns + self._step * self._period_ns
+        delay_ns = conv.seconds_to_nanoseconds(reading.delivery - reading.sample_time)
         clock = ClockMsg()
-        conv.fill_clock(clock, stamp_ns)
-        self._sent = [(self._clock_pub, clock), *zip((self._odom_pub, self._truth_pub),
-                                                     self._odometry_messages(stamp_ns))]
+        conv.fill_clock(clock, sample_ns + delay_ns)
+        self._sent = [(self._clock_pub, clock)]
+        for delivered in robot.deliveries(reading.delivery):
+            if isinstance(delivered, PoseFix) or delivered is reading:
+                self._sent += self._messages(delivered, base_ns)
+        self._expected_ns = sample_ns + conv.seconds_to_nanoseconds(
+            reading.stamp - reading.sample_time)
+        # the stamps of odometry and truth are those of the integer step
+        for publisher, msg in self._sent:
+            if publisher in (self._odom_pub, self._truth_pub):
+                conv.fill_stamp(msg.header.stamp, self._expected_ns
+                                if publisher is self._odom_pub else sample_ns)
         self._resend()
         self._first_sent = self._last_sent
         if self._steps is not None and self._step >= self._steps:
@@ -248,10 +327,7 @@ class Simulator(Node):
         self._last_sent = time.monotonic()
 
     def _advance(self, command: Twist2D) -> None:
-        s = self.settings
-        self.pose, self.twist = plant_advance(
-            self.pose, command, self._step / s.odom_rate, 1.0 / s.odom_rate, s.substeps,
-            s.robot, s.disturbances)
+        self.robot.command(self.robot.t, command)
         self._step += 1
         self._publish_step()
 
@@ -281,29 +357,26 @@ class Simulator(Node):
 
     # --- real time ------------------------------------------------------------------------
 
+    def _robot_time(self, now_ns: int) -> float:
+        return (now_ns - self._origin_ns) / conv.NANOSECONDS
+
     def _on_physics_timer(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
         if now_ns <= 0:
             return
         if self._origin_ns is None:
-            self._origin_ns = now_ns + conv.seconds_to_nanoseconds(self._values['start_delay'])
-        if self._last_tick_ns is not None:
-            dt = (now_ns - self._last_tick_ns) / conv.NANOSECONDS
-            stale = (self._command_ns is None or
-                     now_ns - self._command_ns > self._values['cmd_timeout'] * conv.NANOSECONDS)
-            if stale and not self._timed_out:
-                self.get_logger().warn('no command within cmd_timeout: stopping the robot')
-            self._timed_out = stale
-            command = Twist2D(0.0, 0.0) if stale else self._command
-            self.pose, self.twist = plant_advance(
-                self.pose, command, max(self.run_time(self._last_tick_ns), 0.0), dt, 1,
-                self.settings.robot, self.settings.disturbances)
-        self._last_tick_ns = now_ns
-        if self._tick % self.settings.substeps == 0:
-            odom, truth = self._odometry_messages(now_ns)
-            self._odom_pub.publish(odom)
-            self._truth_pub.publish(truth)
-        self._tick += 1
+            self._origin_ns = now_ns
+        t = self._robot_time(now_ns)
+        stale = (self._command_ns is None or
+                 now_ns - self._command_ns > self._values['cmd_timeout'] * conv.NANOSECONDS)
+        if stale and not self._timed_out:
+            self.get_logger().warn('no command within cmd_timeout: stopping the robot')
+            self.robot.command(t, Twist2D(0.0, 0.0))
+        self._timed_out = stale
+        self.robot.advance_to(t)
+        for reading in self.robot.deliveries(t):
+            for publisher, msg in self._messages(reading, self._origin_ns):
+                publisher.publish(msg)
 
     # --- inputs ---------------------------------------------------------------------------
 
@@ -316,21 +389,26 @@ class Simulator(Node):
                 self.get_logger().warn(f'ignoring command: {error} (said once)')
             return
         if self.lockstep:
-            if self.finished or conv.command_stamp_nanoseconds(msg) != self._step_ns():
+            if self.finished or conv.command_stamp_nanoseconds(msg) != self._expected_ns:
                 return  # an answer to another step, or after the end
             self._advance(command)
             return
+        if self._origin_ns is None:
+            return  # no clock yet
+        now_ns = self.get_clock().now().nanoseconds
         if self._timed_out and self._command_ns is not None:
             self.get_logger().info('commands are arriving again')
-        self._command = command
-        self._command_ns = self.get_clock().now().nanoseconds
+        self._timed_out = False
+        self._command_ns = now_ns
+        self.robot.command(self._robot_time(now_ns), command)
 
     def _on_reset(self, request, response):
-        elapsed = self._step_offset + self._step
-        self._reset_state()
         if self.lockstep:
             # time goes on (ROS time never runs backwards); the schedule restarts here
-            self._step_offset, self.finished = elapsed + 1, False
+            self._time_offset_ns += (self._step + 1) * self._period_ns
+        self._reset_state()
+        if self.lockstep:
+            self.finished = False
             self._publish_step()
         response.success = True
         p = self.pose

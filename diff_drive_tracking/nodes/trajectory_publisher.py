@@ -97,6 +97,7 @@ class TrajectoryPublisher(Node):
         self._start_ns: Optional[int] = (None if values['start_time'] < 0.0 else
                                          conv.seconds_to_nanoseconds(values['start_time']))
         self._finished = False
+        self._last_tau = -1.0   # [s] trajectory time of the last sample published
         self._path: Optional[Path] = None
         self._path_pub = self.create_publisher(Path, 'reference/path', qos.LATCHED)
         self._odom_pub = self.create_publisher(Odometry, 'reference/odom', 10)
@@ -125,10 +126,18 @@ class TrajectoryPublisher(Node):
             return
         if tau > self.duration + 1e-9:
             self._finished = True
+            if self._last_tau < self.duration - 1e-9:
+                # the clock stepped past the end: the end sample still goes out, at the end
+                self._publish_sample(self.duration, self._start_ns +
+                                     conv.seconds_to_nanoseconds(self.duration))
             self.get_logger().info('reference finished')
             return
+        self._publish_sample(tau, now_ns)
+
+    def _publish_sample(self, tau: float, stamp_ns: int) -> None:
+        self._last_tau = tau
         odom, accel = Odometry(), AccelStamped()
-        conv.fill_reference(odom, accel, self.trajectory.sample(tau), stamp_ns=now_ns,
+        conv.fill_reference(odom, accel, self.trajectory.sample(tau), stamp_ns=stamp_ns,
                             frame_id=self._values['frame_id'],
                             child_frame_id=self._values['child_frame_id'])
         self._odom_pub.publish(odom)

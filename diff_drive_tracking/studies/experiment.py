@@ -41,7 +41,7 @@ from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.laws import Law, LAW_LABELS
 from ..core.metrics import TrackingMetrics
 from ..core.scenario import Scenario
-from ..nodes.controller import Controller
+from ..nodes.controller import Controller, ESTIMATOR_TUNING
 from ..nodes.parameters import overrides
 from ..nodes.recorder import RECORDED_BY, Recorder
 from ..nodes.simulator import Simulator
@@ -75,6 +75,16 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
         'min_speed': c.min_speed, 'max_linear_speed': c.max_linear_speed,
         'max_angular_speed': c.max_angular_speed,
         'max_linear_acceleration': c.max_linear_acceleration,
+        'integral_time': c.integral_time, 'integral_limit': c.integral_limit,
+        'saturation': c.saturation,
+        'wheel_radius': c.geometry.wheel_radius, 'track_width': c.geometry.track_width,
+        'max_wheel_speed': (0.0 if c.geometry.max_wheel_speed == float('inf')
+                            else c.geometry.max_wheel_speed),
+        'speed_source': c.estimator.speed_source, 'pose_source': c.estimator.pose_source,
+        'latency_compensation': c.estimator.latency_compensation,
+        'actuator_dead_time': c.estimator.actuator_dead_time,
+        'actuator_time_constant': c.estimator.actuator_time_constant,
+        **{f'estimator.{name}': getattr(c.estimator, name) for name in ESTIMATOR_TUNING},
         'control_rate': scenario.control_rate,
         'trigger': 'odometry',
         'cmd_vel_stamped': lockstep,
@@ -180,6 +190,7 @@ class NodeRun:
     last_error: Optional[Dict[str, float]]
     bag: Optional[Path] = None              # the run's bag, when it was recorded
     bag_counts: Optional[Dict[str, int]] = None   # messages written per topic
+    record: Optional[RunRecord] = None      # what the collector heard (other windows)
 
 
 class RunInterrupted(Exception):
@@ -293,7 +304,8 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
             spin(quiet)
         counts = recorder.counts if recorder is not None else None
         return NodeRun(scenario, collector.metrics(), len(record.truth), wall,
-                       collector.last_error(), recorder.output if recorder else None, counts)
+                       collector.last_error(), recorder.output if recorder else None, counts,
+                       record)
     finally:
         if recorder is not None:
             recorder.stop()
