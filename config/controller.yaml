@@ -19,3 +19,15 @@ controller:
     input_timeout: 0.5            # [s] older odometry or reference stops the robot
     cmd_vel_stamped: false        # true for ros2_control's diff_drive_controller on Jazzy
     base_frame_id: base_link
+    # a real base (README, "Accuracy on a real base")
+    speed_source: estimate        # estimate | odometry | commanded: the speed in X (eq. 9)
+    pose_source: odometry         # odometry | localization (topic 'localization', e.g. AMCL)
+    latency_compensation: true    # predict the state to when the command acts
+    actuator_dead_time: 0.0       # [s] the base's command dead time, if known
+    actuator_time_constant: 0.0   # [s] the base's speed lag, if known
+    integral_time: 4.0            # [s] integral action on the position error; 0 off
+    integral_limit: 0.5           # [m/s^2]
+    saturation: curvature         # curvature | independent
+    wheel_radius: 0.033           # [m] TurtleBot3 Burger
+    track_width: 0.160            # [m]
+    max_wheel_speed: 6.67         # [rad/s] 0.22 m/s at the rim; 0 for no wheel limit

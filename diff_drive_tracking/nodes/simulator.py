@@ -57,6 +57,9 @@ from ..core.plant import Actuators
 from ..core.robot import PoseFix, RobotSpec, SimulatedRobot, VARIANCE_FLOOR
 from ..core.sensors import Localization, OdometrySource, SOURCES
 
+# a listener that falls behind a fast lockstep run (a loaded machine) loses nothing
+QUEUE = 100
+
 # The robot and the run are read once at start-up (read-only); the timeouts can change.
 SPECS = (
     Spec('scenario', '', 'Scenario file or name; when set, robot, initial state, rates, '
@@ -225,8 +228,8 @@ class Simulator(Node):
         self._bad_command = False
         cmd_type = TwistStamped if self._values['cmd_vel_stamped'] else Twist
         self.create_subscription(cmd_type, 'cmd_vel', self._on_command, 10)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
-        self._truth_pub = self.create_publisher(Odometry, 'ground_truth', 10)
+        self._odom_pub = self.create_publisher(Odometry, 'odom', QUEUE)
+        self._truth_pub = self.create_publisher(Odometry, 'ground_truth', QUEUE)
         self._fix_pub = (self.create_publisher(PoseWithCovarianceStamped, 'localization', 10)
                          if self.settings.robot.localization.enabled else None)
         self.create_service(Trigger, '~/reset', self._on_reset)

@@ -1,0 +1,111 @@
+"""
+Real time, separate processes, shipped parameter files: the controller on a slipping base.
+
+Starts the simulator as a base whose ground moves 0.9x the linear and 1.1x the angular
+speed its wheels report (the odometry twist), with a 50 ms wheel lag and 3 mm / 3 mrad
+noise on the odometry pose, in real time at 50 Hz; the trajectory publisher and the
+controller run with the shipped config files (the default 1 m circle at 0.16 m/s, timer
+trigger, real-base defaults), each in its own process. A listener in this process computes
+the RMSE of eq. (17) of the ground truth against the reference after a 10 s transient.
+
+    .venv/bin/python test/bench_real_base.py [--runs N] [--paper]
+
+``--paper`` runs the controller with the paper's plain law instead, for comparison. Prints
+one line per run and the median; real-time runs on a shared machine vary from run to run.
+"""
+
+import argparse
+import os
+from pathlib import Path
+import signal
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = Path(__file__).resolve().parent.parent
+BIN = Path(sys.executable).parent
+STEADY_FROM = 10.0   # [s]
+BASE = ['-p', 'odometry_twist:=encoders', '-p', 'wheel_radius_scale:=0.9',
+        '-p', 'track_width_scale:=0.8182', '-p', 'actuator_time_constant:=0.05',
+        '-p', 'position_noise_std:=0.003', '-p', 'heading_noise_std:=0.003',
+        '-p', 'physics_rate:=200.0', '-p', 'odom_rate:=50.0', '-p', 'seed:=3']
+PAPER = ['-p', 'speed_source:=odometry', '-p', 'latency_compensation:=false',
+         '-p', 'integral_time:=0.0', '-p', 'saturation:=independent']
+
+
+def start(executable, config, extra):
+    args = [str(BIN / executable), '--ros-args', '--params-file',
+            str(ROOT / 'config' / config), *extra]
+    return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def stop(processes):
+    for process in processes:
+        process.send_signal(signal.SIGINT)
+    for process in processes:
+        try:
+            process.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            process.kill()
+
+
+def one_run(seconds: float, paper: bool) -> tuple:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from diff_drive_tracking.studies.experiment import RunCollector
+
+    rclpy.init()
+    collector = RunCollector()
+    executor = SingleThreadedExecutor()
+    executor.add_node(collector)
+    processes = [start('simulator', 'simulator.yaml', BASE),
+                 start('controller', 'controller.yaml', PAPER if paper else []),
+                 start('trajectory_publisher', 'trajectory_publisher.yaml',
+                       ['-p', f'duration:={seconds}'])]
+    try:
+        deadline = time.monotonic() + seconds + 30.0
+        record = collector.record
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+            refs = record.references
+            if refs and record.truth and max(record.truth) > max(refs) and \
+                    max(refs.values(), key=lambda r: r.t).t - min(
+                        refs.values(), key=lambda r: r.t).t >= seconds - 0.05:
+                break
+        steady = record.metrics(STEADY_FROM)
+        return steady.rmse_x, steady.rmse_y
+    finally:
+        stop(processes)
+        collector.destroy_node()
+        rclpy.shutdown()
+
+
+def main(argv=None) -> int:
+    """Run the benchmark; print the RMSE after the transient per run and the median."""
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--runs', type=int, default=3, help='runs (default 3)')
+    parser.add_argument('--seconds', type=float, default=40.0,
+                        help='trajectory duration [s] (default 40)')
+    parser.add_argument('--paper', action='store_true', help="the paper's plain law")
+    args = parser.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
+    os.environ.setdefault('ROS_LOG_DIR', '/tmp/ddt_bench_logs')
+    label = 'paper law' if args.paper else 'defaults'
+    results = []
+    for k in range(args.runs):
+        x, y = one_run(args.seconds, args.paper)
+        results.append((x, y))
+        load = os.getloadavg()[0]
+        print(f'run {k + 1} ({label}): RMSE after {STEADY_FROM:g} s x {x * 1e3:.2f} mm, '
+              f'y {y * 1e3:.2f} mm (load {load:.1f})', flush=True)
+    print(f'median: x {statistics.median(r[0] for r in results) * 1e3:.2f} mm, '
+          f'y {statistics.median(r[1] for r in results) * 1e3:.2f} mm')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
