@@ -33,7 +33,7 @@ compat:
 	    { echo "compat: no working $(COMPAT_PYTHON); set COMPAT_PYTHON=/path/to/python3.12"; exit 1; }
 	test -x $(COMPAT_VENV)/bin/python || $(COMPAT_PYTHON) -m venv $(COMPAT_VENV)
 	$(COMPAT_VENV)/bin/pip install --quiet --disable-pip-version-check \
-	    numpy==1.26.4 PyYAML==6.0.4 pytest==9.2.0 pytest-timeout==2.4.0
+	    numpy==1.26.4 scipy==1.17.1 PyYAML==6.0.4 pytest==9.2.0 pytest-timeout==2.4.0
 	$(COMPAT_VENV)/bin/python -m pytest -q -p no:cacheprovider -m "not ros" \
 	    $(foreach m,$(ROS_TEST_MODULES),--ignore=test/$(m).py)
 

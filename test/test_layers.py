@@ -23,7 +23,7 @@ FLOORS = ('core', 'boundary', 'bags', 'nodes', 'studies', 'cli')
 # Outside packages each floor may import besides the standard library and the floors'
 # own; a floor may use what the floors below it may.
 OUTSIDE = {
-    'core': {'numpy'},
+    'core': {'numpy', 'scipy'},   # scipy: the C2 splines of core/trajectories/sampled
     'boundary': {'yaml', 'ament_index_python'},
     'bags': {'rosbags', 'mcap', 'matplotlib'},
     'nodes': {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'geometry_msgs', 'nav_msgs',
@@ -123,7 +123,8 @@ def test_the_core_imports_neither_ros_nor_files_nor_anything_above_it():
     for name in (n for n in MODULES if floor_of(n) == 'core'):
         for target, line in imports(name):
             top = target.split('.')[0]
-            assert top in {'numpy', PACKAGE} | set(sys.stdlib_module_names), (name, line)
+            allowed = {'numpy', 'scipy', PACKAGE} | set(sys.stdlib_module_names)
+            assert top in allowed, (name, line)
             if top == PACKAGE:
                 assert floor_of(target) == 'core', (name, line, target)
 

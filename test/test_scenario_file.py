@@ -94,7 +94,7 @@ BAD = [
      "scenario 'case.yaml': disturbances[1].start must be >= 0 s, got -2.0"),
     ('unknown trajectory', MINIMAL.replace('type: circle', 'type: spiral'),
      "scenario 'case.yaml': trajectory.type must be one of circle, figure_eight, line, "
-     "got 'spiral'"),
+     "waypoints, path_file, got 'spiral'"),
     ('unknown law', MINIMAL + 'controller: {law: pid}\n',
      "scenario 'case.yaml': controller.law must be one of ff, fb, ff_fb, got 'pid'"),
     ('gains and poles', MINIMAL + ('controller: {gains: {k1: 1, k2: 1, k3: 1, k4: 1}, '

@@ -204,9 +204,11 @@ def reference_from_messages(odometry, accel) -> ReferenceSample:
     a = accel.accel.linear
     _finite((a.x, a.y), 'reference acceleration')
     c, s = math.cos(pose.theta), math.sin(pose.theta)
+    # a negative v_d is a reference driven in reverse: its heading faces away from travel
     return ReferenceSample(t=stamp_to_seconds(odometry.header.stamp), x=pose.x, y=pose.y,
                            vx=twist.v * c, vy=twist.v * s, ax=float(a.x), ay=float(a.y),
-                           jx=0.0, jy=0.0)
+                           jx=0.0, jy=0.0, direction=-1.0 if twist.v < 0.0 else 1.0,
+                           rest_heading=pose.theta)
 
 
 class ReferenceAssembler:

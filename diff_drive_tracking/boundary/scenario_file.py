@@ -6,9 +6,10 @@ only does the file I/O and turns YAML syntax errors into the same one-line
 :class:`~diff_drive_tracking.core.scenario.ScenarioError`.
 """
 
+import csv
 import os
 from pathlib import Path
-from typing import Any, Dict, Optional, Union
+from typing import Any, Dict, List, Optional, Union
 
 import yaml
 
@@ -83,8 +84,8 @@ def write_variant(name: Union[str, os.PathLike], directory: Union[str, os.PathLi
     :raises ScenarioError: if the scenario, or the copy, is malformed
     """
     path = find_scenario(name)
-    data = _read(path)
     load_scenario(path)   # refuse a malformed scenario before copying it
+    data = _resolve_path_file(_read(path), path)   # the copy carries the file's points
     for section, values in (('controller', controller), ('initial', initial)):
         if values:
             data.setdefault(section, {}).update(values)
@@ -93,6 +94,68 @@ def write_variant(name: Union[str, os.PathLike], directory: Union[str, os.PathLi
         yaml.safe_dump(data, stream, sort_keys=False)
     load_scenario(copy)
     return copy
+
+
+def read_path_file(path: Union[str, os.PathLike], *, source: str = '') -> List[Dict[str, float]]:
+    """
+    Read a path CSV: a header naming the columns x, y and optionally t and yaw, then rows.
+
+    Without a t column the poses are untimed (the time law times them).
+
+    :param path: the CSV file
+    :param source: the scenario it belongs to, for error messages
+    :return: the points as {x, y[, t][, yaw]} mappings
+    :raises ScenarioError: naming the file, the line and what is wrong
+    """
+    path = Path(path)
+    where = f'scenario {source!r}: trajectory.file {path.name!r}' if source else \
+        f'path file {path.name!r}'
+    try:
+        with path.open(encoding='utf-8', newline='') as stream:
+            rows = list(csv.reader(stream))
+    except (OSError, UnicodeDecodeError) as error:
+        msg = f'{where}: cannot be read: {error}'
+        raise ScenarioError(msg) from None
+    rows = [row for row in rows if row and not row[0].lstrip().startswith('#')]
+    if not rows:
+        msg = f'{where}: is empty (a header x,y[,t][,yaw] and rows are needed)'
+        raise ScenarioError(msg)
+    header = [name.strip() for name in rows[0]]
+    unknown = sorted(set(header) - {'t', 'x', 'y', 'yaw'})
+    if unknown or not {'x', 'y'} <= set(header):
+        msg = (f'{where}: line 1: the header must name x, y and optionally t and yaw, '
+               f'got {",".join(header)}')
+        raise ScenarioError(msg)
+    points = []
+    for number, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            msg = f'{where}: line {number}: {len(row)} values for {len(header)} columns'
+            raise ScenarioError(msg)
+        try:
+            values = {name: float(value) for name, value in zip(header, row)}
+        except ValueError:
+            msg = f'{where}: line {number}: not a number in {",".join(row)}'
+            raise ScenarioError(msg) from None
+        points.append(values)
+    return points
+
+
+def _resolve_path_file(data, path: Path):
+    """Replace a path_file trajectory by the waypoints of its CSV (relative to the file)."""
+    trajectory = data.get('trajectory') if isinstance(data, dict) else None
+    if not isinstance(trajectory, dict) or trajectory.get('type') != 'path_file':
+        return data
+    file_name = trajectory.get('file')
+    if not isinstance(file_name, str) or not file_name:
+        msg = f'scenario {path.name!r}: trajectory.file must name a CSV file, got {file_name!r}'
+        raise ScenarioError(msg)
+    csv_path = Path(file_name).expanduser()
+    if not csv_path.is_absolute():
+        csv_path = path.parent / csv_path
+    points = read_path_file(csv_path, source=path.name)
+    resolved = {key: value for key, value in trajectory.items() if key != 'file'}
+    resolved.update(type='waypoints', points=points)
+    return {**data, 'trajectory': resolved}
 
 
 def load_scenario(name: Union[str, os.PathLike]) -> Scenario:
@@ -104,5 +167,5 @@ def load_scenario(name: Union[str, os.PathLike]) -> Scenario:
     :raises ScenarioError: one line naming the file, the key and what is allowed
     """
     path = find_scenario(name)
-    data = _read(path)
+    data = _resolve_path_file(_read(path), path)
     return scenario_from_dict(data, source=path.name)

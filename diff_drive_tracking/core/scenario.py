@@ -22,7 +22,7 @@ from .model import DiffDriveGeometry, Pose2D
 from .plant import Actuators
 from .robot import RobotSpec
 from .sensors import Localization, OdometrySource
-from .trajectories import Trajectory, TRAJECTORY_TYPES
+from .trajectories import TimedPoint, Trajectory, TRAJECTORY_TYPES, Waypoints
 
 
 class ScenarioError(ValueError):
@@ -210,12 +210,44 @@ def _build(cls: type, data: Any, where: _Where, *, skip: Tuple[str, ...] = (),
         raise where.fail(text) from None
 
 
+def _points(data: Any, where: _Where) -> Tuple[TimedPoint, ...]:
+    """Read waypoints: a list of {x, y, t (optional), yaw (optional)}, all timed or none."""
+    if not isinstance(data, list):
+        raise where.fail(f'must be a list of {{x, y, t, yaw}} mappings, got {data!r}')
+    points = []
+    for i, item in enumerate(data):
+        at = where.index(i)
+        item = _mapping(item, at)
+        _check_keys(item, at, ('x', 'y', 't', 'yaw'))
+        for key in ('x', 'y'):
+            if key not in item:
+                raise at.key(key).fail('is required')
+        values = {key: _number(item[key], at.key(key)) if item.get(key) is not None else None
+                  for key in ('t', 'x', 'y', 'yaw')}
+        for key, value in values.items():
+            if value is not None and not math.isfinite(value):
+                raise at.key(key).fail(f'must be a finite number, got {value!r}')
+        points.append(TimedPoint(values['t'], values['x'], values['y'], values['yaw']))
+    stamped = [p.t is not None for p in points]
+    if any(stamped) and not all(stamped):
+        first = stamped.index(not stamped[0])
+        raise where.index(first).key('t').fail(
+            'must be given on every point or on none (untimed points get a time law)')
+    return tuple(points)
+
+
 def _trajectory(data: Any, where: _Where) -> Trajectory:
     data = _mapping(data, where)
     kind = data.get('type')
     if kind not in TRAJECTORY_TYPES:
         allowed = ', '.join(TRAJECTORY_TYPES)
-        raise where.key('type').fail(f'must be one of {allowed}, got {kind!r}')
+        raise where.key('type').fail(f'must be one of {allowed}, path_file, got {kind!r}')
+    if kind == 'waypoints':
+        if 'points' not in data:
+            raise where.key('points').fail('is required')
+        points = _points(data['points'], where.key('points'))
+        return _build(Waypoints, data, where, skip=('type', 'points', 'file'),
+                      given={'points': points})
     return _build(TRAJECTORY_TYPES[kind], data, where, skip=('type',))
 
 

@@ -33,17 +33,22 @@ from ..boundary.scenario_file import load_scenario
 from ..core.trajectories import sample_times, Trajectory, TRAJECTORY_TYPES
 
 
+# the analytic types take their fields as parameters; waypoints come from a scenario
+PARAMETER_TYPES = {kind: cls for kind, cls in TRAJECTORY_TYPES.items() if kind != 'waypoints'}
+TEXT_FIELDS = {'direction': 'ccw or cw', 'profile': 'constant, trapezoid, stop or reverse'}
+
+
 def _trajectory_specs():
-    """One ``trajectory.<field>`` parameter per field of any trajectory type."""
+    """One ``trajectory.<field>`` parameter per field of any analytic trajectory type."""
     specs = {}
-    for kind, cls in TRAJECTORY_TYPES.items():
+    for kind, cls in PARAMETER_TYPES.items():
         for f in fields(cls):
             if f.name in specs or f.default is MISSING:
                 continue
-            unit = cls.UNITS.get(f.name, '')
+            unit = cls.UNITS.get(f.name) or TEXT_FIELDS.get(f.name, '')
             specs[f.name] = Spec(f'trajectory.{f.name}', f.default,
-                                 f'{f.name} of the trajectory ({unit or "ccw or cw"}); used by '
-                                 f'the types that have it, see README.', read_only=True)
+                                 f'{f.name} of the trajectory ({unit}); used by the types '
+                                 f'that have it, see README.', read_only=True)
     return tuple(specs.values())
 
 
@@ -51,8 +56,8 @@ def _trajectory_specs():
 SPECS = (
     Spec('scenario', '', 'Scenario file or name in config/scenarios; when set, the '
          'trajectory and duration come from it and trajectory.* is ignored.', read_only=True),
-    Spec('trajectory.type', 'circle', 'Trajectory type.', choices=tuple(TRAJECTORY_TYPES),
-         read_only=True),
+    Spec('trajectory.type', 'circle', 'Trajectory type (waypoints and path files: give a '
+         'scenario).', choices=tuple(PARAMETER_TYPES), read_only=True),
     *_trajectory_specs(),
     Spec('duration', 60.0, 'How long the reference runs [s] (ignored with a scenario).',
          0.0, 1e6, read_only=True, exclusive_minimum=True),
@@ -74,7 +79,7 @@ SPECS = (
 
 def trajectory_from(values: Dict) -> Trajectory:
     """Build the trajectory from the trajectory.* parameter values."""
-    cls = TRAJECTORY_TYPES[values['trajectory.type']]
+    cls = PARAMETER_TYPES[values['trajectory.type']]
     kwargs = {f.name: values[f'trajectory.{f.name}'] for f in fields(cls)}
     try:
         return cls(**kwargs)

@@ -23,10 +23,15 @@ K (X_d - X), ``ff_fb`` keeps both.
 
 Corner cases handled here, not by the caller:
 
-- **Zero speed.** eq. (16) divides by v, which is 0 at a standstill. The divisor is replaced
-  by ``sign(v) max(|v|, min_speed)`` (v = 0 counts as forward), so omega stays finite
-  and is at most |U| / min_speed; vdot needs no guard. The robot therefore pulls away
-  along its current heading and starts turning as it gains speed.
+- **Zero speed.** eq. (16) divides by v, which is 0 at a standstill. Above ``min_speed``
+  the law is the paper's, 1 / v. Below it, 1 / v is replaced by sigma / min_speed, where
+  sigma = clip(v_d / min_speed, -1, 1) follows the reference's signed speed v_d: so
+  omega stays finite (at most |U| / min_speed), turns the robot towards where the
+  reference goes when it leaves, and passes smoothly through zero where the reference
+  reverses (a cusp: v_d crosses zero, and so does sigma, instead of the divisor's sign
+  flipping from +min_speed to -min_speed, which would flip omega). A reference at rest
+  (a goal, a dwell) gives sigma = 0: the robot does not spin on the spot. vdot needs no
+  guard.
 - **Saturation.** vdot is clamped to max_linear_acceleration. Then, with ``saturation:
   independent`` (the paper's), the speed integrator is clamped to max_linear_speed and omega
   to max_angular_speed, each on its own; with ``saturation: curvature`` v and omega are
@@ -235,12 +240,16 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
     u = control_input(config, measured, reference, extra)
     theta = measured.pose.theta
     c, s = math.cos(theta), math.sin(theta)
-    # zero-speed guard: eq. (16) divides by v; keep the sign, floor the magnitude
-    sign = -1.0 if v_integrated < 0.0 else 1.0
-    divisor = sign * max(abs(v_integrated), config.min_speed)
+    # zero-speed guard: eq. (16) divides by v; below min_speed the inverse follows the
+    # reference's signed speed, continuous through a cusp (see the module doc)
     # transform of eq. (16): U -> (vdot, omega)
     vdot = c * u[0] + s * u[1]
-    omega = (-s * u[0] + c * u[1]) / divisor
+    lateral = -s * u[0] + c * u[1]
+    if abs(v_integrated) >= config.min_speed:
+        omega = lateral / v_integrated
+    else:
+        sigma = clamp(float(reference.speed) / config.min_speed, 1.0)
+        omega = lateral * sigma / config.min_speed
     # saturation: acceleration first
     limited_vdot = clamp(vdot, config.max_linear_acceleration)
     v = unlimited_v = v_integrated + limited_vdot * dt

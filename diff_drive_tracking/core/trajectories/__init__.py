@@ -3,7 +3,10 @@ References for the controller to track, each sampled as a :class:`ReferenceSampl
 
 - :mod:`.reference`: :class:`ReferenceSample` (a point with its exact derivatives and the
   quantities of eqs. 1, 9 and 11 derived from them) and :func:`sample_times`;
-- :mod:`.analytic`: closed-form curves (circle, figure-eight, line).
+- :mod:`.analytic`: closed-form curves (circle, figure-eight, line; the line's speed
+  profiles are timed like waypoints);
+- :mod:`.sampled`: references from samples: a C2 spline through time-stamped poses,
+  dwells and reverse stretches, and the time law for untimed poses (:class:`Waypoints`).
 
 A trajectory is any value with ``sample(t) -> ReferenceSample`` for scalar or array t [s];
 ``TRAJECTORY_TYPES`` names the kinds a scenario file can give.
@@ -13,15 +16,18 @@ from typing import Union
 
 from .analytic import Circle, FigureEight, Line
 from .reference import ReferenceSample, sample_times, Time
+from .sampled import SampledReference, SampleError, timed_reference, TimedPoint, Waypoints
 
-Trajectory = Union[Circle, FigureEight, Line]
+Trajectory = Union[Circle, FigureEight, Line, Waypoints]
 
 TRAJECTORY_TYPES = {
     'circle': Circle,
     'figure_eight': FigureEight,
     'line': Line,
+    'waypoints': Waypoints,
 }
 
 
-__all__ = ['Circle', 'FigureEight', 'Line', 'ReferenceSample', 'sample_times', 'Time',
-           'Trajectory', 'TRAJECTORY_TYPES']
+__all__ = ['Circle', 'FigureEight', 'Line', 'ReferenceSample', 'SampledReference',
+           'SampleError', 'sample_times', 'Time', 'timed_reference', 'TimedPoint',
+           'Trajectory', 'TRAJECTORY_TYPES', 'Waypoints']

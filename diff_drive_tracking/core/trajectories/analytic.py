@@ -117,23 +117,73 @@ class FigureEight:
         )
 
 
+LINE_PROFILES = ('constant', 'trapezoid', 'stop', 'reverse')
+
+
 @dataclass(frozen=True)
 class Line:
-    """A straight line at constant speed from (start_x, start_y) along heading."""
+    """
+    A straight line from (start_x, start_y) along heading, with a speed profile.
 
-    speed: float = 0.2             # [m/s]
+    ``constant``: at ``speed`` for ever (the commissioning line). The others cover
+    ``length`` from rest to rest within ``max_acceleration``: ``trapezoid`` once; ``stop``
+    with a stop of ``dwell`` seconds half-way; ``reverse`` out and back to the start in
+    reverse (the robot keeps facing along heading).
+    """
+
+    speed: float = 0.2             # [m/s] (the cruise speed of a profile)
     heading: float = 0.0           # [rad] direction of travel in the odom frame
     start_x: float = 0.0           # [m]
     start_y: float = 0.0           # [m]
+    profile: str = 'constant'      # constant | trapezoid | stop | reverse
+    length: float = 2.0            # [m] profiles only
+    max_acceleration: float = 0.5  # [m/s^2] profiles only
+    dwell: float = 2.0             # [s] stop only
 
     UNITS: ClassVar[Dict[str, str]] = {'speed': 'm/s', 'heading': 'rad', 'start_x': 'm',
-                                       'start_y': 'm'}
+                                       'start_y': 'm', 'length': 'm',
+                                       'max_acceleration': 'm/s^2', 'dwell': 's'}
 
     def __post_init__(self):
-        _validate(self, ('speed',), ('heading', 'start_x', 'start_y'))
+        _validate(self, ('speed', 'length', 'max_acceleration', 'dwell'),
+                  ('heading', 'start_x', 'start_y'))
+        if self.profile not in LINE_PROFILES:
+            msg = f'profile must be one of {", ".join(LINE_PROFILES)}, got {self.profile!r}'
+            raise ValueError(msg)
+        object.__setattr__(self, '_profile', None if self.profile == 'constant'
+                           else self._profiled())
+
+    def _at(self, distance: float) -> Tuple[float, float]:
+        return (self.start_x + distance * math.cos(self.heading),
+                self.start_y + distance * math.sin(self.heading))
+
+    def _profiled(self):
+        from .sampled import SampledReference, time_law, TimedPoint
+        limits = {'max_speed': self.speed, 'max_acceleration': self.max_acceleration,
+                  'max_lateral_acceleration': 1.0, 'max_angular_speed': 1.0}
+        half = 0.5 * self.length
+        if self.profile == 'trapezoid':
+            legs = [(0.0, self.length)]
+        elif self.profile == 'stop':
+            legs = [(0.0, half), (half, self.length)]
+        else:
+            legs = [(0.0, self.length), (self.length, 0.0)]
+        points = []
+        for leg, (a, b) in enumerate(legs):
+            start = points[-1].t if points else 0.0
+            if leg and self.profile == 'stop':
+                start += self.dwell
+                points.append(TimedPoint(start, *self._at(a), self.heading))
+            stretch = time_law([TimedPoint(None, *self._at(a), self.heading),
+                                TimedPoint(None, *self._at(b), self.heading)],
+                               start_time=start, **limits)
+            points += stretch[1:] if points else stretch
+        return SampledReference(points, start_velocity=(0.0, 0.0))
 
     def sample(self, t: Time) -> ReferenceSample:
         """Return the reference at time(s) t [s]."""
+        if self._profile is not None:
+            return self._profile.sample(t)
         t = np.asarray(t, dtype=float)
         vx = self.speed * math.cos(self.heading)
         vy = self.speed * math.sin(self.heading)

@@ -17,6 +17,8 @@ import numpy as np
 
 Time = Union[float, np.ndarray]
 
+MOVING = 1e-9   # [m/s] slower than this the reference has no direction of travel
+
 
 class ReferenceSample(NamedTuple):
     """A reference point and its exact time derivatives, in the odom frame."""
@@ -30,16 +32,29 @@ class ReferenceSample(NamedTuple):
     ay: Time   # [m/s^2]
     jx: Time   # [m/s^3]
     jy: Time   # [m/s^3]
+    direction: Time = 1.0       # +1 driven forward, -1 in reverse (heading = travel + pi)
+    rest_heading: Time = 0.0    # [rad] the heading while the reference stands still
+
+    @property
+    def _moving(self):
+        return np.hypot(self.vx, self.vy) > MOVING
 
     @property
     def heading(self) -> Time:
-        """Return the reference heading theta_d = atan2(ydot, xdot) [rad]."""
-        return np.arctan2(self.vy, self.vx)
+        """
+        Return the reference heading theta_d [rad].
+
+        atan2(ydot, xdot) driving forward, turned by pi in reverse, and ``rest_heading``
+        while the reference stands still.
+        """
+        d = self.direction
+        moving = np.arctan2(d * np.asarray(self.vy), d * np.asarray(self.vx))
+        return np.where(self._moving, moving, self.rest_heading)[()]
 
     @property
     def speed(self) -> Time:
-        """Return the reference linear speed v_d = |pdot| [m/s]."""
-        return np.hypot(self.vx, self.vy)
+        """Return the signed reference speed v_d = direction |pdot| [m/s] (< 0 in reverse)."""
+        return (self.direction * np.hypot(self.vx, self.vy))[()]
 
     @property
     def angular_rate(self) -> Time:
@@ -51,9 +66,9 @@ class ReferenceSample(NamedTuple):
 
     @property
     def acceleration(self) -> Time:
-        """Return vdot_d = (xdot*xdd + ydot*ydd) / v_d [m/s^2] (0 where v_d = 0)."""
-        v = self.speed
-        dot = self.vx * self.ax + self.vy * self.ay
+        """Return vdot_d, the rate of the signed speed [m/s^2] (0 where v_d = 0)."""
+        v = np.hypot(self.vx, self.vy)
+        dot = self.direction * (self.vx * self.ax + self.vy * self.ay)
         return np.divide(dot, v, out=np.zeros_like(np.asarray(dot, dtype=float)),
                          where=np.asarray(v) > 0.0)[()]
 
@@ -83,7 +98,8 @@ class ReferenceSample(NamedTuple):
             y=self.y + self.vy * dt + self.ay * half + self.jy * sixth,
             vx=self.vx + self.ax * dt + self.jx * half,
             vy=self.vy + self.ay * dt + self.jy * half,
-            ax=self.ax + self.jx * dt, ay=self.ay + self.jy * dt, jx=self.jx, jy=self.jy)
+            ax=self.ax + self.jx * dt, ay=self.ay + self.jy * dt, jx=self.jx, jy=self.jy,
+            direction=self.direction, rest_heading=self.rest_heading)
 
     @property
     def state(self) -> np.ndarray:

@@ -1,0 +1,426 @@
+"""
+References built from samples: time-stamped poses, or poses with a time law of our own.
+
+:class:`SampledReference` passes a C2 curve through time-stamped points (x, y, optional
+yaw, t): one cubic spline per axis in time (``scipy.interpolate.CubicSpline``, whose
+derivatives are exact), so velocity, acceleration and jerk exist everywhere and the
+feedforward of eq. (11) is the spline's second derivative. Two consecutive points at the
+same place are a *dwell*: the reference stands there between their stamps, and the curve
+is split around it, each piece ending and starting at rest.
+
+A pose's yaw says which way the robot faces. Where it faces away from the direction of
+travel, that stretch is driven in reverse (``direction`` -1: the reference heading is the
+travel direction turned by pi, the speed negative); the speed passes through zero at each
+cusp, which the spline does by itself since the points crowd together there.
+
+:func:`time_law` times untimed poses (a planner's output): it smooths the polyline into an
+arc-length spline, limits the speed along it by the maximum speed, the lateral
+acceleration (v^2 kappa) and the yaw rate (v kappa), and runs a forward pass from the
+robot's current speed and a backward pass to rest at the end (and at every cusp) within
+the tangential acceleration. The result is a list of timed points for
+:class:`SampledReference`.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import List, NamedTuple, Optional, Sequence, Tuple
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .reference import MOVING, ReferenceSample, Time
+
+SAME_PLACE = 1e-9   # [m] two points closer than this are one place (a dwell)
+
+
+class SampleError(ValueError):
+    """Samples that make no reference: too few, stamps out of order, not finite."""
+
+
+class TimedPoint(NamedTuple):
+    """One point of a reference: where, when (if timed), and (optionally) facing where."""
+
+    t: Optional[float]             # [s]; None in untimed poses
+    x: float                       # [m]
+    y: float                       # [m]
+    yaw: Optional[float] = None    # [rad] the robot's heading there, if given
+
+
+def _check_points(points: Sequence[TimedPoint], timed: bool) -> None:
+    if len(points) < 2:
+        msg = f'a reference needs at least 2 points, got {len(points)}'
+        raise SampleError(msg)
+    for i, p in enumerate(points):
+        values = (p.x, p.y) + ((p.t,) if timed else ()) + \
+            (() if p.yaw is None else (p.yaw,))
+        if not all(math.isfinite(v) for v in values):
+            msg = f'point {i} holds a value that is not finite: {tuple(p)}'
+            raise SampleError(msg)
+    if timed:
+        for i in range(1, len(points)):
+            if not points[i].t > points[i - 1].t:
+                what = 'repeats' if points[i].t == points[i - 1].t else 'goes back from'
+                msg = (f'stamps must increase: point {i} at {points[i].t:g} s {what} '
+                       f'point {i - 1} at {points[i - 1].t:g} s')
+                raise SampleError(msg)
+
+
+class _Piece(NamedTuple):
+    t0: float
+    t1: float
+    spline: Optional[CubicSpline]      # None: a dwell at `point`
+    point: Tuple[float, float]
+    knots: np.ndarray                  # the piece's stamps
+    directions: np.ndarray             # +1 / -1 per knot interval
+
+
+@dataclass(frozen=True)
+class _Frozen:
+    pieces: Tuple[_Piece, ...]
+
+
+class SampledReference:
+    """A C2 reference through time-stamped points (see the module doc)."""
+
+    def __init__(self, points: Sequence[TimedPoint], *,
+                 start_velocity: Optional[Tuple[float, float]] = None):
+        """
+        Build the reference.
+
+        :param points: at least 2, stamps strictly increasing
+        :param start_velocity: (vx, vy) [m/s] at the first point; None: at rest when the
+            first two points are a dwell or the path is timed from rest, else the
+            spline's own (not-a-knot)
+        :raises SampleError: naming the point and what is wrong
+        """
+        points = [TimedPoint(*p) for p in points]
+        _check_points(points, timed=True)
+        self.points = tuple(points)
+        self.start = points[0].t              # [s]
+        self.end = points[-1].t               # [s]
+        self.duration = self.end - self.start
+        self._pieces = self._split(points, start_velocity)
+        self._headings = self._heading_table()
+
+    # --- construction ---------------------------------------------------------------------
+
+    def _split(self, points: List[TimedPoint],
+               start_velocity: Optional[Tuple[float, float]]) -> Tuple[_Piece, ...]:
+        """
+        Cut the points into pieces at dwells and at cusps; each piece is one spline.
+
+        A cusp is where the path turns back (consecutive steps point more than 90 degrees
+        apart): the pieces on both sides end and start there at rest, so the speed passes
+        through zero and the heading does not swing round.
+        """
+        pieces: List[_Piece] = []
+        run = [points[0]]
+
+        def close(end_at_rest: bool) -> None:
+            if len(run) > 1:
+                first = start_velocity if not pieces else (0.0, 0.0)
+                pieces.append(self._piece(run, first, end_at_rest))
+
+        for i, p in enumerate(points[1:], start=1):
+            last = run[-1]
+            if math.hypot(p.x - last.x, p.y - last.y) <= SAME_PLACE:
+                close(True)
+                pieces.append(_Piece(last.t, p.t, None, (last.x, last.y),
+                                     np.array([last.t, p.t]), np.ones(1)))
+                run[:] = [p]
+                continue
+            run.append(p)
+            if i + 1 < len(points):
+                after = points[i + 1]
+                step = (p.x - last.x, p.y - last.y)
+                following = (after.x - p.x, after.y - p.y)
+                if step[0] * following[0] + step[1] * following[1] < 0.0:
+                    close(True)       # a cusp at p
+                    run[:] = [p]
+        close(True)
+        return tuple(pieces)
+
+    @staticmethod
+    def _piece(run: List[TimedPoint], start_velocity, end_at_rest: bool) -> _Piece:
+        t = np.array([p.t for p in run])
+        xy = np.array([[p.x, p.y] for p in run])
+        if start_velocity is None:
+            start = 'not-a-knot' if len(run) > 3 else (1, np.zeros(2))
+        else:
+            start = (1, np.asarray(start_velocity, dtype=float))
+        end = (1, np.zeros(2)) if end_at_rest else 'not-a-knot'
+        spline = CubicSpline(t, xy, bc_type=(start, end))
+        # which way the robot faces: forward unless the yaws say it faces away
+        votes = 0.0
+        for i in range(len(run) - 1):
+            v = spline(0.5 * (t[i] + t[i + 1]), 1)
+            yaws = [p.yaw for p in (run[i], run[i + 1]) if p.yaw is not None]
+            if yaws and math.hypot(*v) > MOVING:
+                travel = math.atan2(v[1], v[0])
+                facing = math.atan2(sum(math.sin(a) for a in yaws),
+                                    sum(math.cos(a) for a in yaws))
+                votes += math.copysign(1.0, math.cos(facing - travel))
+        direction = -1.0 if votes < 0.0 else 1.0
+        return _Piece(t[0], t[-1], spline, (run[0].x, run[0].y), t,
+                      np.full(len(run) - 1, direction))
+
+    def _heading_table(self) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return the start times and headings of every knot interval, for standing still.
+
+        Each heading is that of the interval's chord (turned by pi in reverse): robust
+        where the spline itself barely moves (a start from rest, a cusp, a dwell).
+        """
+        starts, headings = [], []
+        for piece in self._pieces:
+            if piece.spline is None:
+                continue
+            xy = piece.spline(piece.knots)
+            for i in range(len(piece.knots) - 1):
+                dx, dy = (xy[i + 1] - xy[i]) * piece.directions[i]
+                starts.append(piece.knots[i])
+                headings.append(math.atan2(dy, dx))
+        if not starts:
+            yaws = [p.yaw for p in self.points if p.yaw is not None]
+            return np.array([self.start]), np.array([yaws[0] if yaws else 0.0])
+        return np.array(starts), np.array(headings)
+
+    # --- evaluation -----------------------------------------------------------------------
+
+    def _evaluate(self, t: np.ndarray):
+        """Return x, y, vx, vy, ax, ay, jx, jy and the direction at times t (arrays)."""
+        t = np.clip(np.asarray(t, dtype=float), self.start, self.end)
+        out = np.zeros((8, t.size))
+        direction = np.ones(t.size)
+        for piece in self._pieces:
+            inside = (t >= piece.t0) & (t <= piece.t1)
+            if not inside.any():
+                continue
+            ti = t[inside]
+            if piece.spline is None:
+                out[0, inside], out[1, inside] = piece.point
+                continue
+            for order in range(4):
+                values = piece.spline(ti, order)
+                out[2 * order, inside], out[2 * order + 1, inside] = values[:, 0], values[:, 1]
+            index = np.clip(np.searchsorted(piece.knots, ti, side='right') - 1, 0,
+                            len(piece.directions) - 1)
+            direction[inside] = piece.directions[index]
+        return (*out, direction)
+
+    def sample(self, t: Time) -> ReferenceSample:
+        """
+        Return the reference at time(s) t [s].
+
+        Before the start and after the end it stands at the first and the last point.
+        """
+        scalar = np.ndim(t) == 0
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        x, y, vx, vy, ax, ay, jx, jy, direction = self._evaluate(times)
+        beyond = (times < self.start) | (times > self.end)
+        for array in (vx, vy, ax, ay, jx, jy):
+            array[beyond] = 0.0
+        table_t, table_heading = self._headings
+        interval = np.clip(np.searchsorted(table_t, times, side='right') - 1, 0,
+                           table_t.size - 1)
+        rest = table_heading[interval]
+        fields = (times, x, y, vx, vy, ax, ay, jx, jy, direction, rest)
+        if scalar:
+            fields = tuple(float(f[0]) for f in fields)
+        return ReferenceSample(*fields)
+
+    @property
+    def start_heading(self) -> float:
+        """Return the heading [rad] the robot should have at the start."""
+        return float(self.sample(self.start).heading)
+
+
+def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration: float,
+             max_lateral_acceleration: float, max_angular_speed: float,
+             start_speed: float = 0.0, start_time: float = 0.0,
+             spacing: float = 0.02) -> List[TimedPoint]:
+    """
+    Time untimed poses along their arc length (see the module doc).
+
+    :param points: the poses (their t is ignored); yaw, where given, marks reverse stretches
+    :param max_speed: |v| limit [m/s], > 0
+    :param max_acceleration: tangential acceleration limit [m/s^2], > 0
+    :param max_lateral_acceleration: v^2 kappa limit [m/s^2], > 0
+    :param max_angular_speed: v kappa limit [rad/s], > 0
+    :param start_speed: the robot's current speed [m/s] (its magnitude is used)
+    :param start_time: the stamp of the first point [s]
+    :param spacing: arc-length step of the profile [m]
+    :return: timed points every ``spacing`` along the path, at rest at the end
+    :raises SampleError: on too few points, a zero-length path or a bad limit
+    """
+    for name, value in (('max_speed', max_speed), ('max_acceleration', max_acceleration),
+                        ('max_lateral_acceleration', max_lateral_acceleration),
+                        ('max_angular_speed', max_angular_speed), ('spacing', spacing)):
+        if not (math.isfinite(value) and value > 0.0):
+            msg = f'{name} must be a finite number > 0, got {value!r}'
+            raise SampleError(msg)
+    points = [TimedPoint(*p) for p in points]
+    _check_points(points, timed=False)
+    # drop repeated places (a time law has no dwell: it stops only at cusps and the end)
+    kept = [points[0]]
+    for p in points[1:]:
+        if math.hypot(p.x - kept[-1].x, p.y - kept[-1].y) > SAME_PLACE:
+            kept.append(p)
+    if len(kept) < 2:
+        msg = 'the poses do not go anywhere: every point is at the same place'
+        raise SampleError(msg)
+    stretches = _direction_stretches(kept)
+    timed: List[TimedPoint] = []
+    t = start_time
+    speed0 = min(abs(start_speed), max_speed)
+    for k, (stretch, direction) in enumerate(stretches):
+        xs, ys, kappa = _resample(stretch, spacing, direction)
+        ds = np.hypot(np.diff(xs), np.diff(ys))
+        limit = np.full(xs.size, max_speed)
+        curved = np.abs(kappa) > 1e-12
+        limit[curved] = np.minimum(limit[curved], np.minimum(
+            np.sqrt(max_lateral_acceleration / np.abs(kappa[curved])),
+            max_angular_speed / np.abs(kappa[curved])))
+        v = limit.copy()
+        v[0] = min(speed0 if k == 0 else 0.0, limit[0])
+        for i in range(1, v.size):           # forward: accelerate within a_max
+            v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2.0 * max_acceleration * ds[i - 1]))
+        v[-1] = 0.0                          # rest at the end of every stretch
+        for i in range(v.size - 2, -1, -1):  # backward: brake within a_max
+            v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2.0 * max_acceleration * ds[i]))
+        yaw_offset = 0.0 if direction > 0 else math.pi
+        for i in range(xs.size):
+            if i or not timed:
+                heading = math.atan2(ys[min(i + 1, xs.size - 1)] - ys[max(i - 1, 0)],
+                                     xs[min(i + 1, xs.size - 1)] - xs[max(i - 1, 0)])
+                yaw = math.remainder(heading + yaw_offset, 2.0 * math.pi)
+                timed.append(TimedPoint(t, float(xs[i]), float(ys[i]), yaw))
+            if i < xs.size - 1:
+                mean = 0.5 * (v[i] + v[i + 1])
+                t += ds[i] / mean if mean > 0.0 else ds[i] / 1e-6
+        speed0 = 0.0
+    return timed
+
+
+def _direction_stretches(points: List[TimedPoint]) -> List[Tuple[List[TimedPoint], float]]:
+    """Split poses where the yaw turns from facing the travel direction to facing away."""
+    directions = []
+    for i in range(len(points) - 1):
+        a, b = points[i], points[i + 1]
+        travel = math.atan2(b.y - a.y, b.x - a.x)
+        yaws = [p.yaw for p in (a, b) if p.yaw is not None]
+        facing = travel if not yaws else math.atan2(sum(math.sin(y) for y in yaws),
+                                                    sum(math.cos(y) for y in yaws))
+        directions.append(1.0 if math.cos(facing - travel) >= 0.0 else -1.0)
+    stretches, start = [], 0
+    for i in range(1, len(directions) + 1):
+        if i == len(directions) or directions[i] != directions[start]:
+            stretches.append((points[start:i + 1], directions[start]))
+            start = i
+    return stretches
+
+
+def _resample(points: List[TimedPoint], spacing: float, direction: float):
+    """
+    Return x, y and the curvature every ``spacing`` along a smooth curve through points.
+
+    Where an end point has a yaw, the curve leaves or arrives along it (turned by pi in
+    reverse): at a cusp the two stretches then share one tangent, so the heading is
+    continuous through the stop and the robot need not turn on the spot.
+    """
+    xy = np.array([[p.x, p.y] for p in points])
+    chord = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+    ends = []
+    for p in (points[0], points[-1]):
+        if p.yaw is None:
+            ends.append((2, np.zeros(2)))       # natural: no bending at a free end
+        else:
+            ends.append((1, direction * np.array([math.cos(p.yaw), math.sin(p.yaw)])))
+    spline = CubicSpline(chord, xy, bc_type=tuple(ends))
+    count = max(2, int(math.ceil(chord[-1] / spacing)) + 1)
+    s = np.linspace(0.0, chord[-1], count)
+    p, d1, d2 = spline(s), spline(s, 1), spline(s, 2)
+    speed = np.hypot(d1[:, 0], d1[:, 1])
+    kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.maximum(speed, 1e-12) ** 3
+    return p[:, 0], p[:, 1], kappa
+
+
+def timed_reference(points: Sequence[TimedPoint], *, max_speed: float,
+                    max_acceleration: float, max_lateral_acceleration: float,
+                    max_angular_speed: float, start_speed: float = 0.0,
+                    start_time: float = 0.0) -> SampledReference:
+    """
+    Return the reference that drives untimed poses by :func:`time_law`.
+
+    It leaves the first pose at ``start_speed`` along the path (at rest when 0) and ends
+    at rest on the last.
+    """
+    timed = time_law(points, max_speed=max_speed, max_acceleration=max_acceleration,
+                     max_lateral_acceleration=max_lateral_acceleration,
+                     max_angular_speed=max_angular_speed, start_speed=start_speed,
+                     start_time=start_time)
+    first, second = timed[0], timed[1]
+    chord = math.atan2(second.y - first.y, second.x - first.x)
+    speed = min(abs(start_speed), max_speed)
+    return SampledReference(timed, start_velocity=(speed * math.cos(chord),
+                                                   speed * math.sin(chord)))
+
+
+LIMIT_UNITS = {'max_speed': 'm/s', 'max_acceleration': 'm/s^2',
+               'max_lateral_acceleration': 'm/s^2', 'max_angular_speed': 'rad/s',
+               'start_speed': 'm/s'}
+
+
+@dataclass(frozen=True)
+class Waypoints:
+    """
+    A reference through waypoints.
+
+    It follows their stamps when every point has one; else :func:`time_law` times them
+    within the limits, from ``start_speed`` to rest.
+    """
+
+    points: Tuple[TimedPoint, ...]
+    max_speed: float = 0.3                   # [m/s]
+    max_acceleration: float = 0.5            # [m/s^2] along the path
+    max_lateral_acceleration: float = 0.5    # [m/s^2] v^2 kappa
+    max_angular_speed: float = 1.5           # [rad/s] v kappa
+    start_speed: float = 0.0                 # [m/s] the robot's speed at the first point
+
+    def __post_init__(self):
+        for name, unit in LIMIT_UNITS.items():
+            value = getattr(self, name)
+            low_ok = value >= 0.0 if name == 'start_speed' else value > 0.0
+            if not (math.isfinite(value) and low_ok):
+                relation = '>= 0' if name == 'start_speed' else '> 0'
+                msg = f'{name} must be {relation} {unit}, got {value!r}'
+                raise ValueError(msg)
+        points = tuple(TimedPoint(*p) for p in self.points)
+        object.__setattr__(self, 'points', points)
+        try:
+            if all(p.t is not None for p in points):
+                reference = SampledReference(points)
+            else:
+                reference = timed_reference(
+                    [TimedPoint(0.0, p.x, p.y, p.yaw) for p in points],
+                    max_speed=self.max_speed, max_acceleration=self.max_acceleration,
+                    max_lateral_acceleration=self.max_lateral_acceleration,
+                    max_angular_speed=self.max_angular_speed, start_speed=self.start_speed)
+        except SampleError as error:
+            msg = f'points {error}'
+            raise ValueError(msg) from None
+        object.__setattr__(self, '_reference', reference)
+
+    @property
+    def reference(self) -> SampledReference:
+        """Return the timed reference the waypoints make."""
+        return self._reference
+
+    @property
+    def duration(self) -> float:
+        """Return the time from the first point to rest at the last [s]."""
+        return self._reference.end
+
+    def sample(self, t: Time) -> ReferenceSample:
+        """Return the reference at time(s) t [s]."""
+        return self._reference.sample(t)
