@@ -21,10 +21,10 @@ Topics carrying the reference (published by the trajectory publisher):
 """
 
 import math
-from typing import Dict, Iterable, Optional, Sequence, Tuple
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 from ..core.model import Pose2D, Twist2D
-from ..core.trajectories import ReferenceSample
+from ..core.trajectories import ReferenceSample, TimedPoint
 
 NANOSECONDS = 1_000_000_000
 
@@ -285,6 +285,25 @@ def path_span_seconds(path) -> Tuple[Optional[float], Optional[float]]:
 
 
 # --- commands ---------------------------------------------------------------------------
+
+def points_from_path(path) -> List[TimedPoint]:
+    """
+    Return the poses of a nav_msgs/Path as timed points, in the Path's frame.
+
+    Each pose's stamp is its time (0 in an untimed plan, as planners publish them); its
+    yaw is kept unless the orientation is the all-zero quaternion, which says nothing.
+
+    :raises MessageError: on NaN/Inf in a pose
+    """
+    points = []
+    for i, stamped in enumerate(path.poses):
+        p, q = stamped.pose.position, stamped.pose.orientation
+        _finite((p.x, p.y, q.x, q.y, q.z, q.w), f'plan pose {i}')
+        yaw = None if (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 0.0) else yaw_from_quaternion(q)
+        points.append(TimedPoint(stamp_to_seconds(stamped.header.stamp), float(p.x),
+                                 float(p.y), yaw))
+    return points
+
 
 def twist_from_command(msg) -> Twist2D:
     """Return (v, omega) of a geometry_msgs/Twist or TwistStamped; MessageError on NaN."""

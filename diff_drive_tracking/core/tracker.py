@@ -22,7 +22,7 @@ reference at the odometry stamp, whatever the law's state is made of.
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any, Deque, NamedTuple, Optional, Sequence, Tuple
+from typing import Any, Callable, Deque, NamedTuple, Optional, Sequence, Tuple
 
 from .estimation import CommandRecord, predict, SpeedScaleFilter
 from .laws import ControllerConfig, make_law, MeasuredState
@@ -122,7 +122,9 @@ class Tracker:
 
     def step(self, now: float, odometry: Optional[Odometry],
              references: Sequence[ReferenceSample], end_time: Optional[float], *,
-             dt: Optional[float] = None, start_time: Optional[float] = None) -> CycleOutput:
+             dt: Optional[float] = None, start_time: Optional[float] = None,
+             reference_fn: Optional[Callable[[float], ReferenceSample]] = None
+             ) -> CycleOutput:
         """
         Run one cycle and return the command to publish.
 
@@ -133,11 +135,19 @@ class Tracker:
         :param start_time: the first reference stamp [s] if known
         :param dt: integration step [s]; None uses the odometry stamp difference when it is
             in (0, timeout], else the nominal period
+        :param reference_fn: the whole reference as a function of time (a followed plan);
+            when given, ``references`` is not used and the reference is never stale
         :return: the command, the status and, when tracking, the error at the stamp
         """
         if odometry is not None:
             self.observe_odometry(odometry)
-        reference_stamp = references[-1].t if references else None
+        if reference_fn is not None:
+            reference_stamp = now
+        else:
+            reference_stamp = references[-1].t if references else None
+
+            def reference_fn(t: float) -> ReferenceSample:
+                return reference_at(references, t)
         status = input_status(now, odometry.stamp if odometry else None, reference_stamp,
                               self.timeout, end_time, start_time)
         if status is Status.TRACKING and self._waiting_for_pose():
@@ -153,7 +163,7 @@ class Tracker:
         error = None
         if status is Status.TRACKING:
             measured, t_state = self._law_state(now, odometry)
-            reference = reference_at(references, t_state)
+            reference = reference_fn(t_state)
             law = make_law(self.config)
             if self.memory is None:
                 # the law starts from the measured state (the paper's: its speed)
@@ -162,7 +172,7 @@ class Tracker:
             self.memory = out.memory
             self.command = out.command
             pose = odometry.state.pose
-            at_stamp = reference_at(references, odometry.stamp)
+            at_stamp = reference_fn(odometry.stamp)
             error = error_components(pose.x, pose.y, pose.theta, at_stamp.x, at_stamp.y,
                                      at_stamp.heading)
             self.rmse.add(float(error.x), float(error.y))

@@ -18,12 +18,15 @@ on shutdown a final zero is sent.
 
 from collections import deque
 from dataclasses import dataclass
+import math
 from typing import Deque, Dict, Optional, Tuple
 
 from geometry_msgs.msg import AccelStamped, PoseWithCovarianceStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry as OdometryMsg, Path
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from . import parameters
@@ -36,10 +39,13 @@ from ..core.estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
 from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
 from ..core.laws.limits import SATURATIONS
 from ..core.model import DiffDriveGeometry, Twist2D
+from ..core.plan import CANCELLED, PlanFollower, PlanLimits, SAME
 from ..core.supervision import may_answer, Status
 from ..core.tracker import Odometry, Tracker
-from ..core.trajectories import ReferenceSample
+from ..core.trajectories import ReferenceSample, SampleError
 
+PLAN_DISCOVERY = 0.2    # [s] wall time between looks for a transient-local plan publisher
+GOAL_SETTLE = 1.0       # [s] a plan is tracked this long past its end, then ramped to rest
 REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
 UNPAIRED_LIMIT = 64     # reference halves waiting for their partner
 STOP_ACK_TIMEOUT = 1.0  # [s] how long shutdown waits for the final zero to be delivered
@@ -134,6 +140,26 @@ SPECS = (
     Spec('estimator.twist_std', 0.01, 'Twist noise [m/s, rad/s] assumed when a message has '
          'no covariance.', 0.0, 100.0),
     Spec('estimator.slip_std', 0.002, 'Unmodelled pose wander [m/sqrt(s)].', 0.0, 10.0),
+    # --- following any Path (README, "Following a planner's Path") ---
+    Spec('reference_source', 'stream', 'path: follow the nav_msgs/Path on "plan" (stamped '
+         "poses by their stamps, all-zero stamps timed from the robot's state, volatile and "
+         'transient-local publishers alike); stream: reference/odom plus reference/accel '
+         'from our trajectory publisher.', choices=('stream', 'path'), read_only=True),
+    Spec('goal_tolerance', 0.05, 'Path: the robot at rest within this of the last pose [m] '
+         'has reached the goal; the final error is logged either way.', 0.0, 100.0,
+         exclusive_minimum=True),
+    Spec('path.max_speed', 0.2, 'Path: speed limit of the time law for untimed plans '
+         '[m/s].', 0.0, 20.0, exclusive_minimum=True),
+    Spec('path.max_acceleration', 0.5, 'Path: tangential acceleration of the time law '
+         '[m/s^2].', 0.0, 50.0, exclusive_minimum=True),
+    Spec('path.max_lateral_acceleration', 0.5, 'Path: v^2 kappa limit of the time law '
+         '[m/s^2]; too high and curves are taken too fast to track.', 0.0, 50.0,
+         exclusive_minimum=True),
+    Spec('path.max_angular_speed', 1.5, 'Path: v kappa limit of the time law [rad/s].', 0.0,
+         50.0, exclusive_minimum=True),
+    Spec('path.blend_time', 1.0, 'Path: a new plan mid-run takes over from the old one '
+         'over this long [s], so the command does not jump; 0 switches at once.', 0.0,
+         60.0),
     Spec('estimator.gate', 8.0, 'A pose further than this many standard deviations from '
          'the prediction resets the pose (a push, a re-localization).', 1.0, 1e3),
 )
@@ -217,6 +243,22 @@ class Controller(Node):
         self.create_subscription(AccelStamped, 'reference/accel',
                                  lambda msg: self._on_reference_half('accel', msg), 10)
         self.create_subscription(Path, 'reference/path', self._on_path, qos.LATCHED)
+        self.follows_path = self._values['reference_source'] == 'path'
+        self.plan = PlanFollower(PlanLimits(self._values['path.max_speed'],
+                                            self._values['path.max_acceleration'],
+                                            self._values['path.max_lateral_acceleration'],
+                                            self._values['path.max_angular_speed']),
+                                 self._values['path.blend_time'])
+        self._phase = 'idle'     # path: idle | following | stopping
+        self._latched_plan = None
+        if self.follows_path:
+            # a volatile subscription hears every publisher; a transient-local one, added
+            # once such a publisher shows up, gets the plan it sent before we were there
+            # (asking for it from the start would warn of incompatible QoS with every
+            # volatile planner); a plan heard twice changes nothing
+            self._plan_sub = self.create_subscription(Path, 'plan', self._on_plan, 10)
+            self.create_timer(PLAN_DISCOVERY, self._discover_latched_plan,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         if self.settings.law.estimator.pose_source == 'localization':
             self.create_subscription(PoseWithCovarianceStamped, 'localization',
                                      self._on_localization, 10)
@@ -284,6 +326,27 @@ class Controller(Node):
     def _on_path(self, msg: Path) -> None:
         self._start_time, self._end_time = conv.path_span_seconds(msg)
 
+    def _discover_latched_plan(self) -> None:
+        if self._latched_plan is not None:
+            return
+        infos = self.get_publishers_info_by_topic(self._plan_sub.topic_name)
+        if any(info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+               for info in infos):
+            self._latched_plan = self.create_subscription(Path, 'plan', self._on_plan,
+                                                          qos.LATCHED)
+
+    def _on_plan(self, msg: Path) -> None:
+        try:
+            points = conv.points_from_path(msg)
+            event = self.plan.receive(points, self._now(), self.tracker.command.v)
+        except (conv.MessageError, SampleError) as error:
+            self.get_logger().warn(f'ignoring the plan: {error}')
+            return
+        if event is SAME:
+            return
+        self.get_logger().info(f'{event} ({len(points)} poses)')
+        self._phase = 'stopping' if event is CANCELLED else 'following'
+
     def _refuse_input(self, what: str, error: Exception) -> None:
         if what not in self._bad_inputs:
             self._bad_inputs.add(what)
@@ -302,6 +365,9 @@ class Controller(Node):
         clock, which in lockstep stands still while the loop waits.
         """
         latest = self._references[-1].t if self._references else None
+        if self.follows_path:
+            # the plan is known in full (or not at all): nothing to wait for
+            latest = math.inf
         if may_answer(self._odometry.stamp, latest, self._now() - self._pending_since,
                       self.settings.input_timeout, self._start_time, self._end_time):
             self._pending = False
@@ -331,9 +397,52 @@ class Controller(Node):
         last = self._odometry.stamp if self._odometry is not None else self._clock_start
         return now - last > self.settings.input_timeout
 
+    def _path_cycle(self, dt: Optional[float]):
+        """Run one cycle on the followed plan; return its output, None when idle."""
+        if self._phase == 'idle':
+            return None
+        if self._phase == 'stopping':
+            # cancelled: ramp to rest as at the end of a trajectory
+            out = self.tracker.step(self._now(), self._odometry, [], -math.inf, dt=dt,
+                                    reference_fn=self.plan.sample)
+            if out.command == (0.0, 0.0):
+                self.get_logger().info('at rest after the cancel')
+                self._phase = 'idle'
+            return out
+        start, end = self.plan.span
+        out = self.tracker.step(self._now(), self._odometry, [], end + GOAL_SETTLE, dt=dt,
+                                start_time=start, reference_fn=self.plan.sample)
+        if out.status is Status.FINISHED and out.command == (0.0, 0.0):
+            self._say_goal()
+        return out
+
+    def _say_goal(self) -> None:
+        """At rest after the plan: log the final error once; then publish nothing."""
+        goal = self.plan.reference.points[-1]
+        pose = self._odometry.state.pose
+        error = math.hypot(pose.x - goal.x, pose.y - goal.y)
+        tolerance = self._values['goal_tolerance']
+        if error <= tolerance:
+            self.get_logger().info(f'goal reached: at rest {error:.3f} m from the last pose '
+                                   f'(goal_tolerance {tolerance:g} m)')
+        else:
+            self.get_logger().warn(f'stopped {error:.3f} m from the last pose, beyond '
+                                   f'goal_tolerance {tolerance:g} m')
+        self.plan.clear()
+        self._phase = 'idle'
+
     def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
-        out = self.tracker.step(self._now(), self._odometry, self._references,
-                                self._end_time, dt=dt, start_time=self._start_time)
+        if self.follows_path:
+            out = self._path_cycle(dt)
+            if out is None:
+                if self.settings.trigger == 'odometry' and self._odometry_ns is not None:
+                    # a lockstep simulator waits for an answer to every odometry message
+                    self._answered = (self._odometry_ns, self._publish_command(
+                        Twist2D(0.0, 0.0), stamp_ns))
+                return  # idle: one zero was sent when it stopped; nothing more
+        else:
+            out = self.tracker.step(self._now(), self._odometry, self._references,
+                                    self._end_time, dt=dt, start_time=self._start_time)
         self._report(out.status)
         msg = self._publish_command(out.command, stamp_ns)
         if self.settings.trigger == 'odometry' and self._odometry_ns is not None:

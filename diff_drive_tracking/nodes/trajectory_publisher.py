@@ -5,6 +5,8 @@ Publishes, in ``frame_id`` (default ``odom``):
 
 - ``reference/path`` (nav_msgs/Path, reliable, transient local): the whole reference once,
   each pose stamped with its time, so a late subscriber (RViz, the controller) still gets it;
+  the same Path on ``plan``, for a controller that follows Paths (``reference_source:
+  path``), as it would follow a planner's;
 - ``reference/odom`` (nav_msgs/Odometry) at ``publish_rate``: the reference pose, and the
   reference twist in ``child_frame_id`` (v_d, omega_d);
 - ``reference/accel`` (geometry_msgs/AccelStamped), same stamp: the reference acceleration
@@ -105,6 +107,8 @@ class TrajectoryPublisher(Node):
         self._last_tau = -1.0   # [s] trajectory time of the last sample published
         self._path: Optional[Path] = None
         self._path_pub = self.create_publisher(Path, 'reference/path', qos.LATCHED)
+        # the same Path on plan, where a controller with reference_source path listens
+        self._plan_pub = self.create_publisher(Path, 'plan', qos.LATCHED)
         self._odom_pub = self.create_publisher(Odometry, 'reference/odom', 10)
         self._accel_pub = self.create_publisher(AccelStamped, 'reference/accel', 10)
         self.create_timer(1.0 / values['publish_rate'], self._on_timer)
@@ -130,17 +134,17 @@ class TrajectoryPublisher(Node):
         if tau < 0.0:
             return
         if tau > self.duration + 1e-9:
-            self._finished = True
-            if self._last_tau < self.duration - 1e-9:
-                # the clock stepped past the end: the end sample still goes out, at the end
-                self._publish_sample(self.duration, self._start_ns +
-                                     conv.seconds_to_nanoseconds(self.duration))
-            self.get_logger().info('reference finished')
+            # the clock stepped past the end: the end sample still goes out, at the end
+            self._publish_sample(self.duration, self._start_ns +
+                                 conv.seconds_to_nanoseconds(self.duration))
             return
         self._publish_sample(tau, now_ns)
 
     def _publish_sample(self, tau: float, stamp_ns: int) -> None:
         self._last_tau = tau
+        if tau >= self.duration - 1e-9 and not self._finished:
+            self._finished = True      # the end sample is out: nothing more to send
+            self.get_logger().info('reference finished')
         odom, accel = Odometry(), AccelStamped()
         conv.fill_reference(odom, accel, self.trajectory.sample(tau), stamp_ns=stamp_ns,
                             frame_id=self._values['frame_id'],
@@ -156,6 +160,7 @@ class TrajectoryPublisher(Node):
                        stamps_ns=stamps, frame_id=self._values['frame_id'])
         self._path = path
         self._path_pub.publish(path)
+        self._plan_pub.publish(path)
 
 
 def main(args=None) -> int:

@@ -266,8 +266,10 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
 
         def done():
             if lockstep:
+                # a controller following the Path does not wait for the stream, so the
+                # stream (kept for the metrics) may lag /clock and miss samples
                 return (simulator.finished and len(record.truth) >= expected and
-                        len(record.references) >= expected)
+                        (len(record.references) >= expected or controller.follows_path))
             return publisher.finished and record.truth and record.references and \
                 max(record.truth) / conv.NANOSECONDS >= max(record.references.values(),
                                                             key=lambda r: r.t).t
