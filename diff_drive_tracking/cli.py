@@ -110,7 +110,7 @@ STEADY_FROM = 10.0   # [s] the steady state: after the start-up transient
 
 
 def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
-              as_json: bool) -> str:
+              as_json: bool, record: Optional[str] = None) -> str:
     """Run a scenario through the three nodes in this process; compare with offline."""
     import tempfile
     from .studies.experiment import run_in_process
@@ -121,7 +121,7 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
         scenario = load_scenario(path)
         chosen = Law(law) if law is not None else scenario.controller.law
         node = run_in_process(path, law=chosen, lockstep=not real_time,
-                              timeout=10.0 * scenario.duration + 60.0)
+                              timeout=10.0 * scenario.duration + 60.0, bag_path=record)
         result = simulate(scenario.with_law(chosen))
     offline, log = result.metrics, result.log
     # the steady state: after the transient, or the second half of a short run
@@ -306,6 +306,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help='run on the wall clock at the scenario rates (robot from rest) '
                             'instead of lockstep')
     nodes.add_argument('--json', action='store_true', help='print one JSON object')
+    nodes.add_argument('--record', metavar='BAG', help='record the run to this new bag '
+                       '(then `ddt analyze BAG --plots DIR` draws it)')
     ablate = commands.add_parser(
         'ablate', help='run realistic bases with each real-base feature of the controller '
         'off in turn; print the RMSE, whole run and steady state [mm]')
@@ -382,6 +384,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             text = run_simulate(args.scenario, law=args.law, as_json=args.json)
         elif args.command == 'nodes':
             text = run_nodes(args.scenario, law=args.law, real_time=args.real_time,
+                             record=args.record,
                              as_json=args.json)
         elif args.command == 'calibrate':
             text = run_calibrate(args.scenario, top=args.top)

@@ -238,3 +238,21 @@ def test_lockstep_on_a_realistic_base_agrees_with_the_offline_runner(name):
     offline = simulate(load_scenario(name)).metrics
     assert within_agreement(node.metrics.rmse_x, offline.rmse_x)
     assert within_agreement(node.metrics.rmse_y, offline.rmse_y)
+
+
+def test_controller_sends_one_zero_at_rest_after_the_end_and_then_nothing(controller_rig):
+    harness, controller = controller_rig
+    harness.publish_path(1.0, 1.1)
+    harness.tick(1.0, controller.get_clock())
+    t = 1.0
+    while t < 1.6:
+        feed(harness, controller, t, t0=1.0, end=1.1)
+        t = round(t + 0.02, 6)
+        harness.tick(t, controller.get_clock())
+    assert last_command(harness) == (0.0, 0.0)
+    sent = len(harness.commands)
+    for _ in range(5):      # still fed, still at rest: no stream of zeros to fight teleop
+        feed(harness, controller, t, t0=1.0, end=1.1)
+        t = round(t + 0.02, 6)
+        harness.tick(t, controller.get_clock())
+    assert len(harness.commands) == sent

@@ -250,6 +250,7 @@ class Controller(Node):
                                             self._values['path.max_angular_speed']),
                                  self._values['path.blend_time'])
         self._phase = 'idle'     # path: idle | following | stopping
+        self._rested = False     # stream: at rest after the end, the final zero sent
         self._latched_plan = None
         if self.follows_path:
             # a volatile subscription hears every publisher; a transient-local one, added
@@ -324,7 +325,10 @@ class Controller(Node):
                                  conv.variance_from_pose_with_covariance(msg))
 
     def _on_path(self, msg: Path) -> None:
-        self._start_time, self._end_time = conv.path_span_seconds(msg)
+        span = conv.path_span_seconds(msg)
+        if span != (self._start_time, self._end_time):
+            self._rested = False     # a new trajectory: commands again
+        self._start_time, self._end_time = span
 
     def _discover_latched_plan(self) -> None:
         if self._latched_plan is not None:
@@ -443,6 +447,11 @@ class Controller(Node):
         else:
             out = self.tracker.step(self._now(), self._odometry, self._references,
                                     self._end_time, dt=dt, start_time=self._start_time)
+            at_rest = out.status is Status.FINISHED and out.command == (0.0, 0.0)
+            if at_rest and self.settings.trigger == 'timer':
+                if self._rested:
+                    return   # after the end, at rest: one zero was sent, nothing more
+                self._rested = True
         self._report(out.status)
         msg = self._publish_command(out.command, stamp_ns)
         if self.settings.trigger == 'odometry' and self._odometry_ns is not None:
