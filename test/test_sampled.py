@@ -192,3 +192,14 @@ def test_waypoints_timed_on_some_points_only_are_refused(tmp_path):
     with pytest.raises(ScenarioError, match=r'trajectory.points\[1\].t must be given on every '
                                             'point or on none'):
         load_scenario(scenario)
+
+
+def test_a_plan_with_every_orientation_left_at_identity_is_driven_forward_without_a_hook():
+    # a planner that fills no orientation (yaw 0 everywhere) on an L turning left
+    points = [TimedPoint(None, p.x, p.y, 0.0) for p in L_SHAPE]
+    ref = timed_reference(points, **LIMITS)
+    s = ref.sample(np.linspace(ref.start, ref.end, 2000))
+    assert s.speed.min() > -1e-9           # never in reverse
+    # the last stretch runs straight up to the end, as the points do
+    near_end = s.y > 0.6
+    np.testing.assert_allclose(s.x[near_end], 1.4, atol=0.01)

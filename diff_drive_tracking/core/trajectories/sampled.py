@@ -31,6 +31,7 @@ from scipy.interpolate import CubicSpline
 from .reference import MOVING, ReferenceSample, Time
 
 SAME_PLACE = 1e-9   # [m] two points closer than this are one place (a dwell)
+REVERSE_ALIGNMENT = 0.5   # cos(yaw - travel) beyond which a yaw says forward or reverse
 
 
 class SampleError(ValueError):
@@ -159,7 +160,7 @@ class SampledReference:
                 travel = math.atan2(v[1], v[0])
                 facing = math.atan2(sum(math.sin(a) for a in yaws),
                                     sum(math.cos(a) for a in yaws))
-                votes += math.copysign(1.0, math.cos(facing - travel))
+                votes += _vote(math.cos(facing - travel))
         direction = -1.0 if votes < 0.0 else 1.0
         return _Piece(t[0], t[-1], spline, (run[0].x, run[0].y), t,
                       np.full(len(run) - 1, direction))
@@ -302,6 +303,20 @@ def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration
     return timed
 
 
+def _vote(alignment: float) -> float:
+    """
+    Return +1 (forward), -1 (reverse) or 0 (no say) for cos(yaw - travel direction).
+
+    Only a yaw clearly facing away (more than 120 degrees from the travel direction) makes
+    a reverse stretch, and only one clearly along it a forward one: a planner that leaves
+    every orientation at the identity, whatever the direction, is then driven forward
+    wherever its path turns by less than 120 degrees from +x.
+    """
+    if alignment < -REVERSE_ALIGNMENT:
+        return -1.0
+    return 1.0 if alignment > REVERSE_ALIGNMENT else 0.0
+
+
 def _direction_stretches(points: List[TimedPoint]) -> List[Tuple[List[TimedPoint], float]]:
     """Split poses where the yaw turns from facing the travel direction to facing away."""
     directions = []
@@ -311,7 +326,7 @@ def _direction_stretches(points: List[TimedPoint]) -> List[Tuple[List[TimedPoint
         yaws = [p.yaw for p in (a, b) if p.yaw is not None]
         facing = travel if not yaws else math.atan2(sum(math.sin(y) for y in yaws),
                                                     sum(math.cos(y) for y in yaws))
-        directions.append(1.0 if math.cos(facing - travel) >= 0.0 else -1.0)
+        directions.append(-1.0 if _vote(math.cos(facing - travel)) < 0.0 else 1.0)
     stretches, start = [], 0
     for i in range(1, len(directions) + 1):
         if i == len(directions) or directions[i] != directions[start]:
@@ -331,11 +346,15 @@ def _resample(points: List[TimedPoint], spacing: float, direction: float):
     xy = np.array([[p.x, p.y] for p in points])
     chord = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
     ends = []
-    for p in (points[0], points[-1]):
-        if p.yaw is None:
-            ends.append((2, np.zeros(2)))       # natural: no bending at a free end
+    for p, neighbour, sign in ((points[0], points[1], 1.0), (points[-1], points[-2], -1.0)):
+        lead = math.atan2(sign * (neighbour.y - p.y), sign * (neighbour.x - p.x))
+        tangent = None if p.yaw is None else p.yaw + (0.0 if direction > 0 else math.pi)
+        if tangent is None or math.cos(tangent - lead) < REVERSE_ALIGNMENT:
+            # natural: no bending at a free end, nor where the yaw is far from the path
+            # (an identity orientation a planner did not fill)
+            ends.append((2, np.zeros(2)))
         else:
-            ends.append((1, direction * np.array([math.cos(p.yaw), math.sin(p.yaw)])))
+            ends.append((1, np.array([math.cos(tangent), math.sin(tangent)])))
     spline = CubicSpline(chord, xy, bc_type=tuple(ends))
     count = max(2, int(math.ceil(chord[-1] / spacing)) + 1)
     s = np.linspace(0.0, chord[-1], count)
