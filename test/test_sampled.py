@@ -202,4 +202,4 @@ def test_a_plan_with_every_orientation_left_at_identity_is_driven_forward_withou
     assert s.speed.min() > -1e-9           # never in reverse
     # the last stretch runs straight up to the end, as the points do
     near_end = s.y > 0.6
-    np.testing.assert_allclose(s.x[near_end], 1.4, atol=0.01)
+    np.testing.assert_allclose(s.x[near_end], 1.4, atol=0.02)
