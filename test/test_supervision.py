@@ -30,7 +30,9 @@ def test_input_status_table(now, odom, ref, end, status):
 @pytest.mark.parametrize('odom, status', [(0.89, Status.NOT_STARTED), (0.9, Status.TRACKING),
                                           (2.1, Status.FINISHED)])
 def test_odometry_before_the_start_is_not_tracked(odom, status):
-    assert input_status(1.0, odom, 0.95, TIMEOUT, end_time=2.0, start_time=0.9) is status
+    # the clock at the odometry (at least 1 s): a stamp far ahead of it is no longer fresh
+    now = max(1.0, odom)
+    assert input_status(now, odom, 0.95, TIMEOUT, end_time=2.0, start_time=0.9) is status
 
 
 @pytest.mark.parametrize('stamp, latest, waited, start, end, answer', [

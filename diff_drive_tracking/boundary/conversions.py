@@ -95,10 +95,26 @@ def fill_quaternion(q, yaw: float) -> None:
 
 # --- odometry ---------------------------------------------------------------------------
 
+QUATERNION_TOLERANCE = 0.1   # |norm - 1| beyond this is no orientation (all zero, say)
+
+
+def _unit(q, what: str) -> None:
+    norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
+    if abs(norm - 1.0) > QUATERNION_TOLERANCE:
+        msg = f'{what} orientation is no rotation: quaternion norm {norm:.3g}, not 1'
+        raise MessageError(msg)
+
+
 def pose_from_odometry(msg) -> Pose2D:
-    """Return the planar pose of a nav_msgs/Odometry; raise MessageError on NaN/Inf."""
+    """
+    Return the planar pose of a nav_msgs/Odometry.
+
+    :raises MessageError: on NaN/Inf, or an orientation quaternion far from unit norm (an
+        all-zero one would otherwise read as yaw 0)
+    """
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
     _finite((p.x, p.y, q.x, q.y, q.z, q.w), 'odometry pose')
+    _unit(q, 'odometry')
     return Pose2D(float(p.x), float(p.y), yaw_from_quaternion(q))
 
 

@@ -28,6 +28,9 @@ class Status(str, enum.Enum):
     NO_REFERENCE = 'no reference received yet'
     NO_POSE = 'no localization pose received yet'
     STALE_ODOMETRY = 'odometry is older than the input timeout'
+    FUTURE_ODOMETRY = 'odometry is stamped ahead of the controller clock by more than ' \
+        'the input timeout'
+    LAW_FAILED = 'the law gave no finite command'
     STALE_REFERENCE = 'reference is older than the input timeout'
     NOT_STARTED = 'the trajectory has not started yet'
     FINISHED = 'the trajectory has ended'
@@ -57,6 +60,10 @@ def input_status(now: float, odometry_stamp: Optional[float],
         return Status.NO_ODOMETRY
     if now - odometry_stamp > timeout:
         return Status.STALE_ODOMETRY
+    if odometry_stamp - now > timeout:
+        # freshness both ways: a base clock far ahead (or one stray stamp) would otherwise
+        # keep the robot driving on a single message
+        return Status.FUTURE_ODOMETRY
     if end_time is not None and odometry_stamp > end_time:
         return Status.FINISHED
     if start_time is not None and odometry_stamp < start_time:

@@ -22,7 +22,10 @@ reference at the odometry stamp, whatever the law's state is made of.
 
 from collections import deque
 from dataclasses import dataclass, field
+import math
 from typing import Any, Callable, Deque, NamedTuple, Optional, Sequence, Tuple
+
+import numpy as np
 
 from .estimation import CommandRecord, predict, SpeedScaleFilter
 from .laws import ControllerConfig, make_law, MeasuredState
@@ -168,7 +171,17 @@ class Tracker:
             if self.memory is None:
                 # the law starts from the measured state (the paper's: its speed)
                 self.memory = law.start(measured)
-            out = law.step(measured, reference, self.memory, dt)
+            try:
+                with np.errstate(over='ignore', invalid='ignore'):
+                    out = law.step(measured, reference, self.memory, dt)
+                finite = all(math.isfinite(value) for value in out.command)
+            except (ValueError, OverflowError, ZeroDivisionError):
+                finite = False      # a non-finite input, or arithmetic that overflowed
+            if not finite:
+                # the law checks what it produces: no NaN ever leaves, the robot stops
+                self.command, self.memory = Twist2D(0.0, 0.0), None
+                self._remember(now, self.command)
+                return CycleOutput(self.command, Status.LAW_FAILED, None)
             self.memory = out.memory
             self.command = out.command
             pose = odometry.state.pose

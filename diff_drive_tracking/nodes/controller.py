@@ -44,6 +44,7 @@ from ..core.supervision import may_answer, Status
 from ..core.tracker import Odometry, Tracker
 from ..core.trajectories import ReferenceSample, SampleError
 
+BACKWARD_JUMP = 1e-3    # [s] the clock going back by more than this clears the inputs
 PLAN_DISCOVERY = 0.2    # [s] wall time between looks for a transient-local plan publisher
 GOAL_SETTLE = 1.0       # [s] a plan is tracked this long past its end, then ramped to rest
 REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
@@ -251,6 +252,7 @@ class Controller(Node):
                                  self._values['path.blend_time'])
         self._phase = 'idle'     # path: idle | following | stopping
         self._rested = False     # stream: at rest after the end, the final zero sent
+        self._last_now: Optional[float] = None   # [s] the clock at the last cycle
         self._latched_plan = None
         if self.follows_path:
             # a volatile subscription hears every publisher; a transient-local one, added
@@ -435,7 +437,19 @@ class Controller(Node):
         self.plan.clear()
         self._phase = 'idle'
 
+    def _clear_on_time_jump(self) -> None:
+        """Void every input when the clock jumps back (a /clock reset, an NTP step)."""
+        now = self._now()
+        if self._last_now is not None and now < self._last_now - BACKWARD_JUMP:
+            self.get_logger().warn(f'the clock jumped back by {self._last_now - now:.3f} s: '
+                                   'dropping odometry and reference, commanding zero')
+            self._odometry, self._odometry_ns, self._answered = None, None, None
+            self._references.clear()
+            self.tracker.memory, self.tracker.last_stamp = None, None
+        self._last_now = now
+
     def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
+        self._clear_on_time_jump()
         if self.follows_path:
             out = self._path_cycle(dt)
             if out is None:
