@@ -2,7 +2,7 @@
 #   ros2 run diff_drive_tracking controller --ros-args --params-file config/controller.yaml
 # Topics (remap as your robot needs): odom, reference/odom, reference/accel,
 # reference/path in; cmd_vel, tracking_error out.
-controller:
+/**/controller:   # any namespace (-r __ns:=/robot1): a bare name would apply only at the root
   ros__parameters:
     law: ff_fb                    # ff | fb | ff_fb (eq. 12)
     gain_source: poles            # poles | gains

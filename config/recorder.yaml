@@ -3,7 +3,7 @@
 #       -p output:=bags/my_run
 # For a lockstep run also set use_sim_time: true and subscribe_last: [odom], and count the
 # recorder in the simulator's lockstep_subscribers (and 2 more lockstep_clock_subscribers).
-recorder:
+/**/recorder:   # any namespace (-r __ns:=/robot1): a bare name would apply only at the root
   ros__parameters:
     topics: ['/clock', reference/path, reference/odom, reference/accel, odom, ground_truth,
              cmd_vel, tracking_error]

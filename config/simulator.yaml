@@ -1,6 +1,6 @@
 # simulator: a kinematic stand-in for a TurtleBot3-sized base, in real time.
 #   ros2 run diff_drive_tracking simulator --ros-args --params-file config/simulator.yaml
-simulator:
+/**/simulator:   # any namespace (-r __ns:=/robot1): a bare name would apply only at the root
   ros__parameters:
     scenario: ''                  # a scenario file or name overrides the robot section below
     initial_x: 1.0                # [m] on the default circle's start point

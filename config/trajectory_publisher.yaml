@@ -1,7 +1,7 @@
 # trajectory_publisher: a 1 m circle at 0.16 m/s, within a TurtleBot3's limits.
 #   ros2 run diff_drive_tracking trajectory_publisher --ros-args \
 #     --params-file config/trajectory_publisher.yaml
-trajectory_publisher:
+/**/trajectory_publisher:   # any namespace (-r __ns:=/robot1): a bare name would apply only at the root
   ros__parameters:
     scenario: ''                  # a scenario file or name overrides trajectory.* and duration
     trajectory.type: circle       # circle | figure_eight | line

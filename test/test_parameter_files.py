@@ -14,15 +14,18 @@ pytestmark = pytest.mark.ros
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 
 
+@pytest.mark.parametrize('namespace', ['', '/robot1'])
 @pytest.mark.parametrize('name, cls', [('controller', Controller), ('simulator', Simulator),
                                        ('trajectory_publisher', TrajectoryPublisher)])
-def test_parameter_file_is_what_the_node_runs_with(name, cls):
+def test_parameter_file_is_what_the_node_runs_with(name, cls, namespace):
     path = CONFIG / f'{name}.yaml'
-    written = yaml.safe_load(path.read_text())[name]['ros__parameters']
+    written = yaml.safe_load(path.read_text())[f'/**/{name}']['ros__parameters']
     context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '--params-file', str(path)], context=context)
+    remap = ['-r', f'__ns:={namespace}'] if namespace else []
+    rclpy.init(args=['--ros-args', *remap, '--params-file', str(path)], context=context)
     try:
         node = cls(context=context)
+        assert node.get_namespace() == (namespace or '/')
         for key, value in written.items():
             assert node.get_parameter(key).value == value, key
         node.destroy_node()
@@ -32,7 +35,7 @@ def test_parameter_file_is_what_the_node_runs_with(name, cls):
 
 def test_recorder_parameter_file_is_what_the_recorder_runs_with(tmp_path):
     path = CONFIG / 'recorder.yaml'
-    written = yaml.safe_load(path.read_text())['recorder']['ros__parameters']
+    written = yaml.safe_load(path.read_text())['/**/recorder']['ros__parameters']
     context = rclpy.Context()
     output = tmp_path / 'bag'   # instead of a new bag in the working directory
     rclpy.init(args=['--ros-args', '--params-file', str(path), '-p', f'output:={output}'],
