@@ -16,14 +16,11 @@ defaults, each in its own process. This process is the planner: it publishes, vo
 
 import math
 import os
-from pathlib import Path as FsPath
-import signal
-import subprocess
-import sys
 import time
 
-ROOT = FsPath(__file__).resolve().parent.parent
-BIN = FsPath(sys.executable).parent
+# run as a script, test/ is on the path: the benchmarks share one way to start processes
+from bench_real_base import start, stop
+
 BASE = ['-p', 'actuator_time_constant:=0.05', '-p', 'position_noise_std:=0.001',
         '-p', 'heading_noise_std:=0.002', '-p', 'physics_rate:=200.0', '-p', 'odom_rate:=50.0',
         '-p', 'wheel_radius:=0.033', '-p', 'track_width:=0.160', '-p', 'max_wheel_speed:=6.67',
@@ -32,21 +29,6 @@ BASE = ['-p', 'actuator_time_constant:=0.05', '-p', 'position_noise_std:=0.001',
 TURN = [(0.0, 0.0, 0.0), (0.5, 0.1, 0.4), (0.8, 0.45, 1.3), (0.85, 0.1, 2.3),
         (0.5, 0.2, 2.8), (0.0, 0.3, 3.1)]
 ROUNDED_L = [(0.0, 0.0), (1.2, 0.0), (1.45, 0.07), (1.57, 0.2), (1.6, 0.45), (1.6, 1.5)]
-
-
-def start(executable, extra):
-    args = [str(BIN / executable), '--ros-args', *extra]
-    return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-
-def stop(processes):
-    for process in processes:
-        process.send_signal(signal.SIGINT)
-    for process in processes:
-        try:
-            process.wait(timeout=5.0)
-        except subprocess.TimeoutExpired:
-            process.kill()
 
 
 def path_message(points, stamps, frame='odom'):
@@ -106,7 +88,7 @@ def main() -> int:
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.02)
 
-    processes = [start('simulator', BASE), start('controller', [
+    processes = [start('simulator', None, BASE), start('controller', None, [
         '-p', 'reference_source:=path', '-p', 'wheel_radius:=0.033', '-p', 'track_width:=0.160',
         '-p', 'max_wheel_speed:=6.67'])]
     try:

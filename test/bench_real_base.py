@@ -35,8 +35,9 @@ PAPER = ['-p', 'speed_source:=odometry', '-p', 'latency_compensation:=false',
 
 
 def start(executable, config, extra):
-    args = [str(BIN / executable), '--ros-args', '--params-file',
-            str(ROOT / 'config' / config), *extra]
+    """Start a console script, with a shipped parameter file when ``config`` names one."""
+    files = ['--params-file', str(ROOT / 'config' / config)] if config else []
+    args = [str(BIN / executable), '--ros-args', *files, *extra]
     return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 

@@ -148,14 +148,17 @@ class PlanFollower:
             start = min(start, self._blend.start)
         return start, self.reference.end
 
+    def distance_to_goal(self, pose: Pose2D) -> float:
+        """Return how far [m] a pose is from the plan's last pose (call while active)."""
+        goal = self.reference.points[-1]
+        return math.hypot(pose.x - goal.x, pose.y - goal.y)
+
     def goal_reached(self, t: float, pose: Pose2D, speed: float, tolerance: float,
                      rest_speed: float = 0.01) -> bool:
         """Return whether the plan has ended and the robot rests within tolerance [m]."""
         if self.reference is None or t < self.reference.end:
             return False
-        goal = self.reference.points[-1]
-        return (math.hypot(pose.x - goal.x, pose.y - goal.y) <= tolerance and
-                abs(speed) <= rest_speed)
+        return self.distance_to_goal(pose) <= tolerance and abs(speed) <= rest_speed
 
     def clear(self) -> None:
         """Forget the plan (the goal was reached)."""

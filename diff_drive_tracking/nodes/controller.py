@@ -424,11 +424,10 @@ class Controller(Node):
 
     def _say_goal(self) -> None:
         """At rest after the plan: log the final error once; then publish nothing."""
-        goal = self.plan.reference.points[-1]
-        pose = self._odometry.state.pose
-        error = math.hypot(pose.x - goal.x, pose.y - goal.y)
+        state = self._odometry.state
+        error = self.plan.distance_to_goal(state.pose)
         tolerance = self._values['goal_tolerance']
-        if error <= tolerance:
+        if self.plan.goal_reached(self._now(), state.pose, state.v, tolerance):
             self.get_logger().info(f'goal reached: at rest {error:.3f} m from the last pose '
                                    f'(goal_tolerance {tolerance:g} m)')
         else:
