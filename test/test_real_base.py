@@ -40,15 +40,6 @@ def steady(result, start=STEADY_FROM):
                             log.theta_ref, window_start=start)
 
 
-def with_settings(scenario, **values):
-    """Return the scenario with controller (law or estimator) settings replaced."""
-    c = scenario.controller
-    estimator_keys = set(EstimatorConfig.__dataclass_fields__)
-    estimator = replace(c.estimator, **{k: v for k, v in values.items() if k in estimator_keys})
-    law = {k: v for k, v in values.items() if k not in estimator_keys}
-    return replace(scenario, controller=replace(c, estimator=estimator, **law))
-
-
 # --- the base ---------------------------------------------------------------------------
 
 def test_first_order_wheel_lag_is_solved_exactly():
@@ -172,7 +163,7 @@ def test_integral_action_removes_a_constant_push():
     push = DisturbanceSchedule((VelocityDisturbance(0.0, 1e9, linear=-0.05),))
     pushed = replace(scenario, disturbances=push, duration=40.0)
     without = steady(simulate(pushed), 30.0)
-    with_integral = steady(simulate(with_settings(pushed, integral_time=2.0)), 30.0)
+    with_integral = steady(simulate(pushed.with_settings(integral_time=2.0)), 30.0)
     assert without.rmse_position > 0.003         # eq. (12) alone holds about 4 mm
     assert with_integral.rmse_position < 0.05 * without.rmse_position
 
@@ -183,8 +174,8 @@ def test_latency_compensation_cancels_a_known_dead_time():
     neither = steady(simulate(scenario), 5.0)
     delayed = replace(scenario, actuators=Actuators(dead_time=0.1))
     uncompensated = steady(simulate(delayed), 5.0)
-    compensated = steady(simulate(with_settings(
-        delayed, latency_compensation=True, actuator_dead_time=0.1)), 5.0)
+    compensated = steady(simulate(delayed.with_settings(latency_compensation=True,
+                                                        actuator_dead_time=0.1)), 5.0)
     assert uncompensated.rmse_position > 2.5 * neither.rmse_position
     assert compensated.rmse_position < 1.15 * neither.rmse_position
 
@@ -239,7 +230,7 @@ def test_defaults_hold_the_steady_error_within_three_noise_deviations(name):
 
 def test_the_paper_law_loses_where_the_wheels_and_the_pose_disagree():
     scenario = load_scenario('slipping_base')
-    plain = steady(simulate(with_settings(scenario, **PAPER)))
+    plain = steady(simulate(scenario.with_settings(**PAPER)))
     default = steady(simulate(scenario))
     assert plain.rmse_position > 5.0 * default.rmse_position
 

@@ -99,6 +99,14 @@ class Scenario:
                          self.substeps, self.initial_pose(), self.initial_speed(), self.seed,
                          self.actuators, self.odometry, self.localization)
 
+    def with_settings(self, **values) -> 'Scenario':
+        """Return the same scenario with controller keys (law or estimator ones) replaced."""
+        c = self.controller
+        estimator = {k: v for k, v in values.items() if k in _ESTIMATOR_KEYS}
+        law = {k: v for k, v in values.items() if k not in _ESTIMATOR_KEYS}
+        return replace(self, controller=replace(c, estimator=replace(c.estimator, **estimator),
+                                                **law))
+
     def with_law(self, law: Law) -> 'Scenario':
         """Return the same scenario run with another variant of eq. (12)."""
         return replace(self, controller=replace(self.controller, law=Law(law)))

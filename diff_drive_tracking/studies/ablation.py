@@ -8,14 +8,13 @@ time. Each run reports the RMSE of eq. (17) over the whole run and over the stea
 (after ``STEADY_FROM``), offline and, with ``nodes``, through the nodes in lockstep.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import tempfile
 from typing import Callable, List, Sequence, Tuple
 
 from .experiment import run_in_process
 from ..boundary.scenario_file import find_scenario, load_scenario, write_variant
 from ..core.defaults import PAPER
-from ..core.estimation import EstimatorConfig
 from ..core.metrics import tracking_metrics, TrackingMetrics
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
@@ -44,15 +43,6 @@ class AblationRow:
     steady: TrackingMetrics   # after STEADY_FROM
 
 
-def configured(scenario: Scenario, values: dict) -> Scenario:
-    """Return the scenario with controller keys (law or estimator settings) replaced."""
-    c = scenario.controller
-    names = set(EstimatorConfig.__dataclass_fields__)
-    estimator = replace(c.estimator, **{k: v for k, v in values.items() if k in names})
-    law = {k: v for k, v in values.items() if k not in names}
-    return replace(scenario, controller=replace(c, estimator=estimator, **law))
-
-
 def _offline(scenario: Scenario) -> Tuple[TrackingMetrics, TrackingMetrics]:
     result = simulate(scenario)
     log = result.log
@@ -75,7 +65,7 @@ def ablate(names: Sequence[str], *, nodes: bool = False,
         path = find_scenario(name)
         scenario = load_scenario(path)
         for label, values in VARIANTS:
-            overall, steady = _offline(configured(scenario, values))
+            overall, steady = _offline(scenario.with_settings(**values))
             rows.append(AblationRow(scenario.name, label, 'offline', overall, steady))
             progress(f'{scenario.name} {label} offline')
             if nodes:
