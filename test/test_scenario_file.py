@@ -40,7 +40,10 @@ seed: 3
 
 def write(tmp_path, text, name='case.yaml'):
     path = tmp_path / name
-    path.write_text(text)
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
     return path
 
 
@@ -112,16 +115,54 @@ BAD = [
      "scenario 'case.yaml': YAML syntax error at line"),
     ('nan value', MINIMAL.replace('duration: 10.0', 'duration: .nan'),
      "scenario 'case.yaml': duration must be a finite number, got nan"),
+    ('bytes that are not UTF-8', b'name: \xff\xfe\n', "scenario 'case.yaml': cannot be read"),
+    ('a key given twice', MINIMAL + 'duration: 3.0\n',
+     "scenario 'case.yaml': YAML syntax error at line 5: key 'duration' is given twice"),
+    ('duration read as a string (1.0e12)', MINIMAL.replace('duration: 10.0', 'duration: 1.0e12'),
+     "scenario 'case.yaml': duration must be a number, got '1.0e12' (a string: quoted, or an "
+     'exponent without a sign, which YAML reads as text; write 1.0e+12, not 1.0e12)'),
+    ('duration 1e12 s', MINIMAL.replace('duration: 10.0', 'duration: 1.0e+12'),
+     "scenario 'case.yaml': duration must be within +-1e+06, got 1000000000000.0"),
+    ('duration x rate beyond the step bound', MINIMAL.replace('duration: 10.0',
+                                                              'duration: 1.0e+6'),
+     "scenario 'case.yaml': duration x physics_rate gives 5e+07 plant steps, more than the "
+     '1e+07 a run may take'),
+    ('control_rate 1e9 Hz', MINIMAL.replace('control_rate: 50.0', 'control_rate: 1.0e+9'),
+     "scenario 'case.yaml': control_rate must be within +-1e+06, got 1000000000.0"),
+    ('control_rate above the node limit', MINIMAL.replace('control_rate: 50.0',
+                                                          'control_rate: 2000.0'),
+     "scenario 'case.yaml': control_rate must be <= 1000 Hz (the controller node's limit)"),
+    ('initial.x .inf', MINIMAL + 'initial: {x: .inf}\n',
+     "scenario 'case.yaml': initial.x must be a finite number, got inf (.inf is allowed only "
+     'for max_wheel_speed, max_wheel_acceleration, end, max_dead_reckoning)'),
+    ('robot.track_width .inf', MINIMAL + 'robot: {track_width: .inf}\n',
+     "scenario 'case.yaml': robot.track_width must be a finite number, got inf"),
+    ('radius 1e300', MINIMAL.replace('radius: 1.0', 'radius: 1.0e+300'),
+     "scenario 'case.yaml': trajectory.radius must be within +-1e+06, got 1e+300"),
+    ('seed beyond int64', MINIMAL + 'seed: 100000000000000000000000\n',
+     "scenario 'case.yaml': seed must be within +-9.22337e+18"),
+    ('negative seed', MINIMAL + 'seed: -1\n', "scenario 'case.yaml': seed must be >= 0, got -1"),
+    ('disturbances not a list', MINIMAL + 'disturbances: {type: velocity}\n',
+     "scenario 'case.yaml': disturbances must be a list, got dict"),
+    ('waypoints timed and untimed mixed', MINIMAL.replace(
+        '{type: circle, radius: 1.0, period: 20.0}',
+        '{type: waypoints, points: [{x: 0, y: 0, t: 0}, {x: 1, y: 0}]}'),
+     "scenario 'case.yaml': trajectory.points[1].t must be given on every point or on none"),
+    ('path_file CSV missing', MINIMAL.replace('{type: circle, radius: 1.0, period: 20.0}',
+                                              '{type: path_file, file: none.csv}'),
+     "scenario 'case.yaml': trajectory.file 'none.csv': cannot be read"),
 ]
 
 
 @pytest.mark.parametrize('text, message', [case[1:] for case in BAD],
                          ids=[case[0] for case in BAD])
-def test_malformed_scenario_gives_one_line_naming_file_and_key(tmp_path, text, message):
-    with pytest.raises(ScenarioError) as caught:
-        load_scenario(write(tmp_path, text))
-    assert str(caught.value).startswith(message)
-    assert '\n' not in str(caught.value)
+def test_malformed_scenario_gives_one_line_naming_file_and_key(tmp_path, capsys, text,
+                                                               message):
+    """Through `ddt simulate`: exit status 2 and one line on stderr, no traceback."""
+    assert main(['simulate', str(write(tmp_path, text))]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.startswith('ddt: error: ' + message) and captured.out == ''
+    assert captured.err.count('\n') == 1
 
 
 def test_missing_file_is_a_clear_error():

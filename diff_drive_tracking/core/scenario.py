@@ -29,6 +29,16 @@ class ScenarioError(ValueError):
     """A scenario that cannot be run as written."""
 
 
+# Bounds of what a scenario may ask for; the nodes accept no more (README, "Scenario files").
+MAX_MAGNITUDE = 1e6           # any number of the file: metres, seconds, gains, ...
+MAX_SEED = 2 ** 63 - 1        # a ROS int64 parameter (the simulator node's seed)
+MAX_CONTROL_RATE = 1000.0     # [Hz] the controller node's control_rate limit
+MAX_PHYSICS_RATE = 100_000.0  # [Hz]
+MAX_PLANT_STEPS = 10_000_000  # duration x physics_rate: about 1 GB of run records
+# the keys where .inf is meant: no limit, or for the rest of the run
+UNBOUNDED_KEYS = ('max_wheel_speed', 'max_wheel_acceleration', 'end', 'max_dead_reckoning')
+
+
 @dataclass(frozen=True)
 class InitialState:
     """The robot's state at t = 0; a field left out takes the reference's value."""
@@ -155,12 +165,39 @@ def _mapping(value: Any, where: _Where) -> Mapping[str, Any]:
     return value
 
 
+def _as_text_hint(value: Any) -> str:
+    """Say why a number came as a string: quoted, or an exponent YAML 1.1 does not read."""
+    if not isinstance(value, str):
+        return ''
+    try:
+        float(value)
+    except ValueError:
+        return ''
+    return (' (a string: quoted, or an exponent without a sign, which YAML reads as text; '
+            'write 1.0e+12, not 1.0e12)')
+
+
 def _number(value: Any, where: _Where) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise where.fail(f'must be a number, got {value!r}')
-    if not math.isfinite(value) and value != math.inf:
-        raise where.fail(f'must be a finite number, got {value!r}')
+        raise where.fail(f'must be a number, got {value!r}{_as_text_hint(value)}')
+    key = where.path.rsplit('.', 1)[-1]
+    if value == math.inf and key in UNBOUNDED_KEYS:
+        return math.inf
+    if not math.isfinite(value):
+        allowed = ', '.join(UNBOUNDED_KEYS)
+        raise where.fail(f'must be a finite number, got {value!r} (.inf is allowed only '
+                         f'for {allowed})')
+    if abs(value) > MAX_MAGNITUDE:
+        raise where.fail(f'must be within +-{MAX_MAGNITUDE:g}, got {value!r}')
     return float(value)
+
+
+def _integer(value: Any, where: _Where, bound: float = MAX_MAGNITUDE) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise where.fail(f'must be an integer, got {value!r}{_as_text_hint(value)}')
+    if abs(value) > bound:
+        raise where.fail(f'must be within +-{bound:g}, got {value!r}')
+    return value
 
 
 def _convert(expected: Any, value: Any, where: _Where) -> Any:
@@ -170,9 +207,7 @@ def _convert(expected: Any, value: Any, where: _Where) -> Any:
             return None
         return _number(value, where)
     if expected is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise where.fail(f'must be an integer, got {value!r}')
-        return value
+        return _integer(value, where)
     if expected is bool:
         if not isinstance(value, bool):
             raise where.fail(f'must be true or false, got {value!r}')
@@ -336,12 +371,23 @@ def scenario_from_dict(data: Any, *, source: str) -> Scenario:
                              where.key('control_rate'), 'Hz')
     physics_rate = _positive(_number(data.get('physics_rate', control_rate),
                                      where.key('physics_rate')), where.key('physics_rate'), 'Hz')
+    if control_rate > MAX_CONTROL_RATE:
+        raise where.key('control_rate').fail(
+            f"must be <= {MAX_CONTROL_RATE:g} Hz (the controller node's limit), "
+            f'got {control_rate!r}')
+    if physics_rate > MAX_PHYSICS_RATE:
+        raise where.key('physics_rate').fail(
+            f'must be <= {MAX_PHYSICS_RATE:g} Hz, got {physics_rate!r}')
+    if duration * physics_rate > MAX_PLANT_STEPS:
+        raise where.key('duration').fail(
+            f'x physics_rate gives {duration * physics_rate:.3g} plant steps, more than '
+            f'the {MAX_PLANT_STEPS:.0e} a run may take; shorten it or lower the rate')
     ratio = physics_rate / control_rate
     if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:
         raise where.key('physics_rate').fail(
             f'must be an integer multiple of control_rate ({control_rate} Hz), '
             f'got {physics_rate}')
-    seed = _convert(int, data.get('seed', 0), where.key('seed'))
+    seed = _integer(data.get('seed', 0), where.key('seed'), MAX_SEED)
     if seed < 0:
         raise where.key('seed').fail(f'must be >= 0, got {seed}')
     robot = _build(DiffDriveGeometry, data.get('robot', {}), where.key('robot'))
