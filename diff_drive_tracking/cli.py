@@ -19,6 +19,7 @@ All distances are in metres, angles in radians, times in seconds.
 
 import argparse
 import json
+import math
 import os
 import sys
 from typing import List, Optional
@@ -63,12 +64,34 @@ def format_metrics(title: str, m: TrackingMetrics) -> str:
     ])
 
 
+def diverged(metrics: TrackingMetrics) -> None:
+    """Refuse a run whose errors are not finite: it is no measurement (CommandError)."""
+    values = metrics.as_dict()
+    bad = [name for name, value in values.items()
+           if isinstance(value, float) and not math.isfinite(value)]
+    if bad:
+        raise CommandError(f'the run diverged ({bad[0]} is {values[bad[0]]}): the '
+                           'scenario asks more than the controller and base can follow')
+
+
+def positive_integer(text: str) -> int:
+    """Return ``text`` as an integer >= 1 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {text!r}')
+    return value
+
+
 def run_simulate(scenario_name: str, *, law: Optional[str], as_json: bool) -> str:
     """Run one scenario offline; return the report text."""
     scenario = load_scenario(scenario_name)
     if law is not None:
         scenario = scenario.with_law(Law(law))
     result = simulate(scenario)
+    diverged(result.metrics)
     if as_json:
         return json.dumps({'scenario': scenario.name, 'law': result.law.value,
                            **result.metrics.as_dict()})
@@ -123,6 +146,7 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
         node = run_in_process(path, law=chosen, lockstep=not real_time,
                               timeout=10.0 * scenario.duration + 60.0, bag_path=record)
         result = simulate(scenario.with_law(chosen))
+    diverged(result.metrics)
     offline, log = result.metrics, result.log
     # the steady state: after the transient, or the second half of a short run
     steady_from = min(STEADY_FROM, 0.5 * scenario.duration)
@@ -204,7 +228,11 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
     lines = []
     if plots:
         from .bags.figures import write_figures
-        written = write_figures(runs, plots)
+        try:
+            written = write_figures(runs, plots)
+        except OSError as error:
+            raise CommandError(f'--plots {plots!r}: cannot write the figures: '
+                               f'{error.strerror or error}') from None
         lines.append(f'{len(written)} figures -> {plots}')
     if as_json:
         return json.dumps([{'bag': str(run.path), 'scenario': run.scenario,
@@ -244,8 +272,8 @@ def run_recover(bag_path: str, *, output: Optional[str]) -> str:
         raise CommandError(str(error))
     lines = [f'recovered {recovery.messages} messages on {len(recovery.counts)} topics '
              f'into {recovery.output}'
-             + ('' if recovery.complete else ' (the source ends in mid-record; what '
-                'follows its last complete record is lost)')]
+             + ('' if recovery.complete else ' (the source is cut off or damaged; what '
+                'follows its last good record is lost)')]
     lines += [f'  {topic:<24}{count:>8}' for topic, count in recovery.counts.items()]
     if recovery.skipped:
         lines.append('not recovered (type unknown): ' + ', '.join(recovery.skipped))
@@ -296,7 +324,8 @@ def build_parser() -> argparse.ArgumentParser:
     cal = commands.add_parser('calibrate', help='grid-search disturbance magnitudes so that '
                               'FF matches the paper (takes about 1.5 min)')
     cal.add_argument('scenario', help='paper_circle or paper_infinity (or a file of that name)')
-    cal.add_argument('--top', type=int, default=5, help='how many candidates to print')
+    cal.add_argument('--top', type=positive_integer, default=5,
+                     help='how many candidates to print')
     nodes = commands.add_parser('nodes', help='run a scenario through the trajectory '
                                 'publisher, controller and simulator nodes (one process) '
                                 'and compare with the offline run [m]')
@@ -323,7 +352,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument('--output', default='bags',
                             help='directory for the bags and figures/ (default %(default)s); '
                             'bags of an earlier experiment there are replaced')
-    experiment.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
+    experiment.add_argument('--jobs', type=positive_integer, default=os.cpu_count() or 1,
                             help='runs at a time, each in a process and ROS domain of its own '
                             '(default: the number of CPUs, %(default)s here)')
     record = commands.add_parser('record', help='record topics to a rosbag2 MCAP bag until '
