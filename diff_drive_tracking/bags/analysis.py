@@ -36,6 +36,17 @@ ROLES = ('reference/odom', 'reference/accel', 'reference/path', 'ground_truth',
          'tracking_error', 'cmd_vel', 'odom', 'clock')
 
 
+# the message types each role may have
+ODOMETRY = ('nav_msgs/msg/Odometry',)
+ROLE_TYPES = {
+    'reference/odom': ODOMETRY, 'ground_truth': ODOMETRY, 'odom': ODOMETRY,
+    'reference/accel': ('geometry_msgs/msg/AccelStamped',),
+    'reference/path': ('nav_msgs/msg/Path',),
+    'tracking_error': ('std_msgs/msg/Float64MultiArray',),
+    'cmd_vel': ('geometry_msgs/msg/Twist', 'geometry_msgs/msg/TwistStamped'),
+    'clock': ('rosgraph_msgs/msg/Clock',),
+}
+
 # the roles RunRecord takes (the clock and the Path add nothing to the metrics)
 RECORD_ROLES = ('reference/odom', 'reference/accel', 'ground_truth', 'tracking_error',
                 'cmd_vel', 'odom')
@@ -225,8 +236,19 @@ def analyze_bag(path) -> BagRun:
     record = RunRecord()
     roles = {topic: topic_role(topic) for topic in info.topics}
     used = [topic for topic, role in roles.items() if role in RECORD_ROLES]
+    for topic in used:
+        expected = ROLE_TYPES[roles[topic]]
+        if info.topics[topic].msgtype not in expected:
+            msg = (f'bag {str(info.path)!r}: topic {topic!r} has type '
+                   f'{info.topics[topic].msgtype or "(none)"}; as the {roles[topic]} topic '
+                   f'it must be {" or ".join(expected)}')
+            raise bag.BagError(msg)
     for topic, msgtype, log_time, data in bag.read_messages(info.path, used):
-        record.add(roles[topic], bag.deserialize(data, msgtype), log_time)
+        try:
+            message = bag.deserialize(data, msgtype, topic)
+        except bag.BagError as error:
+            raise bag.BagError(f'bag {str(info.path)!r}: {error}') from None
+        record.add(roles[topic], message, log_time)
     try:
         metrics = record.metrics()
     except ValueError as error:

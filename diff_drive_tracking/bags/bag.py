@@ -8,6 +8,11 @@ each channel carrying the publishers' offered QoS), which is what ``ros2 bag inf
 Jazzy type store; recovery of a bag whose writer was killed reads the MCAP with ``mcap``'s
 stream reader, which needs no footer.
 
+rosbags writes every chunk with a CRC of 0 (MCAP's "not computed"); :class:`BagWriter`
+fills in the CRC-32 of each chunk's records as the chunk is written, and reading checks it:
+a damaged chunk is an error (:class:`BagError`), never data. Bags without CRCs (written
+elsewhere) are read unchecked.
+
 rosbags keeps the MCAP chunk being written in memory until it reaches 1 MiB, so a killed
 writer would lose it. :meth:`BagWriter.flush` closes that chunk and hands it to the
 operating system; a recorder calls it periodically, and a SIGKILL then loses at most what
@@ -18,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 import struct
 from typing import Dict, Iterator, Mapping, Optional, Sequence, Tuple, Union
+import zlib
 
 from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
@@ -25,11 +31,18 @@ from mcap.stream_reader import StreamReader
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.metadata import parse_qos
+from rosbags.serde import SerdeError
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 METADATA_FILE = 'metadata.yaml'
+# a Chunk record: opcode (1), length (8), message start, end and uncompressed size (8 each),
+# then the uncompressed CRC-32 (4)
+CHUNK_CRC_OFFSET = 1 + 8 + 3 * 8
+# what a damaged file makes the readers raise, besides their own errors
+DAMAGE = (OSError, EOFError, struct.error, ValueError, KeyError, IndexError, TypeError,
+          AttributeError, UnicodeDecodeError, zlib.error)
 
 PathLike = Union[str, Path]
 
@@ -75,6 +88,8 @@ class BagWriter:
         if not (hasattr(storage, 'close_chunk') and hasattr(storage, 'chunk')):
             msg = 'this rosbags version has no MCAP chunk control; install the pinned one'
             raise BagError(msg)
+        self._close_chunk_without_crc = storage.close_chunk
+        storage.close_chunk = self._close_chunk
         self._connections: Dict[str, object] = {}
         self.counts: Dict[str, int] = {}
         self.closed = False
@@ -102,6 +117,17 @@ class BagWriter:
         """Write one serialized message received at ``log_time_ns`` [ns]."""
         self._writer.write(self._connections[topic], int(log_time_ns), data)
         self.counts[topic] += 1
+
+    def _close_chunk(self) -> None:
+        """Write the pending chunk as rosbags does, then its CRC in place of rosbags' 0."""
+        storage = self._writer.storage
+        crc = zlib.crc32(storage.chunk.bio.getbuffer())
+        start = storage.bio.tell()
+        self._close_chunk_without_crc()
+        end = storage.bio.tell()
+        storage.bio.seek(start + CHUNK_CRC_OFFSET)
+        storage.bio.write(struct.pack('<I', crc))
+        storage.bio.seek(end)
 
     def flush(self) -> None:
         """Complete the pending MCAP chunk and pass it to the operating system."""
@@ -184,7 +210,7 @@ def bag_info(path: PathLike) -> BagInfo:
                        int(metadata['starting_time']['nanoseconds_since_epoch']),
                        int(metadata['duration']['nanoseconds']),
                        int(metadata['message_count']))
-    except (ReaderError, OSError, KeyError, TypeError, yaml.YAMLError) as error:
+    except (ReaderError, yaml.YAMLError, *DAMAGE) as error:
         msg = f'bag {str(path)!r} cannot be read: {error}'
         raise BagError(msg) from None
 
@@ -204,14 +230,32 @@ def read_messages(path: PathLike, topics: Optional[Sequence[str]] = None
                            if topics is None or c.topic in topics]
             for connection, timestamp, data in reader.messages(connections=connections):
                 yield connection.topic, connection.msgtype, timestamp, data
-    except (ReaderError, OSError) as error:
-        msg = f'bag {str(path)!r} cannot be read: {error}'
+    except (ReaderError, *DAMAGE) as error:
+        msg = f'bag {str(path)!r} is damaged or unreadable: {error or type(error).__name__}'
         raise BagError(msg) from None
 
 
-def deserialize(data: bytes, msgtype: str):
-    """Return a serialized message as a rosbags message object (attribute access)."""
-    return TYPESTORE.deserialize_cdr(data, msgtype)
+def verify_bag(path: PathLike) -> int:
+    """
+    Read every message of a closed bag, checking each chunk's CRC; return the message count.
+
+    :raises BagError: if any part of the bag cannot be read or fails its checksum
+    """
+    return sum(1 for _ in read_messages(path))
+
+
+def deserialize(data: bytes, msgtype: str, topic: str = ''):
+    """
+    Return a serialized message as a rosbags message object (attribute access).
+
+    :raises BagError: naming the topic, if the bytes are no message of that type
+    """
+    try:
+        return TYPESTORE.deserialize_cdr(data, msgtype)
+    except (SerdeError, *DAMAGE) as error:
+        where = f'topic {topic!r}: ' if topic else ''
+        msg = f'{where}a message cannot be decoded as {msgtype}: {error or type(error).__name__}'
+        raise BagError(msg) from None
 
 
 # --- recovery ---------------------------------------------------------------------------
@@ -256,7 +300,7 @@ def recover_bag(path: PathLike, output: Optional[PathLike] = None) -> Recovery:
     skipped = []
     complete = False
     with source.open('rb') as stream, BagWriter(output) as writer:
-        records = StreamReader(stream).records
+        records = StreamReader(stream, validate_crcs=True).records
         try:
             for record in records:
                 if isinstance(record, Schema):
@@ -266,7 +310,7 @@ def recover_bag(path: PathLike, output: Optional[PathLike] = None) -> Recovery:
                 elif isinstance(record, Message) and record.channel_id in topics:
                     writer.write(topics[record.channel_id], record.log_time, record.data)
             complete = True
-        except (McapError, struct.error, ValueError):
+        except (McapError, *DAMAGE):
             pass   # the file ends (or is damaged) here: keep what came before
         return Recovery(output, dict(writer.counts), complete, tuple(skipped))
 

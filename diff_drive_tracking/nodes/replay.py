@@ -49,6 +49,9 @@ class Player(Node):
         values = parameters.declare(self, SPECS)
         try:
             self.info = bag.bag_info(values['bag'])
+            # a damaged chunk anywhere stops the replay before it starts: never play bad
+            # bytes, nor half a run
+            bag.verify_bag(self.info.path)
         except bag.BagError as error:
             raise ParameterError(f"parameter 'bag': {error}") from None
         self._rate = values['rate']
@@ -70,7 +73,7 @@ class Player(Node):
                 ClockMsg, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self._messages: Iterator[Tuple[str, str, int, bytes]] = bag.read_messages(
             self.info.path, list(self._players))
-        self._next: Optional[Tuple[str, str, int, bytes]] = next(self._messages, None)
+        self._next: Optional[Tuple[str, str, int, bytes]] = self._read_next()
         self._start_wall = time.monotonic() + values['start_delay']
         self._last_clock: Optional[int] = None
         self.published = 0
@@ -79,6 +82,14 @@ class Player(Node):
         self.get_logger().info(
             f'playing {len(self._players)} topics of {self.info.path} at {self._rate:g}x'
             + (' with /clock' if self._clock_ns is not None else ''))
+
+    def _read_next(self) -> Optional[Tuple[str, str, int, bytes]]:
+        """Return the next message of the bag; None at its end, or if the file fails now."""
+        try:
+            return next(self._messages, None)
+        except bag.BagError as error:
+            self.get_logger().error(f'stopping the replay: {error}')
+            return None
 
     def _due(self, log_time_ns: int) -> float:
         """Return the wall time [s, monotonic] at which a message of this log time is due."""
@@ -108,7 +119,7 @@ class Player(Node):
                 self._publish_clock(log_time)
             self._players[topic].publish(data)
             self.published += 1
-            self._next = next(self._messages, None)
+            self._next = self._read_next()
         if self._clock_ns is not None and now >= self._start_wall and (
                 self._last_clock is None or bag_now - self._last_clock >= self._clock_ns):
             self._publish_clock(max(bag_now, self._last_clock or 0))
