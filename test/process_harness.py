@@ -18,9 +18,12 @@ class Processes:
         self.started = []
 
     def start(self, executable, *ros_args, bin_dir=BIN, env=None):
-        name = Path(executable).name
-        out = (self.log_dir / f'{name}.{len(self.started)}.log').open('w')
         command = [str(Path(bin_dir) / executable), '--ros-args', *ros_args]
+        return self.start_command(Path(executable).name, command, env=env)
+
+    def start_command(self, name, command, env=None):
+        """Start any command line; its output goes to a log named after ``name``."""
+        out = (self.log_dir / f'{name}.{len(self.started)}.log').open('w')
         process = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
                                    env={**os.environ, **(env or {})})
         process.log_path = out.name

@@ -129,7 +129,8 @@ def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
     probe.destroy_node()
 
 
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
+                         ids=['SIGINT', 'SIGTERM', 'SIGHUP'])
 def test_controller_sends_a_final_zero_on_shutdown(processes, ros_context, sig, tmp_path):
     commands = []
     node = Node('cmd_listener', context=ros_context)

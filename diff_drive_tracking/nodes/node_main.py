@@ -7,8 +7,8 @@ shutdown stop cleanly; finally let the node send its last messages, destroy it a
 down.
 
 rclpy's own signal handler shuts the context down before ``finally`` runs, and a node can
-then publish nothing: the controller could not send its final zero. So SIGINT and SIGTERM
-are turned into a stop request here instead (:func:`stop_on_signals`), and the context
+then publish nothing: the controller could not send its final zero. So SIGINT, SIGTERM and
+SIGHUP are turned into a stop request here instead (:func:`stop_on_signals`), and the context
 stays valid until :func:`rclpy.try_shutdown`. The request is a flag, not an exception, so a
 signal never cuts a callback in half (a recorder writing a message, for one). Python runs
 the handler only between bytecodes, and ``rclpy.spin`` can block in C for ever (a sim-time
@@ -16,6 +16,7 @@ timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bound
 ``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
 """
 
+from pathlib import Path
 import signal
 import sys
 import threading
@@ -26,6 +27,7 @@ from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedE
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+import yaml
 
 from .parameters import ParameterError
 from ..core.scenario import ScenarioError
@@ -34,15 +36,56 @@ WAKE_PERIOD = 0.1   # [s] longest time a signal waits to be seen
 
 
 def stop_on_signals() -> threading.Event:
-    """Make SIGINT and SIGTERM request a stop; return the event they set."""
+    """Make SIGINT, SIGTERM and SIGHUP request a stop; return the event they set."""
     stop = threading.Event()
 
     def request(signum, frame):
         stop.set()
 
-    signal.signal(signal.SIGINT, request)
-    signal.signal(signal.SIGTERM, request)
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        # SIGHUP: the terminal (or ssh session) the node ran in went away
+        signal.signal(signum, request)
     return stop
+
+
+def check_params_files(args: List[str]) -> None:
+    """
+    Read each ``--params-file`` of the ROS arguments before rcl does, for a one-line error.
+
+    :raises ParameterError: for a file that is missing, unreadable or not YAML
+    """
+    for flag, path in zip(args, args[1:]):
+        if flag != '--params-file':
+            continue
+        try:
+            with Path(path).expanduser().open(encoding='utf-8') as stream:
+                yaml.safe_load(stream)
+        except (OSError, UnicodeDecodeError) as error:
+            msg = f'--params-file {path!r}: cannot be read: {error.strerror or error}' \
+                if isinstance(error, OSError) else f'--params-file {path!r}: not UTF-8 text'
+            raise ParameterError(msg) from None
+        except yaml.YAMLError as error:
+            mark = getattr(error, 'problem_mark', None)
+            where = f' at line {mark.line + 1}' if mark is not None else ''
+            msg = (f'--params-file {path!r}: YAML syntax error{where}: '
+                   f'{getattr(error, "problem", None) or error}')
+            raise ParameterError(msg) from None
+
+
+def init(name: str, args: Optional[List[str]]) -> bool:
+    """rclpy.init with the ROS arguments checked; False (after one line on stderr) if refused."""
+    argv = list(sys.argv if args is None else args)
+    try:
+        check_params_files(argv)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except ParameterError as error:
+        print(f'{name}: error: {error}', file=sys.stderr)
+        return False
+    except RuntimeError as error:   # rclpy's RCLError: an argument rcl cannot parse
+        text = str(error).replace('failed to initialize rcl: ', '').split(', at /')[0]
+        print(f'{name}: error: {text.strip()}', file=sys.stderr)
+        return False
+    return True
 
 
 def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None,
@@ -59,7 +102,8 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
     :param events: spin with rclpy's EventsExecutor (several times the callback rate of
         the SingleThreadedExecutor here; the recorder uses it)
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    if not init(name, args):
+        return 2
     stop_requested = stop_on_signals()
     try:
         node = factory()

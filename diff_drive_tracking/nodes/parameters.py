@@ -10,6 +10,7 @@ at run time. A float parameter accepts an integer (``-p k1:=3``) and stores it a
 """
 
 from dataclasses import dataclass
+import difflib
 import math
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
@@ -95,12 +96,39 @@ def validated(spec: Spec, value: Any) -> Any:
     return value
 
 
+# parameters every rclpy node may be given besides its own
+ROS_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+ROS_PARAMETER_PREFIXES = ('qos_overrides.',)
+
+
+def refuse_unknown(node: Node, specs: Sequence[Spec]) -> None:
+    """
+    Refuse overrides (``-p``, ``--params-file``, parameter_overrides) the node does not own.
+
+    rclpy keeps an override of an undeclared name without a word, so a misspelt
+    ``max_linear_sped:=0.1`` would leave the limit at its default. The overrides are the
+    node's ``_parameter_overrides`` (rclpy has no public accessor for them).
+
+    :raises ParameterError: naming the unknown parameter and the closest known name
+    """
+    known = [spec.name for spec in specs]
+    for name in sorted(getattr(node, '_parameter_overrides', {})):
+        if name in known or name in ROS_PARAMETERS or name.startswith(ROS_PARAMETER_PREFIXES):
+            continue
+        close = difflib.get_close_matches(name, known, n=1)
+        hint = f'; did you mean {close[0]!r}?' if close else ''
+        msg = f'parameter {name!r} is not a parameter of node {node.get_name()!r}{hint}'
+        raise ParameterError(msg)
+
+
 def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
     """
     Declare every parameter of ``specs`` on ``node`` and return the validated values.
 
-    :raises ParameterError: for the first value (override or file) that is refused
+    :raises ParameterError: for an override the node does not own (see
+        :func:`refuse_unknown`), or the first value (override or file) that is refused
     """
+    refuse_unknown(node, specs)
     values = {}
     for spec in specs:
         default = spec.default
