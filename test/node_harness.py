@@ -68,9 +68,9 @@ class Harness(Node):
         self.spin_until(lambda: node_clock.now().nanoseconds >= target, f'clock {seconds}')
         self.spin_for(5)
 
-    def publish_odometry(self, t, pose, v, omega=0.0):
+    def publish_odometry(self, t, pose, v, omega=0.0, frame_id='odom'):
         msg = Odometry()
-        conv.fill_odometry(msg, stamp_ns=conv.seconds_to_nanoseconds(t), frame_id='odom',
+        conv.fill_odometry(msg, stamp_ns=conv.seconds_to_nanoseconds(t), frame_id=frame_id,
                            child_frame_id='base_link', pose=Pose2D(*pose),
                            twist=Twist2D(v, omega))
         self.odom_pub.publish(msg)
@@ -85,14 +85,21 @@ class Harness(Node):
         self.ref_accel_pub.publish(accel)
         return sample
 
-    def publish_path(self, start, end):
-        """Publish a Path that only marks the reference's first and last stamp."""
+    def publish_path(self, start, end, frame_id=''):
+        """Publish a Path that only marks the reference's first and last stamp (or none)."""
         path = Path()
-        for t in (start, end):
+        path.header.frame_id = frame_id
+        for t in (start, end) if start is not None else ():
             pose = PoseStamped()
             conv.fill_stamp(pose.header.stamp, conv.seconds_to_nanoseconds(t))
             path.poses.append(pose)
         self.path_pub.publish(path)
+
+    def announce(self, controller, start=0.0, end=1e5, frame_id=''):
+        """Publish the reference's Path (a stream is not tracked without it); wait for it."""
+        self.wait_matched(self.path_pub)
+        self.publish_path(start, end, frame_id)
+        self.spin_until(lambda: controller.span == (start, end), 'the Path')
 
     def wait_matched(self, publisher, count=1):
         self.spin_until(lambda: publisher.get_subscription_count() >= count, 'a subscriber')

@@ -49,6 +49,7 @@ def controller_rig(ros_context):
     harness.wait_matched(harness.odom_pub)
     harness.wait_matched(harness.ref_accel_pub)
     harness.wait_publishers('cmd_vel', 'tracking_error')
+    harness.announce(controller)
     yield harness, controller
     controller.destroy_node()
     harness.destroy_node()

@@ -60,6 +60,16 @@ def stamp_to_nanoseconds(stamp) -> int:
     return int(stamp.sec) * NANOSECONDS + int(stamp.nanosec)
 
 
+def frame_of(msg) -> str:
+    """Return a stamped message's frame_id, without the leading '/' of ROS 1 names."""
+    return msg.header.frame_id.lstrip('/')
+
+
+def frames_differ(first: str, second: str) -> bool:
+    """Return whether two frames (from :func:`frame_of`) are known and not the same."""
+    return bool(first) and bool(second) and first != second
+
+
 def header_stamp_nanoseconds(msg) -> int:
     """Return the header stamp of any stamped message as integer nanoseconds."""
     return stamp_to_nanoseconds(msg.header.stamp)
@@ -321,10 +331,22 @@ def points_from_path(path) -> List[TimedPoint]:
     return points
 
 
+MAX_COMMAND = 1e3   # [m/s], [rad/s] beyond any base: a command above it is refused
+
+
 def twist_from_command(msg) -> Twist2D:
-    """Return (v, omega) of a geometry_msgs/Twist or TwistStamped; MessageError on NaN."""
+    """
+    Return (v, omega) of a geometry_msgs/Twist or TwistStamped.
+
+    :raises MessageError: on NaN or Inf, or a speed beyond :data:`MAX_COMMAND` (1e308
+        would overflow a base without wheel limits into a NaN pose)
+    """
     twist = msg.twist if hasattr(msg, 'header') else msg
     _finite((twist.linear.x, twist.angular.z), 'velocity command')
+    if max(abs(twist.linear.x), abs(twist.angular.z)) > MAX_COMMAND:
+        msg = (f'velocity command ({twist.linear.x:g} m/s, {twist.angular.z:g} rad/s) is '
+               f'beyond {MAX_COMMAND:g}')
+        raise MessageError(msg)
     return Twist2D(float(twist.linear.x), float(twist.angular.z))
 
 

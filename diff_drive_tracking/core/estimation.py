@@ -55,6 +55,8 @@ class EstimatorConfig:
     twist_std: float = 0.01               # [m/s] and [rad/s] twist noise when none given
     slip_std: float = 0.002               # [m/sqrt(s)] unmodelled pose wander
     gate: float = 8.0                     # innovation gate [standard deviations]
+    max_dead_reckoning: float = 1.0       # [m] travel on odometry alone since the last
+    #                                       localization pose before the robot is stopped
 
     def __post_init__(self):
         if self.speed_source not in SPEED_SOURCES:
@@ -73,6 +75,10 @@ class EstimatorConfig:
             if not (0.0 <= value <= high):
                 msg = f'{name} must be in [0, {high:g}], got {value!r}'
                 raise ValueError(msg)
+        if not self.max_dead_reckoning > 0.0:
+            msg = (f'max_dead_reckoning must be > 0 m (inf for no bound), got '
+                   f'{self.max_dead_reckoning!r}')
+            raise ValueError(msg)
         if not (1.0 <= self.gate <= 1e3):
             msg = f'gate must be in [1, 1000] standard deviations, got {self.gate!r}'
             raise ValueError(msg)

@@ -9,12 +9,14 @@ trajectory. This module holds those decisions as pure functions:
 - :func:`input_status`: track, wait, or stop, and why;
 - :func:`may_answer`: whether an odometry message can be answered now or must wait;
 - :func:`reference_at`: the reference at the odometry stamp, from received samples;
-- :func:`ramp_to_rest`: the command that brings the robot to rest at the end.
+- :func:`ramp_to_rest`: the command that brings the robot to rest at the end;
+- :class:`Overruns`: the control periods a timer missed, for a report per second.
 """
 
+from dataclasses import dataclass
 import enum
 import math
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Tuple
 
 from .model import Twist2D
 from .trajectories import ReferenceSample
@@ -27,6 +29,10 @@ class Status(str, enum.Enum):
     NO_ODOMETRY = 'no odometry received yet'
     NO_REFERENCE = 'no reference received yet'
     NO_POSE = 'no localization pose received yet'
+    STALE_POSE = 'the robot has moved further than max_dead_reckoning on odometry alone ' \
+        'since the last localization pose'
+    NO_TRAJECTORY = 'no trajectory (reference/path) received yet'
+    FRAME_MISMATCH = 'the pose and the reference are in different frames'
     STALE_ODOMETRY = 'odometry is older than the input timeout'
     FUTURE_ODOMETRY = 'odometry is stamped ahead of the controller clock by more than ' \
         'the input timeout'
@@ -43,7 +49,8 @@ class Status(str, enum.Enum):
 
 def input_status(now: float, odometry_stamp: Optional[float],
                  reference_stamp: Optional[float], timeout: float,
-                 end_time: Optional[float], start_time: Optional[float] = None) -> Status:
+                 end_time: Optional[float], start_time: Optional[float] = None, *,
+                 trajectory_known: bool = True) -> Status:
     """
     Decide from the input stamps whether the controller may track.
 
@@ -54,6 +61,8 @@ def input_status(now: float, odometry_stamp: Optional[float],
     :param end_time: the reference's last stamp [s] if known, else None
     :param start_time: the reference's first stamp [s] if known, else None; odometry
         stamped before it gets zero velocity (no reference exists yet to extrapolate to)
+    :param trajectory_known: whether the trajectory (its Path) is known; a reference
+        stream alone is not tracked, since its end and its next samples are unknown
     :return: the status; every status but TRACKING and FINISHED means zero velocity
     """
     if odometry_stamp is None:
@@ -64,6 +73,8 @@ def input_status(now: float, odometry_stamp: Optional[float],
         # freshness both ways: a base clock far ahead (or one stray stamp) would otherwise
         # keep the robot driving on a single message
         return Status.FUTURE_ODOMETRY
+    if not trajectory_known:
+        return Status.NO_TRAJECTORY
     if end_time is not None and odometry_stamp > end_time:
         return Status.FINISHED
     if start_time is not None and odometry_stamp < start_time:
@@ -132,3 +143,46 @@ def ramp_to_rest(v: float, max_linear_acceleration: float, dt: float) -> Twist2D
     """
     step = max_linear_acceleration * dt
     return Twist2D(0.0 if abs(v) <= step else v - math.copysign(step, v), 0.0)
+
+
+@dataclass
+class Overruns:
+    """
+    Count the control periods a periodic cycle missed (a callback that came late).
+
+    :meth:`tick` is called at every cycle with the clock it runs on; a gap of n periods
+    counts n - 1 missed ones. :meth:`report` returns (missed, periods) once per
+    ``report_period`` of wall time when more than ``tolerated`` of the periods were missed
+    (a single late callback is no overload), and starts counting again.
+    """
+
+    period: float                 # [s] the nominal control period
+    report_period: float = 1.0    # [s] wall time between reports
+    tolerated: float = 0.02       # share of missed periods that goes unreported
+    missed: int = 0               # missed periods since the last report
+    cycles: int = 0               # cycles run since the last report
+    total_missed: int = 0         # missed periods since the start
+    total_cycles: int = 0         # cycles run since the start
+    _last: Optional[float] = None
+    _since: Optional[float] = None
+
+    def tick(self, now: float) -> None:
+        """Count one cycle run at ``now`` [s] on its clock."""
+        if self._last is not None and now > self._last:
+            late = int(round((now - self._last) / self.period)) - 1
+            if late > 0:
+                self.missed += late
+                self.total_missed += late
+        self._last = now
+        self.cycles += 1
+        self.total_cycles += 1
+
+    def report(self, wall: float) -> Optional[Tuple[int, int]]:
+        """Return (missed, periods) over the last report period if too many were missed."""
+        if self._since is None:
+            self._since = wall
+        if wall - self._since < self.report_period:
+            return None
+        missed, periods = self.missed, self.missed + self.cycles
+        self.missed, self.cycles, self._since = 0, 0, wall
+        return (missed, periods) if missed > self.tolerated * periods else None

@@ -69,6 +69,7 @@ class Tracker:
     commands: Deque[CommandRecord] = field(default_factory=deque)
     estimator: Optional[SpeedScaleFilter] = None
     _observed: Optional[float] = None   # stamp of the last odometry given to the filter
+    dead_reckoned: float = 0.0          # [m] odometry travel since the last localization pose
 
     # --- inputs ---------------------------------------------------------------------------
 
@@ -81,8 +82,12 @@ class Tracker:
         """Give one odometry message to the state estimate (once per stamp)."""
         if not self.config.estimator.filtered or odometry.stamp == self._observed:
             return
-        self._observed = odometry.stamp
         from_localization = self.config.estimator.pose_source == 'localization'
+        if from_localization and self._observed is not None:
+            delta = odometry.stamp - self._observed
+            if 0.0 < delta <= self.timeout:
+                self.dead_reckoned += abs(odometry.state.v) * delta
+        self._observed = odometry.stamp
         self._filter().add_odometry(
             odometry.stamp, None if from_localization else odometry.state.pose,
             Twist2D(odometry.state.v, odometry.omega), odometry.pose_variance,
@@ -93,6 +98,7 @@ class Tracker:
         """Give one localization pose, stamped with the instant it describes [s]."""
         if self.config.estimator.pose_source == 'localization':
             self._filter().add_pose(stamp, pose, variance)
+            self.dead_reckoned = 0.0
 
     # --- the cycle ------------------------------------------------------------------------
 
@@ -126,8 +132,8 @@ class Tracker:
     def step(self, now: float, odometry: Optional[Odometry],
              references: Sequence[ReferenceSample], end_time: Optional[float], *,
              dt: Optional[float] = None, start_time: Optional[float] = None,
-             reference_fn: Optional[Callable[[float], ReferenceSample]] = None
-             ) -> CycleOutput:
+             reference_fn: Optional[Callable[[float], ReferenceSample]] = None,
+             trajectory_known: bool = True) -> CycleOutput:
         """
         Run one cycle and return the command to publish.
 
@@ -140,6 +146,7 @@ class Tracker:
             in (0, timeout], else the nominal period
         :param reference_fn: the whole reference as a function of time (a followed plan);
             when given, ``references`` is not used and the reference is never stale
+        :param trajectory_known: False holds zero (a reference stream without its Path)
         :return: the command, the status and, when tracking, the error at the stamp
         """
         if odometry is not None:
@@ -152,9 +159,13 @@ class Tracker:
             def reference_fn(t: float) -> ReferenceSample:
                 return reference_at(references, t)
         status = input_status(now, odometry.stamp if odometry else None, reference_stamp,
-                              self.timeout, end_time, start_time)
+                              self.timeout, end_time, start_time,
+                              trajectory_known=trajectory_known)
         if status is Status.TRACKING and self._waiting_for_pose():
             status = Status.NO_POSE
+        elif (status is Status.TRACKING and
+              self.dead_reckoned > self.config.estimator.max_dead_reckoning):
+            status = Status.STALE_POSE   # the pose is odometry alone: it drifts unbounded
         if dt is None:
             dt = self.period
             if odometry is not None and self.last_stamp is not None:
@@ -198,6 +209,12 @@ class Tracker:
             self.memory = None
         self._remember(now, self.command)
         return CycleOutput(self.command, status, error)
+
+    def hold(self, now: float, status: Status) -> CycleOutput:
+        """Command zero for a reason found outside the inputs' stamps (``status``)."""
+        self.command, self.memory = Twist2D(0.0, 0.0), None
+        self._remember(now, self.command)
+        return CycleOutput(self.command, status, None)
 
     def _remember(self, now: float, command: Twist2D) -> None:
         """Keep the commands of the last COMMAND_HISTORY seconds for the prediction."""

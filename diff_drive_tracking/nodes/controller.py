@@ -11,14 +11,18 @@ Two triggers: ``timer`` runs one cycle per control period on the node clock with
 inputs; ``odometry`` runs one cycle per odometry message, once a reference at or after its
 stamp has arrived (used for lockstep simulation and for bases whose odometry sets the
 pace). Inputs older than ``input_timeout``, missing, or holding NaN give zero velocity, and
-the reason is logged once; so does odometry stamped before the Path's first pose (the
-trajectory has not started); after the Path's last stamp the robot is ramped to rest;
-on shutdown a final zero is sent.
+the reason is logged once; so do odometry stamped before the Path's first pose (the
+trajectory has not started), a reference stream without its Path (the trajectory is not
+known), and a pose in another frame than the reference (``map`` odometry against an
+``odom`` reference: nothing transforms one into the other here). After the Path's last
+stamp the robot is ramped to rest, and an empty Path is a cancel: ramp to rest at once.
+On shutdown a final zero is sent.
 """
 
 from collections import deque
 from dataclasses import dataclass
 import math
+import time
 from typing import Deque, Dict, Optional, Tuple
 
 from geometry_msgs.msg import AccelStamped, PoseWithCovarianceStamped, Twist, TwistStamped
@@ -40,7 +44,7 @@ from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
 from ..core.laws.limits import SATURATIONS
 from ..core.model import DiffDriveGeometry, Twist2D
 from ..core.plan import CANCELLED, PlanFollower, PlanLimits, SAME
-from ..core.supervision import may_answer, Status
+from ..core.supervision import may_answer, Overruns, Status
 from ..core.tracker import Odometry, Tracker
 from ..core.trajectories import ReferenceSample, SampleError
 
@@ -163,10 +167,14 @@ SPECS = (
          60.0),
     Spec('estimator.gate', 8.0, 'A pose further than this many standard deviations from '
          'the prediction resets the pose (a push, a re-localization).', 1.0, 1e3),
+    Spec('estimator.max_dead_reckoning', 1.0, 'pose_source localization: once the robot '
+         'has travelled this far [m] on odometry alone since the last pose (localization '
+         'stopped, or lost), it is stopped until a pose comes. AMCL publishes only after '
+         'update_min_d of travel: keep this above it.', 0.0, 1e6, exclusive_minimum=True),
 )
 
 ESTIMATOR_TUNING = ('scale_drift', 'initial_scale_std', 'pose_std', 'heading_std',
-                    'twist_std', 'slip_std', 'gate')
+                    'twist_std', 'slip_std', 'gate', 'max_dead_reckoning')
 
 
 @dataclass(frozen=True)
@@ -234,6 +242,7 @@ class Controller(Node):
         self._end_time: Optional[float] = None
         self._status: Optional[Status] = None
         self._bad_inputs = set()
+        self._frames = {'pose': '', 'reference': ''}   # frame_id of each, '' if unknown
 
         self._cmd_type = TwistStamped if self.settings.cmd_vel_stamped else Twist
         self._cmd_pub = self.create_publisher(self._cmd_type, 'cmd_vel', 10)
@@ -265,6 +274,7 @@ class Controller(Node):
         if self.settings.law.estimator.pose_source == 'localization':
             self.create_subscription(PoseWithCovarianceStamped, 'localization',
                                      self._on_localization, 10)
+        self.overruns = Overruns(period)
         self.create_timer(period, self._on_timer)
         self.get_logger().info(
             f'law {self.settings.law.law.value}, trigger {self.settings.trigger}, '
@@ -274,6 +284,16 @@ class Controller(Node):
     def status(self) -> Optional[Status]:
         """Return what the last cycle did (None before the first cycle)."""
         return self._status
+
+    @property
+    def span(self) -> Tuple[Optional[float], Optional[float]]:
+        """Return the reference's first and last stamp [s] from its Path (None: no Path)."""
+        return self._start_time, self._end_time
+
+    @property
+    def frames(self) -> Dict[str, str]:
+        """Return the frame_id of the pose and of the reference ('' while unknown)."""
+        return dict(self._frames)
 
     @property
     def input_stamps(self) -> Tuple[Optional[float], Optional[float]]:
@@ -294,6 +314,8 @@ class Controller(Node):
             # the same odometry again (a lockstep resend): answer it the same way
             self._cmd_pub.publish(self._answered[1])
             return
+        if self.settings.law.estimator.pose_source == 'odometry':
+            self._frames['pose'] = conv.frame_of(msg)
         self._odometry_ns = stamp_ns
         self._odometry = Odometry(stamp_ns / conv.NANOSECONDS, MeasuredState(pose, twist.v),
                                   twist.omega, conv.pose_variance_from_odometry(msg),
@@ -323,14 +345,26 @@ class Controller(Node):
         except conv.MessageError as error:
             self._refuse_input('localization', error)
             return
+        self._frames['pose'] = conv.frame_of(msg)
         self.tracker.observe_fix(conv.header_stamp_nanoseconds(msg) / conv.NANOSECONDS, pose,
                                  conv.variance_from_pose_with_covariance(msg))
 
     def _on_path(self, msg: Path) -> None:
         span = conv.path_span_seconds(msg)
+        if span == (None, None):
+            # an empty Path cancels: every stamp lies past its end, so the robot is ramped
+            # to rest (its end time must not just be forgotten)
+            if self._end_time not in (None, -math.inf):
+                self.get_logger().info('an empty Path: the trajectory is cancelled, '
+                                       'ramping to rest')
+            span = (-math.inf, -math.inf)
+        elif self.follows_path is False:
+            self._frames['reference'] = conv.frame_of(msg)
         if span != (self._start_time, self._end_time):
             self._rested = False     # a new trajectory: commands again
         self._start_time, self._end_time = span
+        if self._pending:
+            self._try_cycle()
 
     def _discover_latched_plan(self) -> None:
         if self._latched_plan is not None:
@@ -348,6 +382,9 @@ class Controller(Node):
         except (conv.MessageError, SampleError) as error:
             self.get_logger().warn(f'ignoring the plan: {error}')
             return
+        if event is not CANCELLED:
+            # the same poses in another frame are another plan: take its frame either way
+            self._frames['reference'] = conv.frame_of(msg)
         if event is SAME:
             return
         self.get_logger().info(f'{event} ({len(points)} poses)')
@@ -374,6 +411,8 @@ class Controller(Node):
         if self.follows_path:
             # the plan is known in full (or not at all): nothing to wait for
             latest = math.inf
+        elif self._end_time is None:
+            latest = None    # a stream is tracked only with its Path: wait for it too
         if may_answer(self._odometry.stamp, latest, self._now() - self._pending_since,
                       self.settings.input_timeout, self._start_time, self._end_time):
             self._pending = False
@@ -384,6 +423,7 @@ class Controller(Node):
         if self._clock_start is None:
             self._clock_start = now
         if self.settings.trigger == 'timer':
+            self._count_overruns(now)
             self._cycle(dt=self.tracker.period,
                         stamp_ns=self.get_clock().now().nanoseconds)
         elif self._pending:
@@ -391,6 +431,16 @@ class Controller(Node):
         elif self._odometry_overdue(now):
             # odometry trigger: a watchdog, since no odometry means no cycles
             self._cycle(dt=self.tracker.period, stamp_ns=self.get_clock().now().nanoseconds)
+
+    def _count_overruns(self, now: float) -> None:
+        """Log, once a second, the control periods the timer missed (too high a rate)."""
+        self.overruns.tick(now)
+        missed = self.overruns.report(time.monotonic())
+        if missed is not None:
+            self.get_logger().warn(
+                f'missed {missed[0]} of {missed[1]} control periods in the last '
+                f'{self.overruns.report_period:g} s: {self.settings.control_rate:g} Hz is '
+                'more than this machine keeps up with (README, "Control rate")')
 
     def _odometry_overdue(self, now: float) -> bool:
         """
@@ -447,9 +497,31 @@ class Controller(Node):
             self.tracker.memory, self.tracker.last_stamp = None, None
         self._last_now = now
 
+    def _held(self) -> Optional[Status]:
+        """Return why the inputs cannot be tracked whatever their stamps, None if they can."""
+        return Status.FRAME_MISMATCH if self._frames_differ() else None
+
+    def _frames_differ(self) -> bool:
+        pose, reference = self._frames['pose'], self._frames['reference']
+        if not conv.frames_differ(pose, reference):
+            return False
+        key = f'frames {pose} {reference}'
+        if key not in self._bad_inputs:
+            self._bad_inputs.add(key)
+            source = self.settings.law.estimator.pose_source
+            self.get_logger().error(
+                f'the pose ({source}) is in frame {pose!r}, the reference in {reference!r}: '
+                'refusing to track (give both in one frame, e.g. remap the odometry or '
+                'publish the plan in odom)')
+        return True
+
     def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
         self._clear_on_time_jump()
-        if self.follows_path:
+        idle = self.follows_path and self._phase == 'idle'
+        held = None if idle else self._held()
+        if held is not None:
+            out = self.tracker.hold(self._now(), held)
+        elif self.follows_path:
             out = self._path_cycle(dt)
             if out is None:
                 if self.settings.trigger == 'odometry' and self._odometry_ns is not None:
@@ -459,7 +531,8 @@ class Controller(Node):
                 return  # idle: one zero was sent when it stopped; nothing more
         else:
             out = self.tracker.step(self._now(), self._odometry, self._references,
-                                    self._end_time, dt=dt, start_time=self._start_time)
+                                    self._end_time, dt=dt, start_time=self._start_time,
+                                    trajectory_known=self._end_time is not None)
             at_rest = out.status is Status.FINISHED and out.command == (0.0, 0.0)
             if at_rest and self.settings.trigger == 'timer':
                 if self._rested:
@@ -509,6 +582,10 @@ class Controller(Node):
 
     def stop(self) -> None:
         """Send a final zero command (called on shutdown, while the context is valid)."""
+        o = self.overruns
+        if o.total_missed:
+            self.get_logger().info(f'missed {o.total_missed} of {o.total_missed + o.total_cycles}'
+                                   ' control periods in all')
         if self.context.ok():
             self._publish_command(Twist2D(0.0, 0.0), self.get_clock().now().nanoseconds)
             self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
