@@ -1,19 +1,302 @@
 """
-Faults that once ended in motion or a traceback, each with the outcome it must have.
+The fault matrix: what each fault a hostile but realistic deployment produces must lead to.
 
-(The fault matrix of issue 11 grows here.)
+:data:`MATRIX` is the table (category, fault, outcome, the test that holds it); the README's
+"Fault matrix" section is the same table, and :func:`test_the_readme_shows_the_matrix`
+keeps the two equal. Most rows are tests of this module; rows held by a test elsewhere name
+it, and :func:`test_every_row_is_held_by_a_test_that_exists` checks it is there.
+
+The outcomes:
+
+- ``zero``: the controller commands zero velocity within one input timeout of the fault
+  (or ramps to rest at its deceleration limit, where that is the documented answer), with
+  the status that says why;
+- ``exit 2``: one line on stderr naming what is wrong, exit status 2, no traceback;
+- ``refused``: a run-time parameter change is refused with the reason, the old value kept;
+- ``kept``: a finalized bag keeps every message; damaged bytes are never read, replayed or
+  recovered as data;
+- ``applied``: the values given are the ones in force (none silently dropped);
+- ``logged``: a warning, at most one a second, says what happened and how often.
 """
 
+import importlib
+from pathlib import Path
+import random
+import re
+import subprocess
+import sys
+import time
+
+from diff_drive_tracking.bags import bag
 from diff_drive_tracking.boundary import conversions as conv
+from diff_drive_tracking.core.estimation import EstimatorConfig
 from diff_drive_tracking.core.laws import ControllerConfig, Law, MeasuredState
 from diff_drive_tracking.core.model import Pose2D
-from diff_drive_tracking.core.supervision import input_status, Status
+from diff_drive_tracking.core.supervision import input_status, Overruns, Status
 from diff_drive_tracking.core.tracker import Odometry, Tracker
 from diff_drive_tracking.core.trajectories import Circle
-from nav_msgs.msg import Odometry as OdometryMsg
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry as OdometryMsg, Path as PathMsg
 import pytest
+from rclpy.serialization import serialize_message
+from test_scenario_file import BAD
 
+TEST_DIR = Path(__file__).resolve().parent
+README = TEST_DIR.parent / 'README.md'
+BIN = Path(sys.executable).parent
 CIRCLE = Circle(radius=1.0, period=20.0)
+TIMEOUT = 0.5        # [s] the controller's default input timeout
+PERIOD = 0.02        # [s] its default control period
+ODOMETRY = 'nav_msgs/msg/Odometry'
+
+ZERO, EXIT_2, REFUSED, KEPT = 'zero', 'exit 2', 'refused', 'kept'
+APPLIED, LOGGED = 'applied', 'logged'
+
+# --- the matrix --------------------------------------------------------------------------
+
+MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
+           f'test_malformed_scenario_gives_one_line_naming_file_and_key[{fault}]')
+          for fault, _, _ in BAD] + [
+    ('scenario file', 'a run that diverges (errors infinite or NaN)', EXIT_2,
+     'test_faults.py::test_a_run_that_diverges_is_no_result'),
+    ('scenario file', 'a scenario that does not exist', EXIT_2,
+     'test_scenario_file.py::test_cli_reports_a_bad_scenario_in_one_line_without_traceback'),
+    ('command line', '`ddt experiment --jobs 0`', EXIT_2,
+     'test_faults.py::test_a_count_below_one_is_refused'),
+    ('command line', '`ddt calibrate --top 0`', EXIT_2,
+     'test_faults.py::test_a_count_below_one_is_refused'),
+    ('command line', '`ddt analyze --plots` into a directory that cannot be made', EXIT_2,
+     'test_faults.py::test_plots_into_a_place_that_cannot_hold_them'),
+    ('command line', '`ddt analyze` of a bag that does not exist', EXIT_2,
+     'test_bag_file.py::test_bag_commands_refuse_bad_input_in_one_line'),
+    ('command line', '`ddt replay` of a bag that does not exist', EXIT_2,
+     'test_recorder.py::test_ddt_replay_of_a_missing_bag_says_so_in_one_line'),
+    ('parameters at start', 'a misspelt name (`-p max_linear_sped:=0.1`)', EXIT_2,
+     'test_faults.py::test_a_misspelt_parameter_names_the_closest_one'),
+    ('parameters at start', '`--params-file` that does not exist', EXIT_2,
+     'test_faults.py::test_a_bad_params_file_is_one_line_and_exit_2[missing]'),
+    ('parameters at start', '`--params-file` with a YAML syntax error', EXIT_2,
+     'test_faults.py::test_a_bad_params_file_is_one_line_and_exit_2[syntax]'),
+    ('parameters at start', 'a value out of range, of the wrong type or not a choice', EXIT_2,
+     'test_processes.py::test_invalid_parameter_exits_with_one_line_and_no_traceback'),
+    ('parameters at start', 'a law, gain or timeout that is refused (in-process)', EXIT_2,
+     'test_nodes.py::test_invalid_parameters_are_refused_at_start_up'),
+    ('parameters at start', 'shipped parameter files under a namespace (`-r __ns:=/robot1`)',
+     APPLIED, 'test_parameter_files.py::test_parameter_file_is_what_the_node_runs_with'),
+    ('parameters at run time', 'a gain out of range, an unknown law, a read-only rate',
+     REFUSED, 'test_nodes.py::'
+     'test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_value'),
+    ('parameters at run time', 'a name the node does not have', REFUSED,
+     'test_faults.py::test_an_unknown_parameter_at_run_time_is_refused'),
+    ('odometry', 'none yet', ZERO,
+     'test_nodes.py::test_controller_commands_zero_until_it_has_odometry'),
+    ('odometry', 'it stops (stale)', ZERO,
+     'test_nodes.py::test_controller_tracks_then_stops_when_odometry_goes_stale'),
+    ('odometry', 'NaN in the pose', ZERO,
+     'test_nodes.py::test_controller_ignores_nan_odometry_and_stays_safe'),
+    ('odometry', 'one message stamped 30 s ahead, then silence', ZERO,
+     'test_faults.py::test_one_odometry_stamped_30_s_ahead_then_silence_stops_the_robot'),
+    ('odometry', 'pose (1e308, 1e308): the law overflows', ZERO,
+     'test_faults.py::test_an_overflowing_state_gives_a_zero_command_and_a_status'),
+    ('odometry', 'an all-zero or non-unit quaternion', ZERO,
+     'test_faults.py::test_an_orientation_that_is_no_rotation_is_refused'),
+    ('odometry', 'in frame map, the reference in odom', ZERO,
+     'test_faults.py::test_a_pose_in_another_frame_than_the_reference_stops_the_robot'),
+    ('odometry', 'stamped before the trajectory starts', ZERO,
+     'test_nodes.py::test_controller_holds_still_before_the_path_starts'),
+    ('clock', '/clock jumps back with odometry stopping', ZERO,
+     'test_faults.py::test_a_clock_that_jumps_back_clears_the_inputs_and_stops'),
+    ('clock', 'the robot clock ahead of the controller by more than the timeout', ZERO,
+     'test_faults.py::test_odometry_stamped_far_in_the_future_is_not_fresh'),
+    ('reference', 'a stream without its Path', ZERO,
+     'test_faults.py::test_a_reference_stream_without_its_path_holds_zero'),
+    ('reference', 'an empty Path mid-run', ZERO,
+     'test_faults.py::test_an_empty_path_mid_run_ramps_to_rest'),
+    ('reference', 'the end of the Path passes', ZERO,
+     'test_nodes.py::test_controller_ramps_to_rest_after_the_path_ends'),
+    ('plan', 'an empty plan mid-run (cancel)', ZERO,
+     'test_follow_path.py::test_an_empty_plan_ramps_to_rest_sends_one_zero_and_then_goes_quiet'),
+    ('plan', 'NaN in a pose of the plan', ZERO,
+     'test_faults.py::test_a_plan_with_nan_is_ignored_and_the_robot_stays_still'),
+    ('plan', 'a plan in map, odometry in odom', ZERO,
+     'test_faults.py::test_a_plan_in_another_frame_than_the_odometry_is_not_followed'),
+    ('velocity command', 'NaN, Inf or 1e308 m/s on cmd_vel to the simulator', ZERO,
+     'test_faults.py::test_a_command_beyond_any_base_is_refused'),
+    ('localization', 'none yet (pose_source localization)', ZERO,
+     'test_faults.py::test_localization_that_stops_stops_the_robot_after_max_dead_reckoning'),
+    ('localization', 'it stops while the robot drives', ZERO,
+     'test_faults.py::test_localization_that_stops_stops_the_robot_after_max_dead_reckoning'),
+    ('process signals', 'SIGINT, SIGTERM or SIGHUP to the controller', ZERO,
+     'test_processes.py::test_controller_sends_a_final_zero_on_shutdown'),
+    ('process signals', 'SIGINT or SIGTERM to the recorder at 1 kHz', KEPT,
+     'test_recorder.py::test_a_signal_closes_a_complete_bag_holding_every_message_at_1khz'),
+    ('recorder', 'SIGKILL: no metadata.yaml, no footer', KEPT,
+     'test_recorder.py::test_after_sigkill_ddt_recovers_every_flushed_message'),
+    ('recorder', 'the output bag exists already', EXIT_2,
+     'test_recorder.py::test_an_existing_output_is_refused_in_one_line'),
+    ('recorder', 'a write error (disk full)', KEPT,
+     'test_recorder.py::test_a_write_error_stops_recording_without_a_crash'),
+    ('bags', '4 KB of random bytes inside a chunk: `ddt analyze`', KEPT,
+     'test_faults.py::test_a_damaged_chunk_is_never_read_replayed_or_recovered_as_data'),
+    ('bags', '4 KB of random bytes inside a chunk: `ddt replay`', EXIT_2,
+     'test_faults.py::test_a_damaged_bag_is_not_replayed'),
+    ('bags', '4 KB of random bytes inside a chunk: `ddt recover`', KEPT,
+     'test_faults.py::test_a_damaged_chunk_is_never_read_replayed_or_recovered_as_data'),
+    ('bags', '/odom of another type (std_msgs/String)', EXIT_2,
+     'test_faults.py::test_a_topic_of_the_wrong_type_is_named'),
+    ('bags', 'bytes that do not decode as the topic type', EXIT_2,
+     'test_faults.py::test_undecodable_bytes_are_named_by_topic'),
+    ('bags', 'a bag that was never closed', EXIT_2,
+     'test_bag_file.py::test_an_unclosed_bag_says_how_to_recover_it'),
+    ('bags', 'a bag cut off at any byte', KEPT,
+     'test_bag_file.py::test_recovery_keeps_every_flushed_message_of_a_cut_off_file'),
+    ('load', 'the control timer misses periods (1 kHz)', LOGGED,
+     'test_faults.py::test_missed_control_periods_are_counted_and_reported'),
+]
+
+
+def held_by(row):
+    """Return (module, function, parameter id or None) of a row's test."""
+    match = re.fullmatch(r'(\w+)\.py::(\w+)(?:\[(.*)\])?', row[3])
+    assert match, row
+    return match.groups()
+
+
+def test_every_row_is_held_by_a_test_that_exists():
+    assert len(MATRIX) >= 50
+    for row in MATRIX:
+        module, function, _ = held_by(row)
+        assert callable(getattr(importlib.import_module(module), function, None)), row
+        assert row[2] in (ZERO, EXIT_2, REFUSED, KEPT, APPLIED, LOGGED), row
+
+
+def matrix_table():
+    """Return the matrix as the README's Markdown table."""
+    lines = ['| category | fault | outcome | test |', '|---|---|---|---|']
+    for category, fault, outcome, test in MATRIX:
+        lines.append(f'| {category} | {fault} | {outcome} | `{test.split("[")[0]}` |')
+    return '\n'.join(lines)
+
+
+def test_the_readme_shows_the_matrix():
+    assert matrix_table() in README.read_text(), \
+        'README "Fault matrix" differs from test_faults.MATRIX; print matrix_table()'
+
+
+# --- exit 2 --------------------------------------------------------------------------------
+
+def one_line(status, stderr, expected, *, usage=False):
+    """Assert exit status 2 and one line naming the fault (argparse adds its usage line)."""
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert 'Traceback' not in stderr
+    assert status == 2, stderr
+    if usage:
+        assert lines[0].startswith('usage:'), stderr
+        lines = lines[1:]
+    assert len(lines) == 1 and expected in lines[0], stderr
+
+
+def ddt(argv, capsys):
+    from diff_drive_tracking.cli import main
+    try:
+        status = main(argv)
+    except SystemExit as stopped:     # argparse
+        status = stopped.code
+    return status, capsys.readouterr().err
+
+
+def test_a_run_that_diverges_is_no_result():
+    from diff_drive_tracking.cli import CommandError, diverged
+    from diff_drive_tracking.core.metrics import TrackingMetrics
+    finite = {'rmse_x': 0.1, 'rmse_y': 0.1, 'rmse_position': 0.1, 'max_position_error': 0.2,
+              'rmse_heading': 0.1, 'rmse_along_track': 0.1, 'rmse_cross_track': 0.1,
+              'samples': 10, 't_start': 0.0, 't_end': 1.0}
+    diverged(TrackingMetrics(**finite))
+    with pytest.raises(CommandError, match=r'the run diverged \(rmse_x is inf\)'):
+        diverged(TrackingMetrics(**{**finite, 'rmse_x': float('inf')}))
+    with pytest.raises(CommandError, match='max_position_error is nan'):
+        diverged(TrackingMetrics(**{**finite, 'max_position_error': float('nan')}))
+
+
+def test_a_count_below_one_is_refused(capsys):
+    one_line(*ddt(['experiment', '--jobs', '0'], capsys),
+             "argument --jobs: must be an integer >= 1, got '0'", usage=True)
+    one_line(*ddt(['calibrate', 'paper_circle', '--top', '0'], capsys),
+             "argument --top: must be an integer >= 1, got '0'", usage=True)
+
+
+@pytest.mark.parametrize('content', [None, 'a: [b\n'], ids=['missing', 'syntax'])
+def test_a_bad_params_file_is_one_line_and_exit_2(tmp_path, content):
+    path = tmp_path / 'params.yaml'
+    if content is not None:
+        path.write_text(content)
+    run = subprocess.run([str(BIN / 'controller'), '--ros-args', '--params-file', str(path)],
+                         capture_output=True, text=True, timeout=60)
+    expected = 'No such file or directory' if content is None else 'YAML syntax error'
+    one_line(run.returncode, run.stderr, f"controller: error: --params-file '{path}'")
+    assert expected in run.stderr
+
+
+def test_a_misspelt_parameter_names_the_closest_one():
+    run = subprocess.run([str(BIN / 'controller'), '--ros-args', '-p',
+                          'max_linear_sped:=0.1'], capture_output=True, text=True, timeout=60)
+    one_line(run.returncode, run.stderr, "parameter 'max_linear_sped' is not a parameter of "
+             "node 'controller'; did you mean 'max_linear_speed'?")
+
+
+# --- the controller on sim time ------------------------------------------------------------
+
+@pytest.fixture
+def make_rig(ros_context):
+    from diff_drive_tracking.nodes.controller import Controller
+    from node_harness import Harness
+    from rclpy.parameter import Parameter
+    made = []
+
+    def make(announce=True, **values):
+        harness = Harness(ros_context)
+        overrides = [Parameter('use_sim_time', value=True)] + [
+            Parameter(name, value=value) for name, value in values.items()]
+        controller = harness.add(Controller(context=ros_context,
+                                            parameter_overrides=overrides))
+        made.extend([controller, harness])
+        harness.wait_matched(harness.odom_pub)
+        harness.wait_matched(harness.ref_accel_pub)
+        harness.wait_publishers('cmd_vel')
+        if announce:
+            harness.announce(controller)
+        return harness, controller
+
+    yield make
+    for node in made:
+        node.destroy_node()
+
+
+def track(harness, controller, t0, steps, *, t_ref0=1.0, frame_id='odom'):
+    """Publish reference and odometry on it for ``steps`` periods from t0; return the time."""
+    t = t0
+    for _ in range(steps):
+        ref = harness.publish_reference(CIRCLE, t, t0=t_ref0)
+        harness.publish_odometry(t, (ref.x, ref.y, ref.heading), ref.speed,
+                                 frame_id=frame_id)
+        harness.spin_until(lambda: controller.input_stamps[0] == pytest.approx(t), 'odometry')
+        t = round(t + PERIOD, 6)
+        harness.tick(t, controller.get_clock())
+    return t
+
+
+def last_command(harness):
+    return conv.twist_from_command(harness.commands[-1])
+
+
+def zero_within_timeout(harness, controller, t_fault, status):
+    """Tick one input timeout past the fault; the robot must be commanded zero by then."""
+    t = t_fault
+    while t < t_fault + TIMEOUT + PERIOD:
+        t = round(t + PERIOD, 6)
+        harness.tick(t, controller.get_clock())
+    assert controller.status is status
+    assert last_command(harness) == (0.0, 0.0)
 
 
 def test_odometry_stamped_far_in_the_future_is_not_fresh():
@@ -23,7 +306,7 @@ def test_odometry_stamped_far_in_the_future_is_not_fresh():
 
 
 @pytest.mark.parametrize('pose', [Pose2D(1e308, 1e308, 0.0), Pose2D(-1.7e308, 1e308, 1.0)])
-def test_an_overflowing_state_gives_a_zero_command_and_a_status_not_a_crash(pose):
+def test_an_overflowing_state_gives_a_zero_command_and_a_status(pose):
     tracker = Tracker(ControllerConfig(law=Law.FF_FB), 0.02, 0.5)
     out = tracker.step(1.0, Odometry(1.0, MeasuredState(pose, 0.3)), [CIRCLE.sample(1.0)],
                        None)
@@ -43,36 +326,9 @@ def test_an_orientation_that_is_no_rotation_is_refused(quaternion):
         conv.pose_from_odometry(msg)
 
 
-@pytest.fixture
-def rig(ros_context):
-    from diff_drive_tracking.nodes.controller import Controller
-    from node_harness import Harness
-    from rclpy.parameter import Parameter
-    harness = Harness(ros_context)
-    controller = harness.add(Controller(context=ros_context, parameter_overrides=[
-        Parameter('use_sim_time', value=True)]))
-    harness.wait_matched(harness.odom_pub)
-    harness.wait_matched(harness.ref_accel_pub)
-    harness.wait_publishers('cmd_vel')
-    yield harness, controller
-    controller.destroy_node()
-    harness.destroy_node()
-
-
-def track(harness, controller, t0, steps):
-    t = t0
-    for _ in range(steps):
-        ref = harness.publish_reference(CIRCLE, t, t0=t0)
-        harness.publish_odometry(t, (ref.x, ref.y, ref.heading), ref.speed)
-        harness.spin_until(lambda: controller.input_stamps[0] == pytest.approx(t), 'odometry')
-        t = round(t + 0.02, 6)
-        harness.tick(t, controller.get_clock())
-    return t
-
-
 @pytest.mark.ros
-def test_one_odometry_stamped_30_s_ahead_then_silence_stops_the_robot(rig):
-    harness, controller = rig
+def test_one_odometry_stamped_30_s_ahead_then_silence_stops_the_robot(make_rig):
+    harness, controller = make_rig()
     harness.tick(1.0, controller.get_clock())
     t = track(harness, controller, 1.0, 5)
     assert controller.status is Status.TRACKING
@@ -81,17 +337,292 @@ def test_one_odometry_stamped_30_s_ahead_then_silence_stops_the_robot(rig):
     harness.spin_until(lambda: controller.input_stamps[0] == pytest.approx(t + 30.0), 'odom')
     harness.tick(round(t + 0.02, 6), controller.get_clock())
     assert controller.status is Status.FUTURE_ODOMETRY
-    assert conv.twist_from_command(harness.commands[-1]) == (0.0, 0.0)
+    assert last_command(harness) == (0.0, 0.0)
 
 
 @pytest.mark.ros
-def test_a_clock_that_jumps_back_clears_the_inputs_and_stops(rig):
-    harness, controller = rig
+def test_a_clock_that_jumps_back_clears_the_inputs_and_stops(make_rig):
+    harness, controller = make_rig()
     harness.tick(5.0, controller.get_clock())
-    track(harness, controller, 5.0, 5)
+    track(harness, controller, 5.0, 5, t_ref0=5.0)
     assert controller.status is Status.TRACKING
     harness.set_clock(1.0)        # /clock reset: the time goes back 4 s
     harness.spin_until(lambda: controller.get_clock().now().nanoseconds < 2e9, 'the jump')
     harness.tick(1.02, controller.get_clock())
     assert controller.status is Status.NO_ODOMETRY
-    assert conv.twist_from_command(harness.commands[-1]) == (0.0, 0.0)
+    assert last_command(harness) == (0.0, 0.0)
+
+
+@pytest.mark.ros
+def test_a_pose_in_another_frame_than_the_reference_stops_the_robot(make_rig):
+    harness, controller = make_rig(announce=False)
+    harness.announce(controller, frame_id='odom')
+    harness.tick(1.0, controller.get_clock())
+    t = track(harness, controller, 1.0, 5)
+    assert controller.status is Status.TRACKING
+    t = track(harness, controller, t, 1, frame_id='map')     # a localization node's frame
+    assert controller.status is Status.FRAME_MISMATCH
+    assert last_command(harness) == (0.0, 0.0)
+    track(harness, controller, t, 2)                         # the frames agree again
+    assert controller.status is Status.TRACKING
+
+
+@pytest.mark.ros
+def test_a_reference_stream_without_its_path_holds_zero(make_rig):
+    harness, controller = make_rig(announce=False)
+    harness.tick(1.0, controller.get_clock())
+    t = track(harness, controller, 1.0, 5)
+    assert controller.status is Status.NO_TRAJECTORY
+    assert harness.commands and all(conv.twist_from_command(c) == (0.0, 0.0)
+                                    for c in harness.commands)
+    harness.announce(controller)
+    track(harness, controller, t, 2)
+    assert controller.status is Status.TRACKING
+
+
+@pytest.mark.ros
+def test_an_empty_path_mid_run_ramps_to_rest(make_rig):
+    harness, controller = make_rig(max_linear_acceleration=2.0)
+    harness.tick(1.0, controller.get_clock())
+    t = track(harness, controller, 1.0, 10)
+    assert controller.status is Status.TRACKING and last_command(harness).v > 0.3
+    harness.publish_path(None, None)      # an empty Path
+    harness.spin_until(lambda: controller.span == (-float('inf'), -float('inf')), 'cancel')
+    # at 2 m/s^2 from 0.31 m/s: at rest within 8 periods, well inside one input timeout
+    t = track(harness, controller, t, int(TIMEOUT / PERIOD))
+    assert controller.status is Status.FINISHED
+    assert last_command(harness) == (0.0, 0.0)
+
+
+@pytest.fixture
+def path_rig(ros_context):
+    from diff_drive_tracking.nodes.controller import Controller
+    from node_harness import Harness
+    from rclpy.parameter import Parameter
+    harness = Harness(ros_context)
+    harness.plan_pub = harness.create_publisher(PathMsg, 'plan', 10)
+    controller = harness.add(Controller(context=ros_context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('reference_source', value='path')]))
+    harness.wait_matched(harness.odom_pub)
+    harness.wait_matched(harness.plan_pub)
+    harness.wait_publishers('cmd_vel')
+    yield harness, controller
+    controller.destroy_node()
+    harness.destroy_node()
+
+
+def plan(frame_id, xs, *, nan_at=None):
+    from geometry_msgs.msg import PoseStamped
+    msg = PathMsg()
+    msg.header.frame_id = frame_id
+    for i, x in enumerate(xs):
+        pose = PoseStamped()
+        pose.header.frame_id = frame_id
+        pose.pose.position.x = float('nan') if i == nan_at else x
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return msg
+
+
+def drive_on_x(harness, controller, t0, steps):
+    t = t0
+    for _ in range(steps):
+        harness.publish_odometry(t, (0.0, 0.0, 0.0), 0.0)
+        harness.spin_until(lambda: controller.input_stamps[0] == pytest.approx(t), 'odometry')
+        t = round(t + PERIOD, 6)
+        harness.tick(t, controller.get_clock())
+    return t
+
+
+@pytest.mark.ros
+def test_a_plan_with_nan_is_ignored_and_the_robot_stays_still(path_rig):
+    harness, controller = path_rig
+    harness.tick(1.0, controller.get_clock())
+    harness.plan_pub.publish(plan('odom', [0.0, 0.5, 1.0], nan_at=1))
+    drive_on_x(harness, controller, 1.0, 5)
+    # refused with a warning: nothing is followed and nothing but zero is ever sent
+    assert controller.plan.span == (None, None)
+    assert all(conv.twist_from_command(c) == (0.0, 0.0) for c in harness.commands)
+
+
+@pytest.mark.ros
+def test_a_plan_in_another_frame_than_the_odometry_is_not_followed(path_rig):
+    harness, controller = path_rig
+    harness.tick(1.0, controller.get_clock())
+    harness.plan_pub.publish(plan('map', [0.0, 0.5, 1.0]))
+    harness.spin_until(lambda: controller.plan.span is not None, 'the plan')
+    t = drive_on_x(harness, controller, 1.0, 3)
+    assert controller.status is Status.FRAME_MISMATCH
+    assert all(conv.twist_from_command(c) == (0.0, 0.0) for c in harness.commands)
+    harness.plan_pub.publish(plan('odom', [0.0, 0.5, 1.0]))
+    harness.spin_until(lambda: controller.frames['reference'] == 'odom', 'the new plan')
+    drive_on_x(harness, controller, t, 3)
+    assert controller.status is Status.TRACKING and last_command(harness).v > 0.0
+
+
+def test_localization_that_stops_stops_the_robot_after_max_dead_reckoning():
+    estimator = EstimatorConfig(speed_source='estimate', pose_source='localization',
+                                max_dead_reckoning=0.5)
+    tracker = Tracker(ControllerConfig(law=Law.FF_FB, estimator=estimator), PERIOD, TIMEOUT)
+    line = [CIRCLE.sample(k * PERIOD) for k in range(400)]
+    statuses = []
+    for k, ref in enumerate(line):
+        t = ref.t
+        pose = Pose2D(ref.x, ref.y, float(ref.heading))
+        if k < 100:                                     # localization for the first 2 s
+            tracker.observe_fix(t, pose)
+        statuses.append(tracker.step(t, Odometry(t, MeasuredState(pose, float(ref.speed))),
+                                     line[:k + 1], None).status)
+    assert statuses[0] is Status.TRACKING and statuses[99] is Status.TRACKING
+    # 0.5 m at the circle's 0.314 m/s: about 1.6 s on odometry alone, then zero
+    stopped = statuses.index(Status.STALE_POSE)
+    assert 0.5 / CIRCLE.sample(0.0).speed == pytest.approx((stopped - 99) * PERIOD, abs=0.05)
+    assert set(statuses[stopped:]) == {Status.STALE_POSE}
+    # without any pose: none yet
+    fresh = Tracker(ControllerConfig(law=Law.FF_FB, estimator=estimator), PERIOD, TIMEOUT)
+    odometry = Odometry(0.0, MeasuredState(Pose2D(1.0, 0.0, 1.57), 0.3))
+    assert fresh.step(0.0, odometry, line[:1], None).status is Status.NO_POSE
+
+
+@pytest.mark.parametrize('v, omega', [(1e308, 0.0), (0.0, -1e308), (float('nan'), 0.0),
+                                      (float('inf'), 1.0), (1.5e3, 0.0)])
+def test_a_command_beyond_any_base_is_refused(v, omega):
+    """The simulator drops it with one warning and stops at cmd_timeout, as with no command."""
+    from geometry_msgs.msg import Twist
+    msg = Twist()
+    msg.linear.x, msg.angular.z = v, omega
+    with pytest.raises(conv.MessageError, match='velocity command'):
+        conv.twist_from_command(msg)
+    msg.linear.x, msg.angular.z = 999.0, -999.0
+    assert conv.twist_from_command(msg) == (999.0, -999.0)
+
+
+@pytest.mark.ros
+def test_an_unknown_parameter_at_run_time_is_refused(make_rig):
+    from rclpy.exceptions import ParameterNotDeclaredException
+    from rclpy.parameter import Parameter
+    _, controller = make_rig(announce=False)
+    with pytest.raises(ParameterNotDeclaredException):
+        controller.set_parameters([Parameter('max_linear_sped', value=0.1)])
+    assert controller.get_parameter('max_linear_speed').value == 1.0
+
+
+def test_missed_periods_are_counted_in_the_core():
+    overruns = Overruns(0.001, report_period=1.0)
+    for k in range(10):
+        overruns.tick(k * 0.001)                 # on time
+    overruns.tick(0.019)                         # 10 periods later: 9 missed
+    assert overruns.total_missed == 9
+    assert overruns.report(0.5) is None          # not a second yet (first call starts it)
+    assert overruns.report(1.6) == (9, 20)      # 45 %: more than the 2 % tolerated
+    assert overruns.report(2.7) is None          # nothing missed since
+
+
+@pytest.mark.ros
+def test_missed_control_periods_are_counted_and_reported(make_rig, capfd):
+    harness, controller = make_rig(announce=False)
+    harness.tick(1.0, controller.get_clock())
+    before = controller.overruns.total_missed
+    harness.tick(1.2, controller.get_clock())     # ten periods pass, the timer runs once
+    assert controller.overruns.total_missed - before == 9
+    time.sleep(controller.overruns.report_period)
+    harness.tick(1.22, controller.get_clock())    # the report comes with a later cycle
+    assert 'missed 9 of ' in capfd.readouterr().err
+
+
+# --- bags ----------------------------------------------------------------------------------
+
+def odometry_bytes(stamp_ns, x):
+    msg = OdometryMsg()
+    conv.fill_odometry(msg, stamp_ns=stamp_ns, frame_id='odom', child_frame_id='base_link',
+                       pose=Pose2D(x, 0.0, 0.0), twist=conv.Twist2D(0.1, 0.0))
+    return serialize_message(msg)
+
+
+def run_bag(path, count=3000):
+    """Write a small analysable run: reference halves and ground truth at 50 Hz."""
+    with bag.BagWriter(path) as writer:
+        for topic, msgtype in (('/reference/odom', ODOMETRY), ('/ground_truth', ODOMETRY),
+                               ('/reference/accel', 'geometry_msgs/msg/AccelStamped')):
+            writer.add_topic(topic, msgtype)
+        for k in range(count):
+            stamp = k * 20_000_000
+            ref = CIRCLE.sample(k * PERIOD)
+            odom, accel = OdometryMsg(), AccelStamped()
+            conv.fill_reference(odom, accel, ref, stamp_ns=stamp, frame_id='odom',
+                                child_frame_id='base_link')
+            writer.write('/reference/odom', stamp, serialize_message(odom))
+            writer.write('/reference/accel', stamp, serialize_message(accel))
+            writer.write('/ground_truth', stamp, serialize_message(odom))
+    return path
+
+
+def damage(path):
+    """Write 4 KB of random bytes into the middle of the bag's MCAP file."""
+    mcap = next(Path(path).glob('*.mcap'))
+    size = mcap.stat().st_size
+    noise = random.Random(7).randbytes(4096)
+    with mcap.open('r+b') as stream:
+        stream.seek(size // 2)
+        stream.write(noise)
+
+
+def test_a_damaged_chunk_is_never_read_replayed_or_recovered_as_data(tmp_path, capsys):
+    good = run_bag(tmp_path / 'good')
+    assert bag.verify_bag(good) == 9000
+    status, _ = ddt(['analyze', str(good)], capsys)
+    assert status == 0
+    damaged = run_bag(tmp_path / 'damaged')
+    damage(damaged)
+    with pytest.raises(bag.BagError, match='damaged'):
+        bag.verify_bag(damaged)
+    one_line(*ddt(['analyze', str(damaged)], capsys), 'is damaged or unreadable')
+    # recovery keeps the messages before the damaged chunk, and none of its bytes
+    status, _ = ddt(['recover', str(damaged), '--output', str(tmp_path / 'saved')], capsys)
+    assert status == 0
+    saved = list(bag.read_messages(tmp_path / 'saved'))
+    original = list(bag.read_messages(good))
+    assert 0 < len(saved) < len(original)
+    assert saved == original[:len(saved)]
+
+
+@pytest.mark.ros
+def test_a_damaged_bag_is_not_replayed(tmp_path):
+    damaged = run_bag(tmp_path / 'damaged')
+    damage(damaged)
+    run = subprocess.run([str(BIN / 'ddt'), 'replay', str(damaged), '--start-delay', '0'],
+                         capture_output=True, text=True, timeout=60)
+    one_line(run.returncode, run.stderr, 'is damaged or unreadable')
+
+
+def test_a_topic_of_the_wrong_type_is_named(tmp_path, capsys):
+    from std_msgs.msg import String
+    path = run_bag(tmp_path / 'run', count=10)
+    other = tmp_path / 'typed'
+    with bag.BagWriter(other) as writer:
+        for topic, msgtype, log_time, data in bag.read_messages(path):
+            if not writer.has_topic(topic):
+                writer.add_topic(topic, msgtype)
+            writer.write(topic, log_time, data)
+        writer.add_topic('/odom', 'std_msgs/msg/String')
+        writer.write('/odom', 0, serialize_message(String(data='not odometry')))
+    one_line(*ddt(['analyze', str(other)], capsys),
+             "topic '/odom' has type std_msgs/msg/String; as the odom topic it must be "
+             'nav_msgs/msg/Odometry')
+
+
+def test_undecodable_bytes_are_named_by_topic(tmp_path, capsys):
+    path = tmp_path / 'garbled'
+    with bag.BagWriter(path) as writer:
+        writer.add_topic('/ground_truth', ODOMETRY)
+        writer.write('/ground_truth', 0, b'\x00\x01\x00\x00' + b'\xff' * 7)
+    one_line(*ddt(['analyze', str(path)], capsys),
+             f"bag '{path}': topic '/ground_truth': a message cannot be decoded as "
+             'nav_msgs/msg/Odometry')
+
+
+def test_plots_into_a_place_that_cannot_hold_them(tmp_path, capsys):
+    path = run_bag(tmp_path / 'run', count=100)
+    (tmp_path / 'file').write_text('')
+    one_line(*ddt(['analyze', str(path), '--plots', str(tmp_path / 'file' / 'figures')],
+                  capsys), 'cannot write the figures: Not a directory')
