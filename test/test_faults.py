@@ -106,6 +106,8 @@ MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
      'test_nodes.py::test_controller_holds_still_before_the_path_starts'),
     ('clock', '/clock jumps back with odometry stopping', ZERO,
      'test_faults.py::test_a_clock_that_jumps_back_clears_the_inputs_and_stops'),
+    ('clock', 'use_sim_time but no /clock ever', LOGGED,
+     'test_faults.py::test_sim_time_without_a_clock_is_said'),
     ('clock', 'the robot clock ahead of the controller by more than the timeout', ZERO,
      'test_faults.py::test_odometry_stamped_far_in_the_future_is_not_fresh'),
     ('reference', 'a stream without its Path', ZERO,
@@ -134,6 +136,8 @@ MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
      'test_recorder.py::test_after_sigkill_ddt_recovers_every_flushed_message'),
     ('recorder', 'the output bag exists already', EXIT_2,
      'test_recorder.py::test_an_existing_output_is_refused_in_one_line'),
+    ('recorder', 'a topic name rcl cannot expand (`topics: [bad name]`)', EXIT_2,
+     'test_faults.py::test_a_topic_name_that_is_no_name_is_one_line'),
     ('recorder', 'a write error (disk full)', KEPT,
      'test_recorder.py::test_a_write_error_stops_recording_without_a_crash'),
     ('bags', '4 KB of random bytes inside a chunk: `ddt analyze`', KEPT,
@@ -242,6 +246,15 @@ def test_a_misspelt_parameter_names_the_closest_one():
                           'max_linear_sped:=0.1'], capture_output=True, text=True, timeout=60)
     one_line(run.returncode, run.stderr, "parameter 'max_linear_sped' is not a parameter of "
              "node 'controller'; did you mean 'max_linear_speed'?")
+
+
+def test_a_topic_name_that_is_no_name_is_one_line(tmp_path):
+    run = subprocess.run([str(BIN / 'recorder'), '--ros-args', '-p', "topics:=['bad name']",
+                          '-p', f'output:={tmp_path / "bag"}'],
+                         capture_output=True, text=True, timeout=60)
+    one_line(run.returncode, run.stderr, "recorder: error: parameter 'topics': 'bad name' is "
+             'no topic name')
+    assert not (tmp_path / 'bag').exists()
 
 
 # --- the controller on sim time ------------------------------------------------------------
@@ -505,6 +518,17 @@ def test_an_unknown_parameter_at_run_time_is_refused(make_rig):
     with pytest.raises(ParameterNotDeclaredException):
         controller.set_parameters([Parameter('max_linear_sped', value=0.1)])
     assert controller.get_parameter('max_linear_speed').value == 1.0
+
+
+@pytest.mark.ros
+def test_sim_time_without_a_clock_is_said(make_rig, capfd):
+    from diff_drive_tracking.nodes.controller import NO_CLOCK_WARNING
+    harness, controller = make_rig(announce=False)
+    deadline = time.monotonic() + NO_CLOCK_WARNING + 1.0
+    while time.monotonic() < deadline:
+        harness.spinner.spin_once(timeout_sec=0.05)
+    assert 'use_sim_time is true and no /clock came in 2 s' in capfd.readouterr().err
+    assert harness.commands == []
 
 
 def test_missed_periods_are_counted_in_the_core():

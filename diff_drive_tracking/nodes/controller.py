@@ -46,7 +46,7 @@ from ..core.model import DiffDriveGeometry, Twist2D
 from ..core.plan import CANCELLED, PlanFollower, PlanLimits, SAME
 from ..core.supervision import may_answer, Overruns, Status
 from ..core.tracker import Odometry, Tracker
-from ..core.trajectories import ReferenceSample, SampleError
+from ..core.trajectories import ReferenceSample
 
 BACKWARD_JUMP = 1e-3    # [s] the clock going back by more than this clears the inputs
 PLAN_DISCOVERY = 0.2    # [s] wall time between looks for a transient-local plan publisher
@@ -54,6 +54,7 @@ GOAL_SETTLE = 1.0       # [s] a plan is tracked this long past its end, then ram
 REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
 UNPAIRED_LIMIT = 64     # reference halves waiting for their partner
 STOP_ACK_TIMEOUT = 1.0  # [s] how long shutdown waits for the final zero to be delivered
+NO_CLOCK_WARNING = 2.0  # [s] wall time without /clock (use_sim_time) before it is said
 LAWS = tuple(law.value for law in Law)
 
 SPECS = (
@@ -276,6 +277,8 @@ class Controller(Node):
                                      self._on_localization, 10)
         self.overruns = Overruns(period)
         self.create_timer(period, self._on_timer)
+        self._clock_checker = self.create_timer(NO_CLOCK_WARNING, self._check_clock,
+                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'law {self.settings.law.law.value}, trigger {self.settings.trigger}, '
             f'{self.settings.control_rate:g} Hz, input timeout {self.settings.input_timeout:g} s')
@@ -379,7 +382,9 @@ class Controller(Node):
         try:
             points = conv.points_from_path(msg)
             event = self.plan.receive(points, self._now(), self.tracker.command.v)
-        except (conv.MessageError, SampleError) as error:
+        except (conv.MessageError, ValueError, ArithmeticError) as error:
+            # a SampleError (a ValueError) names what is wrong; whatever else a Path can
+            # make the numerics raise is refused the same way: a bad plan never ends the node
             self.get_logger().warn(f'ignoring the plan: {error}')
             return
         if event is not CANCELLED:
@@ -431,6 +436,15 @@ class Controller(Node):
         elif self._odometry_overdue(now):
             # odometry trigger: a watchdog, since no odometry means no cycles
             self._cycle(dt=self.tracker.period, stamp_ns=self.get_clock().now().nanoseconds)
+
+    def _check_clock(self) -> None:
+        """Say once when use_sim_time is on and no /clock has come (no cycle ever runs)."""
+        if self.get_clock().now().nanoseconds == 0:
+            self.get_logger().warn(
+                f'use_sim_time is true and no /clock came in {NO_CLOCK_WARNING:g} s: no '
+                'cycle runs and nothing is commanded until the clock does (a base must stop '
+                'on its own command timeout)')
+        self._clock_checker.cancel()
 
     def _count_overruns(self, now: float) -> None:
         """Log, once a second, the control periods the timer missed (too high a rate)."""

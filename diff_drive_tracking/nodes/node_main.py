@@ -111,6 +111,11 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         print(f'{name}: error: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    except RuntimeError as error:
+        # rclpy's RCLError: a name (node, namespace, topic) or argument rcl refuses
+        print(f'{name}: error: {str(error).split(", at /")[0]}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
     executor = EventsExecutor() if events else SingleThreadedExecutor()
     executor.add_node(node)
     try:

@@ -93,8 +93,8 @@ class Recorder(Node):
         super().__init__('recorder', **kwargs)
         values = parameters.declare(self, SPECS)
         self._depth = values['queue_depth']
-        self._wanted = [self.resolve_topic_name(t) for t in values['topics']]
-        self._last = {self.resolve_topic_name(t) for t in values['subscribe_last']}
+        self._wanted = [self._resolved('topics', t) for t in values['topics']]
+        self._last = {self._resolved('subscribe_last', t) for t in values['subscribe_last']}
         self.output = Path(values['output']) if values['output'] else default_output()
         self._recording: Dict[str, object] = {}
         self._refused: Dict[str, str] = {}   # topic -> reason, logged once
@@ -108,6 +108,15 @@ class Recorder(Node):
         except bag.BagError as error:
             raise ParameterError(f"parameter 'output': {error}") from None
         self.get_logger().info(f'recording {len(self._wanted)} topics to {self.output}')
+
+    def _resolved(self, parameter: str, topic: str) -> str:
+        """Return a topic's full name (namespace and remapping applied)."""
+        try:
+            return self.resolve_topic_name(topic)
+        except RuntimeError as error:   # rclpy's RCLError for a name rcl cannot expand
+            reason = str(error).split(', at /')[0].replace('failed to resolve name: ', '')
+            msg = f'parameter {parameter!r}: {topic!r} is no topic name: {reason}'
+            raise ParameterError(msg) from None
 
     @property
     def counts(self) -> Dict[str, int]:

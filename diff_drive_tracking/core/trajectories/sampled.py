@@ -31,6 +31,7 @@ from scipy.interpolate import CubicSpline
 from .reference import MOVING, ReferenceSample, Time
 
 SAME_PLACE = 1e-9   # [m] two points closer than this are one place (a dwell)
+MAX_COORDINATE = 1e6   # [m] farther is no place a robot drives to (and overflows the splines)
 REVERSE_ALIGNMENT = 0.5   # cos(yaw - travel) beyond which a yaw says forward or reverse
 
 
@@ -56,6 +57,9 @@ def _check_points(points: Sequence[TimedPoint], timed: bool) -> None:
             (() if p.yaw is None else (p.yaw,))
         if not all(math.isfinite(v) for v in values):
             msg = f'point {i} holds a value that is not finite: {tuple(p)}'
+            raise SampleError(msg)
+        if max(abs(p.x), abs(p.y)) > MAX_COORDINATE:
+            msg = f'point {i} lies beyond {MAX_COORDINATE:g} m: ({p.x:g}, {p.y:g})'
             raise SampleError(msg)
     if timed:
         for i in range(1, len(points)):
