@@ -28,7 +28,7 @@ from ..core.laws import Law, LAW_LABELS
 from ..core.metrics import error_components, ErrorComponents, tracking_metrics, TrackingMetrics
 from ..core.model import Pose2D, Twist2D
 from ..core.scenario import scenario_from_dict, ScenarioError
-from ..core.supervision import reference_at
+from ..core.supervision import references_at
 from ..core.trajectories import ReferenceSample
 
 # topic roles, longest first: a topic takes the first role its name ends with
@@ -75,7 +75,7 @@ def aligned(stamps: np.ndarray, poses: np.ndarray, references: List[ReferenceSam
     start, end = references[0].t, references[-1].t
     keep = (stamps >= start) & (stamps <= end)
     stamps, poses = stamps[keep], poses[keep]
-    return stamps - start, poses, [reference_at(references, t) for t in stamps]
+    return stamps - start, poses, references_at(references, stamps)
 
 
 def run_metrics(stamps: np.ndarray, poses: np.ndarray,
@@ -243,6 +243,9 @@ def analyze_bag(path) -> BagRun:
                    f'{info.topics[topic].msgtype or "(none)"}; as the {roles[topic]} topic '
                    f'it must be {" or ".join(expected)}')
             raise bag.BagError(msg)
+    if any(roles[topic] == 'ground_truth' and info.topics[topic].count for topic in used):
+        # the actual pose is the ground truth: the odometry would only be decoded
+        used = [topic for topic in used if roles[topic] != 'odom']
     for topic, msgtype, log_time, data in bag.read_messages(info.path, used):
         try:
             message = bag.deserialize(data, msgtype, topic)

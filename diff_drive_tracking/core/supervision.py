@@ -8,15 +8,17 @@ trajectory. This module holds those decisions as pure functions:
 
 - :func:`input_status`: track, wait, or stop, and why;
 - :func:`may_answer`: whether an odometry message can be answered now or must wait;
-- :func:`reference_at`: the reference at the odometry stamp, from received samples;
+- :func:`reference_at`: the reference at the odometry stamp, from received samples
+  (:func:`references_at` for many stamps at once);
 - :func:`ramp_to_rest`: the command that brings the robot to rest at the end;
 - :class:`Overruns`: the control periods a timer missed, for a report per second.
 """
 
+import bisect
 from dataclasses import dataclass
 import enum
 import math
-from typing import Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 from .model import Twist2D
 from .trajectories import ReferenceSample
@@ -129,6 +131,27 @@ def reference_at(samples: Sequence[ReferenceSample], t: float) -> ReferenceSampl
             base = sample
         else:
             break
+    return _moved_to(base, t)
+
+
+def references_at(samples: Sequence[ReferenceSample], times: Sequence[float]
+                  ) -> List[ReferenceSample]:
+    """
+    Return :func:`reference_at` of every time in ``times``, by one sorted search each.
+
+    For a whole run (analysis of a bag): a scan from the first sample for every time made
+    the cost grow with the square of the run's length.
+
+    :raises ValueError: if there are no samples
+    """
+    if not samples:
+        msg = 'references_at needs at least one reference sample'
+        raise ValueError(msg)
+    stamps = [sample.t for sample in samples]
+    return [_moved_to(samples[max(bisect.bisect_right(stamps, t) - 1, 0)], t) for t in times]
+
+
+def _moved_to(base: ReferenceSample, t: float) -> ReferenceSample:
     return base if base.t == t else base.shifted(t - base.t)
 
 

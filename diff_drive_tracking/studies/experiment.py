@@ -204,7 +204,7 @@ ACK_TIMEOUT = 5.0   # [s] bound on waiting for a publisher's samples to be ackno
 
 def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None,
                    lockstep: bool = True, timeout: float = 300.0,
-                   bag_path: Optional[Union[str, Path]] = None, events_executor: bool = False,
+                   bag_path: Optional[Union[str, Path]] = None, events_executor: bool = True,
                    should_stop: Optional[Callable[[], bool]] = None,
                    log_level: str = 'info', domain_id: Optional[int] = None) -> NodeRun:
     """
