@@ -280,14 +280,19 @@ def predict(pose: Pose2D, reported: Twist2D, t_from: float, t_to: float,
     :param reported: the reported twist at t_from (what the wheels do)
     :param t_from: the measurement's instant [s]
     :param t_to: the instant the next command will act [s]
-    :param commands: the commands sent, oldest first
+    :param commands: the commands sent, in the order sent (their times increasing)
     :param config: dead time and time constant of the base
     :param scale: (s_v, s_w), true over reported speed
     :return: the pose and the reported twist at t_to
     """
     t, wheels = t_from, reported
     tau, dead = config.actuator_time_constant, config.actuator_dead_time
-    unseen = [c for c in commands if c.t + dead > t_from + 1e-12]
+    unseen = []
+    for record in reversed(commands):     # oldest first: the unseen ones are at the end
+        if record.t + dead <= t_from + 1e-12:
+            break
+        unseen.append(record)
+    unseen.reverse()
     times = [c.t + dead for c in unseen]
     commands = unseen
     while t < t_to - 1e-12:

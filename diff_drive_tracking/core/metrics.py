@@ -26,6 +26,12 @@ class ErrorComponents(NamedTuple):
 
 def error_components(x, y, theta, x_ref, y_ref, theta_ref) -> ErrorComponents:
     """Return the error of (x, y, theta) against the reference; scalars or arrays."""
+    if all(isinstance(value, float) for value in (x, y, theta, x_ref, y_ref, theta_ref)):
+        # one sample (a control cycle): math, not numpy on 0-d arrays
+        ex, ey = x - x_ref, y - y_ref
+        heading = (theta - theta_ref + math.pi) % (2.0 * math.pi) - math.pi
+        c, s = math.cos(theta_ref), math.sin(theta_ref)
+        return ErrorComponents(ex, ey, heading, ex * c + ey * s, -ex * s + ey * c)
     ex = np.subtract(x, x_ref)
     ey = np.subtract(y, y_ref)
     heading = np.mod(np.subtract(theta, theta_ref) + np.pi, 2.0 * np.pi) - np.pi

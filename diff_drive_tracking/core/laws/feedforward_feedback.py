@@ -55,7 +55,7 @@ Corner cases handled here, not by the caller:
 from dataclasses import dataclass
 import enum
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Tuple
 
 import numpy as np
 
@@ -183,10 +183,10 @@ class ControlOutput(NamedTuple):
     saturated: bool = False   # a limit cut the command this step
 
 
-def measured_state_vector(measured: MeasuredState) -> np.ndarray:
+def measured_state_vector(measured: MeasuredState) -> Tuple[float, float, float, float]:
     """Return X = [x, xdot, y, ydot] of eq. (9) from pose and body speed (eq. 1)."""
     x, y, theta = measured.pose
-    return np.array([x, measured.v * math.cos(theta), y, measured.v * math.sin(theta)])
+    return x, measured.v * math.cos(theta), y, measured.v * math.sin(theta)
 
 
 def control_input(config: ControllerConfig, measured: MeasuredState,
@@ -201,17 +201,21 @@ def control_input(config: ControllerConfig, measured: MeasuredState,
         action), added when the variant uses feedback
     :return: U = [u1, u2] [m/s^2]
     """
-    u = np.zeros(2)
+    u1 = u2 = 0.0
     if config.law.uses_feedforward:
         # feedforward: reference acceleration (eq. 11)
-        u += reference.u_inv
+        u1, u2 = u1 + reference.ax, u2 + reference.ay
     if config.law.uses_feedback:
-        # feedback on position and velocity error (eqs. 12, 13)
-        u += config.gains.matrix @ (reference.state - measured_state_vector(measured))
+        # feedback on position and velocity error (eqs. 12, 13); K is block-diagonal, so
+        # K (X_d - X) is k1 e_x + k2 e_xdot on x and k3 e_y + k4 e_ydot on y
+        k = config.gains
+        x, xdot, y, ydot = measured_state_vector(measured)
+        u1 += k.k1 * (reference.x - x) + k.k2 * (reference.vx - xdot)
+        u2 += k.k3 * (reference.y - y) + k.k4 * (reference.vy - ydot)
         if extra is not None:
             # integral action on the position error (see the module doc)
-            u += extra
-    return u
+            u1, u2 = u1 + extra[0], u2 + extra[1]
+    return np.array([u1, u2])
 
 
 def control_step(config: ControllerConfig, measured: MeasuredState,
@@ -311,7 +315,7 @@ class FeedforwardFeedback(TrackingLaw):
         bound = c.integral_limit / c.integral_gain
         along, cross = clamp(along, bound), clamp(cross, bound)
         a_along, a_cross = c.integral_gain * along, c.integral_gain * cross
-        extra = np.array([a_along * cos_h - a_cross * sin_h, a_along * sin_h + a_cross * cos_h])
+        extra = (a_along * cos_h - a_cross * sin_h, a_along * sin_h + a_cross * cos_h)
         out = control_step(c, measured, reference, memory.v_integrated, dt, extra)
         return LawStep(out.command, Memory(out.v_integrated, along, cross, heading,
                                            out.saturated))

@@ -36,6 +36,11 @@ class ReferenceSample(NamedTuple):
     rest_heading: Time = 0.0    # [rad] the heading while the reference stands still
 
     @property
+    def _scalar(self) -> bool:
+        """Return whether this is one sample (floats), computed with math, not numpy."""
+        return isinstance(self.vx, float) and isinstance(self.vy, float)
+
+    @property
     def _moving(self):
         return np.hypot(self.vx, self.vy) > MOVING
 
@@ -48,12 +53,18 @@ class ReferenceSample(NamedTuple):
         while the reference stands still.
         """
         d = self.direction
+        if self._scalar:
+            if math.hypot(self.vx, self.vy) > MOVING:
+                return math.atan2(d * self.vy, d * self.vx)
+            return float(self.rest_heading)
         moving = np.arctan2(d * np.asarray(self.vy), d * np.asarray(self.vx))
         return np.where(self._moving, moving, self.rest_heading)[()]
 
     @property
     def speed(self) -> Time:
         """Return the signed reference speed v_d = direction |pdot| [m/s] (< 0 in reverse)."""
+        if self._scalar:
+            return self.direction * math.hypot(self.vx, self.vy)
         return (self.direction * np.hypot(self.vx, self.vy))[()]
 
     @property
@@ -61,6 +72,8 @@ class ReferenceSample(NamedTuple):
         """Return omega_d = (xdot*ydd - ydot*xdd) / v_d^2 [rad/s] (0 where v_d = 0)."""
         v2 = self.vx ** 2 + self.vy ** 2
         cross = self.vx * self.ay - self.vy * self.ax
+        if self._scalar:
+            return cross / v2 if v2 > 0.0 else 0.0
         return np.divide(cross, v2, out=np.zeros_like(np.asarray(cross, dtype=float)),
                          where=np.asarray(v2) > 0.0)[()]
 
