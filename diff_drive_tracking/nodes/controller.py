@@ -37,6 +37,7 @@ from . import parameters
 from . import qos
 from .node_main import run
 from .parameters import ParameterError, Spec
+from ..bags import bag
 from ..boundary import conversions as conv
 from ..core.defaults import REAL_BASE
 from ..core.estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
@@ -248,11 +249,11 @@ class Controller(Node):
         self._cmd_type = TwistStamped if self.settings.cmd_vel_stamped else Twist
         self._cmd_pub = self.create_publisher(self._cmd_type, 'cmd_vel', 10)
         self._error_pub = self.create_publisher(Float64MultiArray, 'tracking_error', 10)
-        self.create_subscription(OdometryMsg, 'odom', self._on_odometry, 10)
-        self.create_subscription(OdometryMsg, 'reference/odom',
-                                 lambda msg: self._on_reference_half('odom', msg), 10)
-        self.create_subscription(AccelStamped, 'reference/accel',
-                                 lambda msg: self._on_reference_half('accel', msg), 10)
+        self._decoded(OdometryMsg, 'odom', self._on_odometry)
+        self._decoded(OdometryMsg, 'reference/odom',
+                      lambda msg: self._on_reference_half('odom', msg))
+        self._decoded(AccelStamped, 'reference/accel',
+                      lambda msg: self._on_reference_half('accel', msg))
         self.create_subscription(Path, 'reference/path', self._on_path, qos.LATCHED)
         self.follows_path = self._values['reference_source'] == 'path'
         self.plan = PlanFollower(PlanLimits(self._values['path.max_speed'],
@@ -305,6 +306,26 @@ class Controller(Node):
                 self._references[-1].t if self._references else None)
 
     # --- inputs ---------------------------------------------------------------------------
+
+    def _decoded(self, msg_type, topic: str, handler) -> None:
+        """
+        Subscribe to ``topic`` as bytes and decode them with the bags' (rosbags') decoder.
+
+        The same message, in the same attribute names, a good deal faster than rclpy's
+        message objects (the odometry and the reference come every cycle); bytes that do
+        not decode are refused like a NaN.
+        """
+        name = bag.type_name(msg_type)
+
+        def take(data: bytes) -> None:
+            try:
+                msg = bag.deserialize(data, name, topic)
+            except bag.BagError as error:
+                self._refuse_input(topic, error)
+                return
+            handler(msg)
+
+        self.create_subscription(msg_type, topic, take, 10, raw=True)
 
     def _on_odometry(self, msg: OdometryMsg) -> None:
         try:
@@ -509,6 +530,7 @@ class Controller(Node):
             self._odometry, self._odometry_ns, self._answered = None, None, None
             self._references.clear()
             self.tracker.memory, self.tracker.last_stamp = None, None
+            self.tracker.commands.clear()   # they are kept in the order of their times
         self._last_now = now
 
     def _held(self) -> Optional[Status]:

@@ -14,6 +14,7 @@ Launch-free runs of the three nodes, the way a user scripts an integration test.
 
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+import io
 import multiprocessing
 import os
 from pathlib import Path
@@ -33,6 +34,7 @@ from std_msgs.msg import Float64MultiArray
 import yaml
 
 from .table import PAPER_SCENARIOS
+from ..bags import bag
 from ..bags.analysis import analyze_bag, BagRun, RunRecord
 from ..bags.bag import bag_info, BagError
 from ..bags.figures import write_figures
@@ -162,8 +164,11 @@ class RunCollector(Node):
         self._gate = self.create_timer(0.02, self._subscribe_odometry_when_matched)
 
     def _listen(self, msg_type, role: str):
-        return self.create_subscription(msg_type, role,
-                                        lambda msg: self.record.add(role, msg), QUEUE)
+        # raw bytes, decoded by the bags' decoder: the same objects analyze_bag reads
+        name = bag.type_name(msg_type)
+        return self.create_subscription(
+            msg_type, role, lambda data: self.record.add(role, bag.deserialize(data, name)),
+            QUEUE, raw=True)
 
     def _subscribe_odometry_when_matched(self) -> None:
         if all(s.get_publisher_count() >= 1 for s in self._needed):
@@ -200,6 +205,21 @@ class RunInterrupted(Exception):
 QUIET_PERIOD = 0.2   # [s] a finished run is over once the recorder got nothing for this long
 IN_PROCESS_SETTLE = 0.1   # [s] the simulator's lockstep_settle when all nodes share a process
 ACK_TIMEOUT = 5.0   # [s] bound on waiting for a publisher's samples to be acknowledged
+
+
+def make_executor(context, events: bool):
+    """
+    Return rclpy's EventsExecutor (``events``) or its SingleThreadedExecutor.
+
+    The EventsExecutor enables faulthandler on sys.stderr, which fails where stderr is no
+    file (captured by a test, a notebook): the SingleThreadedExecutor then, same messages.
+    """
+    if events:
+        try:
+            return EventsExecutor(context=context)
+        except io.UnsupportedOperation:
+            pass
+    return SingleThreadedExecutor(context=context)
 
 
 def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None,
@@ -257,8 +277,7 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
             recorder = Recorder(context=context, parameter_overrides=overrides(
                 recorder_parameters(bag_path, path, scenario, lockstep=lockstep)))
             nodes.append(recorder)
-        executor = (EventsExecutor if events_executor else SingleThreadedExecutor)(
-            context=context)
+        executor = make_executor(context, events_executor)
         for node in nodes:
             executor.add_node(node)
         expected = int(round(scenario.duration * scenario.control_rate)) + 1
