@@ -10,7 +10,9 @@ figure is the process CPU time per cycle (driver, node under test, executor and 
 threads: less noisy than the wall time on a shared machine, which is printed too), after a
 tenth of the cycles to warm up; min, median and max over the repeats. The difference of
 the medians is what the controller adds: its subscriptions (clock, odometry, reference),
-supervision, the law, the command and the tracking_error message.
+supervision, the law, the command and the tracking_error message. First, the core's part
+alone: Tracker.step on the paper law (paper_circle) and on the real-base defaults
+(slipping_base), without ROS.
 
     .venv/bin/python test/bench_cycle.py [--cycles 3000] [--repeats 3]
 """
@@ -138,6 +140,23 @@ PAPER = [Parameter('speed_source', value='odometry'),
          Parameter('saturation', value='independent')]
 
 
+def core_cycle(scenario: str, cycles: int = 750) -> float:
+    """Return the seconds of one Tracker.step (supervision and law, no ROS) on a scenario."""
+    from diff_drive_tracking.boundary.scenario_file import load_scenario
+    from diff_drive_tracking.core.laws import MeasuredState
+    from diff_drive_tracking.core.tracker import Odometry as Measured, Tracker
+    loaded = load_scenario(scenario)
+    refs = [loaded.trajectory.sample(k * PERIOD) for k in range(cycles + 1)]
+    odometry = [Measured(r.t, MeasuredState(Pose2D(float(r.x) + 0.01, float(r.y),
+                                                   float(r.heading)), float(r.speed)), 0.1)
+                for r in refs]
+    tracker = Tracker(loaded.controller, PERIOD, 0.5)
+    start = time.perf_counter()
+    for k in range(1, cycles + 1):
+        tracker.step(refs[k].t, odometry[k], refs[max(0, k - 50):k + 1], None)
+    return (time.perf_counter() - start) / cycles
+
+
 def main(argv=None) -> int:
     """Print the median cycle of the relay, of the controller, and what the controller adds."""
     parser = argparse.ArgumentParser(description=__doc__,
@@ -147,6 +166,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
+    for scenario in ('paper_circle', 'slipping_base'):
+        values = [core_cycle(scenario) for _ in range(args.repeats)]
+        print(f'Tracker.step alone, {scenario:<14} {statistics.median(values) * 1e6:6.1f} us '
+              f'(min {min(values) * 1e6:.1f}, max {max(values) * 1e6:.1f})', flush=True)
     context = rclpy.Context()
     rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
     try:
