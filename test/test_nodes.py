@@ -257,3 +257,14 @@ def test_controller_sends_one_zero_at_rest_after_the_end_and_then_nothing(contro
         t = round(t + 0.02, 6)
         harness.tick(t, controller.get_clock())
     assert len(harness.commands) == sent
+
+
+@pytest.mark.parametrize('rate, timeout, period', [(50.0, 0.5, 0.02), (1000.0, 0.5, 0.02),
+                                                   (1000.0, 0.05, 0.005), (10.0, 0.5, 0.1)])
+def test_the_odometry_trigger_watchdog_does_not_wake_at_a_high_control_rate(
+        ros_context, rate, timeout, period):
+    node = Controller(context=ros_context, parameter_overrides=sim_time(
+        trigger='odometry', control_rate=rate, input_timeout=timeout))
+    # the control timer is the fastest (the others: the /clock check, every 2 s)
+    assert min(timer.timer_period_ns for timer in node.timers) / 1e9 == pytest.approx(period)
+    node.destroy_node()

@@ -56,6 +56,8 @@ REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 
 UNPAIRED_LIMIT = 64     # reference halves waiting for their partner
 STOP_ACK_TIMEOUT = 1.0  # [s] how long shutdown waits for the final zero to be delivered
 NO_CLOCK_WARNING = 2.0  # [s] wall time without /clock (use_sim_time) before it is said
+WATCHDOG_PERIOD = 0.02  # [s] odometry trigger: the watchdog wakes at most this often ...
+WATCHDOG_SHARE = 0.1    # ... and at least every tenth of input_timeout
 LAWS = tuple(law.value for law in Law)
 
 SPECS = (
@@ -277,7 +279,12 @@ class Controller(Node):
             self.create_subscription(PoseWithCovarianceStamped, 'localization',
                                      self._on_localization, 10)
         self.overruns = Overruns(period)
-        self.create_timer(period, self._on_timer)
+        # timer trigger: one cycle per period; odometry trigger: a watchdog, which need not
+        # wake at a high control rate (1 kHz odometry would mean 1 kHz timer wake-ups): at
+        # most every WATCHDOG_PERIOD, and within a tenth of the input timeout
+        timer_period = period if self.settings.trigger == 'timer' else max(
+            period, min(WATCHDOG_SHARE * self.settings.input_timeout, WATCHDOG_PERIOD))
+        self.create_timer(timer_period, self._on_timer)
         self._clock_checker = self.create_timer(NO_CLOCK_WARNING, self._check_clock,
                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
