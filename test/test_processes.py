@@ -1,11 +1,9 @@
 """End-to-end: the console scripts as separate processes, as a user runs them."""
 
-import os
 from pathlib import Path
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 from diff_drive_tracking.boundary import conversions as conv
@@ -18,7 +16,6 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from process_harness import Processes
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
@@ -70,74 +67,43 @@ def first_departure(collector, offline_run):
             f'reference {len(refs)} from {refs[0]} to {refs[-1]} ns')
 
 
-def lockstep_run(processes, tmp_path, scenario_name, law, *, remap=(), listeners=1,
-                 domain_id=None):
+def lockstep_run(processes, tmp_path, scenario_name, law, *, remap=(), listeners=1):
     path = find_scenario(scenario_name)
     scenario = load_scenario(path).with_law(law)
     params = write_parameter_file(tmp_path / f'{law.value}.yaml', node_parameters(
         path, scenario, lockstep=True, listeners=listeners))
-    env = None if domain_id is None else {'ROS_DOMAIN_ID': str(domain_id)}
-    started = [processes.start(name, '--params-file', str(params), *remap, env=env)
+    started = [processes.start(name, '--params-file', str(params), *remap)
                for name in ('trajectory_publisher', 'controller', 'simulator')]
     return scenario, started
 
 
-def own_domains(count):
-    """Return ROS domains for runs side by side: lockstep's /clock is global per domain."""
-    base = int(os.environ['ROS_DOMAIN_ID'])
-    return [(base + 34 * (k + 1)) % 101 + 1 for k in range(count)]
-
-
 def test_three_processes_in_lockstep_match_offline_and_keep_the_paper_ordering(
-        processes, tmp_path):
-    """The three laws side by side, each run in a ROS domain of its own (no cross-talk)."""
-    runs, stop = {}, threading.Event()
-
-    def listen(executor):
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.05)
-
-    try:
-        for law, domain in zip(Law, own_domains(len(Law))):
-            context = rclpy.Context()
-            rclpy.init(context=context, domain_id=domain)
-            executor = SingleThreadedExecutor(context=context)
-            # the listener subscribes to odom only once matched to the run's publishers,
-            # and the lockstep simulator waits for that subscription
-            collector = RunCollector(context=context)
-            executor.add_node(collector)
-            scenario, started = lockstep_run(processes, tmp_path, 'paper_infinity', law,
-                                             domain_id=domain)
-            thread = threading.Thread(target=listen, args=(executor,), daemon=True)
-            thread.start()
-            runs[law] = (context, executor, collector, scenario, started, thread)
-        published = {}
-        for law, (_, _, collector, scenario, started, _) in runs.items():
-            expected = int(round(scenario.duration * scenario.control_rate)) + 1
-            deadline = time.monotonic() + RUN_TIMEOUT
-            while not ((collector.last_error() or {}).get('samples', 0) >= expected and
-                       len(collector.record.truth) >= expected):
-                for process in started:
-                    assert process.poll() is None, Processes.log(process)[-2000:]
-                assert time.monotonic() < deadline, f'the {law.value} run did not end'
-                time.sleep(0.05)
-            node, offline_run = collector.metrics(), simulate(scenario)
-            for axis in ('rmse_x', 'rmse_y'):
-                ours, theirs = getattr(node, axis), getattr(offline_run.metrics, axis)
-                assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR), \
-                    f'{law.value}: {first_departure(collector, offline_run)}'
-            error = collector.last_error()
-            published[law] = (error['rmse_x'], error['rmse_y'])
-        for *_, started, _ in runs.values():
-            for process in started:
-                assert processes.stop(process) == 0, Processes.log(process)[-2000:]
-    finally:
-        stop.set()
-        for context, executor, collector, _, _, thread in runs.values():
-            thread.join()
-            collector.destroy_node()
-            executor.shutdown()
-            rclpy.try_shutdown(context=context)
+        processes, tmp_path, ros_context):
+    executor = SingleThreadedExecutor(context=ros_context)
+    published = {}
+    for law in Law:
+        # a new listener per run: it subscribes to odom only once matched to the run's
+        # publishers, and the lockstep simulator waits for that subscription
+        collector = RunCollector(context=ros_context)
+        executor.add_node(collector)
+        scenario, started = lockstep_run(processes, tmp_path, 'paper_infinity', law)
+        expected = int(round(scenario.duration * scenario.control_rate)) + 1
+        spin_until(executor,
+                   lambda: (collector.last_error() or {}).get('samples', 0) >= expected,
+                   RUN_TIMEOUT, f'the last tracking error of {law.value}', started)
+        spin_until(executor, lambda: len(collector.record.truth) >= expected, RUN_TIMEOUT,
+                   f'the last ground truth of {law.value}', started)
+        node, offline_run = collector.metrics(), simulate(scenario)
+        for axis in ('rmse_x', 'rmse_y'):
+            ours, theirs = getattr(node, axis), getattr(offline_run.metrics, axis)
+            assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR), \
+                f'{law.value}: {first_departure(collector, offline_run)}'
+        error = collector.last_error()
+        published[law] = (error['rmse_x'], error['rmse_y'])
+        for process in started:
+            assert processes.stop(process) == 0, Processes.log(process)[-2000:]
+        executor.remove_node(collector)
+        collector.destroy_node()
     # what the controller published on tracking_error keeps the paper's ordering
     for axis in (0, 1):
         assert published[Law.FF_FB][axis] < published[Law.FB][axis] < published[Law.FF][axis]
