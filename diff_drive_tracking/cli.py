@@ -12,6 +12,7 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt analyze BAG [BAG ...] [--json] [--plots DIR]     metrics (and figures) from bags
   ddt recover BAG [--output NEW]                       rebuild a bag whose recorder was killed
   ddt replay BAG [--rate F] [--clock] [--topics T ...] republish a bag with its timing
+  ddt bench [--repeats N] [--quick] [--json]           performance figures beside floors
 
 A SCENARIO is a YAML file or the name of one in config/scenarios (e.g. paper_circle).
 All distances are in metres, angles in radians, times in seconds.
@@ -308,6 +309,22 @@ def run_replay(args: argparse.Namespace, ros_args: List[str]) -> int:
                ['ddt', '--ros-args', *ros_args], loop=spin)
 
 
+def run_bench_command(*, repeats: int, quick: bool, as_json: bool) -> str:
+    """Measure the performance figures; print each line as it comes, return the summary."""
+    from .studies.bench import run_bench
+    confine_to_this_machine()
+    load = os.getloadavg()[0]
+    figures = run_bench(repeats=repeats, quick=quick,
+                        progress=None if as_json else lambda line: print(line, flush=True))
+    if as_json:
+        return json.dumps({'repeats': repeats, 'quick': quick, 'load_before': load,
+                           'load_after': os.getloadavg()[0],
+                           'cpus': os.cpu_count(),
+                           'figures': [f.as_dict() for f in figures]}, indent=2)
+    return (f'{len(figures)} figures, {repeats} repeats each (min, median, max); load '
+            f'{load:.1f} before, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} CPUs')
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``ddt``."""
     parser = argparse.ArgumentParser(prog='ddt', description=__doc__,
@@ -387,6 +404,14 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--topics', nargs='+', help='play only these topics')
     replay.add_argument('--start-delay', type=float, default=1.0,
                         help='wait this long [s] before the first message (default 1.0)')
+    bench = commands.add_parser('bench', help='measure the performance figures (analysis, '
+                                'lockstep, control cycle), each beside a floor measured in '
+                                'the same run (a few minutes)')
+    bench.add_argument('--repeats', type=positive_integer, default=3,
+                       help='measurements per figure (default %(default)s)')
+    bench.add_argument('--quick', action='store_true',
+                       help='small sizes: a smoke test, not the README figures')
+    bench.add_argument('--json', action='store_true', help='print the figures as JSON')
     return parser
 
 
@@ -417,6 +442,9 @@ def main(argv: Optional[List[str]] = None) -> int:
                              as_json=args.json)
         elif args.command == 'calibrate':
             text = run_calibrate(args.scenario, top=args.top)
+        elif args.command == 'bench':
+            text = run_bench_command(repeats=args.repeats, quick=args.quick,
+                                     as_json=args.json)
         elif args.command == 'ablate':
             text = run_ablate(args.scenarios, nodes=args.nodes, as_json=args.json)
         else:

@@ -80,3 +80,17 @@ def test_from_rest_copy_differs_only_in_the_initial_speed(tmp_path):
     assert rest.initial_speed() == 0.0 and original.initial_speed() > 0.1
     assert rest.trajectory == original.trajectory
     assert rest.disturbances == original.disturbances
+
+
+@pytest.mark.ros
+def test_bench_quick_prints_every_figure_beside_its_floor(capsys):
+    """A smoke test of `ddt bench` (its figures are measured, never asserted)."""
+    assert main(['bench', '--quick', '--repeats', '1', '--json']) == 0
+    report = json.loads(capsys.readouterr().out)
+    names = [figure['what'] for figure in report['figures']]
+    assert len(names) == 9 and report['cpus'] >= 1
+    assert any(name.startswith('lockstep at 100 Hz') and name.endswith('recorded')
+               for name in names)
+    for figure in report['figures']:
+        assert figure['min'] <= figure['median'] <= figure['max']
+        assert (figure['floor_median'] is None) == (figure['ratio'] is None)

@@ -1,0 +1,372 @@
+"""
+``ddt bench``: the package's performance figures, each beside a floor measured in the same run.
+
+Every figure is measured ``repeats`` times and printed as min, median and max, with the
+floor (what the same work costs without the package: a bare reader, a bare relay, a bare
+ping-pong) measured in the same run, their ratio, and the load average:
+
+- **analysis**: :func:`~..bags.analysis.analyze_bag` of two generated bags shaped like an
+  experiment's (50 Hz, 7 messages a step; 30 s and 600 s), in messages per second, against
+  the ``mcap`` reader iterating the same file; and how the time grows with the bag;
+- **lockstep**: ``paper_circle`` at 100 Hz through the nodes in this process
+  (:func:`~.experiment.run_in_process`), without and with the recorder, in steps per second,
+  against two bare nodes playing ping-pong on the same executor;
+- **cycle**: Tracker.step alone (supervision and law, no ROS), and one node cycle,
+  odometry in to command out, in process CPU time, against a relay node.
+
+``quick`` shrinks every size (for a smoke test; its figures are not the README's).
+"""
+
+from dataclasses import dataclass
+import os
+from pathlib import Path
+import statistics
+import tempfile
+import time
+from typing import Callable, Dict, List, Optional, Tuple
+
+from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+from mcap.reader import make_reader
+from nav_msgs.msg import Odometry, Path as PathMsg
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+import yaml
+
+from .experiment import make_executor, run_in_process
+from ..bags import bag
+from ..bags.analysis import analyze_bag
+from ..boundary import conversions as conv
+from ..boundary.scenario_file import load_scenario, write_variant
+from ..core.laws import MeasuredState
+from ..core.model import Pose2D, Twist2D
+from ..core.tracker import Odometry as Measured, Tracker
+from ..core.trajectories import Circle
+
+CIRCLE = Circle(radius=1.0, period=20.0)
+PERIOD = 0.02      # [s] the cycle benchmark's odometry period
+RATE = 50.0        # [Hz] the generated bags' step rate
+TOPICS = {'/clock': 'rosgraph_msgs/msg/Clock', '/reference/odom': 'nav_msgs/msg/Odometry',
+          '/reference/accel': 'geometry_msgs/msg/AccelStamped',
+          '/odom': 'nav_msgs/msg/Odometry', '/ground_truth': 'nav_msgs/msg/Odometry',
+          '/cmd_vel': 'geometry_msgs/msg/TwistStamped',
+          '/tracking_error': 'std_msgs/msg/Float64MultiArray'}
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PAPER = {'speed_source': 'odometry', 'latency_compensation': False, 'integral_time': 0.0,
+         'saturation': 'independent'}
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One measured figure over the repeats, and its floor measured beside it."""
+
+    what: str
+    unit: str
+    values: Tuple[float, ...]
+    floor_what: str = ''
+    floor: Tuple[float, ...] = ()
+
+    @property
+    def median(self) -> float:
+        """Return the median over the repeats."""
+        return statistics.median(self.values)
+
+    @property
+    def ratio(self) -> Optional[float]:
+        """Return the median over the floor's median (None without a floor)."""
+        return self.median / statistics.median(self.floor) if self.floor else None
+
+    def as_dict(self) -> Dict[str, object]:
+        """Return the figure as JSON-ready values."""
+        return {'what': self.what, 'unit': self.unit, 'min': min(self.values),
+                'median': self.median, 'max': max(self.values), 'floor': self.floor_what,
+                'floor_median': statistics.median(self.floor) if self.floor else None,
+                'ratio': self.ratio}
+
+    def line(self) -> str:
+        """Return the figure as one line of the table."""
+        text = (f'{self.what:<46} {self.median:9.1f} {self.unit:<11} (min '
+                f'{min(self.values):.1f}, max {max(self.values):.1f})')
+        if self.floor:
+            text += (f'  floor: {self.floor_what} {statistics.median(self.floor):.1f}, '
+                     f'ratio {self.ratio:.2f}')
+        return text
+
+
+def repeated(repeats: int, work: Callable[[], float]) -> Tuple[float, ...]:
+    """Return ``work()`` measured ``repeats`` times."""
+    return tuple(work() for _ in range(repeats))
+
+
+def seconds_of(work: Callable[[], object]) -> float:
+    """Return the wall time [s] of ``work()``."""
+    start = time.perf_counter()
+    work()
+    return time.perf_counter() - start
+
+
+# --- analysis ------------------------------------------------------------------------------
+
+def write_run(path: Path, seconds: float) -> int:
+    """Write a run of ``seconds`` at 50 Hz (the robot 1 cm off a circle); return messages."""
+    circle = Circle(radius=1.0, period=20.0)
+    with bag.BagWriter(path) as writer:
+        for topic, msgtype in TOPICS.items():
+            writer.add_topic(topic, msgtype)
+        for k in range(int(seconds * RATE) + 1):
+            stamp = int(round(k * conv.NANOSECONDS / RATE))
+            ref = circle.sample(k / RATE)
+            clock, odom, accel = Clock(), Odometry(), AccelStamped()
+            conv.fill_clock(clock, stamp)
+            conv.fill_reference(odom, accel, ref, stamp_ns=stamp, frame_id='odom',
+                                child_frame_id='base_link')
+            robot = Odometry()
+            conv.fill_odometry(robot, stamp_ns=stamp, frame_id='odom',
+                               child_frame_id='base_link',
+                               pose=Pose2D(ref.x + 0.01, ref.y, float(ref.heading)),
+                               twist=Twist2D(float(ref.speed), float(ref.angular_rate)))
+            command = TwistStamped()
+            conv.fill_command(command, Twist2D(float(ref.speed), float(ref.angular_rate)),
+                              stamp_ns=stamp)
+            error = Float64MultiArray()
+            conv.fill_tracking_error(error, MultiArrayDimension(), {
+                'stamp': stamp / conv.NANOSECONDS, 'error_x': 0.01, 'error_y': 0.0,
+                'error_heading': 0.0, 'error_along': 0.0, 'error_cross': 0.01,
+                'rmse_x': 0.01, 'rmse_y': 0.0, 'samples': k + 1})
+            for topic, msg in (('/clock', clock), ('/reference/odom', odom),
+                               ('/reference/accel', accel), ('/odom', robot),
+                               ('/ground_truth', robot), ('/cmd_vel', command),
+                               ('/tracking_error', error)):
+                writer.write(topic, stamp, serialize_message(msg))
+        return sum(writer.counts.values())
+
+
+def mcap_floor(path: Path) -> None:
+    """Read every message of the bag's MCAP file with the mcap reader, decoding nothing."""
+    with next(path.glob('*.mcap')).open('rb') as stream:
+        for _ in make_reader(stream).iter_messages():
+            pass
+
+
+# --- lockstep ------------------------------------------------------------------------------
+
+def ping_pong(steps: int) -> float:
+    """Return round trips per second of two bare nodes on one EventsExecutor (or fallback)."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    ping, pong = Node('ping', context=context), Node('pong', context=context)
+    answers = []
+    ping_pub = ping.create_publisher(Odometry, 'ping', 10)
+    pong_pub = pong.create_publisher(TwistStamped, 'pong', 10)
+    pong.create_subscription(Odometry, 'ping', lambda msg: pong_pub.publish(TwistStamped()),
+                             10)
+    ping.create_subscription(TwistStamped, 'pong', answers.append, 10)
+    executor = make_executor(context, events=True)
+    executor.add_node(ping)
+    executor.add_node(pong)
+    while ping_pub.get_subscription_count() < 1 or pong_pub.get_subscription_count() < 1:
+        executor.spin_once(timeout_sec=0.01)
+    start = time.perf_counter()
+    for k in range(steps):
+        ping_pub.publish(Odometry())
+        while len(answers) <= k:
+            executor.spin_once(timeout_sec=1.0)
+    rate = steps / (time.perf_counter() - start)
+    executor.shutdown()
+    ping.destroy_node()
+    pong.destroy_node()
+    rclpy.try_shutdown(context=context)
+    return rate
+
+
+# --- cycle ---------------------------------------------------------------------------------
+
+class Relay(Node):
+    """The floor: one TwistStamped out for each Odometry in, nothing computed."""
+
+    def __init__(self, **kwargs):
+        super().__init__('relay', **kwargs)
+        self._pub = self.create_publisher(TwistStamped, 'cmd_vel', 10)
+        self.create_subscription(Odometry, 'odom', self._on_odometry, 10)
+
+    def _on_odometry(self, msg):
+        out = TwistStamped()
+        out.header.stamp = msg.header.stamp
+        out.twist.linear.x = msg.twist.twist.linear.x
+        self._pub.publish(out)
+
+
+class Driver(Node):
+    """Publishes clock, reference and odometry; counts the commands."""
+
+    def __init__(self, **kwargs):
+        super().__init__('driver', **kwargs)
+        self.clock = self.create_publisher(Clock, '/clock', 10)
+        self.odom = self.create_publisher(Odometry, 'odom', 10)
+        self.ref_odom = self.create_publisher(Odometry, 'reference/odom', 10)
+        self.ref_accel = self.create_publisher(AccelStamped, 'reference/accel', 10)
+        self.path = self.create_publisher(PathMsg, 'reference/path', LATCHED)
+        self.received = 0
+        self.create_subscription(TwistStamped, 'cmd_vel', self._on_command, 10)
+
+    def _on_command(self, msg):
+        self.received += 1
+
+    def publish_path(self, end):
+        """Publish the Path that says where the reference starts and ends."""
+        path = PathMsg()
+        for t in (0.0, end):
+            pose = PoseStamped()
+            conv.fill_stamp(pose.header.stamp, conv.seconds_to_nanoseconds(t))
+            path.poses.append(pose)
+        self.path.publish(path)
+
+    def publish_step(self, t):
+        """Publish /clock, the reference halves and the odometry of instant t [s]."""
+        stamp = conv.seconds_to_nanoseconds(t)
+        clock = Clock()
+        conv.fill_clock(clock, stamp)
+        self.clock.publish(clock)
+        ref = CIRCLE.sample(t)
+        odom, accel = Odometry(), AccelStamped()
+        conv.fill_reference(odom, accel, ref, stamp_ns=stamp, frame_id='odom',
+                            child_frame_id='base_link')
+        self.ref_odom.publish(odom)
+        self.ref_accel.publish(accel)
+        robot = Odometry()
+        conv.fill_odometry(robot, stamp_ns=stamp, frame_id='odom', child_frame_id='base_link',
+                           pose=Pose2D(float(ref.x) + 0.01, float(ref.y), float(ref.heading)),
+                           twist=Twist2D(float(ref.speed), 0.0))
+        self.odom.publish(robot)
+
+
+def node_cycle(context, make_node, cycles: int) -> Tuple[float, float]:
+    """
+    Return (process CPU, wall) seconds per cycle of ``make_node`` answering the driver.
+
+    The driver publishes one instant and spins until the command comes; a tenth of the
+    cycles warm up first.
+    """
+    driver = Driver(context=context)
+    node = make_node(context)
+    executor = make_executor(context, events=True)
+    executor.add_node(driver)
+    executor.add_node(node)
+    driver.publish_path(PERIOD * (cycles + 100))
+    deadline = time.monotonic() + 10.0
+    while driver.odom.get_subscription_count() < 1 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+    for _ in range(50):
+        executor.spin_once(timeout_sec=0.01)
+    warm_up = cycles // 10
+    for k in range(1, cycles + 1):
+        if k == warm_up:
+            cpu, wall = time.process_time(), time.perf_counter()
+        expected = driver.received + 1
+        driver.publish_step(k * PERIOD)
+        while driver.received < expected:
+            executor.spin_once(timeout_sec=1.0)
+    counted = cycles - warm_up + 1
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    executor.shutdown()
+    node.destroy_node()
+    driver.destroy_node()
+    return cpu / counted, wall / counted
+
+
+def controller(values: Dict[str, object]):
+    """Return a factory of the controller on sim time, odometry trigger, with ``values``."""
+    def make(context):
+        from ..nodes.controller import Controller
+        overrides = {'use_sim_time': True, 'trigger': 'odometry', 'cmd_vel_stamped': True,
+                     **values}
+        return Controller(context=context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in overrides.items()])
+    return make
+
+
+def core_cycle(scenario: str, cycles: int = 750) -> float:
+    """Return the seconds of one Tracker.step (supervision and law, no ROS) on a scenario."""
+    loaded = load_scenario(scenario)
+    refs = [loaded.trajectory.sample(k * PERIOD) for k in range(cycles + 1)]
+    odometry = [Measured(r.t, MeasuredState(Pose2D(float(r.x) + 0.01, float(r.y),
+                                                   float(r.heading)), float(r.speed)), 0.1)
+                for r in refs]
+    tracker = Tracker(loaded.controller, PERIOD, 0.5)
+    start = time.perf_counter()
+    for k in range(1, cycles + 1):
+        tracker.step(refs[k].t, odometry[k], refs[max(0, k - 50):k + 1], None)
+    return (time.perf_counter() - start) / cycles
+
+
+# --- all -----------------------------------------------------------------------------------
+
+def lockstep_scenario(directory: str, rate: float, duration: Optional[float]) -> Path:
+    """Write paper_circle at ``rate`` Hz (physics four times that) into ``directory``."""
+    path = write_variant('paper_circle', directory, file_name='lockstep.yaml')
+    data = yaml.safe_load(path.read_text())
+    data.update(control_rate=rate, physics_rate=4 * rate)
+    if duration is not None:
+        data.update(duration=duration, disturbances=[])
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def run_bench(repeats: int = 3, quick: bool = False,
+              progress: Optional[Callable[[str], None]] = None) -> List[Figure]:
+    """Measure every figure ``repeats`` times; ``progress`` gets each line as it is done."""
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    short, long = (3.0, 30.0) if quick else (30.0, 600.0)
+    cycles = 200 if quick else 2000
+    figures: List[Figure] = []
+
+    def add(figure: Figure) -> None:
+        figures.append(figure)
+        if progress is not None:
+            progress(figure.line())
+
+    with tempfile.TemporaryDirectory() as directory:
+        times = {}
+        for seconds in (short, long):
+            path = Path(directory) / f'run_{seconds:g}'
+            count = write_run(path, seconds)
+            analyze_bag(path)    # warm up: rosbags builds its decoders on first use
+            runs = repeated(repeats, lambda: seconds_of(lambda: analyze_bag(path)))
+            floors = repeated(repeats, lambda: seconds_of(lambda: mcap_floor(path)))
+            times[seconds] = statistics.median(runs)
+            add(Figure(f'analysis of a {seconds:g} s bag ({count} messages)', 'k msg/s',
+                       tuple(count / t / 1e3 for t in runs), 'mcap reader',
+                       tuple(count / t / 1e3 for t in floors)))
+        add(Figure(f'analysis: {long / short:g}x the bag takes', 'x the time',
+                   (times[long] / times[short],)))
+        scenario = lockstep_scenario(directory, 100.0, 3.0 if quick else None)
+        steps = int(round(load_scenario(scenario).duration * 100.0)) + 1
+        for record in (False, True):
+            rates = []
+            for k in range(repeats):
+                bag_path = Path(directory) / f'lockstep_{record}_{k}' if record else None
+                run = run_in_process(scenario, log_level='error', bag_path=bag_path)
+                rates.append(run.steps / run.wall_time)
+            floors = repeated(repeats, lambda: ping_pong(steps))
+            add(Figure(f'lockstep at 100 Hz, {steps} steps' + (', recorded' if record else ''),
+                       'steps/s', tuple(rates), 'ping-pong', floors))
+    for name in ('paper_circle', 'slipping_base'):
+        add(Figure(f'Tracker.step, {name}', 'us',
+                   repeated(repeats, lambda: core_cycle(name) * 1e6)))
+    context = rclpy.Context()
+    rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
+    try:
+        relay = [node_cycle(context, lambda c: Relay(context=c), cycles)[0] * 1e6
+                 for _ in range(repeats)]
+        for label, values in (('paper law', PAPER), ('real-base defaults', {})):
+            cpu = [node_cycle(context, controller(values), cycles)[0] * 1e6
+                   for _ in range(repeats)]
+            add(Figure(f'node cycle (CPU), {label}', 'us', tuple(cpu), 'relay', tuple(relay)))
+    finally:
+        rclpy.try_shutdown(context=context)
+    return figures
