@@ -19,6 +19,7 @@
     input_timeout: 0.5            # [s] older odometry or reference stops the robot
     cmd_vel_stamped: false        # true for ros2_control's diff_drive_controller on Jazzy
     base_frame_id: base_link
+    odometry_reliability: best_effort  # hears reliable and sensor-data (best-effort) odometry
     # a real base (README, "Accuracy on a real base")
     speed_source: estimate        # estimate | odometry | commanded: the speed in X (eq. 9)
     pose_source: odometry         # odometry | localization (topic 'localization', e.g. AMCL)

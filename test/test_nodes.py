@@ -11,7 +11,7 @@ from diff_drive_tracking.nodes.parameters import ParameterError
 from diff_drive_tracking.nodes.simulator import Simulator
 from diff_drive_tracking.nodes.trajectory_publisher import TrajectoryPublisher
 from diff_drive_tracking.studies.experiment import run_in_process
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from node_harness import Harness, LATCHED
 import pytest
 from rclpy.node import Node
@@ -268,3 +268,17 @@ def test_the_odometry_trigger_watchdog_does_not_wake_at_a_high_control_rate(
     # the control timer is the fastest (the others: the /clock check, every 2 s)
     assert min(timer.timer_period_ns for timer in node.timers) / 1e9 == pytest.approx(period)
     node.destroy_node()
+
+
+def test_odometry_published_best_effort_is_heard(controller_rig):
+    """Drivers with the sensor-data profile: a reliable subscription would hear nothing."""
+    from rclpy.qos import qos_profile_sensor_data
+    harness, controller = controller_rig
+    sensor_pub = harness.create_publisher(Odometry, 'odom', qos_profile_sensor_data)
+    harness.wait_matched(sensor_pub)
+    harness.odom_pub = sensor_pub            # publish_odometry goes through it now
+    harness.tick(1.0, controller.get_clock())
+    for k in range(3):
+        feed(harness, controller, round(1.0 + 0.02 * k, 6), t0=1.0)
+        harness.tick(round(1.02 + 0.02 * k, 6), controller.get_clock())
+    assert controller.status is Status.TRACKING

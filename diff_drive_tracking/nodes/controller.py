@@ -101,6 +101,10 @@ SPECS = (
     Spec('cmd_vel_stamped', False, 'Publish geometry_msgs/TwistStamped (ros2_control '
          'diff_drive_controller on Jazzy) instead of Twist.', read_only=True),
     Spec('base_frame_id', 'base_link', 'frame_id of stamped commands (REP 105).'),
+    Spec('odometry_reliability', 'best_effort', 'QoS reliability of the odom and '
+         'localization subscriptions: best_effort hears reliable and best-effort (sensor '
+         'data) publishers alike; reliable hears only reliable ones.',
+         choices=qos.RELIABILITIES, read_only=True),
     # --- a real base (see the README, "Accuracy on a real base") ---
     Spec('speed_source', REAL_BASE['speed_source'], 'Where the speed in X (eq. 9) comes '
          'from: estimate (a filter that makes it agree with the pose; wheel odometry that '
@@ -251,7 +255,8 @@ class Controller(Node):
         self._cmd_type = TwistStamped if self.settings.cmd_vel_stamped else Twist
         self._cmd_pub = self.create_publisher(self._cmd_type, 'cmd_vel', 10)
         self._error_pub = self.create_publisher(Float64MultiArray, 'tracking_error', 10)
-        self._decoded(OdometryMsg, 'odom', self._on_odometry)
+        sensor_qos = qos.sensor_input(self._values['odometry_reliability'])
+        self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
         self._decoded(OdometryMsg, 'reference/odom',
                       lambda msg: self._on_reference_half('odom', msg))
         self._decoded(AccelStamped, 'reference/accel',
@@ -277,7 +282,7 @@ class Controller(Node):
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         if self.settings.law.estimator.pose_source == 'localization':
             self.create_subscription(PoseWithCovarianceStamped, 'localization',
-                                     self._on_localization, 10)
+                                     self._on_localization, sensor_qos)
         self.overruns = Overruns(period)
         # timer trigger: one cycle per period; odometry trigger: a watchdog, which need not
         # wake at a high control rate (1 kHz odometry would mean 1 kHz timer wake-ups): at
@@ -314,7 +319,7 @@ class Controller(Node):
 
     # --- inputs ---------------------------------------------------------------------------
 
-    def _decoded(self, msg_type, topic: str, handler) -> None:
+    def _decoded(self, msg_type, topic: str, handler, qos_profile=10) -> None:
         """
         Subscribe to ``topic`` as bytes and decode them with the bags' (rosbags') decoder.
 
@@ -332,7 +337,7 @@ class Controller(Node):
                 return
             handler(msg)
 
-        self.create_subscription(msg_type, topic, take, 10, raw=True)
+        self.create_subscription(msg_type, topic, take, qos_profile, raw=True)
 
     def _on_odometry(self, msg: OdometryMsg) -> None:
         try:

@@ -23,6 +23,19 @@ NANOSECONDS = 1_000_000_000
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+RELIABILITIES = ('best_effort', 'reliable')
+
+
+def sensor_input(reliability: str, depth: int = 10) -> QoSProfile:
+    """
+    Return the profile of a subscription to a base's odometry or a localization pose.
+
+    ``best_effort`` is matched by reliable and best-effort publishers alike (many drivers
+    publish odometry with the sensor-data profile, which a reliable subscription never
+    hears); ``reliable`` only by reliable ones, and lost samples are sent again.
+    """
+    return _common(reliability == 'reliable', False, depth)
+
 
 def _bag_time(duration: Duration) -> QosTime:
     sec, nsec = divmod(int(duration.nanoseconds), NANOSECONDS)
