@@ -559,8 +559,9 @@ class Controller(Node):
             source = self.settings.law.estimator.pose_source
             self.get_logger().error(
                 f'the pose ({source}) is in frame {pose!r}, the reference in {reference!r}: '
-                'refusing to track (give both in one frame, e.g. remap the odometry or '
-                'publish the plan in odom)')
+                'refusing to track (give both in one frame: the frame_id parameter of '
+                'the trajectory publisher, a plan in the frame of the odometry, or '
+                'pose_source localization for a map-frame plan)')
         return True
 
     def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
