@@ -57,6 +57,9 @@ APPLIED, LOGGED = 'applied', 'logged'
 MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
            f'test_malformed_scenario_gives_one_line_naming_file_and_key[{fault}]')
           for fault, _, _ in BAD] + [
+    ('scenario file', 'every value of every shipped scenario set to each of 11 bad ones',
+     EXIT_2, 'test_scenario_file.py::'
+     'test_every_value_of_a_shipped_scenario_made_wrong_loads_or_is_one_error'),
     ('scenario file', 'a run that diverges (errors infinite or NaN)', EXIT_2,
      'test_faults.py::test_a_run_that_diverges_is_no_result'),
     ('scenario file', 'a scenario that does not exist', EXIT_2,

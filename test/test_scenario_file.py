@@ -4,7 +4,7 @@ from diff_drive_tracking.boundary.scenario_file import load_scenario, SCENARIO_D
 from diff_drive_tracking.cli import main
 from diff_drive_tracking.core.disturbance import ModelUncertainty, VelocityDisturbance
 from diff_drive_tracking.core.laws import Law
-from diff_drive_tracking.core.scenario import ScenarioError
+from diff_drive_tracking.core.scenario import scenario_from_dict, ScenarioError
 import pytest
 
 MINIMAL = """\
@@ -116,6 +116,17 @@ BAD = [
     ('nan value', MINIMAL.replace('duration: 10.0', 'duration: .nan'),
      "scenario 'case.yaml': duration must be a finite number, got nan"),
     ('bytes that are not UTF-8', b'name: \xff\xfe\n', "scenario 'case.yaml': cannot be read"),
+    ('a trajectory type that is a list', MINIMAL.replace('type: circle', 'type: [circle]'),
+     "scenario 'case.yaml': trajectory.type must be one of circle"),
+    ('a waypoint x of null', MINIMAL.replace(
+        '{type: circle, radius: 1.0, period: 20.0}',
+        '{type: waypoints, points: [{x: 0, y: 0}, {x: null, y: 1}]}'),
+     "scenario 'case.yaml': trajectory.points[1].x must be a number, got None"),
+    ('an untimed path 1000 km long', MINIMAL.replace(
+        '{type: circle, radius: 1.0, period: 20.0}',
+        '{type: waypoints, points: [{x: 0, y: 0}, {x: 1.0e+6, y: 0}]}'),
+     "scenario 'case.yaml': trajectory points the path is 1e+03 km long; a time law "
+     'samples it every 0.02 m, so at most 10 km'),
     ('a key given twice', MINIMAL + 'duration: 3.0\n',
      "scenario 'case.yaml': YAML syntax error at line 5: key 'duration' is given twice"),
     ('duration read as a string (1.0e12)', MINIMAL.replace('duration: 10.0', 'duration: 1.0e12'),
@@ -176,3 +187,37 @@ def test_cli_reports_a_bad_scenario_in_one_line_without_traceback(tmp_path, caps
     captured = capsys.readouterr()
     assert captured.err == "ddt: error: scenario 'case.yaml': duration must be > 0 s, got -1.0\n"
     assert captured.out == ''
+
+
+def leaf_paths(data, prefix=()):
+    """Yield the key path of every leaf value of a nested mapping or list."""
+    if isinstance(data, dict):
+        for key, value in data.items():
+            yield from leaf_paths(value, prefix + (key,))
+    elif isinstance(data, list):
+        for index, value in enumerate(data):
+            yield from leaf_paths(value, prefix + (index,))
+    else:
+        yield prefix
+
+
+MUTATIONS = (0, -1, 1e6, float('inf'), float('nan'), 'x', [], {}, None, True, 10 ** 7)
+
+
+@pytest.mark.parametrize('path', sorted(SCENARIO_DIR.glob('*.yaml')), ids=lambda p: p.name)
+def test_every_value_of_a_shipped_scenario_made_wrong_loads_or_is_one_error(path):
+    """Each leaf of each shipped scenario set to each bad value: a scenario or ScenarioError."""
+    import copy
+    import yaml
+    base = yaml.safe_load(path.read_text())
+    for keys in leaf_paths(base):
+        for value in MUTATIONS:
+            data = copy.deepcopy(base)
+            target = data
+            for key in keys[:-1]:
+                target = target[key]
+            target[keys[-1]] = value
+            try:
+                scenario_from_dict(data, source=path.name)
+            except ScenarioError:
+                pass

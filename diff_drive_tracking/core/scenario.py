@@ -265,6 +265,8 @@ def _points(data: Any, where: _Where) -> Tuple[TimedPoint, ...]:
         for key in ('x', 'y'):
             if key not in item:
                 raise at.key(key).fail('is required')
+            if item[key] is None:
+                raise at.key(key).fail('must be a number, got None')
         values = {key: _number(item[key], at.key(key)) if item.get(key) is not None else None
                   for key in ('t', 'x', 'y', 'yaw')}
         for key, value in values.items():
@@ -282,7 +284,7 @@ def _points(data: Any, where: _Where) -> Tuple[TimedPoint, ...]:
 def _trajectory(data: Any, where: _Where) -> Trajectory:
     data = _mapping(data, where)
     kind = data.get('type')
-    if kind not in TRAJECTORY_TYPES:
+    if not isinstance(kind, str) or kind not in TRAJECTORY_TYPES:
         allowed = ', '.join(TRAJECTORY_TYPES)
         raise where.key('type').fail(f'must be one of {allowed}, path_file, got {kind!r}')
     if kind == 'waypoints':
@@ -335,7 +337,7 @@ def _disturbances(data: Any, where: _Where) -> DisturbanceSchedule:
         at = where.index(i)
         item = _mapping(item, at)
         kind = item.get('type')
-        if kind not in _DISTURBANCE_TYPES:
+        if not isinstance(kind, str) or kind not in _DISTURBANCE_TYPES:
             allowed = ', '.join(_DISTURBANCE_TYPES)
             raise at.key('type').fail(f'must be one of {allowed}, got {kind!r}')
         events.append(_build(_DISTURBANCE_TYPES[kind], item, at, skip=('type',)))

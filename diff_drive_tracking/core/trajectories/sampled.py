@@ -32,6 +32,7 @@ from .reference import MOVING, ReferenceSample, Time
 
 SAME_PLACE = 1e-9   # [m] two points closer than this are one place (a dwell)
 MAX_COORDINATE = 1e6   # [m] farther is no place a robot drives to (and overflows the splines)
+MAX_PROFILE_POINTS = 500_000   # a time law's samples: 10 km at its 2 cm spacing
 REVERSE_ALIGNMENT = 0.5   # cos(yaw - travel) beyond which a yaw says forward or reverse
 
 
@@ -273,6 +274,11 @@ def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration
             kept.append(p)
     if len(kept) < 2:
         msg = 'the poses do not go anywhere: every point is at the same place'
+        raise SampleError(msg)
+    length = sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in zip(kept, kept[1:]))
+    if length / spacing > MAX_PROFILE_POINTS:
+        msg = (f'the path is {length / 1e3:.3g} km long; a time law samples it every '
+               f'{spacing:g} m, so at most {MAX_PROFILE_POINTS * spacing / 1e3:g} km')
         raise SampleError(msg)
     stretches = _direction_stretches(kept)
     timed: List[TimedPoint] = []
