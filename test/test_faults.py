@@ -86,6 +86,9 @@ MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
      'test_nodes.py::test_invalid_parameters_are_refused_at_start_up'),
     ('parameters at start', 'shipped parameter files under a namespace (`-r __ns:=/robot1`)',
      APPLIED, 'test_parameter_files.py::test_parameter_file_is_what_the_node_runs_with'),
+    ('parameters at start', 'every parameter of the three nodes at a bad value (tiny, huge, '
+     'inf, nan, long or invalid names)', EXIT_2,
+     'test_faults.py::test_every_parameter_at_a_bad_value_is_refused_or_runs'),
     ('parameters at run time', 'a gain out of range, an unknown law, a read-only rate',
      REFUSED, 'test_nodes.py::'
      'test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_value'),
@@ -242,6 +245,40 @@ def test_a_bad_params_file_is_one_line_and_exit_2(tmp_path, content):
     expected = 'No such file or directory' if content is None else 'YAML syntax error'
     one_line(run.returncode, run.stderr, f"controller: error: --params-file '{path}'")
     assert expected in run.stderr
+
+
+def bad_values(spec):
+    """Return the values a parameter sweep tries on one parameter."""
+    if isinstance(spec.default, bool):
+        return ['x']
+    if isinstance(spec.default, float):
+        return [1e-12, 1e300, float('inf'), float('nan')]
+    if isinstance(spec.default, int):
+        return [2 ** 62]
+    if isinstance(spec.default, str):
+        return ['x' * 300, 'bad name']
+    return [['bad name']]
+
+
+@pytest.mark.ros
+def test_every_parameter_at_a_bad_value_is_refused_or_runs(ros_context):
+    """Construction either refuses the value in one ParameterError (exit 2) or makes a node."""
+    from diff_drive_tracking.core.scenario import ScenarioError
+    from diff_drive_tracking.nodes import controller, simulator, trajectory_publisher
+    from diff_drive_tracking.nodes.parameters import ParameterError
+    from rclpy.parameter import Parameter
+    for module, cls in ((controller, controller.Controller),
+                        (simulator, simulator.Simulator),
+                        (trajectory_publisher, trajectory_publisher.TrajectoryPublisher)):
+        for spec in module.SPECS:
+            for value in bad_values(spec):
+                try:
+                    node = cls(context=ros_context,
+                               parameter_overrides=[Parameter(spec.name, value=value)])
+                except (ParameterError, ScenarioError) as error:
+                    assert '\n' not in str(error)
+                else:
+                    node.destroy_node()
 
 
 def test_a_misspelt_parameter_names_the_closest_one():

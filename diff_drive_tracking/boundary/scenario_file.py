@@ -27,8 +27,12 @@ def find_scenario(name: Union[str, os.PathLike]) -> Path:
     :raises ScenarioError: if no such file exists
     """
     path = Path(name).expanduser()
-    if path.is_file():
-        return path
+    try:
+        if path.is_file():
+            return path
+    except OSError as error:     # a name too long for the file system, say
+        msg = f'scenario {str(name)[:80]!r}: cannot be a file: {error.strerror}'
+        raise ScenarioError(msg) from None
     candidates = [SCENARIO_DIR / f'{name}', SCENARIO_DIR / f'{name}.yaml']
     try:
         from ament_index_python.packages import get_package_share_directory

@@ -92,7 +92,7 @@ SPECS = (
     Spec('max_linear_acceleration', 2.0, 'Limit of vdot [m/s^2], also the deceleration '
          'used to bring the robot to rest.', 0.0, 50.0, exclusive_minimum=True),
     Spec('control_rate', 50.0, 'Control cycles per second [Hz] (timer trigger; also the '
-         'watchdog rate).', 0.0, 1000.0, read_only=True, exclusive_minimum=True),
+         'watchdog rate).', 0.1, 1000.0, read_only=True),
     Spec('trigger', 'timer', 'timer: one cycle per control period; odometry: one cycle per '
          'odometry message (lockstep simulation).', choices=('timer', 'odometry'),
          read_only=True),

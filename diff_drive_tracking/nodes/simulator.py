@@ -82,10 +82,9 @@ SPECS = (
     Spec('seed', 0, 'Noise generator seed (without a scenario).', 0, 2 ** 31 - 1,
          read_only=True),
     Spec('physics_rate', 200.0, 'Integration steps per second [Hz] (without a scenario); '
-         'an integer multiple of odom_rate.', 0.0, 1e5, read_only=True,
-         exclusive_minimum=True),
+         'an integer multiple of odom_rate.', 0.1, 1e5, read_only=True),
     Spec('odom_rate', 50.0, 'Odometry messages per second [Hz] (with a scenario: its '
-         'control_rate).', 0.0, 1e4, read_only=True, exclusive_minimum=True),
+         'control_rate).', 0.1, 1e4, read_only=True),
     Spec('duration', 0.0, 'Lockstep: stop after this long [s], 0 for never (without a '
          'scenario).', 0.0, 1e7, read_only=True),
     Spec('lockstep', False, 'Own the clock and step only when the controller answers.',

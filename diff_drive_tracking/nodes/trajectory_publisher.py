@@ -38,6 +38,7 @@ from ..core.trajectories import sample_times, Trajectory, TRAJECTORY_TYPES
 # the analytic types take their fields as parameters; waypoints come from a scenario
 PARAMETER_TYPES = {kind: cls for kind, cls in TRAJECTORY_TYPES.items() if kind != 'waypoints'}
 TEXT_FIELDS = {'direction': 'ccw or cw', 'profile': 'constant, trapezoid, stop or reverse'}
+MAX_PATH_POSES = 1_000_000   # the published Path, at most (duration / path_period)
 
 
 def _trajectory_specs():
@@ -64,12 +65,12 @@ SPECS = (
     Spec('duration', 60.0, 'How long the reference runs [s] (ignored with a scenario).',
          0.0, 1e6, read_only=True, exclusive_minimum=True),
     Spec('publish_rate', 50.0, 'Reference samples per second [Hz]; at least the '
-         'controller rate, or the controller waits or extrapolates.', 0.0, 1000.0,
-         read_only=True, exclusive_minimum=True),
-    Spec('path_period', 0.1, 'Time between the poses of the published Path [s].', 0.0, 10.0,
-         read_only=True, exclusive_minimum=True),
+         'controller rate, or the controller waits or extrapolates.', 0.1, 1000.0,
+         read_only=True),
+    Spec('path_period', 0.1, 'Time between the poses of the published Path [s]; at most '
+         f'{MAX_PATH_POSES} poses in all.', 0.001, 10.0, read_only=True),
     Spec('start_time', -1.0, 'Trajectory time origin on the node clock [s]; negative: the '
-         'first nonzero clock reading plus start_delay.', read_only=True),
+         'first nonzero clock reading plus start_delay.', maximum=1e11, read_only=True),
     Spec('start_delay', 0.0, 'With a negative start_time: wait this long [s] after the first '
          'clock reading, so that the loop is up before the reference moves.', 0.0, 3600.0,
          read_only=True),
@@ -100,6 +101,10 @@ class TrajectoryPublisher(Node):
             self.trajectory, self.duration = scenario.trajectory, scenario.duration
         else:
             self.trajectory, self.duration = trajectory_from(values), values['duration']
+        if self.duration / values['path_period'] > MAX_PATH_POSES:
+            msg = (f"parameter 'path_period': {values['path_period']:g} s over "
+                   f'{self.duration:g} s would be more than {MAX_PATH_POSES} poses in the Path')
+            raise ParameterError(msg)
         self._values = values
         self._start_ns: Optional[int] = (None if values['start_time'] < 0.0 else
                                          conv.seconds_to_nanoseconds(values['start_time']))
