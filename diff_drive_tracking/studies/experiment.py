@@ -90,6 +90,10 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
         'control_rate': scenario.control_rate,
         'trigger': 'odometry',
         'cmd_vel_stamped': lockstep,
+        # lockstep steps only when the controller answers each odometry message: it must
+        # get every one, resent if lost (a best-effort reader can miss the first after
+        # matching, and the step then waits for the simulator's timeout)
+        'odometry_reliability': 'reliable' if lockstep else 'best_effort',
     }
     simulator = {'scenario': str(scenario_path), 'lockstep': lockstep,
                  'cmd_vel_stamped': lockstep, 'lockstep_subscribers': 1 + listeners,
