@@ -36,9 +36,11 @@ from diff_drive_tracking.core.supervision import input_status, Overruns, Status
 from diff_drive_tracking.core.tracker import Odometry, Tracker
 from diff_drive_tracking.core.trajectories import Circle
 from geometry_msgs.msg import AccelStamped
-from nav_msgs.msg import Odometry as OdometryMsg, Path as PathMsg
+from nav_msgs.msg import Odometry as OdometryMsg
 import pytest
 from rclpy.serialization import serialize_message
+from test_follow_path import drive, plan_message
+from test_follow_path import path_rig  # noqa: F401 (a fixture the plan tests share)
 from test_scenario_file import BAD
 
 TEST_DIR = Path(__file__).resolve().parent
@@ -447,69 +449,38 @@ def test_an_empty_path_mid_run_ramps_to_rest(make_rig):
     assert last_command(harness) == (0.0, 0.0)
 
 
-@pytest.fixture
-def path_rig(ros_context):
-    from diff_drive_tracking.nodes.controller import Controller
-    from node_harness import Harness
-    from rclpy.parameter import Parameter
-    harness = Harness(ros_context)
-    harness.plan_pub = harness.create_publisher(PathMsg, 'plan', 10)
-    controller = harness.add(Controller(context=ros_context, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('reference_source', value='path')]))
-    harness.wait_matched(harness.odom_pub)
-    harness.wait_matched(harness.plan_pub)
-    harness.wait_publishers('cmd_vel')
-    yield harness, controller
-    controller.destroy_node()
-    harness.destroy_node()
+UNTIMED = [(0.0, 0.0), (0.5, 0.0), (1.0, 0.0)]   # (x, t) along +x, timed by the time law
 
 
-def plan(frame_id, xs, *, nan_at=None):
-    from geometry_msgs.msg import PoseStamped
-    msg = PathMsg()
-    msg.header.frame_id = frame_id
-    for i, x in enumerate(xs):
-        pose = PoseStamped()
-        pose.header.frame_id = frame_id
-        pose.pose.position.x = float('nan') if i == nan_at else x
-        pose.pose.orientation.w = 1.0
-        msg.poses.append(pose)
-    return msg
-
-
-def drive_on_x(harness, controller, t0, steps):
-    t = t0
-    for _ in range(steps):
-        harness.publish_odometry(t, (0.0, 0.0, 0.0), 0.0)
-        harness.spin_until(lambda: controller.input_stamps[0] == pytest.approx(t), 'odometry')
-        t = round(t + PERIOD, 6)
-        harness.tick(t, controller.get_clock())
-    return t
+def at_rest(t):
+    return 0.0
 
 
 @pytest.mark.ros
-def test_a_plan_with_nan_is_ignored_and_the_robot_stays_still(path_rig):
+def test_a_plan_with_nan_is_ignored_and_the_robot_stays_still(path_rig):  # noqa: F811
     harness, controller = path_rig
     harness.tick(1.0, controller.get_clock())
-    harness.plan_pub.publish(plan('odom', [0.0, 0.5, 1.0], nan_at=1))
-    drive_on_x(harness, controller, 1.0, 5)
+    bad = plan_message(UNTIMED, timed=False)
+    bad.poses[1].pose.position.x = float('nan')
+    harness.plan_pub.publish(bad)
+    drive(harness, controller, 1.0, 1.1, x_of_t=at_rest)
     # refused with a warning: nothing is followed and nothing but zero is ever sent
     assert controller.plan.span == (None, None)
     assert all(conv.twist_from_command(c) == (0.0, 0.0) for c in harness.commands)
 
 
 @pytest.mark.ros
-def test_a_plan_in_another_frame_than_the_odometry_is_not_followed(path_rig):
+def test_a_plan_in_another_frame_than_the_odometry_is_not_followed(path_rig):  # noqa: F811
     harness, controller = path_rig
     harness.tick(1.0, controller.get_clock())
-    harness.plan_pub.publish(plan('map', [0.0, 0.5, 1.0]))
-    harness.spin_until(lambda: controller.plan.span is not None, 'the plan')
-    t = drive_on_x(harness, controller, 1.0, 3)
+    harness.plan_pub.publish(plan_message(UNTIMED, timed=False, frame_id='map'))
+    harness.spin_until(lambda: controller.plan.span != (None, None), 'the plan')
+    drive(harness, controller, 1.0, 1.06, x_of_t=at_rest)
     assert controller.status is Status.FRAME_MISMATCH
     assert all(conv.twist_from_command(c) == (0.0, 0.0) for c in harness.commands)
-    harness.plan_pub.publish(plan('odom', [0.0, 0.5, 1.0]))
+    harness.plan_pub.publish(plan_message(UNTIMED, timed=False))
     harness.spin_until(lambda: controller.frames['reference'] == 'odom', 'the new plan')
-    drive_on_x(harness, controller, t, 3)
+    drive(harness, controller, 1.06, 1.12, x_of_t=at_rest)
     assert controller.status is Status.TRACKING and last_command(harness).v > 0.0
 
 

@@ -16,14 +16,14 @@ pytestmark = pytest.mark.ros
 SPEED = 0.2     # [m/s] along +x
 
 
-def plan_message(points, *, timed=True):
+def plan_message(points, *, timed=True, frame_id='odom'):
     """Return a Path along +x: (x, t) pairs, stamped (or all zero), facing +x."""
     path = Path()
-    path.header.frame_id = 'odom'
+    path.header.frame_id = frame_id
     for x, t in points:
         pose = PoseStamped()
         conv.fill_stamp(pose.header.stamp, conv.seconds_to_nanoseconds(t) if timed else 0)
-        pose.header.frame_id = 'odom'
+        pose.header.frame_id = frame_id
         pose.pose.position.x = float(x)
         conv.fill_quaternion(pose.pose.orientation, 0.0)
         path.poses.append(pose)
