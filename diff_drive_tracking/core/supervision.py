@@ -125,13 +125,7 @@ def reference_at(samples: Sequence[ReferenceSample], t: float) -> ReferenceSampl
     if not samples:
         msg = 'reference_at needs at least one reference sample'
         raise ValueError(msg)
-    base = samples[0]
-    for sample in samples:
-        if sample.t <= t:
-            base = sample
-        else:
-            break
-    return _moved_to(base, t)
+    return references_at(samples, (t,))[0]
 
 
 def references_at(samples: Sequence[ReferenceSample], times: Sequence[float]
@@ -148,11 +142,11 @@ def references_at(samples: Sequence[ReferenceSample], times: Sequence[float]
         msg = 'references_at needs at least one reference sample'
         raise ValueError(msg)
     stamps = [sample.t for sample in samples]
-    return [_moved_to(samples[max(bisect.bisect_right(stamps, t) - 1, 0)], t) for t in times]
-
-
-def _moved_to(base: ReferenceSample, t: float) -> ReferenceSample:
-    return base if base.t == t else base.shifted(t - base.t)
+    found = []
+    for t in times:
+        base = samples[max(bisect.bisect_right(stamps, t) - 1, 0)]
+        found.append(base if base.t == t else base.shifted(t - base.t))
+    return found
 
 
 def ramp_to_rest(v: float, max_linear_acceleration: float, dt: float) -> Twist2D:
