@@ -213,8 +213,9 @@ def run_experiment_command(output: str, *, jobs: int) -> str:
     return format_table(results) + '\n'.join([
         f'Six lockstep runs through the nodes in {experiment.wall_time:.1f} s; metrics from '
         'the recorded bags,',
-        f"equal to the live runs' within {experiment.largest_difference():.1e} m. "
-        f'Bags and figures in {experiment.output}/.',
+        ('every step of every run in its bag' if not experiment.missing_messages() else
+         f'WARNING: {experiment.missing_messages()} step messages missing from the bags') +
+        f'. Bags and figures in {experiment.output}/.',
     ])
 
 

@@ -46,13 +46,19 @@ def test_the_table_from_the_bags_matches_the_offline_runner(experiment):
             assert ff_fb < fb < ff, f'{name} {axis}: the paper ordering FF+FB < FB < FF'
 
 
-def test_the_metrics_of_each_bag_equal_what_the_live_run_reported(experiment):
+def test_a_recorded_run_is_measured_from_its_bag_which_holds_what_a_listener_heard(
+        experiment):
+    """The bag loses nothing: a collector node on an unrecorded run hears the same run."""
     result, _ = experiment
     for key, live in result.live.items():
-        analysed = result.bags[key].metrics
-        for field, value in live.metrics.as_dict().items():
-            assert getattr(analysed, field) == pytest.approx(value, abs=SAME), (key, field)
-    assert result.largest_difference() <= SAME
+        assert live.metrics == result.bags[key].metrics and live.analysis is not None
+    assert result.missing_messages() == 0
+    key = ('paper_circle', Law.FF_FB)
+    heard = run_in_process(key[0], law=key[1], events_executor=True)
+    assert heard.analysis is None and heard.bag is None
+    analysed = result.bags[key].metrics
+    for field, value in heard.metrics.as_dict().items():
+        assert getattr(analysed, field) == pytest.approx(value, abs=SAME), (key, field)
 
 
 def test_each_bag_holds_every_step_of_its_run(experiment):
@@ -123,7 +129,7 @@ def test_one_run_in_this_process_gives_what_the_worker_processes_gave(experiment
     assert alone.bags[key].metrics == result.bags[key].metrics
     assert alone.bags[key].counts == result.bags[key].counts
     single = run_in_process(key[0], law=key[1])   # the SingleThreadedExecutor, no recorder
-    assert single.metrics == result.live[key].metrics
+    assert single.metrics == result.bags[key].metrics
 
 
 def test_ctrl_c_stops_the_experiment_with_every_bag_closed(tmp_path):

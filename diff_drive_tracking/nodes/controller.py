@@ -255,6 +255,9 @@ class Controller(Node):
         self._cmd_type = TwistStamped if self.settings.cmd_vel_stamped else Twist
         self._cmd_pub = self.create_publisher(self._cmd_type, 'cmd_vel', 10)
         self._error_pub = self.create_publisher(Float64MultiArray, 'tracking_error', 10)
+        # one message of each kind, filled anew each cycle (publish copies it out)
+        self._command_msg = self._cmd_type()
+        self._error_msg, self._error_dimension = Float64MultiArray(), MultiArrayDimension()
         sensor_qos = qos.sensor_input(self._values['odometry_reliability'])
         self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
         self._decoded(OdometryMsg, 'reference/odom',
@@ -593,15 +596,14 @@ class Controller(Node):
             self._answered = (self._odometry_ns, msg)
         if out.error is not None:
             e, rmse = out.error, self.tracker.rmse
-            error_msg = Float64MultiArray()
-            conv.fill_tracking_error(error_msg, MultiArrayDimension(), {
+            conv.fill_tracking_error(self._error_msg, self._error_dimension, {
                 'stamp': self._odometry.stamp, 'error_x': e.x, 'error_y': e.y,
                 'error_heading': e.heading, 'error_along': e.along, 'error_cross': e.cross,
                 'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'samples': rmse.samples})
-            self._error_pub.publish(error_msg)
+            self._error_pub.publish(self._error_msg)
 
     def _publish_command(self, command: Twist2D, stamp_ns: int):
-        msg = self._cmd_type()
+        msg = self._command_msg
         conv.fill_command(msg, command, stamp_ns=stamp_ns,
                           frame_id=self.settings.base_frame_id)
         self._cmd_pub.publish(msg)

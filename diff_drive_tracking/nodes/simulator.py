@@ -229,6 +229,8 @@ class Simulator(Node):
         self.create_subscription(cmd_type, 'cmd_vel', self._on_command, 10)
         self._odom_pub = self.create_publisher(Odometry, 'odom', QUEUE)
         self._truth_pub = self.create_publisher(Odometry, 'ground_truth', QUEUE)
+        # filled anew for every step (publish copies them out; a resend sends them again)
+        self._odom_msg, self._truth_msg, self._clock_msg = Odometry(), Odometry(), ClockMsg()
         self._fix_pub = (self.create_publisher(PoseWithCovarianceStamped, 'localization', 10)
                          if self.settings.robot.localization.enabled else None)
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -281,7 +283,7 @@ class Simulator(Node):
                 fix, stamp_ns=origin_ns + conv.seconds_to_nanoseconds(reading.stamp),
                 frame_id=frames['frame_id'], pose=reading.pose, variance=reading.variance)
             return [(self._fix_pub, fix)]
-        odom, truth = Odometry(), Odometry()
+        odom, truth = self._odom_msg, self._truth_msg
         sample_ns = origin_ns + conv.seconds_to_nanoseconds(reading.sample_time)
         offset_ns = conv.seconds_to_nanoseconds(reading.stamp - reading.sample_time)
         conv.fill_odometry(odom, stamp_ns=sample_ns + offset_ns, pose=reading.pose,
@@ -304,7 +306,7 @@ class Simulator(Node):
         # integer steps, so that the stamps of an ideal base are exact multiples
         sample_ns = base_ns + self._step * self._period_ns
         delay_ns = conv.seconds_to_nanoseconds(reading.delivery - reading.sample_time)
-        clock = ClockMsg()
+        clock = self._clock_msg
         conv.fill_clock(clock, sample_ns + delay_ns)
         self._sent = [(self._clock_pub, clock)]
         for delivered in robot.deliveries(reading.delivery):

@@ -116,6 +116,8 @@ class TrajectoryPublisher(Node):
         self._plan_pub = self.create_publisher(Path, 'plan', qos.LATCHED)
         self._odom_pub = self.create_publisher(Odometry, 'reference/odom', 10)
         self._accel_pub = self.create_publisher(AccelStamped, 'reference/accel', 10)
+        # filled anew for every sample (publish copies it out)
+        self._odom_msg, self._accel_msg = Odometry(), AccelStamped()
         self.create_timer(1.0 / values['publish_rate'], self._on_timer)
         self.get_logger().info(f'{type(self.trajectory).__name__} for {self.duration:g} s at '
                                f'{values["publish_rate"]:g} Hz in {values["frame_id"]}')
@@ -150,7 +152,7 @@ class TrajectoryPublisher(Node):
         if tau >= self.duration - 1e-9 and not self._finished:
             self._finished = True      # the end sample is out: nothing more to send
             self.get_logger().info('reference finished')
-        odom, accel = Odometry(), AccelStamped()
+        odom, accel = self._odom_msg, self._accel_msg
         conv.fill_reference(odom, accel, self.trajectory.sample(tau), stamp_ns=stamp_ns,
                             frame_id=self._values['frame_id'],
                             child_frame_id=self._values['child_frame_id'])

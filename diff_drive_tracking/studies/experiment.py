@@ -26,10 +26,12 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray
 import yaml
 
@@ -200,6 +202,7 @@ class NodeRun:
     bag: Optional[Path] = None              # the run's bag, when it was recorded
     bag_counts: Optional[Dict[str, int]] = None   # messages written per topic
     record: Optional[RunRecord] = None      # what the collector heard (other windows)
+    analysis: Optional[BagRun] = None       # a recorded lockstep run: its analysed bag
 
 
 class RunInterrupted(Exception):
@@ -209,6 +212,19 @@ class RunInterrupted(Exception):
 QUIET_PERIOD = 0.2   # [s] a finished run is over once the recorder got nothing for this long
 IN_PROCESS_SETTLE = 0.1   # [s] the simulator's lockstep_settle when all nodes share a process
 ACK_TIMEOUT = 5.0   # [s] bound on waiting for a publisher's samples to be acknowledged
+CHECK_PERIOD = 0.02   # [s, wall time] how often a run checks whether it is over
+WALL_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
+
+
+def _recorded_steps(recorder: Recorder) -> Callable[[], Tuple[int, int]]:
+    """Return a function giving the ground-truth and reference messages written so far."""
+    truth, reference = (recorder.resolve_topic_name(name)
+                        for name in ('ground_truth', 'reference/odom'))
+
+    def steps() -> Tuple[int, int]:
+        counts = recorder.bag.counts if recorder.bag is not None else {}
+        return counts.get(truth, 0), counts.get(reference, 0)
+    return steps
 
 
 def make_executor(context, events: bool):
@@ -246,7 +262,8 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
     :param should_stop: polled while the run goes; True ends it with RunInterrupted
     :param log_level: the nodes' log level (debug, info, warn, error, fatal)
     :param domain_id: the ROS domain of the run; None for ROS_DOMAIN_ID
-    :return: metrics from ground truth and reference, computed by the core
+    :return: metrics from ground truth and reference, computed by the core: from what a
+        collector node heard, or, for a recorded lockstep run, from its bag
     :raises BagError: if ``bag_path`` exists already
     """
     path = find_scenario(scenario_name)
@@ -254,8 +271,10 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
     if law is not None:
         scenario = scenario.with_law(law)
     recording = bag_path is not None
+    # a recorded lockstep run is measured from its bag: no collector hears it as well
+    collecting = not (recording and lockstep)
     parameters = node_parameters(path, scenario, lockstep=lockstep,
-                                 listeners=2 if recording else 1,
+                                 listeners=int(recording) + int(collecting),
                                  clock_listeners=RECORDER_CLOCK_SUBSCRIPTIONS
                                  if recording and lockstep else 0)
     if lockstep:
@@ -265,10 +284,11 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
     rclpy.init(args=['--ros-args', '--log-level', log_level], context=context,
                domain_id=domain_id)
     nodes = []
-    recorder = None
+    recorder = collector = None
     try:
-        collector = RunCollector(context=context)
-        nodes.append(collector)
+        if collecting:
+            collector = RunCollector(context=context)
+            nodes.append(collector)
         publisher = TrajectoryPublisher(
             context=context, parameter_overrides=overrides(parameters['trajectory_publisher']))
         controller = Controller(context=context,
@@ -285,28 +305,48 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
         for node in nodes:
             executor.add_node(node)
         expected = int(round(scenario.duration * scenario.control_rate)) + 1
-        record = collector.record
+        record = collector.record if collector is not None else None
+        heard = (lambda: (len(record.truth), len(record.references))) if collecting else \
+            _recorded_steps(recorder)
 
         def done():
             if lockstep:
                 # a controller following the Path does not wait for the stream, so the
                 # stream (kept for the metrics) may lag /clock and miss samples
-                return (simulator.finished and len(record.truth) >= expected and
-                        (len(record.references) >= expected or controller.follows_path))
+                truth, references = heard()
+                return (simulator.finished and truth >= expected and
+                        (references >= expected or controller.follows_path))
             return publisher.finished and record.truth and record.references and \
                 max(record.truth) / conv.NANOSECONDS >= max(record.references.values(),
                                                             key=lambda r: r.t).t
 
         def spin(condition):
-            while not condition():
+            # the executor spins in C++ until the future completes: a wall-clock timer,
+            # not a Python loop around every event, checks for the end, a stop or the timeout
+            finished = Future()
+
+            def check():
+                if finished.done():
+                    return
                 if should_stop is not None and should_stop():
                     msg = f'run of {scenario.name!r} interrupted'
-                    raise RunInterrupted(msg)
-                if time.monotonic() - start > timeout:
+                    finished.set_exception(RunInterrupted(msg))
+                elif time.monotonic() - start > timeout:
                     msg = (f'run of {scenario.name!r} did not finish within {timeout:g} s '
-                           f'({len(record.truth)} of {expected} steps)')
-                    raise TimeoutError(msg)
-                executor.spin_once(timeout_sec=0.1)
+                           f'({heard()[0]} of {expected} steps)')
+                    finished.set_exception(TimeoutError(msg))
+                elif condition():
+                    finished.set_result(True)
+
+            timer = nodes[0].create_timer(CHECK_PERIOD, check, clock=WALL_CLOCK)
+            try:
+                # (without a timeout, rclpy's EventsExecutor never returns here)
+                executor.spin_until_future_complete(finished, timeout_sec=timeout + 1.0)
+            finally:
+                nodes[0].destroy_timer(timer)
+            if not finished.done():
+                check()
+            finished.result()
 
         start = time.monotonic()
         spin(done)
@@ -327,10 +367,16 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
                 return time.monotonic() - state['since'] >= QUIET_PERIOD
 
             spin(quiet)
-        counts = recorder.counts if recorder is not None else None
-        return NodeRun(scenario, collector.metrics(), len(record.truth), wall,
-                       collector.last_error(), recorder.output if recorder else None, counts,
-                       record)
+        if collector is not None:
+            counts = recorder.counts if recorder is not None else None
+            return NodeRun(scenario, collector.metrics(), len(record.truth), wall,
+                           collector.last_error(), recorder.output if recorder else None,
+                           counts, record)
+        recorder.stop()
+        analysed = analyze_bag(recorder.output)
+        return NodeRun(scenario, analysed.metrics, len(analysed.record.truth), wall,
+                       analysed.record.last_error(), recorder.output, analysed.counts,
+                       analysed.record, analysed)
     finally:
         if recorder is not None:
             recorder.stop()
@@ -342,6 +388,8 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
 # --- the paper's experiment -------------------------------------------------------------
 
 EXPERIMENT_RUNS = tuple((name, law) for name in PAPER_SCENARIOS for law in Law)
+STEP_TOPICS = ('/clock', '/odom', '/ground_truth', '/reference/odom', '/reference/accel',
+               '/cmd_vel', '/tracking_error')   # one message a lockstep step each
 
 
 def run_name(scenario: str, law: Law) -> str:
@@ -359,10 +407,14 @@ class Experiment:
     figures: List[Path]
     wall_time: float          # [s]
 
-    def largest_difference(self) -> float:
-        """Return the largest |bag - live| over the RMSE of eq. 17 on x and y [m]."""
-        return max(abs(getattr(self.bags[key].metrics, axis) - getattr(run.metrics, axis))
-                   for key, run in self.live.items() for axis in ('rmse_x', 'rmse_y'))
+    def missing_messages(self) -> int:
+        """Return the step messages the bags lack: each step topic once per step of a run."""
+        missing = 0
+        for key, run in self.live.items():
+            steps = int(round(run.scenario.duration * run.scenario.control_rate)) + 1
+            counts = self.bags[key].counts
+            missing += sum(max(0, steps - counts.get(topic, 0)) for topic in STEP_TOPICS)
+        return missing
 
 
 def _clear_previous_run(path: Path) -> None:
@@ -392,7 +444,7 @@ def _experiment_run(name: str, law: Law, path: Path, *,
     run = run_in_process(name, law=law, bag_path=path, events_executor=True,
                          should_stop=should_stop, timeout=10.0 * scenario.duration + 60.0,
                          log_level='warn', domain_id=domain_id)
-    return run, analyze_bag(path)
+    return run, run.analysis or analyze_bag(path)
 
 
 MAX_DOMAIN_ID = 101   # the highest ROS domain whose ports are valid on Linux
