@@ -608,6 +608,10 @@ def test_a_damaged_chunk_is_never_read_replayed_or_recovered_as_data(tmp_path, c
     status, _ = ddt(['analyze', str(good)], capsys)
     assert status == 0
     damaged = run_bag(tmp_path / 'damaged')
+    # its own messages before the damage (rclpy leaves CDR padding bytes as they were in
+    # memory: two bags written alike need not hold the same bytes)
+    original = [(topic, msgtype, stamp, bytes(data))
+                for topic, msgtype, stamp, data in bag.read_messages(damaged)]
     damage(damaged)
     with pytest.raises(bag.BagError, match='damaged'):
         bag.verify_bag(damaged)
@@ -615,8 +619,8 @@ def test_a_damaged_chunk_is_never_read_replayed_or_recovered_as_data(tmp_path, c
     # recovery keeps the messages before the damaged chunk, and none of its bytes
     status, _ = ddt(['recover', str(damaged), '--output', str(tmp_path / 'saved')], capsys)
     assert status == 0
-    saved = list(bag.read_messages(tmp_path / 'saved'))
-    original = list(bag.read_messages(good))
+    saved = [(topic, msgtype, stamp, bytes(data))
+             for topic, msgtype, stamp, data in bag.read_messages(tmp_path / 'saved')]
     assert 0 < len(saved) < len(original)
     assert saved == original[:len(saved)]
 

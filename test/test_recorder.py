@@ -96,7 +96,9 @@ def recorded(ros_context, tmp_path):
 def test_recorded_bytes_are_what_was_published_and_three_decoders_agree(recorded):
     path, sent, _ = recorded
     messages = [(t, d) for topic, _, t, d in bag.read_messages(path) if topic == '/odom']
-    assert [bytes(d) for _, d in messages] == [serialize_message(m) for m in sent]
+    # the bytes as received decode to what was sent (equal bytes cannot be asked for: rclpy
+    # leaves the CDR padding between fields as it was in memory)
+    assert [deserialize_message(bytes(d), Odometry) for _, d in messages] == sent
     ours = [bag.deserialize(d, 'nav_msgs/msg/Odometry') for _, d in messages]
     rclpy_view = [deserialize_message(bytes(d), Odometry) for _, d in messages]
     with (path / 'bag.mcap').open('rb') as stream:
@@ -185,7 +187,7 @@ def test_player_republishes_every_message_in_order_with_its_timing_and_clock(
     assert play(player, executor) == len(sent) + 1
     elapsed = time.monotonic() - start
     spin_until(executor, lambda: len(got) == len(sent), 'every replayed odometry message')
-    assert [serialize_message(m) for m in got] == [serialize_message(m) for m in sent]
+    assert got == sent
     # never early: the start delay, then the recorded second at twice the speed
     assert elapsed >= 2.0 + 1.0 / 2.0
     spin_until(executor, lambda: conv.stamp_to_nanoseconds(clock[-1].clock) == 6_000_000_000,
