@@ -8,6 +8,10 @@ each channel carrying the publishers' offered QoS), which is what ``ros2 bag inf
 Jazzy type store; recovery of a bag whose writer was killed reads the MCAP with ``mcap``'s
 stream reader, which needs no footer.
 
+As Jazzy's rosbag2 writes them, the bag says ``ros_distro: jazzy`` (rosbags says
+``rosbags``), and each MCAP channel carries its type's RIHS01 hash as ``topic_type_hash``
+beside ``offered_qos_profiles`` (rosbags writes the hash only to metadata.yaml).
+
 rosbags writes every chunk with a CRC of 0 (MCAP's "not computed"); :class:`BagWriter`
 fills in the CRC-32 of each chunk's records as the chunk is written, and reading checks it:
 a damaged chunk is an error (:class:`BagError`), never data. Bags without CRCs (written
@@ -20,6 +24,7 @@ arrived since the last flush.
 """
 
 from dataclasses import dataclass
+from io import BytesIO
 from pathlib import Path
 import struct
 from typing import Dict, Iterator, Mapping, Optional, Sequence, Tuple, Union
@@ -30,12 +35,14 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import storage_mcap
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.serde import SerdeError
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+ROS_DISTRO = 'jazzy'
 METADATA_FILE = 'metadata.yaml'
 # a Chunk record: opcode (1), length (8), message start, end and uncompressed size (8 each),
 # then the uncompressed CRC-32 (4)
@@ -85,11 +92,13 @@ class BagWriter:
             msg = f'bag {str(self.path)!r} cannot be created: {error}'
             raise BagError(msg) from None
         storage = self._writer.storage
-        if not (hasattr(storage, 'close_chunk') and hasattr(storage, 'chunk')):
+        needed = ('close_chunk', 'chunk', 'channels', 'channel_stats', 'schemas')
+        if not all(hasattr(storage, name) for name in needed):
             msg = 'this rosbags version has no MCAP chunk control; install the pinned one'
             raise BagError(msg)
         self._close_chunk_without_crc = storage.close_chunk
         storage.close_chunk = self._close_chunk
+        storage.add_connection = self._add_channel
         self._connections: Dict[str, object] = {}
         self.counts: Dict[str, int] = {}
         self.closed = False
@@ -118,6 +127,19 @@ class BagWriter:
         self._writer.write(self._connections[topic], int(log_time_ns), data)
         self.counts[topic] += 1
 
+    def _add_channel(self, connection, offered_qos_profiles: str) -> None:
+        """Write a channel as rosbags does, with the topic_type_hash that rosbag2 adds."""
+        storage = self._writer.storage
+        metadata = BytesIO()
+        for text in ('offered_qos_profiles', offered_qos_profiles,
+                     'topic_type_hash', connection.digest):
+            storage_mcap.write_string(metadata, text)
+        storage.channels.append(storage_mcap.Channel(
+            connection.id, connection.msgtype, connection.topic,
+            connection.ext.serialization_format, metadata.getvalue()))
+        storage.channel_stats[connection.id] = 0
+        storage_mcap.write_channel(storage.chunk.bio, storage.channels[-1], storage.schemas)
+
     def _close_chunk(self) -> None:
         """Write the pending chunk as rosbags does, then its CRC in place of rosbags' 0."""
         storage = self._writer.storage
@@ -143,6 +165,12 @@ class BagWriter:
         if not self.closed:
             self.closed = True
             self._writer.close()
+            # rosbags names itself as the distribution; rosbag2 names the ROS distribution
+            metadata = self.path / METADATA_FILE
+            text = metadata.read_text(encoding='utf-8')
+            metadata.write_text(text.replace('  ros_distro: rosbags\n',
+                                             f'  ros_distro: {ROS_DISTRO}\n', 1),
+                                encoding='utf-8')
 
     def __enter__(self) -> 'BagWriter':
         return self
