@@ -26,8 +26,8 @@ from . import bag
 from ..boundary import conversions as conv
 from ..core.laws import Law, LAW_LABELS
 from ..core.metrics import error_components, ErrorComponents, tracking_metrics, TrackingMetrics
-from ..core.model import Pose2D, Twist2D
-from ..core.scenario import scenario_from_dict, ScenarioError
+from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
+from ..core.scenario import Scenario, scenario_from_dict, ScenarioError
 from ..core.supervision import references_at
 from ..core.trajectories import ReferenceSample
 
@@ -207,6 +207,7 @@ class BagRun:
     record: RunRecord
     metrics: TrackingMetrics
     counts: Dict[str, int]             # messages per topic
+    geometry: Optional[DiffDriveGeometry] = None   # the base, from the embedded scenario
 
     @property
     def label(self) -> str:
@@ -216,14 +217,15 @@ class BagRun:
         return self.path.name
 
 
-def _event_times(custom: Dict[str, str]) -> Tuple[float, ...]:
+def _embedded_scenario(custom: Dict[str, str]) -> Optional[Scenario]:
+    """Return the scenario the recorder kept in the bag, None if none or unreadable."""
     text = custom.get('scenario_yaml')
     if not text:
-        return ()
+        return None
     try:
-        return scenario_from_dict(yaml.safe_load(text), source='bag').disturbances.event_times
+        return scenario_from_dict(yaml.safe_load(text), source='bag')
     except (ScenarioError, yaml.YAMLError):
-        return ()
+        return None
 
 
 def analyze_bag(path) -> BagRun:
@@ -258,7 +260,9 @@ def analyze_bag(path) -> BagRun:
         msg = f'bag {str(info.path)!r}: no run to analyse: {error}'
         raise bag.BagError(msg) from None
     law_text = info.custom_data.get('law')
+    scenario = _embedded_scenario(info.custom_data)
     return BagRun(info.path, info.custom_data.get('scenario'),
                   Law(law_text) if law_text in {law.value for law in Law} else None,
-                  _event_times(info.custom_data), record, metrics,
-                  {name: topic.count for name, topic in info.topics.items()})
+                  scenario.disturbances.event_times if scenario else (), record, metrics,
+                  {name: topic.count for name, topic in info.topics.items()},
+                  scenario.robot if scenario else None)

@@ -3,10 +3,13 @@ The paper's figures from analysed bags, rendered headless to PNG.
 
 For each scenario, one curve per controller:
 
-- ``<scenario>_trajectory.png``: the robot's path against the reference (cf. Fig. 3);
+- ``<scenario>_trajectory.png``: the robot's path against the reference (cf. Fig. 3), the
+  start and the end marked, each controller's RMSE (eq. 17) in the legend;
 - ``<scenario>_error.png``: x and y error over time (cf. Figs. 4 and 6);
-- ``<scenario>_velocity.png``: commanded linear and angular velocity over time, with the
-  reference's (cf. Figs. 5 and 7).
+- ``<scenario>_velocity.png``: the commanded linear velocity with the reference's (cf.
+  Figs. 5 and 7); the commanded angular velocity minus the reference's (the command itself
+  is a band of noise around it that would hide the reference); and, when the bag names the
+  base, the faster wheel's speed against the wheel limit.
 
 Disturbance onsets (from the scenario kept in the bag) are marked with vertical lines.
 """
@@ -19,6 +22,7 @@ import numpy as np
 
 from .analysis import BagRun
 from ..core.laws import LAW_LABELS
+from ..core.model import Twist2D
 
 
 def _pyplot():
@@ -45,6 +49,11 @@ def _curve_label(run: BagRun) -> str:
     return LAW_LABELS[run.law] if run.law is not None else run.path.name
 
 
+def _rmse_label(run: BagRun) -> str:
+    m = run.metrics
+    return f'{_curve_label(run)}: RMSE x {1e3 * m.rmse_x:.1f} mm, y {1e3 * m.rmse_y:.1f} mm'
+
+
 def write_figures(runs: Sequence[BagRun], directory) -> List[Path]:
     """
     Write the three figures of every scenario among ``runs`` into ``directory``.
@@ -60,19 +69,23 @@ def write_figures(runs: Sequence[BagRun], directory) -> List[Path]:
         reference = group[0].record.reference_samples()
         ref_t = np.array([r.t for r in reference]) - reference[0].t
 
-        fig, ax = plt.subplots(figsize=(6.0, 6.0))
+        fig, ax = plt.subplots(figsize=(6.5, 6.5), layout='constrained')
         ax.plot([r.x for r in reference], [r.y for r in reference], 'k--', linewidth=1.2,
                 label='reference')
+        ax.plot(reference[0].x, reference[0].y, 'ko', markersize=7, label='start')
+        ax.plot(reference[-1].x, reference[-1].y, 'ks', markersize=7, fillstyle='none',
+                label='end')
         for run in group:
             _, poses = run.record.actual()
-            ax.plot(poses[:, 0], poses[:, 1], linewidth=1.0, label=_curve_label(run))
+            ax.plot(poses[:, 0], poses[:, 1], linewidth=1.0, label=_rmse_label(run))
         ax.set(xlabel='x [m]', ylabel='y [m]', title=f'{name}: trajectory')
         ax.set_aspect('equal', adjustable='datalim')
         ax.grid(True, alpha=0.3)
-        ax.legend()
+        ax.legend(fontsize='small')
         written.append(_save(plt, fig, directory / f'{name}_trajectory.png'))
 
-        fig, (ax_x, ax_y) = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True)
+        fig, (ax_x, ax_y) = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True,
+                                         layout='constrained')
         for run in group:
             t, error = run.record.errors_over_time()
             ax_x.plot(t, error.x, linewidth=1.0, label=_curve_label(run))
@@ -86,28 +99,44 @@ def write_figures(runs: Sequence[BagRun], directory) -> List[Path]:
         ax_x.legend()
         written.append(_save(plt, fig, directory / f'{name}_error.png'))
 
-        fig, (ax_v, ax_w) = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True)
+        geometry = group[0].geometry
+        panels = 3 if geometry is not None else 2
+        fig, axes = plt.subplots(panels, 1, figsize=(8.0, 2.6 * panels + 0.8), sharex=True,
+                                 layout='constrained')
+        ax_v, ax_w = axes[0], axes[1]
         ax_v.plot(ref_t, [r.speed for r in reference], 'k--', linewidth=1.2,
                   label='reference')
-        ax_w.plot(ref_t, [r.angular_rate for r in reference], 'k--', linewidth=1.2,
-                  label='reference')
+        ref_omega = np.array([r.angular_rate for r in reference])
+        ax_w.axhline(0.0, color='k', linestyle='--', linewidth=1.2, label='reference')
         for run in group:
             t, v, omega = run.record.commands_over_time()
             ax_v.plot(t, v, linewidth=1.0, label=_curve_label(run))
-            ax_w.plot(t, omega, linewidth=1.0, label=_curve_label(run))
-        for ax, label in ((ax_v, 'v [m/s]'), (ax_w, 'omega [rad/s]')):
+            ax_w.plot(t, omega - np.interp(t, ref_t, ref_omega), linewidth=1.0,
+                      label=_curve_label(run))
+            if geometry is not None:
+                wheels = [geometry.wheel_speeds(Twist2D(a, b)) for a, b in zip(v, omega)]
+                fastest = [max(abs(left), abs(right)) for left, right in wheels]
+                axes[2].plot(t, fastest, linewidth=1.0, label=_curve_label(run))
+        labels = [(ax_v, 'v [m/s]'), (ax_w, 'omega - omega_ref [rad/s]')]
+        if geometry is not None:
+            if np.isfinite(geometry.max_wheel_speed):
+                axes[2].axhline(geometry.max_wheel_speed, color='r', linestyle='--',
+                                linewidth=1.2, label='wheel limit')
+            labels.append((axes[2], 'faster wheel [rad/s]'))
+        for ax, label in labels:
             _mark_events(ax, events)
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
         ax_v.set_title(f'{name}: commanded velocity')
-        ax_w.set_xlabel('t [s]')
-        ax_v.legend()
+        axes[-1].set_xlabel('t [s]')
+        ax_v.legend(fontsize='small')
+        if geometry is not None:
+            axes[2].legend(fontsize='small')
         written.append(_save(plt, fig, directory / f'{name}_velocity.png'))
     return written
 
 
 def _save(plt, fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100)   # the layout is constrained: labels are never clipped
     plt.close(fig)
     return path
