@@ -1,8 +1,8 @@
 # recorder: every topic of a run, to a rosbag2 MCAP bag under bags/.
 #   ros2 run diff_drive_tracking recorder --ros-args --params-file config/recorder.yaml \
 #       -p output:=bags/my_run
-# For a lockstep run also set use_sim_time: true and subscribe_last: [odom], and count the
-# recorder in the simulator's lockstep_subscribers (and 2 more lockstep_clock_subscribers).
+# For a lockstep run also set use_sim_time: true and subscribe_last: [odom], and give the
+# simulator lockstep_wait_for: [recorder] (it then starts once the recorder hears everything).
 /**/recorder:   # any namespace (-r __ns:=/robot1): a bare name would apply only at the root
   ros__parameters:
     topics: ['/clock', reference/path, reference/odom, reference/accel, odom, ground_truth,

@@ -7,6 +7,9 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt nodes SCENARIO [--law L] [--real-time] [--json]  the same run through the ROS nodes
   ddt experiment [--output DIR] [--jobs N]             the paper's six runs through the
                                                        nodes, recorded, analysed, plotted
+  ddt fleet SCENARIO [SCENARIO ...] [--record DIR] [--json]
+                                                       one robot per scenario, namespaced
+                                                       robot1.., lockstep under one clock
   ddt record [-o BAG] [--topics T ...] [--scenario S] [--law L] [--ros-args ...]
                                                        record a run to a rosbag2 MCAP bag
   ddt analyze BAG [BAG ...] [--json] [--plots DIR]     metrics (and figures) from bags
@@ -174,6 +177,34 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
             ours, theirs = getattr(ours_m, axis), getattr(theirs_m, axis)
             lines.append(f'  {title + axis + " [m]":<14}{ours:>10.5f}{theirs:>10.5f}'
                          f'{100.0 * (ours / theirs - 1.0):>+11.1f}%')
+    return '\n'.join(lines)
+
+
+def run_fleet_command(scenarios: List[str], *, record: Optional[str], as_json: bool) -> str:
+    """Run one robot per scenario in one graph (namespaces robot1, robot2, ...)."""
+    from .bags.bag import BagError
+    from .studies.fleet import run_fleet
+    confine_to_this_machine()
+    durations = [load_scenario(name).duration for name in scenarios]
+    try:
+        fleet = run_fleet(scenarios, bag_directory=record,
+                          timeout=10.0 * len(scenarios) * max(durations) + 60.0)
+    except (BagError, TimeoutError) as error:
+        raise CommandError(str(error))
+    rows = [{'robot': namespace, 'scenario': run.scenario.name,
+             'law': run.scenario.controller.law.value, 'steps': run.steps,
+             'rmse_x': run.metrics.rmse_x, 'rmse_y': run.metrics.rmse_y,
+             'bag': str(run.bag) if run.bag else None}
+            for namespace, run in zip(fleet.namespaces, fleet.runs)]
+    if as_json:
+        return json.dumps({'wall_time': fleet.wall_time, 'robots': rows}, indent=2)
+    lines = [f'{len(rows)} robots in lockstep under one /clock, {fleet.wall_time:.1f} s',
+             f'{"robot":<8}{"scenario":<20}{"law":<7}{"steps":>6}{"rmse x [m]":>12}'
+             f'{"rmse y [m]":>12}  bag']
+    for row in rows:
+        lines.append(f'{row["robot"]:<8}{row["scenario"]:<20}{row["law"]:<7}'
+                     f'{row["steps"]:>6}{row["rmse_x"]:>12.5f}{row["rmse_y"]:>12.5f}  '
+                     f'{row["bag"] or "-"}')
     return '\n'.join(lines)
 
 
@@ -373,6 +404,15 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument('--jobs', type=positive_integer, default=os.cpu_count() or 1,
                             help='runs at a time, each in a process and ROS domain of its own '
                             '(default: the number of CPUs, %(default)s here)')
+    fleet = commands.add_parser(
+        'fleet', help='run one robot per scenario in one graph, each in its namespace '
+        "(robot1, robot2, ...), in lockstep under one /clock; print each robot's metrics [m]")
+    fleet.add_argument('scenarios', nargs='+', metavar='SCENARIO',
+                       help='scenario files or names, one per robot (the same may repeat; '
+                       'one control rate)')
+    fleet.add_argument('--record', metavar='DIR', help='record each robot into DIR/robot<k> '
+                       '(its own namespaced topics and /clock)')
+    fleet.add_argument('--json', action='store_true', help='print the robots as JSON')
     record = commands.add_parser('record', help='record topics to a rosbag2 MCAP bag until '
                                  'Ctrl-C (the recorder node; ROS arguments after --ros-args)')
     record.add_argument('-o', '--output', help='bag directory to create '
@@ -446,6 +486,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         elif args.command == 'bench':
             text = run_bench_command(repeats=args.repeats, quick=args.quick,
                                      as_json=args.json)
+        elif args.command == 'fleet':
+            text = run_fleet_command(args.scenarios, record=args.record, as_json=args.json)
         elif args.command == 'ablate':
             text = run_ablate(args.scenarios, nodes=args.nodes, as_json=args.json)
         else:

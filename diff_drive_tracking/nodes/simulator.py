@@ -31,12 +31,21 @@ Modes:
 
 ``~/reset`` (std_srvs/Trigger) puts the robot back at its initial state and restarts the
 disturbance schedule and the noise generators.
+
+A fleet: with ``robots`` (namespaces, e.g. ``[robot1, robot2, robot3]``) the node hosts one
+base per namespace, each on its own topics (``robot1/odom``, ``robot1/cmd_vel``, ...), from
+its own scenario (``robot_scenarios``, else ``scenario``). In lockstep the fleet shares one
+/clock and steps together: step k goes out to every robot, and the clock moves on once
+every robot's controller has answered it (at most after ``lockstep_timeout``, that robot
+with zero velocity). Each robot's run is then the run it has alone, as long as the robots'
+odometry arrives at the same instant of each step (the same odometry latency; else the
+shared clock follows the latest).
 """
 
 from dataclasses import dataclass, replace
 import math
 import time
-from typing import Dict, Optional
+from typing import Dict, List, Optional
 
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry
@@ -98,6 +107,10 @@ SPECS = (
          'has this many subscribers (every node on sim time: by default the trajectory '
          'publisher and the controller), so none of them misses the first time.', 0, 1000,
          read_only=True),
+    Spec('lockstep_wait_for', (), 'Lockstep: also wait until each node named here (a '
+         'recorder started by hand: [recorder]; or /ns/name) has subscribed to odom; with '
+         'subscribe_last [odom] it then hears every topic from the first step, and need '
+         'not be counted in the two numbers above.', read_only=True),
     Spec('lockstep_settle', 0.5, 'Lockstep: once the subscribers are there, wait this long '
          '[s, wall time] before the first step, so that their other subscriptions match too.',
          0.0, 60.0, read_only=True),
@@ -144,6 +157,13 @@ SPECS = (
          'scenario).', 0.0, 10.0, read_only=True),
     Spec('localization_heading_std', 0.0, 'Localization noise on heading [rad] (without a '
          'scenario).', 0.0, 3.2, read_only=True),
+    # --- a fleet (README, "Several robots in one graph") ---
+    Spec('robots', (), 'Host one base per namespace listed (robot1/odom, robot1/cmd_vel, '
+         '...), stepping together in lockstep under one /clock; empty: one base on the '
+         "node's own topics.", read_only=True),
+    Spec('robot_scenarios', (), 'With robots: one scenario per robot, in order; empty: every '
+         'robot runs scenario. The scenarios must share a control_rate (one clock).',
+         read_only=True),
 )
 
 
@@ -156,10 +176,11 @@ class Settings:
     duration: float
 
 
-def settings_from(values: Dict) -> Settings:
-    """Build the settings from a scenario (if given) or the parameters."""
-    if values['scenario']:
-        s = load_scenario(values['scenario'])
+def settings_from(values: Dict, scenario: Optional[str] = None) -> Settings:
+    """Build the settings from a scenario (``scenario``, else the parameter) or the parameters."""
+    scenario = scenario or values['scenario']
+    if scenario:
+        s = load_scenario(scenario)
         return Settings(s.robot_spec(), s.control_rate, s.duration)
     ratio = values['physics_rate'] / values['odom_rate']
     if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:
@@ -198,41 +219,86 @@ def settings_from(values: Dict) -> Settings:
     return Settings(robot, values['odom_rate'], values['duration'])
 
 
+def fleet_settings(values: Dict) -> List[Settings]:
+    """Return the settings of each hosted base: one, or one per entry of ``robots``."""
+    robots, scenarios = values['robots'], values['robot_scenarios']
+    if not robots:
+        if scenarios:
+            raise ParameterError("parameter 'robot_scenarios' needs 'robots'")
+        return [settings_from(values)]
+    if len(set(robots)) != len(robots):
+        raise ParameterError(f"parameter 'robots' names a robot twice: {list(robots)}")
+    if scenarios and len(scenarios) != len(robots):
+        msg = (f"parameter 'robot_scenarios' must give one scenario per robot "
+               f'({len(robots)}), got {len(scenarios)}')
+        raise ParameterError(msg)
+    fleet = [settings_from(values, scenario) for scenario in (scenarios or [''] * len(robots))]
+    rates = sorted({s.odom_rate for s in fleet})
+    if len(rates) > 1:
+        msg = (f'a fleet shares one clock and steps together: every robot needs the same '
+               f'control rate, got {", ".join(f"{r:g}" for r in rates)} Hz')
+        raise ParameterError(msg)
+    return fleet
+
+
+class Base:
+    """One simulated robot on the graph: its robot, its topics and its lockstep step."""
+
+    def __init__(self, node: Node, namespace: str, settings: Settings, cmd_type):
+        self.namespace = namespace
+        self.settings = settings
+        prefix = f'{namespace}/' if namespace else ''
+        self.cmd_sub = node.create_subscription(
+            cmd_type, prefix + 'cmd_vel', lambda msg: node._on_command(self, msg), 10)
+        self.odom_pub = node.create_publisher(Odometry, prefix + 'odom', QUEUE)
+        self.truth_pub = node.create_publisher(Odometry, prefix + 'ground_truth', QUEUE)
+        self.fix_pub = (node.create_publisher(PoseWithCovarianceStamped,
+                                              prefix + 'localization', 10)
+                        if settings.robot.localization.enabled else None)
+        # filled anew for every step (publish copies them out; a resend sends them again)
+        self.odom_msg, self.truth_msg = Odometry(), Odometry()
+        self.steps = (int(round(settings.duration * settings.odom_rate))
+                      if settings.duration > 0.0 else None)
+        self.command_ns: Optional[int] = None   # real time: receive time of the last command
+        self.timed_out = True
+        self.robot: Optional[SimulatedRobot] = None
+        self.sent: list = []                 # lockstep: this step's messages
+        self.expected_ns: Optional[int] = None   # lockstep: stamp the answer must carry
+        self.answer: Optional[Twist2D] = None    # lockstep: the command for this step
+
+
 class Simulator(Node):
-    """The kinematic base."""
+    """The kinematic base (or a fleet of them)."""
 
     def __init__(self, **kwargs):
         super().__init__('simulator', **kwargs)
         self._values = parameters.declare(self, SPECS)
-        self.settings = settings_from(self._values)
+        fleet = fleet_settings(self._values)
+        self.settings = fleet[0]
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.lockstep = self._values['lockstep']
         if self.lockstep and not self._values['cmd_vel_stamped']:
             msg = ("parameter 'lockstep' needs cmd_vel_stamped: true (the stamp says which "
                    'step a command answers)')
             raise ParameterError(msg)
-        if self.lockstep and self.settings.robot.odometry.clock_offset > 0.0:
+        if self.lockstep and any(f.robot.odometry.clock_offset > 0.0 for f in fleet):
             msg = ('a base clock ahead of the controller (clock_offset > 0) cannot run in '
                    'lockstep: its odometry would come from the future; use real time')
             raise ParameterError(msg)
         self._period_ns = conv.seconds_to_nanoseconds(1.0 / self.settings.odom_rate)
-        self._steps = (int(round(self.settings.duration * self.settings.odom_rate))
-                       if self.settings.duration > 0.0 else None)
         self.finished = False
         self._time_offset_ns = 0     # lockstep: time before the last reset
-        self._reset_state()
-
-        self._command_ns: Optional[int] = None   # receive time of the last command
-        self._timed_out = True
         self._bad_command = False
         cmd_type = TwistStamped if self._values['cmd_vel_stamped'] else Twist
-        self.create_subscription(cmd_type, 'cmd_vel', self._on_command, 10)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', QUEUE)
-        self._truth_pub = self.create_publisher(Odometry, 'ground_truth', QUEUE)
-        # filled anew for every step (publish copies them out; a resend sends them again)
-        self._odom_msg, self._truth_msg, self._clock_msg = Odometry(), Odometry(), ClockMsg()
-        self._fix_pub = (self.create_publisher(PoseWithCovarianceStamped, 'localization', 10)
-                         if self.settings.robot.localization.enabled else None)
+        namespaces = list(self._values['robots']) or ['']
+        for namespace in namespaces:
+            self._check_namespace(namespace)
+        self.bases = [Base(self, namespace, settings, cmd_type)
+                      for namespace, settings in zip(namespaces, fleet)]
+        steps = [b.steps for b in self.bases]
+        self._steps = None if None in steps else max(steps)
+        self._clock_msg = ClockMsg()
+        self._reset_state()
         self.create_service(Trigger, '~/reset', self._on_reset)
         if self.lockstep:
             self._clock_pub = self.create_publisher(
@@ -244,37 +310,53 @@ class Simulator(Node):
         else:
             self.create_timer(1.0 / (self.settings.odom_rate * self.settings.robot.substeps),
                               self._on_physics_timer)
+        fleet_text = (f'{len(self.bases)} robots ({", ".join(namespaces)}), '
+                      if self._values['robots'] else '')
         self.get_logger().info(
-            f'{"lockstep" if self.lockstep else "real time"}, odometry at '
+            f'{"lockstep" if self.lockstep else "real time"}, {fleet_text}odometry at '
             f'{self.settings.odom_rate:g} Hz, {self.settings.robot.substeps} integration '
             f'steps each, {len(self.settings.robot.schedule.events)} scheduled disturbances')
+
+    def _check_namespace(self, namespace: str) -> None:
+        try:
+            self.resolve_topic_name(f'{namespace}/odom' if namespace else 'odom')
+        except RuntimeError as error:   # rclpy's RCLError for a name rcl cannot expand
+            reason = str(error).split(', at /')[0].replace('failed to resolve name: ', '')
+            raise ParameterError(f"parameter 'robots': {namespace!r} is no namespace: "
+                                 f'{reason}') from None
 
     # --- state ----------------------------------------------------------------------------
 
     def _reset_state(self) -> None:
-        spec = self.settings.robot
-        if not self.lockstep:
-            spec = replace(spec, schedule_start=self._values['start_delay'])
-        self.robot = SimulatedRobot(spec)
+        for base in self.bases:
+            spec = base.settings.robot
+            if not self.lockstep:
+                spec = replace(spec, schedule_start=self._values['start_delay'])
+            base.robot = SimulatedRobot(spec)
+            base.sent, base.expected_ns, base.answer = [], None, None
         self._step = 0                  # lockstep: odometry periods since the (re)start
         self._origin_ns: Optional[int] = None   # real time: the robot's time 0 on the clock
-        self._expected_ns: Optional[int] = None  # lockstep: stamp the answer must carry
-        self._sent: Optional[list] = None
+        self._sent: Optional[list] = None   # lockstep: the clock of this step, once started
         self._first_sent = 0.0          # lockstep: wall time the current step was sent
         self._last_sent = 0.0           # lockstep: wall time it was last (re)sent
 
     @property
+    def robot(self) -> SimulatedRobot:
+        """Return the (first) hosted robot."""
+        return self.bases[0].robot
+
+    @property
     def pose(self) -> Pose2D:
-        """Return the robot's true pose."""
+        """Return the (first) robot's true pose."""
         return self.robot.state.pose
 
     @property
     def twist(self) -> Twist2D:
-        """Return the robot's true body twist."""
+        """Return the (first) robot's true body twist."""
         return self.robot.state.twist
 
-    def _messages(self, reading, origin_ns: int):
-        """Return (publisher, message) pairs for a delivered reading."""
+    def _messages(self, base: Base, reading, origin_ns: int):
+        """Return (publisher, message) pairs for a reading delivered by ``base``."""
         frames = {'frame_id': self._values['frame_id'],
                   'child_frame_id': self._values['child_frame_id']}
         if isinstance(reading, PoseFix):
@@ -282,8 +364,8 @@ class Simulator(Node):
             conv.fill_pose_with_covariance(
                 fix, stamp_ns=origin_ns + conv.seconds_to_nanoseconds(reading.stamp),
                 frame_id=frames['frame_id'], pose=reading.pose, variance=reading.variance)
-            return [(self._fix_pub, fix)]
-        odom, truth = self._odom_msg, self._truth_msg
+            return [(base.fix_pub, fix)]
+        odom, truth = base.odom_msg, base.truth_msg
         sample_ns = origin_ns + conv.seconds_to_nanoseconds(reading.sample_time)
         offset_ns = conv.seconds_to_nanoseconds(reading.stamp - reading.sample_time)
         conv.fill_odometry(odom, stamp_ns=sample_ns + offset_ns, pose=reading.pose,
@@ -292,53 +374,78 @@ class Simulator(Node):
         conv.fill_odometry(truth, stamp_ns=sample_ns, pose=reading.truth.pose,
                            twist=reading.truth.twist, pose_variance=(VARIANCE_FLOOR,) * 3,
                            twist_variance=(VARIANCE_FLOOR,) * 2, **frames)
-        return [(self._odom_pub, odom), (self._truth_pub, truth)]
+        return [(base.odom_pub, odom), (base.truth_pub, truth)]
 
     # --- lockstep -------------------------------------------------------------------------
 
     def _publish_step(self) -> None:
         """Publish the odometry of step k (and what arrived with it) at its arrival."""
-        robot, period = self.robot, 1.0 / self.settings.odom_rate
-        robot.advance_to(self._step * period)
-        reading = robot.last_sample
-        robot.advance_to(reading.delivery)
+        period = 1.0 / self.settings.odom_rate
         base_ns = self._start_ns + self._time_offset_ns
         # integer steps, so that the stamps of an ideal base are exact multiples
         sample_ns = base_ns + self._step * self._period_ns
-        delay_ns = conv.seconds_to_nanoseconds(reading.delivery - reading.sample_time)
-        clock = self._clock_msg
-        conv.fill_clock(clock, sample_ns + delay_ns)
-        self._sent = [(self._clock_pub, clock)]
-        for delivered in robot.deliveries(reading.delivery):
-            if isinstance(delivered, PoseFix) or delivered is reading:
-                self._sent += self._messages(delivered, base_ns)
-        self._expected_ns = sample_ns + conv.seconds_to_nanoseconds(
-            reading.stamp - reading.sample_time)
-        # the stamps of odometry and truth are those of the integer step
-        for publisher, msg in self._sent:
-            if publisher in (self._odom_pub, self._truth_pub):
-                conv.fill_stamp(msg.header.stamp, self._expected_ns
-                                if publisher is self._odom_pub else sample_ns)
+        delay_ns = 0
+        for base in self.bases:
+            robot = base.robot
+            robot.advance_to(self._step * period)
+            reading = robot.last_sample
+            robot.advance_to(reading.delivery)
+            delay_ns = max(delay_ns, conv.seconds_to_nanoseconds(reading.delivery -
+                                                                 reading.sample_time))
+            base.sent, base.answer = [], None
+            for delivered in robot.deliveries(reading.delivery):
+                if isinstance(delivered, PoseFix) or delivered is reading:
+                    base.sent += self._messages(base, delivered, base_ns)
+            base.expected_ns = sample_ns + conv.seconds_to_nanoseconds(
+                reading.stamp - reading.sample_time)
+            # the stamps of odometry and truth are those of the integer step
+            for publisher, msg in base.sent:
+                if publisher in (base.odom_pub, base.truth_pub):
+                    conv.fill_stamp(msg.header.stamp, base.expected_ns
+                                    if publisher is base.odom_pub else sample_ns)
+        conv.fill_clock(self._clock_msg, sample_ns + delay_ns)
+        self._sent = [(self._clock_pub, self._clock_msg)]
         self._resend()
         self._first_sent = self._last_sent
         if self._steps is not None and self._step >= self._steps:
             self.finished = True
             self.get_logger().info(f'run complete after {self._step} steps')
 
+    def _awaited_are_there(self, base: Base) -> bool:
+        """Return whether every node of lockstep_wait_for subscribes to the base's odom."""
+        wanted = self._values['lockstep_wait_for']
+        if not wanted:
+            return True
+        there = set()
+        for info in self.get_subscriptions_info_by_topic(base.odom_pub.topic_name):
+            namespace = info.node_namespace.rstrip('/')
+            there |= {info.node_name, f'{namespace}/{info.node_name}'}
+        return all(name in there for name in wanted)
+
     def _resend(self) -> None:
+        """Send the clock, then every robot's step that is not answered yet."""
         for publisher, msg in self._sent:
             publisher.publish(msg)
+        for base in self.bases:
+            if base.answer is None:
+                for publisher, msg in base.sent:
+                    publisher.publish(msg)
         self._last_sent = time.monotonic()
 
-    def _advance(self, command: Twist2D) -> None:
-        self.robot.command(self.robot.t, command)
-        self._step += 1
-        self._publish_step()
+    def _answer(self, base: Base, command: Twist2D) -> None:
+        """Take one robot's answer; step the fleet once every robot has answered."""
+        base.answer = command
+        if all(b.answer is not None for b in self.bases):
+            for b in self.bases:
+                b.robot.command(b.robot.t, b.answer)
+            self._step += 1
+            self._publish_step()
 
     def _on_lockstep_watchdog(self) -> None:
         if self._sent is None:
-            audience = (self._odom_pub.get_subscription_count() >=
-                        self._values['lockstep_subscribers'] and
+            audience = (all(b.odom_pub.get_subscription_count() >=
+                            self._values['lockstep_subscribers'] and
+                            self._awaited_are_there(b) for b in self.bases) and
                         self._clock_pub.get_subscription_count() >=
                         self._values['lockstep_clock_subscribers'])
             if not audience:
@@ -352,10 +459,15 @@ class Simulator(Node):
             return
         now = time.monotonic()
         if now - self._first_sent > self._values['lockstep_timeout']:
+            late = [b for b in self.bases if b.answer is None]
+            who = (f' ({", ".join(b.namespace for b in late)})'
+                   if self._values['robots'] else '')
             self.get_logger().warn(
-                f'no command for step {self._step} within '
+                f'no command for step {self._step}{who} within '
                 f'{self._values["lockstep_timeout"]:g} s: stepping with zero velocity')
-            self._advance(Twist2D(0.0, 0.0))
+            for base in late[:-1]:
+                base.answer = Twist2D(0.0, 0.0)
+            self._answer(late[-1], Twist2D(0.0, 0.0))
         elif now - self._last_sent > self._values['resend_period']:
             self._resend()
 
@@ -371,20 +483,23 @@ class Simulator(Node):
         if self._origin_ns is None:
             self._origin_ns = now_ns
         t = self._robot_time(now_ns)
-        stale = (self._command_ns is None or
-                 now_ns - self._command_ns > self._values['cmd_timeout'] * conv.NANOSECONDS)
-        if stale and not self._timed_out:
-            self.get_logger().warn('no command within cmd_timeout: stopping the robot')
-            self.robot.command(t, Twist2D(0.0, 0.0))
-        self._timed_out = stale
-        self.robot.advance_to(t)
-        for reading in self.robot.deliveries(t):
-            for publisher, msg in self._messages(reading, self._origin_ns):
-                publisher.publish(msg)
+        for base in self.bases:
+            stale = (base.command_ns is None or now_ns - base.command_ns >
+                     self._values['cmd_timeout'] * conv.NANOSECONDS)
+            if stale and not base.timed_out:
+                who = f' ({base.namespace})' if base.namespace else ''
+                self.get_logger().warn(f'no command within cmd_timeout{who}: stopping the '
+                                       'robot')
+                base.robot.command(t, Twist2D(0.0, 0.0))
+            base.timed_out = stale
+            base.robot.advance_to(t)
+            for reading in base.robot.deliveries(t):
+                for publisher, msg in self._messages(base, reading, self._origin_ns):
+                    publisher.publish(msg)
 
     # --- inputs ---------------------------------------------------------------------------
 
-    def _on_command(self, msg) -> None:
+    def _on_command(self, base: Base, msg) -> None:
         try:
             command = conv.twist_from_command(msg)
         except conv.MessageError as error:
@@ -393,18 +508,19 @@ class Simulator(Node):
                 self.get_logger().warn(f'ignoring command: {error} (said once)')
             return
         if self.lockstep:
-            if self.finished or conv.command_stamp_nanoseconds(msg) != self._expected_ns:
-                return  # an answer to another step, or after the end
-            self._advance(command)
+            if self.finished or base.answer is not None or \
+                    conv.command_stamp_nanoseconds(msg) != base.expected_ns:
+                return  # an answer to another step, again, or after the end
+            self._answer(base, command)
             return
         if self._origin_ns is None:
             return  # no clock yet
         now_ns = self.get_clock().now().nanoseconds
-        if self._timed_out and self._command_ns is not None:
+        if base.timed_out and base.command_ns is not None:
             self.get_logger().info('commands are arriving again')
-        self._timed_out = False
-        self._command_ns = now_ns
-        self.robot.command(self._robot_time(now_ns), command)
+        base.timed_out = False
+        base.command_ns = now_ns
+        base.robot.command(self._robot_time(now_ns), command)
 
     def _on_reset(self, request, response):
         if self.lockstep:

@@ -216,7 +216,7 @@ CHECK_PERIOD = 0.02   # [s, wall time] how often a run checks whether it is over
 WALL_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 
-def _recorded_steps(recorder: Recorder) -> Callable[[], Tuple[int, int]]:
+def recorded_steps(recorder: Recorder) -> Callable[[], Tuple[int, int]]:
     """Return a function giving the ground-truth and reference messages written so far."""
     truth, reference = (recorder.resolve_topic_name(name)
                         for name in ('ground_truth', 'reference/odom'))
@@ -225,6 +225,78 @@ def _recorded_steps(recorder: Recorder) -> Callable[[], Tuple[int, int]]:
         counts = recorder.bag.counts if recorder.bag is not None else {}
         return counts.get(truth, 0), counts.get(reference, 0)
     return steps
+
+
+def spin_until(executor, host: Node, condition: Callable[[], bool], *, timeout: float,
+               should_stop: Optional[Callable[[], bool]], what: str,
+               progress: Callable[[], str]) -> None:
+    """
+    Spin ``executor`` until ``condition()``; RunInterrupted on a stop, TimeoutError after timeout.
+
+    The executor spins in C++ until a future completes: a wall-clock timer on ``host``, not a
+    Python loop around every event, checks for the end, a stop request or the timeout.
+
+    :param what: the run, for the messages; ``progress()`` says how far it got
+    """
+    start = time.monotonic()
+    finished = Future()
+
+    def check():
+        if finished.done():
+            return
+        if should_stop is not None and should_stop():
+            finished.set_exception(RunInterrupted(f'{what} interrupted'))
+        elif time.monotonic() - start > timeout:
+            msg = f'{what} did not finish within {timeout:g} s ({progress()})'
+            finished.set_exception(TimeoutError(msg))
+        elif condition():
+            finished.set_result(True)
+
+    timer = host.create_timer(CHECK_PERIOD, check, clock=WALL_CLOCK)
+    try:
+        # (without a timeout, rclpy's EventsExecutor never returns here)
+        executor.spin_until_future_complete(finished, timeout_sec=timeout + 1.0)
+    finally:
+        host.destroy_timer(timer)
+    if not finished.done():
+        check()
+    finished.result()
+
+
+def wait_until_heard(executor, host: Node, total: Callable[[], int], nodes: Sequence[Node],
+                     timeout: float) -> None:
+    """
+    Return once the listeners (recorders, collectors) hold every message the nodes published.
+
+    The last messages may still be on their way when a run is over: wait until every
+    publisher's samples are acknowledged (then they are in the listeners' queues), and spin
+    until ``total()``, what the listeners hold, stays put for QUIET_PERIOD. A run then ends
+    with everything heard, whatever the executor did first: the same run, the same record.
+    """
+    for node in nodes:
+        for publisher in node.publishers:
+            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
+    state = {'total': -1, 'since': time.monotonic()}
+
+    def quiet():
+        now = total()
+        if now != state['total']:
+            state['total'], state['since'] = now, time.monotonic()
+        return time.monotonic() - state['since'] >= QUIET_PERIOD
+
+    spin_until(executor, host, quiet, timeout=timeout, should_stop=None,
+               what='the last messages', progress=lambda: f'{total()} messages heard')
+
+
+def recorded_total(recorders: Sequence[Recorder]) -> Callable[[], int]:
+    """Return a function giving the messages the recorders wrote so far."""
+    return lambda: sum(sum(r.counts.values()) for r in recorders)
+
+
+def heard_total(records: Sequence[RunRecord]) -> Callable[[], int]:
+    """Return a function giving the samples the collectors' records hold so far."""
+    return lambda: sum(len(r.truth) + len(r.references) + len(r.errors) + len(r.odometry)
+                       for r in records)
 
 
 def make_executor(context, events: bool):
@@ -307,7 +379,7 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
         expected = int(round(scenario.duration * scenario.control_rate)) + 1
         record = collector.record if collector is not None else None
         heard = (lambda: (len(record.truth), len(record.references))) if collecting else \
-            _recorded_steps(recorder)
+            recorded_steps(recorder)
 
         def done():
             if lockstep:
@@ -320,53 +392,15 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
                 max(record.truth) / conv.NANOSECONDS >= max(record.references.values(),
                                                             key=lambda r: r.t).t
 
-        def spin(condition):
-            # the executor spins in C++ until the future completes: a wall-clock timer,
-            # not a Python loop around every event, checks for the end, a stop or the timeout
-            finished = Future()
-
-            def check():
-                if finished.done():
-                    return
-                if should_stop is not None and should_stop():
-                    msg = f'run of {scenario.name!r} interrupted'
-                    finished.set_exception(RunInterrupted(msg))
-                elif time.monotonic() - start > timeout:
-                    msg = (f'run of {scenario.name!r} did not finish within {timeout:g} s '
-                           f'({heard()[0]} of {expected} steps)')
-                    finished.set_exception(TimeoutError(msg))
-                elif condition():
-                    finished.set_result(True)
-
-            timer = nodes[0].create_timer(CHECK_PERIOD, check, clock=WALL_CLOCK)
-            try:
-                # (without a timeout, rclpy's EventsExecutor never returns here)
-                executor.spin_until_future_complete(finished, timeout_sec=timeout + 1.0)
-            finally:
-                nodes[0].destroy_timer(timer)
-            if not finished.done():
-                check()
-            finished.result()
-
         start = time.monotonic()
-        spin(done)
+        spin_until(executor, nodes[0], done, timeout=timeout, should_stop=should_stop,
+                   what=f'run of {scenario.name!r}',
+                   progress=lambda: f'{heard()[0]} of {expected} steps')
         wall = time.monotonic() - start
         if recorder is not None:
-            # the recorder's copies of the last messages may still be on their way: wait
-            # until every publisher's samples are acknowledged (then they are in the
-            # recorder's queues), and spin until its count stays put
-            for node in nodes:
-                for publisher in node.publishers:
-                    publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
-            state = {'total': -1, 'since': time.monotonic()}
-
-            def quiet():
-                total = sum(recorder.counts.values())
-                if total != state['total']:
-                    state['total'], state['since'] = total, time.monotonic()
-                return time.monotonic() - state['since'] >= QUIET_PERIOD
-
-            spin(quiet)
+            wait_until_heard(executor, nodes[0], recorded_total([recorder]), nodes, timeout)
+        elif lockstep:
+            wait_until_heard(executor, nodes[0], heard_total([record]), nodes, timeout)
         if collector is not None:
             counts = recorder.counts if recorder is not None else None
             return NodeRun(scenario, collector.metrics(), len(record.truth), wall,

@@ -1,0 +1,158 @@
+"""
+A fleet in one graph: one robot per scenario, each in its own namespace, under one /clock.
+
+:func:`run_fleet` starts, for robot k (namespace ``robot<k>``), a trajectory publisher, a
+controller and a listener (a :class:`~.experiment.RunCollector`, or a recorder writing the
+robot's own bag), and one simulator hosting every robot's base (its ``robots`` parameter),
+all in this process, in lockstep: step k goes out to every robot and the clock moves on
+once every controller has answered. Nothing of one robot reaches another: each listens on
+its own namespace only, so each robot's run equals the run it has alone.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+import time
+from typing import Callable, List, Optional, Sequence, Union
+
+import rclpy
+
+from .experiment import (heard_total, IN_PROCESS_SETTLE, make_executor, node_parameters,
+                         NodeRun, recorded_steps, recorded_total, RECORDER_CLOCK_SUBSCRIPTIONS,
+                         recorder_parameters, RunCollector, spin_until, wait_until_heard)
+from ..bags.analysis import analyze_bag
+from ..bags.bag import BagError
+from ..boundary.scenario_file import find_scenario, load_scenario
+from ..core.scenario import ScenarioError
+from ..nodes.controller import Controller
+from ..nodes.parameters import overrides
+from ..nodes.recorder import Recorder
+from ..nodes.simulator import Simulator
+from ..nodes.trajectory_publisher import TrajectoryPublisher
+
+
+def robot_namespace(k: int) -> str:
+    """Return the namespace of the fleet's k-th robot (from 0): robot1, robot2, ..."""
+    return f'robot{k + 1}'
+
+
+@dataclass(frozen=True)
+class FleetRun:
+    """The outcome of a fleet run: one NodeRun per robot, in order, and the loop's time."""
+
+    namespaces: List[str]
+    runs: List[NodeRun]
+    wall_time: float    # [s] the lockstep loop, all robots together
+
+
+def run_fleet(scenarios: Sequence[Union[str, Path]], *, timeout: float = 600.0,
+              bag_directory: Optional[Union[str, Path]] = None, events_executor: bool = True,
+              should_stop: Optional[Callable[[], bool]] = None, log_level: str = 'warn',
+              domain_id: Optional[int] = None) -> FleetRun:
+    """
+    Run one robot per scenario in lockstep under one clock, in this process.
+
+    :param scenarios: scenario files or names, one per robot (the same one may repeat);
+        they must share a control rate, since the robots step together
+    :param bag_directory: record each robot into ``<bag_directory>/<namespace>`` (its own
+        topics, namespaced, and /clock); the robot's metrics then come from its bag
+    :return: each robot's metrics (ground truth against its reference, eq. 17)
+    :raises ScenarioError: if a scenario cannot be loaded or the rates differ
+    :raises BagError: if a robot's bag exists already
+    """
+    if not scenarios:
+        raise ScenarioError('a fleet needs at least one scenario')
+    paths = [find_scenario(name) for name in scenarios]
+    loaded = [load_scenario(path) for path in paths]
+    rates = sorted({s.control_rate for s in loaded})
+    if len(rates) > 1:
+        msg = ('a fleet steps together under one clock: its scenarios need one control '
+               f'rate, got {", ".join(f"{r:g}" for r in rates)} Hz')
+        raise ScenarioError(msg)
+    namespaces = [robot_namespace(k) for k in range(len(paths))]
+    recording = bag_directory is not None
+    if recording:
+        for namespace in namespaces:
+            if (Path(bag_directory) / namespace).exists():
+                msg = (f'bag {str(Path(bag_directory) / namespace)!r} exists already; '
+                       'choose another directory or remove it')
+                raise BagError(msg)
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '--log-level', log_level], context=context,
+               domain_id=domain_id)
+    nodes, listeners, recorders = [], [], []
+    try:
+        for namespace, path, scenario in zip(namespaces, paths, loaded):
+            parameters = node_parameters(path, scenario, lockstep=True)
+            nodes.append(TrajectoryPublisher(context=context, namespace=namespace,
+                                             parameter_overrides=overrides(
+                                                 parameters['trajectory_publisher'])))
+            nodes.append(Controller(context=context, namespace=namespace,
+                                    parameter_overrides=overrides(parameters['controller'])))
+            if recording:
+                recorder = Recorder(context=context, namespace=namespace,
+                                    parameter_overrides=overrides(recorder_parameters(
+                                        Path(bag_directory) / namespace, path, scenario)))
+                recorders.append(recorder)
+                listeners.append(recorded_steps(recorder))
+                nodes.append(recorder)
+            else:
+                collector = RunCollector(context=context, namespace=namespace)
+                listeners.append(lambda record=collector.record: (len(record.truth),
+                                                                  len(record.references)))
+                nodes.append(collector)
+        simulator_values = node_parameters(paths[0], loaded[0], lockstep=True,
+                                           listeners=1,
+                                           clock_listeners=RECORDER_CLOCK_SUBSCRIPTIONS
+                                           if recording else 0)['simulator']
+        simulator_values.update(
+            robots=namespaces, robot_scenarios=[str(p) for p in paths],
+            lockstep_settle=IN_PROCESS_SETTLE,
+            # every robot's trajectory publisher and controller (and recorder) on /clock
+            lockstep_clock_subscribers=len(paths) * simulator_values[
+                'lockstep_clock_subscribers'])
+        simulator = Simulator(context=context,
+                              parameter_overrides=overrides(simulator_values))
+        nodes.append(simulator)
+        executor = make_executor(context, events_executor)
+        for node in nodes:
+            executor.add_node(node)
+        expected = [int(round(s.duration * s.control_rate)) + 1 for s in loaded]
+
+        def done() -> bool:
+            heard = [steps() for steps in listeners]
+            return simulator.finished and all(
+                truth >= n and references >= n for (truth, references), n in
+                zip(heard, expected))
+
+        def progress() -> str:
+            return ', '.join(f'{ns} {steps()[0]} of {n}' for ns, steps, n in
+                             zip(namespaces, listeners, expected))
+
+        start = time.monotonic()
+        spin_until(executor, nodes[0], done, timeout=timeout, should_stop=should_stop,
+                   what='fleet run', progress=progress)
+        wall = time.monotonic() - start
+        runs = []
+        if recording:
+            wait_until_heard(executor, nodes[0], recorded_total(recorders), nodes, timeout)
+            for scenario, recorder in zip(loaded, recorders):
+                recorder.stop()
+                analysed = analyze_bag(recorder.output)
+                runs.append(NodeRun(scenario, analysed.metrics, len(analysed.record.truth),
+                                    wall, analysed.record.last_error(), recorder.output,
+                                    analysed.counts, analysed.record, analysed))
+        else:
+            collectors = [n for n in nodes if isinstance(n, RunCollector)]
+            wait_until_heard(executor, nodes[0], heard_total([c.record for c in collectors]),
+                             nodes, timeout)
+            for scenario, collector in zip(loaded, collectors):
+                runs.append(NodeRun(scenario, collector.metrics(),
+                                    len(collector.record.truth), wall,
+                                    collector.last_error(), record=collector.record))
+        return FleetRun(namespaces, runs, wall)
+    finally:
+        for recorder in recorders:
+            recorder.stop()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
