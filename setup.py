@@ -11,7 +11,9 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config',
+         glob('config/*.yaml') + glob('config/*.rviz') + glob('config/*.json')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.xml')),
         ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
     ],
     install_requires=['setuptools'],
@@ -25,6 +27,7 @@ setup(
         'console_scripts': [
             'ddt = diff_drive_tracking.cli:main',
             'controller = diff_drive_tracking.nodes.controller:main',
+            'lifecycle_controller = diff_drive_tracking.nodes.controller:lifecycle_main',
             'recorder = diff_drive_tracking.nodes.recorder:main',
             'simulator = diff_drive_tracking.nodes.simulator:main',
             'trajectory_publisher = diff_drive_tracking.nodes.trajectory_publisher:main',

@@ -12,6 +12,7 @@ import ast
 from pathlib import Path
 import sys
 from typing import Dict, List, Set, Tuple
+from xml.etree import ElementTree
 
 import pytest
 
@@ -27,7 +28,8 @@ OUTSIDE = {
     'boundary': {'yaml', 'ament_index_python'},
     'bags': {'rosbags', 'mcap', 'matplotlib'},
     'nodes': {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'geometry_msgs', 'nav_msgs',
-              'std_msgs', 'std_srvs', 'rosgraph_msgs'},
+              'std_msgs', 'std_srvs', 'rosgraph_msgs', 'diagnostic_msgs', 'visualization_msgs',
+              'lifecycle_msgs'},
     'studies': set(),
     'cli': set(),
 }
@@ -147,3 +149,28 @@ def test_the_module_import_graph_has_no_cycle():
     for name in sorted(MODULES):
         if name not in state:
             visit(name, [])
+
+
+# package.xml key of an import that is not named as it is imported; pip: requirements.txt
+DEPENDENCY_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
+                   'matplotlib': 'python3-matplotlib', 'rosbags': 'pip', 'mcap': 'pip'}
+
+
+def test_every_outside_import_is_declared_in_package_xml():
+    """Check that package.xml names every import: rosdep installs only what it names."""
+    root = ElementTree.parse(ROOT.parent / 'package.xml').getroot()
+    declared = {e.text.strip() for e in root if e.tag in ('depend', 'exec_depend')}
+    requirements = (ROOT.parent / 'requirements.txt').read_text()
+    missing = []
+    for name in MODULES:
+        for target, line in imports(name):
+            top = target.split('.')[0]
+            if top in sys.stdlib_module_names or top == PACKAGE:
+                continue
+            key = DEPENDENCY_KEYS.get(top, top)
+            if key == 'pip':
+                if top not in requirements:
+                    missing.append(f'{name} line {line}: {top} (not in requirements.txt)')
+            elif key not in declared:
+                missing.append(f'{name} line {line}: {top} (no exec_depend {key})')
+    assert not missing, missing

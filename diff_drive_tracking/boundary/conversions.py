@@ -395,3 +395,77 @@ def tracking_error_from_message(msg) -> Dict[str, float]:
     """Return the tracking-error fields of a Float64MultiArray by name."""
     names = msg.layout.dim[0].label.split(',') if msg.layout.dim else TRACKING_ERROR_FIELDS
     return {name: float(value) for name, value in zip(names, msg.data)}
+
+
+# --- what the standard tools show (RViz, Foxglove, PlotJuggler, diagnostics) -------------
+
+def fill_pose_stamped(msg, *, stamp_ns: int, frame_id: str, pose: Pose2D) -> None:
+    """Fill a geometry_msgs/PoseStamped with a planar pose."""
+    fill_stamp(msg.header.stamp, stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.pose.position.x, msg.pose.position.y = float(pose.x), float(pose.y)
+    fill_quaternion(msg.pose.orientation, float(pose.theta))
+
+
+def fill_error_pose(msg, *, stamp_ns: int, frame_id: str, error_x: float, error_y: float,
+                    error_heading: float) -> None:
+    """
+    Fill a geometry_msgs/PoseStamped with the tracking error, its fields named by the message.
+
+    position.x, position.y: x - x_d and y - y_d [m] in the reference frame ``frame_id``;
+    orientation: the heading error theta - theta_d about z.
+    """
+    fill_pose_stamped(msg, stamp_ns=stamp_ns, frame_id=frame_id,
+                      pose=Pose2D(error_x, error_y, error_heading))
+
+
+MARKER_RGBA = {'reference': (0.1, 0.78, 0.27, 1.0), 'error': (0.96, 0.47, 0.0, 1.0)}
+
+
+def fill_tracking_markers(reference_marker, error_marker, start, end, *, stamp_ns: int,
+                          frame_id: str, namespace: str, robot: Pose2D, reference_x: float,
+                          reference_y: float) -> None:
+    """
+    Fill two visualization_msgs/Marker: the reference point tracked now, and the error vector.
+
+    The reference point is a sphere (ns ``<namespace>reference``); the error is an arrow from
+    the robot to the reference point (ns ``<namespace>error``), whose length is the position
+    error. ``start`` and ``end`` are geometry_msgs/Point instances for the arrow.
+    """
+    for marker, kind in ((reference_marker, 'reference'), (error_marker, 'error')):
+        fill_stamp(marker.header.stamp, stamp_ns)
+        marker.header.frame_id = frame_id
+        marker.ns = namespace + kind
+        marker.id = 0
+        marker.action = marker.ADD
+        marker.pose.orientation.w = 1.0
+        marker.color.r, marker.color.g, marker.color.b, marker.color.a = MARKER_RGBA[kind]
+    reference_marker.type = reference_marker.SPHERE
+    reference_marker.pose.position.x = float(reference_x)
+    reference_marker.pose.position.y = float(reference_y)
+    reference_marker.scale.x = reference_marker.scale.y = reference_marker.scale.z = 0.05
+    error_marker.type = error_marker.ARROW
+    start.x, start.y, start.z = float(robot.x), float(robot.y), 0.0
+    end.x, end.y, end.z = float(reference_x), float(reference_y), 0.0
+    error_marker.points = [start, end]
+    # arrow by its points: shaft diameter, head diameter, head length [m]
+    error_marker.scale.x, error_marker.scale.y, error_marker.scale.z = 0.01, 0.025, 0.02
+
+
+def fill_diagnostics(array, status, key_value, *, stamp_ns: int, name: str, hardware_id: str,
+                     severity: str, message: str, values: Dict[str, object]) -> None:
+    """
+    Fill a diagnostic_msgs/DiagnosticArray with one DiagnosticStatus, as an aggregator reads it.
+
+    :param status: the DiagnosticStatus to fill and put in the array
+    :param key_value: the diagnostic_msgs/KeyValue class (one instance per value)
+    :param severity: ok, warn or error (DiagnosticStatus OK, WARN, ERROR)
+    :param values: named values; floats are written with 6 significant digits
+    """
+    fill_stamp(array.header.stamp, stamp_ns)
+    status.level = getattr(status, severity.upper())
+    status.name, status.hardware_id, status.message = name, hardware_id, message
+    status.values = [key_value(key=key, value=(f'{value:.6g}' if isinstance(value, float)
+                                               else str(value)))
+                     for key, value in values.items()]
+    array.status = [status]

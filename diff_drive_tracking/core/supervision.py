@@ -48,6 +48,23 @@ class Status(str, enum.Enum):
         """Return whether the safe command for this status is zero velocity."""
         return self not in (Status.TRACKING, Status.FINISHED)
 
+    @property
+    def severity(self) -> str:
+        """
+        Return how a monitor should rate this status: ok, warn or error.
+
+        ok: tracking, or at rest after the end; warn: waiting for an input that has not come
+        yet, or for the trajectory to start; error: an input went bad (stale, in the
+        future, in another frame) or the law failed, and the robot is held.
+        """
+        if not self.commands_zero:
+            return 'ok'
+        return 'warn' if self in WAITING else 'error'
+
+
+WAITING = (Status.NO_ODOMETRY, Status.NO_REFERENCE, Status.NO_POSE, Status.NO_TRAJECTORY,
+           Status.NOT_STARTED)
+
 
 def input_status(now: float, odometry_stamp: Optional[float],
                  reference_stamp: Optional[float], timeout: float,

@@ -53,6 +53,7 @@ class CycleOutput(NamedTuple):
     command: Twist2D
     status: Status
     error: Optional[ErrorComponents]    # None unless tracking
+    reference: Optional[ReferenceSample] = None   # at the odometry stamp, when tracking
 
 
 @dataclass
@@ -174,7 +175,7 @@ class Tracker:
                     dt = delta
         if odometry is not None:
             self.last_stamp = odometry.stamp
-        error = None
+        error = at_stamp = None
         if status is Status.TRACKING:
             measured, t_state = self._law_state(now, odometry)
             reference = reference_fn(t_state)
@@ -208,7 +209,7 @@ class Tracker:
             self.command = Twist2D(0.0, 0.0)
             self.memory = None
         self._remember(now, self.command)
-        return CycleOutput(self.command, status, error)
+        return CycleOutput(self.command, status, error, at_stamp)
 
     def hold(self, now: float, status: Status) -> CycleOutput:
         """Command zero for a reason found outside the inputs' stamps (``status``)."""

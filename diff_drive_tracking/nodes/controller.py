@@ -17,6 +17,18 @@ known), and a pose in another frame than the reference (``map`` odometry against
 ``odom`` reference: nothing transforms one into the other here). After the Path's last
 stamp the robot is ramped to rest, and an empty Path is a cancel: ramp to rest at once.
 On shutdown a final zero is sent.
+
+For RViz, Foxglove and PlotJuggler: ``tracking_error/pose`` (geometry_msgs/PoseStamped, the
+error in the reference frame, every tracking cycle), ``driven_path`` (nav_msgs/Path, the last
+``driven_path_length`` poses) and ``tracking_markers`` (visualization_msgs/MarkerArray: the
+reference point tracked now and the error vector to it), both at ``visualization_rate``;
+``/diagnostics`` (diagnostic_msgs/DiagnosticArray) every ``diagnostics_period``: the status
+and its reason, the running RMSE, missed cycles and the input ages, OK, WARN or ERROR.
+
+:class:`LifecycleController` (executable ``lifecycle_controller``) is the same controller as
+a managed node: configure reads and validates the parameters and creates the topics,
+activate starts tracking, deactivate sends a zero and goes quiet, cleanup removes the
+topics, shutdown does both.
 """
 
 from collections import deque
@@ -25,13 +37,17 @@ import math
 import time
 from typing import Deque, Dict, Optional, Tuple
 
-from geometry_msgs.msg import AccelStamped, PoseWithCovarianceStamped, Twist, TwistStamped
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import (AccelStamped, Point, PoseStamped, PoseWithCovarianceStamped,
+                               Twist, TwistStamped)
 from nav_msgs.msg import Odometry as OdometryMsg, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from visualization_msgs.msg import Marker, MarkerArray
 
 from . import parameters
 from . import qos
@@ -43,7 +59,7 @@ from ..core.defaults import REAL_BASE
 from ..core.estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
 from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
 from ..core.laws.limits import SATURATIONS
-from ..core.model import DiffDriveGeometry, Twist2D
+from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
 from ..core.plan import CANCELLED, PlanFollower, PlanLimits, SAME
 from ..core.supervision import may_answer, Overruns, Status
 from ..core.tracker import Odometry, Tracker
@@ -56,8 +72,10 @@ REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 
 UNPAIRED_LIMIT = 64     # reference halves waiting for their partner
 STOP_ACK_TIMEOUT = 1.0  # [s] how long shutdown waits for the final zero to be delivered
 NO_CLOCK_WARNING = 2.0  # [s] wall time without /clock (use_sim_time) before it is said
+ODOMETRY_GATE_PERIOD = 0.1    # [s, wall] odometry trigger: look for the reference stream
 WATCHDOG_PERIOD = 0.02  # [s] odometry trigger: the watchdog wakes at most this often ...
 WATCHDOG_SHARE = 0.1    # ... and at least every tenth of input_timeout
+MIN_VISUALIZATION_RATE = 0.1   # [Hz] below it (but 0, off) rclpy's timer cannot be made
 LAWS = tuple(law.value for law in Law)
 
 SPECS = (
@@ -175,6 +193,13 @@ SPECS = (
          60.0),
     Spec('estimator.gate', 8.0, 'A pose further than this many standard deviations from '
          'the prediction resets the pose (a push, a re-localization).', 1.0, 1e3),
+    # --- what the standard tools show (README, "See it live") ---
+    Spec('visualization_rate', 10.0, 'driven_path and tracking_markers per second [Hz, node '
+         'clock]; 0 switches both off, else at least 0.1.', 0.0, 100.0, read_only=True),
+    Spec('driven_path_length', 1000, 'Poses kept in driven_path; the oldest go first.', 1,
+         100_000, read_only=True),
+    Spec('diagnostics_period', 1.0, 'Period of the status on /diagnostics [s, node clock].',
+         0.01, 3600.0, read_only=True),
     Spec('estimator.max_dead_reckoning', 1.0, 'pose_source localization: once the robot '
          'has travelled this far [m] on odometry alone since the last pose (localization '
          'stopped, or lost), it is stopped until a pose comes. AMCL publishes only after '
@@ -224,6 +249,10 @@ def settings_from(values: Dict) -> Settings:
                                estimator=estimator)
     except ValueError as error:
         raise ParameterError(str(error)) from None
+    if 0.0 < values['visualization_rate'] < MIN_VISUALIZATION_RATE:
+        msg = (f"parameter 'visualization_rate' must be 0 (off) or >= "
+               f"{MIN_VISUALIZATION_RATE:g}, got {values['visualization_rate']!r}")
+        raise ParameterError(msg)
     return Settings(law, values['control_rate'], values['trigger'], values['input_timeout'],
                     values['cmd_vel_stamped'], values['base_frame_id'])
 
@@ -231,11 +260,23 @@ def settings_from(values: Dict) -> Settings:
 class Controller(Node):
     """The tracking controller node."""
 
+    managed = False   # a LifecycleController builds itself on configure
+
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
-        self._values = parameters.declare(self, SPECS)
-        self.settings = settings_from(self._values)
+        # a managed node declares what it is given and refuses bad values on configure
+        self._values = parameters.declare(self, SPECS, check=not self.managed)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.settings: Optional[Settings] = None
+        self._active = not self.managed   # commands go out (a managed node: once active)
+        self._before: Optional[Tuple[set, set, set]] = None   # entities before _build
+        if not self.managed:
+            self.settings = settings_from(self._values)
+            self._build()
+
+    def _build(self) -> None:
+        """Create the tracking state, the topics and the timers from the settings."""
+        self._before = (set(self.publishers), set(self.subscriptions), set(self.timers))
         period = 1.0 / self.settings.control_rate
         self.tracker = Tracker(self.settings.law, period, self.settings.input_timeout)
         self._odometry: Optional[Odometry] = None
@@ -259,13 +300,24 @@ class Controller(Node):
         self._command_msg = self._cmd_type()
         self._error_msg, self._error_dimension = Float64MultiArray(), MultiArrayDimension()
         sensor_qos = qos.sensor_input(self._values['odometry_reliability'])
-        self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
-        self._decoded(OdometryMsg, 'reference/odom',
-                      lambda msg: self._on_reference_half('odom', msg))
-        self._decoded(AccelStamped, 'reference/accel',
-                      lambda msg: self._on_reference_half('accel', msg))
-        self.create_subscription(Path, 'reference/path', self._on_path, qos.LATCHED)
         self.follows_path = self._values['reference_source'] == 'path'
+        reference = [
+            self._decoded(OdometryMsg, 'reference/odom',
+                          lambda msg: self._on_reference_half('odom', msg)),
+            self._decoded(AccelStamped, 'reference/accel',
+                          lambda msg: self._on_reference_half('accel', msg))]
+        self.create_subscription(Path, 'reference/path', self._on_path, qos.LATCHED)
+        if self.settings.trigger == 'odometry' and not self.follows_path:
+            # each odometry message waits for its reference: hear odometry only once the
+            # reference stream is matched, or a lockstep simulator, which starts when odom
+            # has its subscribers, could send its first step before the reference of that
+            # step can reach us (a volatile sample sent before matching is lost, and the
+            # step then waited for the simulator's timeout)
+            self._odometry_gate = self.create_timer(
+                ODOMETRY_GATE_PERIOD, lambda: self._subscribe_odometry_when_matched(
+                    reference, sensor_qos), clock=Clock(clock_type=ClockType.STEADY_TIME))
+        else:
+            self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
         self.plan = PlanFollower(PlanLimits(self._values['path.max_speed'],
                                             self._values['path.max_acceleration'],
                                             self._values['path.max_lateral_acceleration'],
@@ -295,9 +347,39 @@ class Controller(Node):
         self.create_timer(timer_period, self._on_timer)
         self._clock_checker = self.create_timer(NO_CLOCK_WARNING, self._check_clock,
                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._build_views()
         self.get_logger().info(
             f'law {self.settings.law.law.value}, trigger {self.settings.trigger}, '
             f'{self.settings.control_rate:g} Hz, input timeout {self.settings.input_timeout:g} s')
+
+    def _build_views(self) -> None:
+        """Create what RViz, Foxglove and PlotJuggler read, and /diagnostics."""
+        self._error_pose_pub = self.create_publisher(PoseStamped, 'tracking_error/pose', 10)
+        self._error_pose = PoseStamped()
+        self._view: Optional[Tuple[int, Pose2D, float, float]] = None   # last tracked cycle
+        self._viewed: Optional[int] = None                # stamp of the last one shown
+        self._driven: Deque[PoseStamped] = deque(maxlen=self._values['driven_path_length'])
+        if self._values['visualization_rate'] > 0.0:
+            self._driven_pub = self.create_publisher(Path, 'driven_path', 1)
+            self._markers_pub = self.create_publisher(MarkerArray, 'tracking_markers', 1)
+            self.create_timer(1.0 / self._values['visualization_rate'], self._show)
+        namespace = self.get_namespace().strip('/')
+        self._marker_prefix = f'{namespace}/' if namespace else ''   # robot1/reference
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(self._values['diagnostics_period'], self._diagnose)
+
+    def _teardown(self) -> None:
+        """Remove what _build created: topics, timers (a managed node's cleanup)."""
+        if self._before is None:
+            return
+        publishers, subscriptions, timers = self._before
+        for publisher in [p for p in self.publishers if p not in publishers]:
+            self.destroy_publisher(publisher)
+        for subscription in [s for s in self.subscriptions if s not in subscriptions]:
+            self.destroy_subscription(subscription)
+        for timer in [t for t in self.timers if t not in timers]:
+            self.destroy_timer(timer)
+        self._before = None
 
     @property
     def status(self) -> Optional[Status]:
@@ -322,13 +404,13 @@ class Controller(Node):
 
     # --- inputs ---------------------------------------------------------------------------
 
-    def _decoded(self, msg_type, topic: str, handler, qos_profile=10) -> None:
+    def _decoded(self, msg_type, topic: str, handler, qos_profile=10):
         """
         Subscribe to ``topic`` as bytes and decode them with the bags' (rosbags') decoder.
 
         The same message, in the same attribute names, a good deal faster than rclpy's
         message objects (the odometry and the reference come every cycle); bytes that do
-        not decode are refused like a NaN.
+        not decode are refused like a NaN. Return the subscription.
         """
         name = bag.type_name(msg_type)
 
@@ -340,7 +422,12 @@ class Controller(Node):
                 return
             handler(msg)
 
-        self.create_subscription(msg_type, topic, take, qos_profile, raw=True)
+        return self.create_subscription(msg_type, topic, take, qos_profile, raw=True)
+
+    def _subscribe_odometry_when_matched(self, reference, sensor_qos) -> None:
+        if all(s.get_publisher_count() >= 1 for s in reference):
+            self.destroy_timer(self._odometry_gate)
+            self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
 
     def _on_odometry(self, msg: OdometryMsg) -> None:
         try:
@@ -351,7 +438,8 @@ class Controller(Node):
         stamp_ns = conv.header_stamp_nanoseconds(msg)
         if self._answered is not None and self._answered[0] == stamp_ns:
             # the same odometry again (a lockstep resend): answer it the same way
-            self._cmd_pub.publish(self._answered[1])
+            if self._active:
+                self._cmd_pub.publish(self._answered[1])
             return
         if self.settings.law.estimator.pose_source == 'odometry':
             self._frames['pose'] = conv.frame_of(msg)
@@ -568,6 +656,8 @@ class Controller(Node):
         return True
 
     def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
+        if not self._active:
+            return   # a managed node, not active: quiet
         self._clear_on_time_jump()
         idle = self.follows_path and self._phase == 'idle'
         held = None if idle else self._held()
@@ -601,6 +691,13 @@ class Controller(Node):
                 'error_heading': e.heading, 'error_along': e.along, 'error_cross': e.cross,
                 'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'samples': rmse.samples})
             self._error_pub.publish(self._error_msg)
+            frame = self._frames['reference'] or self._frames['pose'] or 'odom'
+            conv.fill_error_pose(self._error_pose, stamp_ns=self._odometry_ns, frame_id=frame,
+                                 error_x=e.x, error_y=e.y, error_heading=e.heading)
+            if self._error_pose_pub.get_subscription_count():
+                self._error_pose_pub.publish(self._error_pose)
+            self._view = (self._odometry_ns, self._odometry.state.pose, out.reference.x,
+                          out.reference.y)
 
     def _publish_command(self, command: Twist2D, stamp_ns: int):
         msg = self._command_msg
@@ -608,6 +705,74 @@ class Controller(Node):
                           frame_id=self.settings.base_frame_id)
         self._cmd_pub.publish(msg)
         return msg
+
+    # --- what the standard tools show ----------------------------------------------------
+
+    def _show(self) -> None:
+        """Publish the driven path and the markers of the last tracked cycle, if it is new."""
+        if not self._active or self._view is None or self._view[0] == self._viewed:
+            return
+        stamp_ns, pose, reference_x, reference_y = self._view
+        self._viewed = stamp_ns
+        frame = self._frames['pose'] or 'odom'
+        pose_msg = PoseStamped()
+        conv.fill_pose_stamped(pose_msg, stamp_ns=stamp_ns, frame_id=frame, pose=pose)
+        self._driven.append(pose_msg)
+        # built only for a listener (a long Path costs), but kept either way for a late one
+        if self._driven_pub.get_subscription_count():
+            path = Path()
+            path.header = pose_msg.header
+            path.poses = list(self._driven)
+            self._driven_pub.publish(path)
+        if not self._markers_pub.get_subscription_count():
+            return
+        reference, error = Marker(), Marker()
+        conv.fill_tracking_markers(reference, error, Point(), Point(), stamp_ns=stamp_ns,
+                                   frame_id=self._frames['reference'] or frame,
+                                   namespace=self._marker_prefix,
+                                   robot=pose, reference_x=reference_x,
+                                   reference_y=reference_y)
+        self._markers_pub.publish(MarkerArray(markers=[reference, error]))
+
+    def diagnostic_values(self) -> Dict[str, object]:
+        """Return what /diagnostics reports: status, reason, RMSE, missed cycles, ages."""
+        now = self._now()
+        odometry, reference = self.input_stamps
+        status = self._status
+        rmse = self.tracker.rmse
+        values = {
+            'status': status.name if status else 'NO_CYCLE',
+            'reason': status.value if status else 'no control cycle has run yet',
+            'active': self._active, 'law': self.settings.law.law.value,
+            'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'rmse_samples': rmse.samples,
+            'missed_cycles': self.overruns.total_missed,
+            'odometry_age': now - odometry if odometry is not None else math.inf,
+            'reference_age': (0.0 if self.follows_path and self._phase != 'idle' else
+                              now - reference if reference is not None else math.inf),
+            'pose_frame': self._frames['pose'], 'reference_frame': self._frames['reference'],
+        }
+        if self._view is not None:
+            values['last_tracked_stamp'] = self._view[0] / conv.NANOSECONDS
+        return values
+
+    def _diagnose(self) -> None:
+        if self._status is None:
+            severity = 'warn'
+        else:
+            severity = self._status.severity
+        if self.overruns.total_missed > 0.02 * max(1, self.overruns.total_cycles) and \
+                severity == 'ok':
+            severity = 'warn'   # too high a rate for this machine (README, "Control rate")
+        values = self.diagnostic_values()
+        array, status = DiagnosticArray(), DiagnosticStatus()
+        name = self.get_fully_qualified_name().lstrip('/')
+        message = values['reason'] if self._active else 'inactive: commanding nothing'
+        conv.fill_diagnostics(array, status, KeyValue,
+                              stamp_ns=self.get_clock().now().nanoseconds,
+                              name=f'{name}: tracking', hardware_id=name,
+                              severity=severity if self._active else 'ok', message=message,
+                              values=values)
+        self._diagnostics_pub.publish(array)
 
     def _report(self, status: Status) -> None:
         if status is self._status:
@@ -626,6 +791,9 @@ class Controller(Node):
             settings = settings_from(values)
         except ParameterError as error:
             return parameters.result(error)
+        if self.settings is None:
+            self._values = values   # a managed node, not configured: checked, kept
+            return parameters.result(None)
         self._values, self.settings = values, settings
         self.tracker.config = settings.law
         self.tracker.timeout = settings.input_timeout
@@ -633,6 +801,8 @@ class Controller(Node):
 
     def stop(self) -> None:
         """Send a final zero command (called on shutdown, while the context is valid)."""
+        if not self._active or self.settings is None:
+            return   # a managed node that is not active sends nothing
         o = self.overruns
         if o.total_missed:
             self.get_logger().info(f'missed {o.total_missed} of {o.total_missed + o.total_cycles}'
@@ -642,9 +812,79 @@ class Controller(Node):
             self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
 
 
+class LifecycleController(Controller, LifecycleNode):
+    """
+    The controller as a managed node, brought up the way Nav2 brings up its servers.
+
+    - configure: read and validate the parameters (a refused value fails the transition and
+      says why), create the subscriptions, publishers and timers;
+    - activate: track; the law starts afresh from the measured state;
+    - deactivate: one zero command, then quiet (inputs are still heard);
+    - cleanup: remove the topics and timers (back to unconfigured);
+    - shutdown: a zero if active, then as cleanup.
+    """
+
+    managed = True
+
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        """Read and validate the parameters; build the controller."""
+        try:
+            self._values = parameters.read(self, SPECS, self._values)
+            self.settings = settings_from(self._values)
+        except ParameterError as error:
+            self.get_logger().error(f'configure refused: {error}')
+            return TransitionCallbackReturn.FAILURE
+        self._build()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        """Start tracking from a fresh law state."""
+        self.tracker = Tracker(self.settings.law, self.tracker.period,
+                               self.settings.input_timeout)
+        self._answered, self._status, self._rested = None, None, False
+        self._active = True
+        self.get_logger().info('active: tracking')
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        """Send one zero and go quiet."""
+        self._zero()
+        self._active = False
+        self.get_logger().info('inactive: one zero sent, commanding nothing')
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        """Remove the topics and timers; the parameters stay."""
+        self._teardown()
+        self.settings = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        """Send a zero if active; then remove everything."""
+        if self._active:
+            self._zero()
+            self._active = False
+        self._teardown()
+        self.settings = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state: State) -> TransitionCallbackReturn:
+        """Stop commanding and go back to unconfigured."""
+        return self.on_shutdown(state)
+
+    def _zero(self) -> None:
+        self._publish_command(Twist2D(0.0, 0.0), self.get_clock().now().nanoseconds)
+        self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
+
+
 def main(args=None) -> int:
     """Run the controller node."""
     return run('controller', Controller, args)
+
+
+def lifecycle_main(args=None) -> int:
+    """Run the controller as a managed (lifecycle) node."""
+    return run('lifecycle_controller', LifecycleController, args)
 
 
 if __name__ == '__main__':

@@ -121,14 +121,17 @@ def refuse_unknown(node: Node, specs: Sequence[Spec]) -> None:
         raise ParameterError(msg)
 
 
-def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
+def declare(node: Node, specs: Sequence[Spec], *, check: bool = True) -> Dict[str, Any]:
     """
     Declare every parameter of ``specs`` on ``node`` and return the validated values.
 
+    :param check: False (a managed node, which checks them on configure with :func:`read`):
+        refuse nothing now, and return the values as given
     :raises ParameterError: for an override the node does not own (see
         :func:`refuse_unknown`), or the first value (override or file) that is refused
     """
-    refuse_unknown(node, specs)
+    if check:
+        refuse_unknown(node, specs)
     values = {}
     for spec in specs:
         default = spec.default
@@ -144,7 +147,38 @@ def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
             value = spec.default
         except ParameterException as error:
             msg = f'parameter {spec.name!r} refused: {error}'
-            raise ParameterError(msg) from None
+            if check:
+                raise ParameterError(msg) from None
+            node.declare_parameter(spec.name, default, spec.descriptor(),
+                                   ignore_override=True)
+            value = Refused(msg)   # said by read()
+        values[spec.name] = validated(spec, value) if check else value
+    return values
+
+
+@dataclass(frozen=True)
+class Refused:
+    """An override rclpy could not declare (a wrong type), kept to be said on configure."""
+
+    reason: str
+
+
+def read(node: Node, specs: Sequence[Spec], declared: Dict[str, Any]) -> Dict[str, Any]:
+    """
+    Return the current values of ``specs``, validated (a managed node's configure).
+
+    :param declared: what :func:`declare` returned with ``check=False``
+    :raises ParameterError: as :func:`declare` would have
+    """
+    refuse_unknown(node, specs)
+    values = {}
+    for spec in specs:
+        if isinstance(declared.get(spec.name), Refused):
+            raise ParameterError(declared[spec.name].reason)
+        try:
+            value = node.get_parameter(spec.name).value
+        except ParameterUninitializedException:
+            value = spec.default
         values[spec.name] = validated(spec, value)
     return values
 
