@@ -2,8 +2,8 @@
 
 from diff_drive_tracking.core.laws import control_step, ControllerConfig, Law, MeasuredState
 from diff_drive_tracking.core.model import Pose2D, Twist2D
-from diff_drive_tracking.core.supervision import (input_status, may_answer, ramp_to_rest,
-                                                  reference_at, Status)
+from diff_drive_tracking.core.supervision import (input_status, may_answer, Overruns,
+                                                  ramp_to_rest, reference_at, Status)
 from diff_drive_tracking.core.tracker import Odometry, Tracker
 from diff_drive_tracking.core.trajectories import Circle, FigureEight
 import numpy as np
@@ -148,3 +148,14 @@ def test_tracker_integrates_over_the_odometry_interval():
     assert second.vdot != 0.0
     assert tracker.memory.v_integrated == pytest.approx(second.v_integrated, abs=1e-15)
     assert tracker.memory.v_integrated == pytest.approx(first.v_integrated + 0.1 * second.vdot)
+
+
+def test_overruns_are_an_overload_beyond_the_tolerated_share_of_all_periods():
+    overruns = Overruns(period=0.1)
+    for k in range(100):
+        overruns.tick(0.1 * k)
+    assert not overruns.overloaded            # none missed
+    overruns.tick(0.1 * 99 + 0.3)             # 2 missed of 103 periods
+    assert overruns.total_missed == 2 and not overruns.overloaded
+    overruns.tick(0.1 * 99 + 0.3 + 0.4)       # 3 more: 5 of 107, beyond 2 %
+    assert overruns.total_missed == 5 and overruns.overloaded

@@ -211,6 +211,11 @@ class Overruns:
         self.cycles += 1
         self.total_cycles += 1
 
+    @property
+    def overloaded(self) -> bool:
+        """Return whether more than ``tolerated`` of all periods so far were missed."""
+        return self.total_missed > self.tolerated * (self.total_missed + self.total_cycles)
+
     def report(self, wall: float) -> Optional[Tuple[int, int]]:
         """Return (missed, periods) over the last report period if too many were missed."""
         if self._since is None:

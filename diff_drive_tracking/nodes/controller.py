@@ -756,12 +756,8 @@ class Controller(Node):
         return values
 
     def _diagnose(self) -> None:
-        if self._status is None:
-            severity = 'warn'
-        else:
-            severity = self._status.severity
-        if self.overruns.total_missed > 0.02 * max(1, self.overruns.total_cycles) and \
-                severity == 'ok':
+        severity = self._status.severity if self._status is not None else 'warn'
+        if severity == 'ok' and self.overruns.overloaded:
             severity = 'warn'   # too high a rate for this machine (README, "Control rate")
         values = self.diagnostic_values()
         array, status = DiagnosticArray(), DiagnosticStatus()
@@ -808,8 +804,12 @@ class Controller(Node):
             self.get_logger().info(f'missed {o.total_missed} of {o.total_missed + o.total_cycles}'
                                    ' control periods in all')
         if self.context.ok():
-            self._publish_command(Twist2D(0.0, 0.0), self.get_clock().now().nanoseconds)
-            self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
+            self._send_zero()
+
+    def _send_zero(self) -> None:
+        """Publish a zero command and wait until it is delivered (bounded)."""
+        self._publish_command(Twist2D(0.0, 0.0), self.get_clock().now().nanoseconds)
+        self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
 
 
 class LifecycleController(Controller, LifecycleNode):
@@ -848,7 +848,7 @@ class LifecycleController(Controller, LifecycleNode):
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
         """Send one zero and go quiet."""
-        self._zero()
+        self._send_zero()
         self._active = False
         self.get_logger().info('inactive: one zero sent, commanding nothing')
         return super().on_deactivate(state)
@@ -862,7 +862,7 @@ class LifecycleController(Controller, LifecycleNode):
     def on_shutdown(self, state: State) -> TransitionCallbackReturn:
         """Send a zero if active; then remove everything."""
         if self._active:
-            self._zero()
+            self._send_zero()
             self._active = False
         self._teardown()
         self.settings = None
@@ -871,10 +871,6 @@ class LifecycleController(Controller, LifecycleNode):
     def on_error(self, state: State) -> TransitionCallbackReturn:
         """Stop commanding and go back to unconfigured."""
         return self.on_shutdown(state)
-
-    def _zero(self) -> None:
-        self._publish_command(Twist2D(0.0, 0.0), self.get_clock().now().nanoseconds)
-        self._cmd_pub.wait_for_all_acked(Duration(seconds=STOP_ACK_TIMEOUT))
 
 
 def main(args=None) -> int:
