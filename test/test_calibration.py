@@ -28,3 +28,11 @@ def test_calibration_prefers_the_shipped_magnitudes_over_their_neighbours(name):
     assert [c.deviation for c in candidates] == sorted(c.deviation for c in candidates)
     assert candidates[0].magnitudes == SHIPPED[name]
     assert candidates[0].deviation < 0.05 < candidates[1].deviation
+
+
+@pytest.mark.parametrize('name', sorted(SHIPPED))
+def test_the_whole_grid_ranks_the_shipped_magnitudes_first(name):
+    # the whole search of `ddt calibrate`, on the batch runner (seconds, not minutes)
+    candidates = calibrate(load_scenario(name), PAPER_TABLE_1[(name, Law.FF)])
+    assert len(candidates) == 4 * 4 * 4 * 3 * 3
+    assert candidates[0].magnitudes == SHIPPED[name]

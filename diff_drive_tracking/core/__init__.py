@@ -15,4 +15,5 @@ The pure core of diff_drive_tracking: numpy and the standard library only, no RO
 - :mod:`.tracker`: one control cycle (supervision plus the law), shared by the node and the
   offline runner
 - :mod:`.simulation`: the offline closed loop
+- :mod:`.batch`: the same closed loop for many runs at once, as arrays over the runs
 """

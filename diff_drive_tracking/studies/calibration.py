@@ -3,7 +3,8 @@ Calibrate a paper scenario's disturbance magnitudes against the paper's FF row.
 
 The paper gives no disturbance magnitudes. This search keeps the event structure of the
 paper scenarios (a yaw push at 5 s; from 20 s model uncertainty and a second push) and
-tries every combination of the magnitudes in :data:`GRID`, running the **FF** law only.
+tries every combination of the magnitudes in :data:`GRID`, running the **FF** law only,
+all of them at once (:func:`..core.batch.simulate_batch`).
 Candidates are ranked by the worst relative deviation of FF's x and y RMSE from the
 paper's FF row; FB and FF+FB play no part in the choice.
 """
@@ -12,10 +13,10 @@ from dataclasses import replace
 import itertools
 from typing import List, Mapping, NamedTuple, Sequence, Tuple
 
+from ..core.batch import simulate_batch
 from ..core.disturbance import DisturbanceSchedule, ModelUncertainty, VelocityDisturbance
 from ..core.laws import Law
 from ..core.scenario import Scenario
-from ..core.simulation import simulate
 
 FIRST_EVENT = 5.0     # [s] the paper's first disturbance time
 SECOND_EVENT = 20.0   # [s] the paper's second disturbance time
@@ -41,12 +42,12 @@ class Candidate(NamedTuple):
 def schedule_for(magnitudes: Tuple[float, ...]) -> DisturbanceSchedule:
     """Return the paper-structured disturbance schedule for one grid point."""
     linear, angular, radius, track, second = magnitudes
-    events = [VelocityDisturbance(FIRST_EVENT, PUSH_DURATION, linear, angular),
-              ModelUncertainty(SECOND_EVENT, wheel_radius_scale=radius,
-                               track_width_scale=track)]
-    if second != 0.0:
-        events.append(VelocityDisturbance(SECOND_EVENT, PUSH_DURATION, 0.0, second))
-    return DisturbanceSchedule(tuple(events))
+    # the second push is there also at zero magnitude (it adds nothing then), so that
+    # every grid point has the same events and the whole grid runs as one batch
+    return DisturbanceSchedule((
+        VelocityDisturbance(FIRST_EVENT, PUSH_DURATION, linear, angular),
+        ModelUncertainty(SECOND_EVENT, wheel_radius_scale=radius, track_width_scale=track),
+        VelocityDisturbance(SECOND_EVENT, PUSH_DURATION, 0.0, second)))
 
 
 def calibrate(scenario: Scenario, target: Tuple[float, float], *,
@@ -59,10 +60,12 @@ def calibrate(scenario: Scenario, target: Tuple[float, float], *,
     :param grid: the values to try per magnitude, keyed and ordered as :data:`GRID`
     :return: all candidates, sorted by deviation
     """
+    points = list(itertools.product(*grid.values()))
+    ff = scenario.with_law(Law.FF)
+    runs = simulate_batch([replace(ff, disturbances=schedule_for(magnitudes))
+                           for magnitudes in points])
     candidates = []
-    for magnitudes in itertools.product(*grid.values()):
-        trial = replace(scenario.with_law(Law.FF), disturbances=schedule_for(magnitudes))
-        m = simulate(trial).metrics
+    for magnitudes, m in zip(points, runs.metrics):
         deviation = max(abs(m.rmse_x / target[0] - 1.0), abs(m.rmse_y / target[1] - 1.0))
         candidates.append(Candidate(deviation, magnitudes, (m.rmse_x, m.rmse_y)))
     return sorted(candidates)

@@ -319,3 +319,115 @@ class FeedforwardFeedback(TrackingLaw):
         out = control_step(c, measured, reference, memory.v_integrated, dt, extra)
         return LawStep(out.command, Memory(out.v_integrated, along, cross, heading,
                                            out.saturated))
+
+
+# --- the same law for many runs at once (:mod:`..batch`) ----------------------------------
+
+
+class BatchMemory(NamedTuple):
+    """:class:`Memory` of N runs, one array entry per run."""
+
+    v_integrated: np.ndarray   # [m/s]
+    integral_along: np.ndarray  # [m s]
+    integral_cross: np.ndarray  # [m s]
+    heading: np.ndarray        # [rad]
+    saturated: np.ndarray      # bool
+
+
+def start_batch(x: np.ndarray, theta: np.ndarray, v: np.ndarray) -> BatchMemory:
+    """Return :meth:`FeedforwardFeedback.start` for every run (integrator from v)."""
+    zero = np.zeros_like(x)
+    return BatchMemory(v.copy(), zero, zero.copy(), theta.copy(), np.zeros(x.shape, bool))
+
+
+def _clamp(value, limit):
+    """Return :func:`.limits.clamp` elementwise."""
+    return np.minimum(np.maximum(value, -limit), limit)
+
+
+def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.ndarray,
+               y: np.ndarray, theta: np.ndarray, v: np.ndarray, reference: ReferenceSample,
+               memory: BatchMemory, dt: float) -> Tuple[np.ndarray, np.ndarray, BatchMemory]:
+    """
+    Run :meth:`FeedforwardFeedback.step` for N runs at once, as arrays over the runs.
+
+    The same operations in the same order as :func:`control_step` and the integral action
+    of :meth:`FeedforwardFeedback.step`, each branch as a choice per run, so a run of the
+    batch follows its scalar run to rounding. Non-finite values are not checked here: the
+    caller tests the command (the scalar step raises instead).
+
+    :param config: variant, guard, limits and integral time, shared by the runs
+    :param gains: (k1, k2, k3, k4) of eq. (13), each a scalar or one entry per run
+    :param x: the law's state (pose and speed), one entry per run
+    :param reference: the reference at the same instant, scalar fields (shared)
+    :param memory: the runs' memories
+    :param dt: the control period [s]
+    :return: v [m/s], omega [rad/s] and the new memories
+    """
+    k1, k2, k3, k4 = gains
+    extra = None
+    along, cross, heading = memory.integral_along, memory.integral_cross, memory.heading
+    integral = config.integral_gain != 0.0 and config.law.uses_feedback
+    if integral:
+        if math.hypot(reference.vx, reference.vy) > MOVING:
+            heading = np.full_like(x, math.atan2(reference.vy, reference.vx))
+        cos_h, sin_h = np.cos(heading), np.sin(heading)
+        ex, ey = reference.x - x, reference.y - y
+        free = ~memory.saturated
+        along = np.where(free, along + (ex * cos_h + ey * sin_h) * dt, along)
+        cross = np.where(free, cross + (-ex * sin_h + ey * cos_h) * dt, cross)
+        ki = np.minimum(k1, k3) / config.integral_time     # integral_gain, per run
+        bound = config.integral_limit / ki
+        along, cross = _clamp(along, bound), _clamp(cross, bound)
+        a_along, a_cross = ki * along, ki * cross
+        extra = (a_along * cos_h - a_cross * sin_h, a_along * sin_h + a_cross * cos_h)
+    # U of eq. (12), as control_input
+    u1 = u2 = 0.0
+    if config.law.uses_feedforward:
+        u1, u2 = u1 + reference.ax, u2 + reference.ay
+    c, s = np.cos(theta), np.sin(theta)
+    if config.law.uses_feedback:
+        xdot, ydot = v * c, v * s
+        u1 = u1 + (k1 * (reference.x - x) + k2 * (reference.vx - xdot))
+        u2 = u2 + (k3 * (reference.y - y) + k4 * (reference.vy - ydot))
+        if extra is not None:
+            u1, u2 = u1 + extra[0], u2 + extra[1]
+    # eq. (16) with the zero-speed guard, then the limits, as control_step
+    v_integrated = memory.v_integrated
+    vdot = c * u1 + s * u2
+    lateral = -s * u1 + c * u2
+    sigma = min(max(float(reference.speed) / config.min_speed, -1.0), 1.0)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        omega = np.where(np.abs(v_integrated) >= config.min_speed, lateral / v_integrated,
+                         lateral * sigma / config.min_speed)
+    limited_vdot = _clamp(vdot, config.max_linear_acceleration)
+    command_v = unlimited_v = v_integrated + limited_vdot * dt
+    if config.saturation == 'curvature':
+        scale = limit_scale_batch(command_v, omega, config.max_linear_speed,
+                                  config.max_angular_speed, config.geometry)
+        command_v, command_omega = command_v * scale, omega * scale
+        saturated = scale < 1.0
+    else:
+        command_v = _clamp(command_v, config.max_linear_speed)
+        command_omega = _clamp(omega, config.max_angular_speed)
+        saturated = (command_v != unlimited_v) | (command_omega != omega)
+    saturated = saturated | (limited_vdot != vdot)
+    if not integral:
+        along, cross, heading = memory.integral_along, memory.integral_cross, memory.heading
+    return command_v, command_omega, BatchMemory(command_v, along, cross, heading, saturated)
+
+
+def limit_scale_batch(v: np.ndarray, omega: np.ndarray, max_linear_speed: float,
+                      max_angular_speed: float, geometry: DiffDriveGeometry) -> np.ndarray:
+    """Return :func:`.limits.limit_scale` of every run's command (v, omega)."""
+    scale = np.ones_like(v)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        speed, rate = np.abs(v), np.abs(omega)
+        scale = np.where(speed > max_linear_speed,
+                         np.minimum(scale, max_linear_speed / speed), scale)
+        scale = np.where(rate > max_angular_speed,
+                         np.minimum(scale, max_angular_speed / rate), scale)
+        left, right = geometry.wheel_speeds(Twist2D(v, omega))
+        peak = np.maximum(np.abs(left), np.abs(right))
+        return np.where(peak > geometry.max_wheel_speed,
+                        np.minimum(scale, geometry.max_wheel_speed / peak), scale)

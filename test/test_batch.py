@@ -1,0 +1,93 @@
+"""The batch runner: N runs at once, each equal to its scalar run (core.batch)."""
+
+from dataclasses import replace
+
+from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
+from diff_drive_tracking.core.batch import check_batch, simulate_batch, unsupported
+from diff_drive_tracking.core.disturbance import DisturbanceSchedule
+from diff_drive_tracking.core.laws import Gains, Law
+from diff_drive_tracking.core.scenario import InitialState
+from diff_drive_tracking.core.simulation import simulate
+import numpy as np
+import pytest
+
+TOLERANCE = 1e-9    # [m] the batch against the scalar runner (issue: "within 1e-9 m")
+SHIPPED = sorted(p.stem for p in find_scenario('paper_circle').parent.glob('*.yaml'))
+VECTORIZED = [name for name in SHIPPED if unsupported(load_scenario(name)) is None]
+
+
+def assert_same_run(batch, index, scalar):
+    log = batch.log
+    for name in ('x', 'y', 'theta', 'v_cmd', 'omega_cmd'):
+        ours, theirs = getattr(log, name)[index], getattr(scalar.log, name)
+        assert np.max(np.abs(ours - theirs)) <= TOLERANCE, name
+    assert batch.metrics[index].rmse_x == pytest.approx(scalar.metrics.rmse_x, abs=1e-12)
+    assert batch.metrics[index].rmse_y == pytest.approx(scalar.metrics.rmse_y, abs=1e-12)
+
+
+def test_most_shipped_scenarios_run_vectorized_and_the_others_say_why():
+    assert {'paper_circle', 'paper_infinity', 'slipping_base', 'line_reverse'} <= \
+        set(VECTORIZED)
+    for name in set(SHIPPED) - set(VECTORIZED):
+        assert unsupported(load_scenario(name))     # a reason, in words
+
+
+@pytest.mark.parametrize('name', VECTORIZED)
+def test_a_run_of_the_batch_equals_the_scalar_run(name):
+    scenario = load_scenario(name)
+    batch = simulate_batch([scenario])
+    assert batch.vectorized
+    assert_same_run(batch, 0, simulate(scenario))
+
+
+def test_runs_differing_in_seed_gains_magnitudes_and_start_each_equal_their_own_run():
+    base = load_scenario('paper_circle')
+    events = base.disturbances.events
+    variants = [
+        base,
+        replace(base, seed=17),
+        replace(base, controller=replace(base.controller, gains=Gains(9.0, 6.0, 1.0, 2.0))),
+        replace(base, disturbances=DisturbanceSchedule((
+            replace(events[0], linear=-0.1, angular=0.2), events[1],
+            replace(events[2], angular=0.3)))),
+        replace(base, initial=InitialState(x=1.2, y=-0.1, theta=1.0, speed=0.0)),
+        replace(base, disturbances=DisturbanceSchedule((
+            events[0], replace(events[1], wheel_radius_scale=0.9), events[2]))),
+    ]
+    for law in (Law.FF, Law.FB, Law.FF_FB):
+        runs = [v.with_law(law) for v in variants]
+        batch = simulate_batch(runs)
+        assert batch.vectorized
+        rmse = {batch.metrics[i].rmse_x for i in range(len(runs))}
+        assert len(rmse) == len(runs) or law is Law.FF    # FF ignores the gains
+        for index, run in enumerate(runs):
+            assert_same_run(batch, index, simulate(run))
+
+
+def test_the_real_base_controller_with_its_filter_varies_per_run_too():
+    base = load_scenario('line_reverse')     # the default controller: filter, integral
+    runs = [base, replace(base, seed=5,
+                          controller=replace(base.controller, gains=Gains(2.0, 3.0, 5.0, 4.0)))]
+    batch = simulate_batch(runs)
+    for index, run in enumerate(runs):
+        assert_same_run(batch, index, simulate(run))
+
+
+def test_a_scenario_it_cannot_vectorize_runs_one_by_one_and_says_so():
+    scenario = replace(load_scenario('paper_circle'), duration=2.0)
+    late = replace(scenario, odometry=replace(scenario.odometry, latency=0.004))
+    assert 'latency' in unsupported(late)
+    batch = simulate_batch([late, replace(late, seed=3)])
+    assert not batch.vectorized
+    assert_same_run(batch, 1, simulate(replace(late, seed=3)))
+    assert batch.run(1).metrics == simulate(replace(late, seed=3)).metrics
+
+
+def test_a_batch_refuses_runs_that_differ_in_what_it_shares():
+    base = load_scenario('paper_circle')
+    with pytest.raises(ValueError, match='run 1 differs from run 0 in duration'):
+        check_batch([base, replace(base, duration=10.0)])
+    with pytest.raises(ValueError, match='in disturbances'):
+        check_batch([base, replace(base, disturbances=DisturbanceSchedule())])
+    with pytest.raises(ValueError, match='at least one'):
+        simulate_batch([])
