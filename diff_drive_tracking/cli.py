@@ -4,6 +4,8 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt simulate SCENARIO [--law ff|fb|ff_fb] [--json]   one offline run and its metrics
   ddt table [--json]                                   the paper's Table 1, offline
   ddt calibrate SCENARIO [--top N]                     FF-only disturbance calibration
+  ddt montecarlo SCENARIO --runs N [--law L ...] [--disturbance-spread D] [--json] ...
+                                                       the RMSE spread over N varied runs
   ddt nodes SCENARIO [--law L] [--real-time] [--json]  the same run through the ROS nodes
   ddt experiment [--output DIR] [--jobs N]             the paper's six runs through the
                                                        nodes, recorded, analysed, plotted
@@ -130,6 +132,62 @@ def run_calibrate(scenario_name: str, *, top: int) -> str:
         values = '  '.join(f'{v:>{len(k)}g}' for k, v in zip(GRID, candidate.magnitudes))
         lines.append(f'{candidate.deviation:>10.3f}  {values}  '
                      f'{candidate.rmse[0]:.4f}  {candidate.rmse[1]:.4f}')
+    return '\n'.join(lines)
+
+
+def progress_bar(stream=None):
+    """Return a callback drawing a progress bar on ``stream`` (stderr), None off a terminal."""
+    stream = stream or sys.stderr
+    if not stream.isatty():
+        return None
+    width = 40
+
+    def draw(done: float) -> None:
+        filled = int(round(width * done))
+        stream.write(f'\r[{"#" * filled}{"." * (width - filled)}] {100.0 * done:5.1f} %')
+        if done >= 1.0:
+            stream.write('\n')
+        stream.flush()
+    return draw
+
+
+def run_montecarlo_command(args) -> str:
+    """Run a Monte Carlo study of one scenario; return the summary (text or JSON)."""
+    from .studies.montecarlo import METRICS, run_montecarlo, Variation
+    from .core.laws import LAW_LABELS
+    scenario = load_scenario(args.scenario)
+    laws = [Law(name) for name in args.law] if args.law else [scenario.controller.law]
+    try:
+        variation = Variation(vary_seed=not args.fixed_seed,
+                              disturbance_spread=args.disturbance_spread,
+                              model_spread=args.model_spread,
+                              initial_offset=args.initial_offset,
+                              heading_offset=args.heading_offset)
+    except ValueError as error:
+        raise CommandError(str(error))
+    study = run_montecarlo(scenario, args.runs, variation, laws, progress_bar())
+    plot = None
+    if not args.no_plot:
+        from .bags.figures import write_spread_figure
+        plot = args.plot or os.path.join('bags', 'montecarlo', f'{scenario.name}.png')
+        columns = {name: {LAW_LABELS[law]: values[:, i] for law, values in
+                          study.metrics.items()} for i, name in enumerate(METRICS[:2])}
+        write_spread_figure(plot, f'{scenario.name}: {args.runs} runs', columns)
+    summary = study.summary()
+    if args.json:
+        return json.dumps({'scenario': scenario.name, 'variation': study.describe(),
+                           'wall_time': study.wall_time, 'vectorized': study.vectorized,
+                           'plot': plot, 'runs': study.rows(), 'summary': summary})
+    way = 'at once' if study.vectorized else 'one by one (not vectorized)'
+    lines = [f'{scenario.name}: {args.runs} runs per law {way} in {study.wall_time:.1f} s',
+             f'varied: {", ".join(f"{k} {v}" for k, v in study.describe().items())}',
+             f'{"law":<7}{"metric":<20}{"mean":>9}{"p50":>9}{"p95":>9}{"max":>9}   [mm]']
+    for law, by_metric in summary.items():
+        for name, stats in by_metric.items():
+            lines.append(f'{law:<7}{name:<20}' + ''.join(
+                f'{1e3 * stats[k]:>9.2f}' for k in ('mean', 'p50', 'p95', 'max')))
+    if plot:
+        lines.append(f'box plot: {plot}')
     return '\n'.join(lines)
 
 
@@ -371,10 +429,37 @@ def build_parser() -> argparse.ArgumentParser:
     table = commands.add_parser('table', help="print the paper's Table 1 beside ours [m]")
     table.add_argument('--json', action='store_true', help='print the rows as JSON')
     cal = commands.add_parser('calibrate', help='grid-search disturbance magnitudes so that '
-                              'FF matches the paper (takes about 1.5 min)')
+                              'FF matches the paper (576 runs as one batch, seconds)')
     cal.add_argument('scenario', help='paper_circle or paper_infinity (or a file of that name)')
     cal.add_argument('--top', type=positive_integer, default=5,
                      help='how many candidates to print')
+    carlo = commands.add_parser(
+        'montecarlo', help='run N varied copies of a scenario at once and print the RMSE '
+        'spread per law (mean, p50, p95, max) [mm]; run 0 is the scenario itself')
+    carlo.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
+    carlo.add_argument('--runs', type=positive_integer, default=1000,
+                       help='runs per law (default %(default)s)')
+    carlo.add_argument('--law', nargs='+', choices=LAWS,
+                       help="the laws to run (default: the scenario's)")
+    carlo.add_argument('--fixed-seed', action='store_true',
+                       help="every run with the scenario's noise seed (default: run i has "
+                       'seed + i)')
+    carlo.add_argument('--disturbance-spread', type=float, default=0.0, metavar='D',
+                       help='each push and kick magnitude times U(1-D, 1+D), D in [0, 1] '
+                       '(default 0)')
+    carlo.add_argument('--model-spread', type=float, default=0.0, metavar='M',
+                       help='real wheel radius and track each times U(1-M, 1+M), M in '
+                       '[0, 0.5] (default 0)')
+    carlo.add_argument('--initial-offset', type=float, default=0.0, metavar='R',
+                       help='start position moved uniformly within a disc of R metres')
+    carlo.add_argument('--heading-offset', type=float, default=0.0, metavar='A',
+                       help='start heading moved by U(-A, A) rad')
+    carlo.add_argument('--plot', metavar='PNG', help='the box plot to write (default '
+                       'bags/montecarlo/<scenario>.png)')
+    carlo.add_argument('--no-plot', action='store_true', help='write no figure')
+    carlo.add_argument('--json', action='store_true',
+                       help='print {"runs": [{"seed", "law", "rmse_x", "rmse_y", ...}], '
+                       '"summary": {law: {metric: {mean, p50, p95, max}}}, ...}')
     nodes = commands.add_parser('nodes', help='run a scenario through the trajectory '
                                 'publisher, controller and simulator nodes (one process) '
                                 'and compare with the offline run [m]')
@@ -481,6 +566,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             text = run_nodes(args.scenario, law=args.law, real_time=args.real_time,
                              record=args.record,
                              as_json=args.json)
+        elif args.command == 'montecarlo':
+            text = run_montecarlo_command(args)
         elif args.command == 'calibrate':
             text = run_calibrate(args.scenario, top=args.top)
         elif args.command == 'bench':

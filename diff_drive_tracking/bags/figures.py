@@ -140,3 +140,31 @@ def _save(plt, fig, path: Path) -> Path:
     fig.savefig(path, dpi=100)   # the layout is constrained: labels are never clipped
     plt.close(fig)
     return path
+
+
+def write_spread_figure(path, title: str, columns: Dict[str, Dict[str, np.ndarray]]) -> Path:
+    """
+    Write box plots of run metrics, one panel per metric, one box per label (a law).
+
+    :param path: the PNG to write (its directory is created)
+    :param title: the figure's title
+    :param columns: metric name -> label -> values over the runs [m]
+    :return: the path written
+    """
+    plt = _pyplot()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(1, len(columns), figsize=(4.0 * len(columns), 4.0),
+                             layout='constrained', squeeze=False)
+    for ax, (metric, by_label) in zip(axes[0], columns.items()):
+        labels = list(by_label)
+        ax.boxplot([1e3 * np.asarray(by_label[k]) for k in labels], whis=(5, 95),
+                   showmeans=True)
+        ax.set_xticks(range(1, len(labels) + 1), labels)
+        ax.set_ylabel(f'{metric} [mm]')
+        ax.set_yscale('log')
+        ax.grid(True, which='both', alpha=0.3)
+    fig.suptitle(title)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

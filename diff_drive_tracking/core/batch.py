@@ -29,7 +29,7 @@ the reason, and :func:`simulate_batch` then runs the scenarios one by one throug
 
 from dataclasses import dataclass, fields, replace
 import math
-from typing import Any, List, NamedTuple, Optional, Sequence, Tuple
+from typing import Any, Callable, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -353,19 +353,22 @@ class _Filter:
 # --- the closed loop ------------------------------------------------------------------------
 
 
-def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
+def simulate_batch(scenarios: Sequence[Scenario],
+                   progress: Optional[Callable[[float], None]] = None) -> BatchResult:
     """
     Run N variants of one scenario at once (see the module doc) and return every run.
 
     :param scenarios: the runs; they may differ only in seed, gains, disturbance
         magnitudes, noise and initial state (:func:`check_batch`)
+    :param progress: called now and then with the share of the work done, in [0, 1]
     :return: the runs' logs and metrics, in the order given
     :raises ValueError: when the scenarios differ in anything else
     """
     scenarios = tuple(scenarios)
     check_batch(scenarios)
+    report = progress or (lambda done: None)
     if unsupported(scenarios[0]) is not None:
-        return _one_by_one(scenarios)
+        return _one_by_one(scenarios, report)
     s = scenarios[0]
     c, est = s.controller, s.controller.estimator
     dt = s.control_period
@@ -394,7 +397,10 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
     memory: Optional[BatchMemory] = None
     fresh = np.ones(n, dtype=bool)
     v_cmd = omega_cmd = np.zeros(n)
+    every = max(1, steps // 100)
     for k in range(steps + 1):
+        if k % every == 0:
+            report(k / (steps + 1))
         if k > 0:
             base = (k - 1) * dt
             for j in range(substeps):
@@ -442,6 +448,7 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
     log = BatchLog(t, *rows)
     metrics = tuple(tracking_metrics(t, log.x[i], log.y[i], log.theta[i], reference.x,
                                      reference.y, reference.heading) for i in range(n))
+    report(1.0)
     return BatchResult(scenarios, log, metrics, vectorized=True)
 
 
@@ -451,8 +458,13 @@ def reference_sample(reference, k: int):
                              for value in reference))
 
 
-def _one_by_one(scenarios: Sequence[Scenario]) -> BatchResult:
-    runs: List[RunResult] = [simulate(s) for s in scenarios]
+def _one_by_one(scenarios: Sequence[Scenario],
+                report: Callable[[float], None]) -> BatchResult:
+    runs: List[RunResult] = []
+    for index, scenario in enumerate(scenarios):
+        report(index / len(scenarios))
+        runs.append(simulate(scenario))
+    report(1.0)
     t = runs[0].log.t
     stacked = [np.stack([getattr(r.log, name) for r in runs])
                for name in ('x', 'y', 'theta', 'v_cmd', 'omega_cmd')]
