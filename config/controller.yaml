@@ -5,11 +5,18 @@
 /**/controller:   # any namespace (-r __ns:=/robot1): a bare name would apply only at the root
   ros__parameters:
     law: ff_fb                    # ff | fb | ff_fb (eq. 12)
-    gain_source: poles            # poles | gains
+    gain_source: poles            # poles | gains | lqr
     natural_frequency_x: 2.0      # [rad/s] k1 = wn^2, k2 = 2 zeta wn
     damping_x: 1.0
     natural_frequency_y: 2.0      # [rad/s] k3, k4 likewise
     damping_y: 1.0
+    # gain_source lqr: per axis k_p = sqrt(q_position / r), k_v = sqrt(q_velocity / r + 2 k_p)
+    lqr_q_position_x: 4.0         # [1/m^2]
+    lqr_q_velocity_x: 0.0         # [s^2/m^2]
+    lqr_r_x: 1.0                  # [s^4/m^2]
+    lqr_q_position_y: 4.0
+    lqr_q_velocity_y: 0.0
+    lqr_r_y: 1.0
     min_speed: 0.05               # [m/s] zero-speed guard of eq. 16
     max_linear_speed: 0.22        # [m/s] TurtleBot3 Burger limit
     max_angular_speed: 2.84       # [rad/s] TurtleBot3 Burger limit

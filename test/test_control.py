@@ -28,6 +28,28 @@ def test_gains_from_poles_give_the_characteristic_polynomial():
         np.testing.assert_allclose(-roots.real / np.abs(roots), zeta, rtol=1e-6)
 
 
+@pytest.mark.parametrize('weights', [(1.0, 0.0, 1.0, 4.0, 2.0, 0.5),
+                                     (100.0, 3.0, 0.2, 0.01, 0.0, 10.0)])
+def test_lqr_gains_are_the_riccati_solution_of_each_double_integrator(weights):
+    from scipy.linalg import solve_continuous_are
+    gains = Gains.from_lqr(*weights)
+    a, b = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
+    for (q_position, q_velocity, r), k in ((weights[:3], (gains.k1, gains.k2)),
+                                           (weights[3:], (gains.k3, gains.k4))):
+        p = solve_continuous_are(a, b, np.diag([q_position, q_velocity]), np.array([[r]]))
+        assert np.allclose(k, (b.T @ p / r)[0], rtol=1e-9)
+    # with no velocity weight the classic result: damping 1 / sqrt(2)
+    plain = Gains.from_lqr(9.0, 0.0, 1.0, 9.0, 0.0, 1.0)
+    assert plain.k2 / (2.0 * plain.k1 ** 0.5) == pytest.approx(2.0 ** -0.5)
+
+
+@pytest.mark.parametrize('bad', [(0.0, 0.0, 1.0), (1.0, -1.0, 1.0), (1.0, 0.0, 0.0),
+                                 (float('nan'), 0.0, 1.0)])
+def test_lqr_refuses_weights_without_a_stabilizing_solution(bad):
+    with pytest.raises(ValueError, match='LQR weights of y'):
+        Gains.from_lqr(1.0, 0.0, 1.0, *bad)
+
+
 def test_gain_matrix_has_the_structure_of_eq_13():
     k = Gains(1.0, 2.0, 3.0, 4.0).matrix
     np.testing.assert_array_equal(k, [[1.0, 2.0, 0.0, 0.0], [0.0, 0.0, 3.0, 4.0]])

@@ -2,7 +2,7 @@
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.boundary.scenario_file import load_scenario
-from diff_drive_tracking.core.laws import Law
+from diff_drive_tracking.core.laws import Gains, Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.core.supervision import Status
 from diff_drive_tracking.core.trajectories import Circle
@@ -156,6 +156,16 @@ def test_integer_for_a_float_parameter_is_accepted(ros_context):
     k1 = node.settings.law.gains.k1
     assert k1 == 3.0 and isinstance(k1, float)
     node.destroy_node()
+
+
+def test_gain_source_lqr_takes_k_from_the_weights(ros_context):
+    node = Controller(context=ros_context, parameter_overrides=[
+        Parameter('gain_source', value='lqr'), Parameter('lqr_q_position_x', value=16.0),
+        Parameter('lqr_q_velocity_x', value=1.0), Parameter('lqr_r_y', value=4.0)])
+    gains = node.settings.law.gains
+    node.destroy_node()
+    assert gains == Gains.from_lqr(16.0, 1.0, 1.0, 4.0, 0.0, 4.0)
+    assert (gains.k1, gains.k2, gains.k3) == (4.0, 3.0, 1.0)
 
 
 def test_simulator_stops_the_robot_when_commands_stop_and_reset_puts_it_back(ros_context):

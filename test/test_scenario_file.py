@@ -77,6 +77,14 @@ def test_poles_give_gains(tmp_path):
     assert (gains.k1, gains.k2, gains.k3, gains.k4) == (9.0, 6.0, 4.0, 2.0)
 
 
+def test_lqr_weights_give_gains(tmp_path):
+    text = MINIMAL + ('controller: {lqr: {q_position_x: 16.0, q_velocity_x: 1.0, r_x: 1.0, '
+                      'q_position_y: 4.0, q_velocity_y: 0.0, r_y: 4.0}}\n')
+    gains = load_scenario(write(tmp_path, text)).controller.gains
+    assert (gains.k1, gains.k2, gains.k3) == (4.0, 3.0, 1.0)
+    assert gains.k4 == pytest.approx(2.0 ** 0.5)
+
+
 BAD = [
     ('unknown top key', MINIMAL + 'speed: 3\n',
      "scenario 'case.yaml': speed is not a known key (allowed here: name, description,"),
@@ -102,7 +110,12 @@ BAD = [
      "scenario 'case.yaml': controller.law must be one of ff, fb, ff_fb, got 'pid'"),
     ('gains and poles', MINIMAL + ('controller: {gains: {k1: 1, k2: 1, k3: 1, k4: 1}, '
                                    'poles: {natural_frequency_x: 1}}\n'),
-     "scenario 'case.yaml': controller gives both gains and poles; give one of them"),
+     "scenario 'case.yaml': controller gives more than one of gains, poles and lqr; give "
+     'one of them'),
+    ('bad lqr weights', MINIMAL + ('controller: {lqr: {q_position_x: 0, q_velocity_x: 0, '
+                                   'r_x: 1, q_position_y: 1, q_velocity_y: 0, r_y: 1}}\n'),
+     "scenario 'case.yaml': controller.lqr give no gains: LQR weights of x must be "
+     'q_position > 0, q_velocity >= 0, r > 0, got 0.0, 0.0, 1.0'),
     ('unstable gains', MINIMAL + 'controller: {gains: {k1: 1, k2: 0, k3: 1, k4: 1}}\n',
      "scenario 'case.yaml': controller.gains.k2 must be > 0 for a stable closed loop, got 0.0"),
     ('physics rate', MINIMAL + 'physics_rate: 75.0\n',

@@ -9,7 +9,7 @@ and what is allowed, e.g.
 The schema itself is documented in the README ("Scenario files").
 """
 
-from dataclasses import dataclass, fields, MISSING, replace
+from dataclasses import asdict, dataclass, fields, MISSING, replace
 import math
 from typing import Any, Mapping, Optional, Tuple
 
@@ -57,6 +57,18 @@ class Poles:
     damping_x: float
     natural_frequency_y: float       # [rad/s]
     damping_y: float
+
+
+@dataclass(frozen=True)
+class LqrWeights:
+    """Weights of the continuous LQR per axis (see Gains.from_lqr)."""
+
+    q_position_x: float              # [1/m^2]
+    q_velocity_x: float              # [s^2/m^2]
+    r_x: float                       # [s^4/m^2]
+    q_position_y: float
+    q_velocity_y: float
+    r_y: float
 
 
 @dataclass(frozen=True)
@@ -302,8 +314,8 @@ _ESTIMATOR_KEYS = tuple(f.name for f in fields(EstimatorConfig))
 def _controller(data: Any, where: _Where) -> ControllerConfig:
     # what the file leaves out is the real-base default (core.defaults)
     data = {**REAL_BASE, **_mapping(data, where)}
-    if 'gains' in data and 'poles' in data:
-        raise where.fail('gives both gains and poles; give one of them')
+    if sum(key in data for key in ('gains', 'poles', 'lqr')) > 1:
+        raise where.fail('gives more than one of gains, poles and lqr; give one of them')
     law = data.pop('law', Law.FF_FB.value)
     if law not in tuple(m.value for m in Law):
         allowed = ', '.join(m.value for m in Law)
@@ -318,13 +330,19 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
                                      poles.natural_frequency_y, poles.damping_y)
         except ValueError as error:
             raise where.key('poles').fail(f'give no stable gains: {error}') from None
+    elif 'lqr' in data:
+        weights = _build(LqrWeights, data.pop('lqr'), where.key('lqr'))
+        try:
+            gains = Gains.from_lqr(**asdict(weights))
+        except ValueError as error:
+            raise where.key('lqr').fail(f'give no gains: {error}') from None
     estimator = _build(EstimatorConfig, {key: data.pop(key) for key in _ESTIMATOR_KEYS
                                          if key in data}, where)
     given = {'law': Law(law), 'estimator': estimator, 'geometry': DiffDriveGeometry()}
     if gains is not None:
         given['gains'] = gains
     return _build(ControllerConfig, data, where, given=given,
-                  skip=('law', 'gains', 'poles') + _ESTIMATOR_KEYS)
+                  skip=('law', 'gains', 'poles', 'lqr') + _ESTIMATOR_KEYS)
 
 
 def _disturbances(data: Any, where: _Where) -> DisturbanceSchedule:

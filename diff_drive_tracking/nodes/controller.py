@@ -77,12 +77,14 @@ WATCHDOG_PERIOD = 0.02  # [s] odometry trigger: the watchdog wakes at most this 
 WATCHDOG_SHARE = 0.1    # ... and at least every tenth of input_timeout
 MIN_VISUALIZATION_RATE = 0.1   # [Hz] below it (but 0, off) rclpy's timer cannot be made
 LAWS = tuple(law.value for law in Law)
+LQR_WEIGHTS = ('q_position_x', 'q_velocity_x', 'r_x', 'q_position_y', 'q_velocity_y', 'r_y')
 
 SPECS = (
     Spec('law', 'ff_fb', 'Which terms of eq. (12): ff (feedforward only), fb (feedback '
          'only) or ff_fb (both). ff cannot correct any disturbance.', choices=LAWS),
     Spec('gain_source', 'poles', 'Take K (eq. 13) from the poles (natural_frequency_*, '
-         'damping_*) or from k1..k4 directly.', choices=('poles', 'gains')),
+         'damping_*), from k1..k4 directly, or from the continuous LQR of each axis '
+         '(lqr_*).', choices=('poles', 'gains', 'lqr')),
     Spec('natural_frequency_x', 2.0, 'Closed-loop natural frequency of the x axis [rad/s]; '
          'too high amplifies odometry noise and saturates the base.', 0.0, 50.0,
          exclusive_minimum=True),
@@ -99,6 +101,18 @@ SPECS = (
     Spec('k3', 4.0, 'Gain on the y position error [1/s^2] (gain_source gains).', 0.0, 1e4,
          exclusive_minimum=True),
     Spec('k4', 4.0, 'Gain on the y velocity error [1/s] (gain_source gains).', 0.0, 1e3,
+         exclusive_minimum=True),
+    Spec('lqr_q_position_x', 4.0, 'LQR weight of the x position error [1/m^2] (gain_source '
+         'lqr): k1 = sqrt(q_position / r).', 0.0, 1e8, exclusive_minimum=True),
+    Spec('lqr_q_velocity_x', 0.0, 'LQR weight of the x velocity error [s^2/m^2]: '
+         'k2 = sqrt(q_velocity / r + 2 k1); 0 gives damping 0.71.', 0.0, 1e8),
+    Spec('lqr_r_x', 1.0, 'LQR weight of the x acceleration [s^4/m^2]; larger is gentler.',
+         0.0, 1e8, exclusive_minimum=True),
+    Spec('lqr_q_position_y', 4.0, 'LQR weight of the y position error [1/m^2].', 0.0, 1e8,
+         exclusive_minimum=True),
+    Spec('lqr_q_velocity_y', 0.0, 'LQR weight of the y velocity error [s^2/m^2].', 0.0,
+         1e8),
+    Spec('lqr_r_y', 1.0, 'LQR weight of the y acceleration [s^4/m^2].', 0.0, 1e8,
          exclusive_minimum=True),
     Spec('min_speed', 0.05, 'Zero-speed guard of eq. (16) [m/s]: the divisor of omega is '
          'never smaller; too small gives violent turns at standstill.', 0.0, 10.0,
@@ -236,6 +250,8 @@ def settings_from(values: Dict) -> Settings:
         if values['gain_source'] == 'poles':
             gains = Gains.from_poles(values['natural_frequency_x'], values['damping_x'],
                                      values['natural_frequency_y'], values['damping_y'])
+        elif values['gain_source'] == 'lqr':
+            gains = Gains.from_lqr(*(values[f'lqr_{name}'] for name in LQR_WEIGHTS))
         else:
             gains = Gains(values['k1'], values['k2'], values['k3'], values['k4'])
         law = ControllerConfig(law=Law(values['law']), gains=gains,

@@ -125,6 +125,41 @@ class Gains:
         return cls(k1=natural_frequency_x ** 2, k2=2.0 * damping_x * natural_frequency_x,
                    k3=natural_frequency_y ** 2, k4=2.0 * damping_y * natural_frequency_y)
 
+    @classmethod
+    def from_lqr(cls, q_position_x: float, q_velocity_x: float, r_x: float,
+                 q_position_y: float, q_velocity_y: float, r_y: float) -> 'Gains':
+        """
+        Return the continuous LQR gains of each double-integrator axis of eq. (9).
+
+        Each axis is e' = A e + B u with A = [[0, 1], [0, 0]], B = [0, 1]^T (e the error
+        of position and velocity, u the feedback part of U in eq. 12) and the cost
+        integral of q_p e_p^2 + q_v e_v^2 + r u^2. The algebraic Riccati equation
+        A^T P + P A - P B B^T P / r + Q = 0 has, for this pair, the closed-form solution
+        with K = B^T P / r = [k_p, k_v]:
+
+            k_p = sqrt(q_p / r),    k_v = sqrt(q_v / r + 2 k_p)
+
+        (from the three entries of the Riccati equation: k_p^2 = q_p / r,
+        k_v^2 = q_v / r + 2 k_p). The closed loop is s^2 + k_v s + k_p, stable for every
+        q_p > 0, q_v >= 0, r > 0; with q_v = 0 its damping is 1 / sqrt(2).
+
+        :param q_position_x: weight of the x position error [1/m^2], > 0
+        :param q_velocity_x: weight of the x velocity error [s^2/m^2], >= 0
+        :param r_x: weight of the x acceleration input [s^4/m^2], > 0
+        :return: k1 = k_p, k2 = k_v of x; k3, k4 likewise of y
+        """
+        def axis(q_position: float, q_velocity: float, r: float, name: str):
+            if not (q_position > 0.0 and q_velocity >= 0.0 and r > 0.0 and
+                    all(math.isfinite(v) for v in (q_position, q_velocity, r))):
+                msg = (f'LQR weights of {name} must be q_position > 0, q_velocity >= 0, '
+                       f'r > 0, got {q_position!r}, {q_velocity!r}, {r!r}')
+                raise ValueError(msg)
+            k_position = math.sqrt(q_position / r)
+            return k_position, math.sqrt(q_velocity / r + 2.0 * k_position)
+        k1, k2 = axis(q_position_x, q_velocity_x, r_x, 'x')
+        k3, k4 = axis(q_position_y, q_velocity_y, r_y, 'y')
+        return cls(k1, k2, k3, k4)
+
     @property
     def matrix(self) -> np.ndarray:
         """Return K as the 2x4 matrix of eq. (13)."""
