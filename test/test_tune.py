@@ -1,0 +1,83 @@
+"""ddt tune: the gains that minimize RMSE plus effort, within the wheel limits."""
+
+from dataclasses import replace
+import json
+import math
+
+from diff_drive_tracking.boundary.scenario_file import load_scenario
+from diff_drive_tracking.cli import main
+from diff_drive_tracking.core.laws import Gains, Law
+from diff_drive_tracking.core.simulation import simulate
+from diff_drive_tracking.nodes.controller import SPECS
+from diff_drive_tracking.studies.tune import EFFORT_WEIGHT, parameter_snippet, tune
+import numpy as np
+import pytest
+import yaml
+
+
+@pytest.fixture(scope='module')
+def short_scenarios():
+    return [replace(load_scenario(name), duration=8.0)
+            for name in ('paper_circle', 'paper_infinity')]
+
+
+def scalar_cost(scenarios, gains):
+    """The cost of one gain set, from scalar runs and the command log, by hand."""
+    costs = []
+    for scenario in scenarios:
+        run = simulate(replace(scenario, controller=replace(scenario.controller, gains=gains)))
+        g, log = scenario.robot, run.log
+        half = 0.5 * g.track_width * log.omega_cmd
+        wheels = np.stack([(log.v_cmd - half), (log.v_cmd + half)])     # rim speeds [m/s]
+        rates = np.abs(np.diff(wheels, axis=1)).max(axis=0) / scenario.control_period
+        costs.append((run.metrics.rmse_position, math.sqrt(np.mean(rates ** 2))))
+    rmse, effort = np.mean(costs, axis=0)
+    return rmse + EFFORT_WEIGHT * effort
+
+
+@pytest.mark.parametrize('space', ['poles', 'lqr'])
+def test_the_best_gains_cost_what_a_scalar_run_says_and_beat_the_defaults(short_scenarios,
+                                                                          space):
+    tuning = tune(short_scenarios, Law.FF_FB, space)
+    best = tuning.best
+    assert best.admissible and best.cost == tuning.candidates[0].cost
+    assert [c.cost for c in tuning.candidates] == sorted(c.cost for c in tuning.candidates)
+    assert best.cost == pytest.approx(scalar_cost(short_scenarios, best.gains), rel=1e-9)
+    assert tuning.baseline.cost == pytest.approx(
+        scalar_cost(short_scenarios, short_scenarios[0].controller.gains), rel=1e-9)
+    assert best.cost <= tuning.baseline.cost
+    # the snippet is a parameter file of the controller node giving the same K
+    values = yaml.safe_load(parameter_snippet(tuning))['/**/controller']['ros__parameters']
+    assert set(values) <= {spec.name for spec in SPECS}
+    assert values['gain_source'] == space and values['law'] == 'ff_fb'
+    if space == 'poles':
+        gains = Gains.from_poles(values['natural_frequency_x'], values['damping_x'],
+                                 values['natural_frequency_y'], values['damping_y'])
+    else:
+        gains = Gains.from_lqr(*(values[f'lqr_{n}'] for n in (
+            'q_position_x', 'q_velocity_x', 'r_x', 'q_position_y', 'q_velocity_y', 'r_y')))
+    assert (gains.k1, gains.k2, gains.k3, gains.k4) == pytest.approx(
+        (best.gains.k1, best.gains.k2, best.gains.k3, best.gains.k4), rel=1e-5)
+
+
+def test_a_base_whose_wheels_cannot_follow_rules_out_the_fast_gains(short_scenarios):
+    # the paper's independent clamp lets a command exceed the wheels; on a slow base the
+    # search must keep within them
+    slow = [replace(s, robot=replace(s.robot, max_wheel_speed=7.5),
+                    controller=replace(s.controller, max_angular_speed=50.0))
+            for s in short_scenarios]
+    tuning = tune(slow, Law.FB)
+    assert any(not c.admissible for c in tuning.candidates)
+    assert tuning.best.admissible and tuning.best.over_limit <= 0.01
+    assert all(math.isinf(c.cost) for c in tuning.candidates if not c.admissible)
+
+
+def test_tune_prints_the_table_and_refuses_a_law_without_gains(capsys):
+    assert main(['tune', 'paper_circle', '--law', 'ff']) == 2
+    assert capsys.readouterr().err.strip() == \
+        'ddt: error: law ff has no gains to tune (K of eq. 13 is feedback)'
+    assert main(['tune', 'circle_undisturbed', '--law', 'fb', '--json']) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report['best'] == report['candidates'][0]
+    assert report['best']['cost'] <= report['baseline']['cost']
+    assert 'gain_source: poles' in report['snippet']
