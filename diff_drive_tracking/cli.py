@@ -228,8 +228,8 @@ def run_tune_command(args) -> str:
 
     def row(rank: str, c) -> str:
         return (f'{rank:>4} ' + ''.join(f'{v:>8.3g}' for v in c.parameters) +
-                ''.join(f'{k:>8.3g}' for k in (c.gains.k1, c.gains.k2, c.gains.k3,
-                                              c.gains.k4)) +
+                ''.join(f'{k:>8.3g}' for k in
+                        (c.gains.k1, c.gains.k2, c.gains.k3, c.gains.k4)) +
                 f'{1e3 * c.cost:>9.3f}{1e3 * c.rmse_position:>9.3f}{c.effort:>8.3f}'
                 f'{100 * c.over_limit:>5.1f}%')
     for rank, candidate in enumerate(tuning.candidates[:args.top], start=1):

@@ -22,7 +22,7 @@ def short_scenarios():
 
 
 def scalar_cost(scenarios, gains):
-    """The cost of one gain set, from scalar runs and the command log, by hand."""
+    """Return the cost of one gain set from scalar runs and the command log, by hand."""
     costs = []
     for scenario in scenarios:
         run = simulate(replace(scenario, controller=replace(scenario.controller, gains=gains)))

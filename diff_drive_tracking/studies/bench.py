@@ -12,12 +12,16 @@ ping-pong) measured in the same run, their ratio, and the load average:
   (:func:`~.experiment.run_in_process`), without and with the recorder, in steps per second,
   against two bare nodes playing ping-pong on the same executor;
 - **cycle**: Tracker.step alone (supervision and law, no ROS), and one node cycle,
-  odometry in to command out, in process CPU time, against a relay node.
+  odometry in to command out, in process CPU time, against a relay node;
+- **offline**: ``paper_circle`` (30 s, 200 Hz physics) through the scalar runner
+  (:func:`~..core.simulation.simulate`) and 1000 seeds of it through the batch runner
+  (:func:`~..core.batch.simulate_batch`), in plant robot-steps per second (physics steps
+  times runs), the batch beside the scalar runner measured in the same run.
 
 ``quick`` shrinks every size (for a smoke test; its figures are not the README's).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import os
 from pathlib import Path
 import statistics
@@ -42,8 +46,11 @@ from ..bags import bag
 from ..bags.analysis import analyze_bag
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario, write_variant
+from ..core.batch import simulate_batch
 from ..core.laws import MeasuredState
 from ..core.model import Pose2D, Twist2D
+from ..core.scenario import Scenario
+from ..core.simulation import simulate
 from ..core.tracker import Odometry as Measured, Tracker
 from ..core.trajectories import Circle
 
@@ -304,6 +311,15 @@ def core_cycle(scenario: str, cycles: int = 750) -> float:
     return (time.perf_counter() - start) / cycles
 
 
+def offline_rate(scenario: Scenario, runs: int) -> float:
+    """Return plant robot-steps per second of ``runs`` seeds (1: the scalar runner)."""
+    steps = int(round(scenario.duration * scenario.physics_rate)) * runs
+    if runs == 1:
+        return steps / seconds_of(lambda: simulate(scenario))
+    batch = [replace(scenario, seed=scenario.seed + i) for i in range(runs)]
+    return steps / seconds_of(lambda: simulate_batch(batch))
+
+
 # --- all -----------------------------------------------------------------------------------
 
 def lockstep_scenario(directory: str, rate: float, duration: Optional[float]) -> Path:
@@ -358,6 +374,15 @@ def run_bench(repeats: int = 3, quick: bool = False,
     for name in ('paper_circle', 'slipping_base'):
         add(Figure(f'Tracker.step, {name}', 'us',
                    repeated(repeats, lambda: core_cycle(name) * 1e6)))
+    offline = load_scenario('paper_circle')
+    runs = 1000
+    if quick:
+        offline, runs = replace(offline, duration=3.0), 50
+    scalar = repeated(repeats, lambda: offline_rate(offline, 1) / 1e3)
+    add(Figure('offline runner, paper_circle', 'k steps/s', scalar))
+    add(Figure(f'batch runner, paper_circle, {runs} runs', 'k steps/s',
+               repeated(repeats, lambda: offline_rate(offline, runs) / 1e3),
+               'scalar runner', scalar))
     context = rclpy.Context()
     rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
     try:
