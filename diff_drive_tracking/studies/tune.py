@@ -37,9 +37,9 @@ EFFORT_WEIGHT = 1e-3       # [s^2] 1 m/s^2 of RMS wheel acceleration costs as mu
 MAX_OVER_LIMIT = 0.01      # share of control periods a command may exceed a wheel limit
 # stage 1: both axes alike
 FREQUENCIES = tuple(float(f) for f in np.geomspace(0.5, 8.0, 9))    # [rad/s]
-DAMPINGS = (0.5, 0.7, 1.0, 1.4, 2.0, 3.0)
+DAMPINGS = (0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0)
 POSITION_WEIGHTS = tuple(float(q) for q in np.geomspace(0.1, 1000.0, 9))   # q_p / r
-VELOCITY_WEIGHTS = (0.0, 0.3, 1.0, 3.0, 10.0, 30.0)                           # q_v / r
+VELOCITY_WEIGHTS = (0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0)                           # q_v / r
 # stage 2: each axis around the best
 REFINE = (0.7, 0.85, 1.0, 1.2, 1.4)
 REFINE_ROUNDS = 4
