@@ -17,7 +17,7 @@ may a commanded wheel speed exceed the wheel limit (or its change the wheel acce
 limit, when the base has one), and every run must stay finite.
 
 The search has two stages. First a grid shared by both axes (natural frequency and damping,
-or position and velocity weight); then, around the best of it, the position gain of each
+or position and velocity weight), grown beyond its edge while the best lies there; then, around the best of it, the position gain of each
 axis on its own (the x axis acts along the odom frame's x, which a trajectory may use
 differently from y), repeated around the new best while it lies on the edge.
 """
@@ -43,6 +43,7 @@ VELOCITY_WEIGHTS = (0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0)                      
 # stage 2: each axis around the best
 REFINE = (0.7, 0.85, 1.0, 1.2, 1.4)
 REFINE_ROUNDS = 4
+EXTEND_ROUNDS = 4
 
 
 @dataclass(frozen=True)
@@ -160,9 +161,7 @@ def tune(scenarios: Sequence[Scenario], law: Law, space: str = 'poles', *,
     runs = [s.with_law(law) for s in scenarios]
     first, second = (FREQUENCIES, DAMPINGS) if space == 'poles' else \
         (POSITION_WEIGHTS, VELOCITY_WEIGHTS)
-    shared = [(a, b, a, b) for a in first for b in second]
-    found = evaluate(runs, shared, [gains_of(space, p) for p in shared],
-                     effort_weight=effort_weight)
+    found = _shared_grid(runs, space, list(first), list(second), effort_weight)
     best = min(found, key=lambda c: c.cost)
     if not best.admissible:
         msg = ('no candidate of the search stays within the wheel limits on every '
@@ -189,6 +188,43 @@ def tune(scenarios: Sequence[Scenario], law: Law, space: str = 'poles', *,
     baseline = _baseline(runs, space, effort_weight)
     ranked = tuple(sorted(found, key=lambda c: (c.cost, c.parameters)))
     return Tuning(space, law, ranked, baseline)
+
+
+def _shared_grid(runs: Sequence[Scenario], space: str, first: List[float],
+                 second: List[float], effort_weight: float) -> List[Candidate]:
+    """
+    Evaluate the grid shared by both axes, grown where its best lies on an edge.
+
+    An edge of the grid is no optimum: while the best lies on the top of either list (or
+    the bottom of the first), that list grows by one more step of its spacing in that
+    direction (at most EXTEND_ROUNDS times).
+    """
+    found: List[Candidate] = []
+    seen = set()
+    for _ in range(EXTEND_ROUNDS + 1):
+        points = [(a, b, a, b) for a in first for b in second if (a, b) not in seen]
+        seen.update((a, b) for a, b, _, _ in points)
+        if not points:
+            break
+        found += evaluate(runs, points, [gains_of(space, p) for p in points],
+                          effort_weight=effort_weight)
+        best = min(found, key=lambda c: c.cost)
+        if not best.admissible:
+            break
+        a, b = best.parameters[:2]
+        grown = False
+        if a == first[-1]:
+            first.append(first[-1] * first[-1] / first[-2])
+            grown = True
+        elif a == first[0]:
+            first.insert(0, first[0] * first[0] / first[1])
+            grown = True
+        if b == second[-1]:
+            second.append(second[-1] * second[-1] / second[-2])
+            grown = True
+        if not grown:
+            break
+    return found
 
 
 def _baseline(runs: Sequence[Scenario], space: str, effort_weight: float) -> Candidate:
