@@ -17,9 +17,10 @@ may a commanded wheel speed exceed the wheel limit (or its change the wheel acce
 limit, when the base has one), and every run must stay finite.
 
 The search has two stages. First a grid shared by both axes (natural frequency and damping,
-or position and velocity weight), grown beyond its edge while the best lies there; then, around the best of it, the position gain of each
-axis on its own (the x axis acts along the odom frame's x, which a trajectory may use
-differently from y), repeated around the new best while it lies on the edge.
+or position and velocity weight), grown beyond its edge while the best lies there; then,
+around the best of it, the position gain of each axis on its own (the x axis acts along
+the odom frame's x, which a trajectory may use differently from y), repeated around the
+new best while it lies on the edge.
 """
 
 from dataclasses import dataclass, replace
