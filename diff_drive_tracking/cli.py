@@ -6,7 +6,7 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt calibrate SCENARIO [--top N]                     FF-only disturbance calibration
   ddt montecarlo SCENARIO --runs N [--law L ...] [--disturbance-spread D] [--json] ...
                                                        the RMSE spread over N varied runs
-  ddt tune SCENARIO [SCENARIO ...] --law L [--space poles|lqr] [--json]
+  ddt tune SCENARIO [SCENARIO ...] --law L [--space S] [--json]
                                                        gains that minimize RMSE + effort
   ddt nodes SCENARIO [--law L] [--real-time] [--json]  the same run through the ROS nodes
   ddt experiment [--output DIR] [--jobs N]             the paper's six runs through the
@@ -33,7 +33,7 @@ import sys
 from typing import List, Optional
 
 from .boundary.scenario_file import load_scenario
-from .core.laws import Law
+from .core.laws import Law, PAPER_LAWS
 from .core.metrics import tracking_metrics, TrackingMetrics
 from .core.scenario import ScenarioError
 from .core.simulation import simulate
@@ -111,7 +111,7 @@ def run_table(*, as_json: bool) -> str:
     results = {}
     for name in PAPER_SCENARIOS:
         scenario = load_scenario(name)
-        for law in Law:
+        for law in PAPER_LAWS:
             results[(name, law)] = simulate(scenario.with_law(law)).metrics
     if as_json:
         rows = [{'scenario': name, 'law': law.value, **metrics.as_dict()}
@@ -198,40 +198,37 @@ def run_tune_command(args) -> str:
     from .studies.tune import parameter_snippet, tune
     scenarios = [load_scenario(name) for name in args.scenarios]
     law = Law(args.law)
-    if not law.uses_feedback:
-        raise CommandError(f'law {law.value} has no gains to tune (K of eq. 13 is feedback)')
     if not args.effort_weight >= 0.0:
         raise CommandError(f'--effort-weight must be >= 0 s^2, got {args.effort_weight}')
     try:
         tuning = tune(scenarios, law, args.space, effort_weight=args.effort_weight)
     except ValueError as error:
         raise CommandError(str(error))
+    space = tuning.space
     command = ' '.join(['ddt tune', *args.scenarios, '--law', law.value, '--space',
-                        args.space])
+                        space.name])
     if args.json:
-        return json.dumps({'law': law.value, 'space': tuning.space,
+        return json.dumps({'law': law.value, 'space': space.name,
                            'scenarios': [s.name for s in scenarios],
                            'effort_weight': args.effort_weight,
-                           'best': tuning.best.as_dict(tuning.space),
-                           'baseline': tuning.baseline.as_dict(tuning.space),
-                           'candidates': [c.as_dict(tuning.space)
-                                          for c in tuning.candidates],
+                           'best': tuning.best.as_dict(space),
+                           'baseline': tuning.baseline.as_dict(space),
+                           'candidates': [c.as_dict(space) for c in tuning.candidates],
                            'snippet': parameter_snippet(tuning, command)}, indent=2)
-    names = ('wn_x', 'zeta_x', 'wn_y', 'zeta_y') if args.space == 'poles' else \
-        ('qp_x', 'qv_x', 'qp_y', 'qv_y')
+    names = [name.replace('natural_frequency', 'wn').replace('damping', 'zeta')
+             .replace('lqr_q_', 'q').replace('kanayama_', '').replace('_time', '')
+             for name in space.names]
+    width = max(8, *(len(n) + 1 for n in names))
     lines = [f'{len(tuning.candidates)} candidates of law {law.value} on '
              f'{", ".join(s.name for s in scenarios)}; cost = rmse_position + '
-             f'{args.effort_weight:g} s^2 x effort',
-             f'{"rank":>4} ' + ''.join(f'{n:>8}' for n in names) +
-             f'{"k1":>8}{"k2":>8}{"k3":>8}{"k4":>8}{"cost mm":>9}{"rmse mm":>9}'
-             f'{"effort":>8}{"over":>6}']
+             f'{args.effort_weight:g} s^2 x effort [m/s^2]',
+             f'{"rank":>4} ' + ''.join(f'{n:>{width}}' for n in names) +
+             f'{"cost mm":>9}{"rmse mm":>9}{"effort":>8}{"over":>6}   gains']
 
     def row(rank: str, c) -> str:
-        return (f'{rank:>4} ' + ''.join(f'{v:>8.3g}' for v in c.parameters) +
-                ''.join(f'{k:>8.3g}' for k in
-                        (c.gains.k1, c.gains.k2, c.gains.k3, c.gains.k4)) +
+        return (f'{rank:>4} ' + ''.join(f'{v:>{width}.3g}' for v in c.parameters) +
                 f'{1e3 * c.cost:>9.3f}{1e3 * c.rmse_position:>9.3f}{c.effort:>8.3f}'
-                f'{100 * c.over_limit:>5.1f}%')
+                f'{100 * c.over_limit:>5.1f}%   ' + ', '.join(f'{k:.3g}' for k in c.gains))
     for rank, candidate in enumerate(tuning.candidates[:args.top], start=1):
         lines.append(row(str(rank), candidate))
     lines += [row('own', tuning.baseline) + '   (the scenario gains)', '',
@@ -509,16 +506,16 @@ def build_parser() -> argparse.ArgumentParser:
                        help='print {"runs": [{"seed", "law", "rmse_x", "rmse_y", ...}], '
                        '"summary": {law: {metric: {mean, p50, p95, max}}}, ...}')
     tune_parser = commands.add_parser(
-        'tune', help='search the poles or LQR weights that minimize rmse_position + '
-        'effort_weight x effort over scenarios within the wheel limits; print the table and '
-        'the best gains as controller parameter YAML')
+        'tune', help="search a law's gains (the paper's: poles or LQR weights) that minimize "
+        'rmse_position + effort_weight x effort over scenarios within the wheel limits; '
+        'print the table and the best gains as controller parameter YAML')
     tune_parser.add_argument('scenarios', nargs='+', metavar='SCENARIO',
                              help='scenario files or names (the cost is their mean)')
     tune_parser.add_argument('--law', choices=LAWS, required=True,
-                             help='the law whose gains are tuned (fb or ff_fb)')
-    tune_parser.add_argument('--space', choices=('poles', 'lqr'), default='poles',
-                             help='search closed-loop poles or LQR weights (default '
-                             '%(default)s)')
+                             help='the law whose gains are tuned (every law but ff)')
+    tune_parser.add_argument('--space', choices=('poles', 'lqr', 'kanayama', 'lookahead'),
+                             help="the paper's law: poles (default) or lqr; the peers are "
+                             'tuned in their own gains (kanayama, lookahead)')
     tune_parser.add_argument('--effort-weight', type=float, default=1e-3, metavar='W',
                              help='[s^2] weight of the RMS wheel acceleration [m/s^2] in the '
                              'cost (default %(default)g: 1 m/s^2 costs 1 mm)')

@@ -4,7 +4,7 @@ from dataclasses import replace
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.disturbance import DisturbanceSchedule, OdometryNoise
-from diff_drive_tracking.core.laws import ControllerConfig, Law
+from diff_drive_tracking.core.laws import ControllerConfig, Law, PAPER_LAWS
 from diff_drive_tracking.core.model import DiffDriveGeometry
 from diff_drive_tracking.core.scenario import InitialState, Scenario
 from diff_drive_tracking.core.simulation import simulate
@@ -86,7 +86,7 @@ def paper_runs():
     runs = {}
     for name in ('paper_circle', 'paper_infinity'):
         scenario = load_scenario(name)
-        for law in Law:
+        for law in PAPER_LAWS:
             runs[(name, law)] = simulate(scenario.with_law(law)).metrics
     return runs
 
@@ -94,7 +94,7 @@ def paper_runs():
 @pytest.mark.parametrize('name', ['paper_circle', 'paper_infinity'])
 @pytest.mark.parametrize('axis', ['rmse_x', 'rmse_y'])
 def test_paper_ordering_ff_fb_smallest_ff_largest(paper_runs, name, axis):
-    ff, fb, ff_fb = (getattr(paper_runs[(name, law)], axis) for law in Law)
+    ff, fb, ff_fb = (getattr(paper_runs[(name, law)], axis) for law in PAPER_LAWS)
     assert ff_fb < fb < ff
 
 

@@ -3,7 +3,8 @@
 import math
 
 from diff_drive_tracking.core.laws import (control_input, control_step, ControllerConfig,
-                                           Gains, Law, measured_state_vector, MeasuredState)
+                                           Gains, Law, measured_state_vector, MeasuredState,
+                                           PAPER_LAWS)
 from diff_drive_tracking.core.model import Pose2D
 from diff_drive_tracking.core.trajectories import Circle, FigureEight
 import numpy as np
@@ -70,7 +71,7 @@ def test_state_vector_follows_eq_9():
 def test_three_variants_share_one_sum():
     ref = FigureEight().sample(3.0)
     measured = MeasuredState(Pose2D(ref.x + 0.1, ref.y - 0.05, ref.heading + 0.2), 0.2)
-    u = {law: control_input(ControllerConfig(law=law), measured, ref) for law in Law}
+    u = {law: control_input(ControllerConfig(law=law), measured, ref) for law in PAPER_LAWS}
     np.testing.assert_allclose(u[Law.FF], ref.u_inv, atol=EXACT)
     np.testing.assert_allclose(u[Law.FF_FB], u[Law.FF] + u[Law.FB], atol=EXACT)
     error = ref.state - measured_state_vector(measured)

@@ -8,7 +8,7 @@ import time
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
-from diff_drive_tracking.core.laws import Law
+from diff_drive_tracking.core.laws import Law, PAPER_LAWS
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.experiment import (node_parameters, RunCollector,
                                                     write_parameter_file)
@@ -81,7 +81,7 @@ def test_three_processes_in_lockstep_match_offline_and_keep_the_paper_ordering(
         processes, tmp_path, ros_context):
     executor = SingleThreadedExecutor(context=ros_context)
     published = {}
-    for law in Law:
+    for law in PAPER_LAWS:
         # a new listener per run: it subscribes to odom only once matched to the run's
         # publishers, and the lockstep simulator waits for that subscription
         collector = RunCollector(context=ros_context)
@@ -159,7 +159,7 @@ def test_invalid_parameter_exits_with_one_line_and_no_traceback(processes):
     assert process.wait(timeout=30) == 2
     log = Processes.log(process).strip().splitlines()
     assert log == ["controller: error: parameter 'law' must be one of ff, fb, ff_fb, "
-                   "got 'pid'"]
+                   "kanayama, pure_pursuit, got 'pid'"]
 
 
 def test_colcon_build_installs_executables_where_ros2_run_looks(

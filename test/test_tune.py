@@ -21,11 +21,13 @@ def short_scenarios():
             for name in ('paper_circle', 'paper_infinity')]
 
 
-def scalar_cost(scenarios, gains):
-    """Return the cost of one gain set from scalar runs and the command log, by hand."""
+def scalar_cost(scenarios, space, point):
+    """Return the cost of one point from scalar runs and the command log, by hand."""
     costs = []
     for scenario in scenarios:
-        run = simulate(replace(scenario, controller=replace(scenario.controller, gains=gains)))
+        run = simulate(replace(scenario.with_law(Law.FF_FB) if space.name in ('poles', 'lqr')
+                               else scenario,
+                               controller=space.config(scenario.controller, point)))
         g, log = scenario.robot, run.log
         half = 0.5 * g.track_width * log.omega_cmd
         wheels = np.stack([(log.v_cmd - half), (log.v_cmd + half)])     # rim speeds [m/s]
@@ -39,12 +41,14 @@ def scalar_cost(scenarios, gains):
 def test_the_best_gains_cost_what_a_scalar_run_says_and_beat_the_defaults(short_scenarios,
                                                                           space):
     tuning = tune(short_scenarios, Law.FF_FB, space)
-    best = tuning.best
+    best, chosen = tuning.best, tuning.space
     assert best.admissible and best.cost == tuning.candidates[0].cost
     assert [c.cost for c in tuning.candidates] == sorted(c.cost for c in tuning.candidates)
-    assert best.cost == pytest.approx(scalar_cost(short_scenarios, best.gains), rel=1e-9)
-    assert tuning.baseline.cost == pytest.approx(
-        scalar_cost(short_scenarios, short_scenarios[0].controller.gains), rel=1e-9)
+    assert best.cost == pytest.approx(scalar_cost(short_scenarios, chosen, best.parameters),
+                                      rel=1e-9)
+    own = chosen.own(short_scenarios[0].controller)
+    assert tuning.baseline.cost == pytest.approx(scalar_cost(short_scenarios, chosen, own),
+                                                 rel=1e-9)
     assert best.cost <= tuning.baseline.cost
     # the snippet is a parameter file of the controller node giving the same K
     values = yaml.safe_load(parameter_snippet(tuning))['/**/controller']['ros__parameters']
@@ -56,8 +60,26 @@ def test_the_best_gains_cost_what_a_scalar_run_says_and_beat_the_defaults(short_
     else:
         gains = Gains.from_lqr(*(values[f'lqr_{n}'] for n in (
             'q_position_x', 'q_velocity_x', 'r_x', 'q_position_y', 'q_velocity_y', 'r_y')))
-    assert (gains.k1, gains.k2, gains.k3, gains.k4) == pytest.approx(
-        (best.gains.k1, best.gains.k2, best.gains.k3, best.gains.k4), rel=1e-5)
+    assert (gains.k1, gains.k2, gains.k3, gains.k4) == pytest.approx(best.gains, rel=1e-5)
+
+
+@pytest.mark.parametrize('law, names', [
+    (Law.KANAYAMA, ('kanayama_kx', 'kanayama_ky', 'kanayama_kth')),
+    (Law.PURE_PURSUIT, ('lookahead_time',))])
+def test_the_peer_laws_are_tuned_by_the_same_procedure_in_their_own_gains(
+        short_scenarios, law, names):
+    tuning = tune(short_scenarios, law)
+    best = tuning.best
+    assert best.admissible and best.cost <= tuning.baseline.cost
+    assert best.cost == pytest.approx(
+        scalar_cost([s.with_law(law) for s in short_scenarios], tuning.space,
+                    best.parameters), rel=1e-9)
+    values = yaml.safe_load(parameter_snippet(tuning))['/**/controller']['ros__parameters']
+    assert values['law'] == law.value and set(names) <= set(values)
+    assert set(values) <= {spec.name for spec in SPECS}
+    assert tuple(values[n] for n in names) == pytest.approx(best.gains, rel=1e-5)
+    with pytest.raises(ValueError, match=f'law {law.value} is tuned in'):
+        tune(short_scenarios, law, 'poles')
 
 
 def test_a_base_whose_wheels_cannot_follow_rules_out_the_fast_gains(short_scenarios):

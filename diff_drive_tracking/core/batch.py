@@ -16,7 +16,7 @@ exact arc of eq. 1), the odometry of :class:`.robot.SimulatedRobot` (truth or en
 then the noise, drawn from each run's own generators in the same order), the state of
 :class:`.tracker.Tracker` (raw odometry, the speed-scale filter of
 :class:`.estimation.SpeedScaleFilter`, or the commanded speed) and the law's array form
-(:func:`.laws.feedforward_feedback.step_batch`). A run of the batch equals the scalar run of
+(``step_batch`` of each law's module). A run of the batch equals the scalar run of
 the same scenario to rounding (held by a test on every shipped scenario that it runs
 vectorized).
 
@@ -35,8 +35,8 @@ import numpy as np
 
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
-from .laws import Gains
-from .laws.feedforward_feedback import BatchMemory, start_batch, step_batch
+from .laws import ControllerConfig, Gains, kanayama, Law, pure_pursuit
+from .laws import feedforward_feedback as paper
 from .metrics import tracking_metrics, TrackingMetrics
 from .model import SMALL_TURN, Twist2D, wrap_angle
 from .robot import VARIANCE_FLOOR
@@ -91,6 +91,21 @@ def unsupported(scenario: Scenario) -> Optional[str]:
     return ', '.join(found) if found else None
 
 
+# per law: its start memory, its array step, and its gains as read from a config (those may
+# differ between the runs of a batch)
+_BATCH_LAWS = {
+    **{law: (paper.start_batch, paper.step_batch,
+             lambda c: (c.gains.k1, c.gains.k2, c.gains.k3, c.gains.k4))
+       for law in (Law.FF, Law.FB, Law.FF_FB)},
+    Law.KANAYAMA: (kanayama.start_peer_batch, kanayama.step_batch,
+                   lambda c: (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth)),
+    Law.PURE_PURSUIT: (kanayama.start_peer_batch, pure_pursuit.step_batch,
+                       lambda c: (c.lookahead_time,)),
+}
+_GAIN_FIELDS = ('kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time')
+_DEFAULTS = ControllerConfig()
+
+
 def _skeleton(scenario: Scenario) -> Scenario:
     """Return ``scenario`` without what the runs of a batch may vary."""
     def event(e):
@@ -102,7 +117,8 @@ def _skeleton(scenario: Scenario) -> Scenario:
     events = tuple(event(e) for e in scenario.disturbances.events)
     return replace(scenario, name='', description='', seed=0, initial=InitialState(),
                    noise=OdometryNoise(), disturbances=DisturbanceSchedule(events),
-                   controller=replace(scenario.controller, gains=Gains(1.0, 1.0, 1.0, 1.0)))
+                   controller=replace(scenario.controller, gains=Gains(1.0, 1.0, 1.0, 1.0),
+                                      **{f: getattr(_DEFAULTS, f) for f in _GAIN_FIELDS}))
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -377,8 +393,9 @@ def simulate_batch(scenarios: Sequence[Scenario],
     h, substeps = dt / s.substeps, s.substeps
     reference = s.trajectory.sample(t)
     n = len(scenarios)
-    gains = tuple(_per_run(scenarios, lambda run, k=k: getattr(run.controller.gains, k))
-                  for k in ('k1', 'k2', 'k3', 'k4'))
+    start_batch, step_batch, gains_of = _BATCH_LAWS[c.law]
+    gains = tuple(np.array(column, dtype=float)
+                  for column in zip(*(gains_of(run.controller) for run in scenarios)))
     noise = np.stack([np.random.default_rng(run.seed).standard_normal((steps + 1, 5))
                       for run in scenarios])
     stds = np.array([[run.noise.position_std, run.noise.position_std, run.noise.heading_std,
@@ -394,7 +411,7 @@ def simulate_batch(scenarios: Sequence[Scenario],
         twist_var = np.maximum(stds[:, 3:] ** 2, floor)
         estimator = _Filter(est, pose_var, twist_var)
     rows = np.empty((5, n, steps + 1))
-    memory: Optional[BatchMemory] = None
+    memory = None
     fresh = np.ones(n, dtype=bool)
     v_cmd = omega_cmd = np.zeros(n)
     every = max(1, steps // 100)
@@ -433,7 +450,7 @@ def simulate_batch(scenarios: Sequence[Scenario],
         # the law starts from the measured state, and again after it failed (memory None)
         if fresh.any():
             start = start_batch(law_pose[0], law_pose[2], speed)
-            memory = start if memory is None else BatchMemory(
+            memory = start if memory is None else type(start)(
                 *(np.where(fresh, begun, kept) for begun, kept in zip(start, memory)))
         sample = reference_sample(reference, k)
         with np.errstate(all='ignore'):
@@ -441,7 +458,7 @@ def simulate_batch(scenarios: Sequence[Scenario],
                                                    dt)
         # a run whose law fails stops and starts afresh next period (Status.LAW_FAILED)
         failed = ~(np.isfinite(v_new) & np.isfinite(omega_new))
-        failed |= ~np.isfinite(np.stack([*law_pose, speed, memory.v_integrated])).all(axis=0)
+        failed |= ~np.isfinite(np.stack([*law_pose, speed, memory[0]])).all(axis=0)
         v_cmd, omega_cmd = np.where(failed, 0.0, v_new), np.where(failed, 0.0, omega_new)
         memory, fresh = stepped, failed
         rows[:, :, k] = (plant.x, plant.y, plant.theta, v_cmd, omega_cmd)

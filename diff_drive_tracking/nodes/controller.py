@@ -77,11 +77,14 @@ WATCHDOG_PERIOD = 0.02  # [s] odometry trigger: the watchdog wakes at most this 
 WATCHDOG_SHARE = 0.1    # ... and at least every tenth of input_timeout
 MIN_VISUALIZATION_RATE = 0.1   # [Hz] below it (but 0, off) rclpy's timer cannot be made
 LAWS = tuple(law.value for law in Law)
+PEER_GAINS = ('kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
+              'min_lookahead')
 LQR_WEIGHTS = ('q_position_x', 'q_velocity_x', 'r_x', 'q_position_y', 'q_velocity_y', 'r_y')
 
 SPECS = (
     Spec('law', 'ff_fb', 'Which terms of eq. (12): ff (feedforward only), fb (feedback '
-         'only) or ff_fb (both). ff cannot correct any disturbance.', choices=LAWS),
+         'only) or ff_fb (both), or a peer law: kanayama (Kanayama et al. 1990), '
+         'pure_pursuit. ff cannot correct any disturbance.', choices=LAWS),
     Spec('gain_source', 'poles', 'Take K (eq. 13) from the poles (natural_frequency_*, '
          'damping_*), from k1..k4 directly, or from the continuous LQR of each axis '
          '(lqr_*).', choices=('poles', 'gains', 'lqr')),
@@ -114,6 +117,18 @@ SPECS = (
          1e8),
     Spec('lqr_r_y', 1.0, 'LQR weight of the y acceleration [s^4/m^2].', 0.0, 1e8,
          exclusive_minimum=True),
+    Spec('kanayama_kx', 10.0, 'law kanayama: gain on the along-track error [1/s] '
+         '(v = v_r cos e_th + kx e_x).', 0.0, 1e3, exclusive_minimum=True),
+    Spec('kanayama_ky', 64.0, 'law kanayama: gain on the cross-track error [1/m^2] '
+         '(omega = omega_r + v_r (ky e_y + kth sin e_th)).', 0.0, 1e5,
+         exclusive_minimum=True),
+    Spec('kanayama_kth', 16.0, 'law kanayama: gain on the heading error [1/m]; '
+         '2 sqrt(ky) damps critically.', 0.0, 1e3, exclusive_minimum=True),
+    Spec('lookahead_time', 0.5, 'law pure_pursuit: the goal point is the reference this '
+         'far ahead [s]; short oscillates, long cuts corners.', 0.0, 10.0,
+         exclusive_minimum=True),
+    Spec('min_lookahead', 0.05, 'law pure_pursuit: floor of the goal distance [m]; bounds '
+         'the turn when the goal is on the robot.', 0.0, 10.0, exclusive_minimum=True),
     Spec('min_speed', 0.05, 'Zero-speed guard of eq. (16) [m/s]: the divisor of omega is '
          'never smaller; too small gives violent turns at standstill.', 0.0, 10.0,
          exclusive_minimum=True),
@@ -262,6 +277,7 @@ def settings_from(values: Dict) -> Settings:
                                integral_time=values['integral_time'],
                                integral_limit=values['integral_limit'],
                                saturation=values['saturation'], geometry=geometry,
+                               **{name: values[name] for name in PEER_GAINS},
                                estimator=estimator)
     except ValueError as error:
         raise ParameterError(str(error)) from None

@@ -42,10 +42,10 @@ from ..bags.bag import bag_info, BagError
 from ..bags.figures import write_figures
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import find_scenario, load_scenario
-from ..core.laws import Law, LAW_LABELS
+from ..core.laws import Law, LAW_LABELS, PAPER_LAWS
 from ..core.metrics import TrackingMetrics
 from ..core.scenario import Scenario
-from ..nodes.controller import Controller, ESTIMATOR_TUNING
+from ..nodes.controller import Controller, ESTIMATOR_TUNING, PEER_GAINS
 from ..nodes.parameters import overrides
 from ..nodes.recorder import RECORDED_BY, Recorder
 from ..nodes.simulator import Simulator
@@ -81,6 +81,7 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
         'max_linear_acceleration': c.max_linear_acceleration,
         'integral_time': c.integral_time, 'integral_limit': c.integral_limit,
         'saturation': c.saturation,
+        **{name: getattr(c, name) for name in PEER_GAINS},
         'wheel_radius': c.geometry.wheel_radius, 'track_width': c.geometry.track_width,
         'max_wheel_speed': (0.0 if c.geometry.max_wheel_speed == float('inf')
                             else c.geometry.max_wheel_speed),
@@ -421,7 +422,7 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
 
 # --- the paper's experiment -------------------------------------------------------------
 
-EXPERIMENT_RUNS = tuple((name, law) for name in PAPER_SCENARIOS for law in Law)
+EXPERIMENT_RUNS = tuple((name, law) for name in PAPER_SCENARIOS for law in PAPER_LAWS)
 STEP_TOPICS = ('/clock', '/odom', '/ground_truth', '/reference/odom', '/reference/accel',
                '/cmd_vel', '/tracking_error')   # one message a lockstep step each
 

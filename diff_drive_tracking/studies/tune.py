@@ -1,10 +1,17 @@
 """
-Gain design by search: the poles, or the LQR weights, that track a set of scenarios best.
+Gain design by search: the gains of a law that track a set of scenarios best.
 
-Every candidate gives K of eq. (13), either from closed-loop poles per axis
-(:meth:`..core.laws.Gains.from_poles`) or from LQR weights per axis
-(:meth:`..core.laws.Gains.from_lqr`, r = 1: only the ratios of the weights matter). All
-candidates of one scenario run as one batch (:func:`..core.batch.simulate_batch`). The
+Every law is tuned by the same procedure, in the space of its own gains (:data:`SPACES`):
+
+- ``poles``: the paper's law (``fb``, ``ff_fb``), K of eq. (13) from the closed-loop poles
+  per axis (:meth:`..core.laws.Gains.from_poles`): natural frequency and damping;
+- ``lqr``: the same K from LQR weights per axis (:meth:`..core.laws.Gains.from_lqr`,
+  r = 1: only the ratios of the weights matter): position and velocity weight;
+- ``kanayama``: K_x and K_y of :mod:`..core.laws.kanayama`, with K_th a factor times the
+  critically damped 2 sqrt(K_y);
+- ``lookahead``: the lookahead time of :mod:`..core.laws.pure_pursuit`.
+
+All candidates of one scenario run as one batch (:func:`..core.batch.simulate_batch`). The
 cost of a candidate, averaged over the scenarios, is
 
     J = rmse_position + effort_weight * effort                         [m]
@@ -16,71 +23,146 @@ admissible only within the base's limits: in at most MAX_OVER_LIMIT of the contr
 may a commanded wheel speed exceed the wheel limit (or its change the wheel acceleration
 limit, when the base has one), and every run must stay finite.
 
-The search has two stages. First a grid shared by both axes (natural frequency and damping,
-or position and velocity weight), grown beyond its edge while the best lies there; then,
-around the best of it, the position gain of each axis on its own (the x axis acts along
-the odom frame's x, which a trajectory may use differently from y), repeated around the
-new best while it lies on the edge.
+The search: first a grid of two parameters (for the paper's law shared by both axes), grown
+by one step beyond an edge while the best lies on it; then a local search around the best
+(for the paper's law the position gain of each axis on its own, since a trajectory may use
+x and y differently; for Kanayama the heading gain), repeated around each new best until
+none of its neighbours is better.
 """
 
 from dataclasses import dataclass, replace
 import math
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from ..core.batch import BatchResult, simulate_batch
-from ..core.laws import Gains, Law
+from ..core.laws import ControllerConfig, Gains, Law
 from ..core.scenario import Scenario
 
-SPACES = ('poles', 'lqr')
 EFFORT_WEIGHT = 1e-3       # [s^2] 1 m/s^2 of RMS wheel acceleration costs as much as 1 mm
 MAX_OVER_LIMIT = 0.01      # share of control periods a command may exceed a wheel limit
-# stage 1: both axes alike
-FREQUENCIES = tuple(float(f) for f in np.geomspace(0.5, 8.0, 9))    # [rad/s]
-DAMPINGS = (0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0)
-POSITION_WEIGHTS = tuple(float(q) for q in np.geomspace(0.1, 1000.0, 9))   # q_p / r
-VELOCITY_WEIGHTS = (0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0)                           # q_v / r
-# stage 2: each axis around the best
-REFINE = (0.7, 0.85, 1.0, 1.2, 1.4)
-REFINE_ROUNDS = 4
+STEPS = (0.7, 0.85, 1.2, 1.4)   # the local search's factors on one parameter
+LOCAL_ROUNDS = 6
 EXTEND_ROUNDS = 4
+
+Point = Tuple[float, ...]
+
+
+def _geometric(low: float, high: float, count: int) -> Tuple[float, ...]:
+    return tuple(float(v) for v in np.geomspace(low, high, count))
+
+
+@dataclass(frozen=True)
+class Space:
+    """The gains of one law as a search space (see the module doc)."""
+
+    name: str
+    names: Tuple[str, ...]             # the controller parameters a point sets
+    first: Tuple[float, ...]           # the grid of the first parameter
+    second: Tuple[float, ...]          # and of the second ((None,) without one)
+    point: Callable[[float, Optional[float]], Point]    # grid values -> point
+    config: Callable[[ControllerConfig, Point], ControllerConfig]
+    own: Callable[[ControllerConfig], Point]            # a config's gains as a point
+    moves: Tuple[Tuple[int, ...], ...]  # the local search: which entries scale together
+    fixed: Tuple[Tuple[str, object], ...] = ()          # parameters set besides the point
+
+    def parameters(self, point: Point) -> Dict[str, object]:
+        """Return the controller parameters, name to value, that give ``point``."""
+        return {**dict(self.fixed), **dict(zip(self.names, point))}
+
+
+def _poles_config(c: ControllerConfig, p: Point) -> ControllerConfig:
+    return replace(c, gains=Gains.from_poles(*p))
+
+
+def _lqr_config(c: ControllerConfig, p: Point) -> ControllerConfig:
+    return replace(c, gains=Gains.from_lqr(p[0], p[1], 1.0, p[2], p[3], 1.0))
+
+
+def _poles_of(c: ControllerConfig) -> Point:
+    g = c.gains
+    wn_x, wn_y = math.sqrt(g.k1), math.sqrt(g.k3)
+    return (wn_x, g.k2 / (2.0 * wn_x), wn_y, g.k4 / (2.0 * wn_y))
+
+
+def _lqr_of(c: ControllerConfig) -> Point:
+    # r = 1: q_p = k1^2, q_v = k2^2 - 2 k1 (below 0 the gains are no LQR solution)
+    g = c.gains
+    return (g.k1 ** 2, g.k2 ** 2 - 2.0 * g.k1, g.k3 ** 2, g.k4 ** 2 - 2.0 * g.k3)
+
+
+SPACES: Dict[str, Space] = {
+    'poles': Space(
+        'poles', ('natural_frequency_x', 'damping_x', 'natural_frequency_y', 'damping_y'),
+        _geometric(0.5, 8.0, 9), (0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0),
+        lambda a, b: (a, b, a, b), _poles_config, _poles_of, ((0,), (2,)),
+        (('gain_source', 'poles'),)),
+    'lqr': Space(
+        'lqr', ('lqr_q_position_x', 'lqr_q_velocity_x', 'lqr_q_position_y',
+                'lqr_q_velocity_y'),
+        _geometric(0.1, 1000.0, 9), (0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0),
+        lambda a, b: (a, b, a, b), _lqr_config, _lqr_of, ((0,), (2,)),
+        (('gain_source', 'lqr'), ('lqr_r_x', 1.0), ('lqr_r_y', 1.0))),
+    'kanayama': Space(
+        'kanayama', ('kanayama_kx', 'kanayama_ky', 'kanayama_kth'),
+        _geometric(0.3, 30.0, 9), _geometric(1.0, 1000.0, 7),
+        lambda a, b: (a, b, 2.0 * math.sqrt(b)),
+        lambda c, p: replace(c, kanayama_kx=p[0], kanayama_ky=p[1], kanayama_kth=p[2]),
+        lambda c: (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth), ((2,), (0,), (1,))),
+    'lookahead': Space(
+        'lookahead', ('lookahead_time',), _geometric(0.05, 3.0, 9), (None,),
+        lambda a, b: (a,), lambda c, p: replace(c, lookahead_time=p[0]),
+        lambda c: (c.lookahead_time,), ((0,),)),
+}
+
+
+def space_for(law: Law, requested: Optional[str] = None) -> Space:
+    """
+    Return the search space of ``law``: poles (or lqr) for the paper's law, its own else.
+
+    :raises ValueError: for a law without gains, or a space that is not the law's
+    """
+    own = {Law.KANAYAMA: 'kanayama', Law.PURE_PURSUIT: 'lookahead'}.get(law)
+    if not law.has_gains:
+        msg = f'law {law.value} has no gains to tune (K of eq. 13 is feedback)'
+        raise ValueError(msg)
+    allowed = (own,) if own else ('poles', 'lqr')
+    name = requested or allowed[0]
+    if name not in allowed:
+        msg = f'law {law.value} is tuned in {" or ".join(allowed)}, not {name}'
+        raise ValueError(msg)
+    return SPACES[name]
 
 
 @dataclass(frozen=True)
 class Candidate:
     """One point of the search and how it did over the scenarios."""
 
-    parameters: Tuple[float, float, float, float]   # (a_x, b_x, a_y, b_y): wn, zeta or q_p, q_v
-    gains: Gains
+    parameters: Point         # the space's values
+    config: ControllerConfig  # the first scenario's controller with them
     cost: float               # [m] J, mean over the scenarios (inf: not admissible)
     rmse_position: float      # [m] mean over the scenarios
     effort: float             # [m/s^2] mean over the scenarios
     over_limit: float         # largest share of periods beyond a wheel limit
     admissible: bool
 
-    def as_dict(self, space: str) -> Dict[str, float]:
+    @property
+    def gains(self) -> Tuple[float, ...]:
+        """Return the law's gains as it uses them (K of eq. 13 for the paper's law)."""
+        c = self.config
+        if c.law is Law.KANAYAMA:
+            return (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth)
+        if c.law is Law.PURE_PURSUIT:
+            return (c.lookahead_time,)
+        return (c.gains.k1, c.gains.k2, c.gains.k3, c.gains.k4)
+
+    def as_dict(self, space: Space) -> Dict[str, object]:
         """Return the candidate as a flat dict (JSON)."""
-        names = _names(space)
-        return {**dict(zip(names, self.parameters)), 'k1': self.gains.k1,
-                'k2': self.gains.k2, 'k3': self.gains.k3, 'k4': self.gains.k4,
+        return {**space.parameters(self.parameters), 'gains': list(self.gains),
                 'cost': self.cost, 'rmse_position': self.rmse_position,
                 'effort': self.effort, 'over_limit': self.over_limit,
                 'admissible': self.admissible}
-
-
-def _names(space: str) -> Tuple[str, str, str, str]:
-    if space == 'poles':
-        return ('natural_frequency_x', 'damping_x', 'natural_frequency_y', 'damping_y')
-    return ('lqr_q_position_x', 'lqr_q_velocity_x', 'lqr_q_position_y', 'lqr_q_velocity_y')
-
-
-def gains_of(space: str, parameters: Sequence[float]) -> Gains:
-    """Return K for one point of the search space."""
-    a_x, b_x, a_y, b_y = parameters
-    if space == 'poles':
-        return Gains.from_poles(a_x, b_x, a_y, b_y)
-    return Gains.from_lqr(a_x, b_x, 1.0, a_y, b_y, 1.0)
 
 
 def command_effort(batch: BatchResult, scenario: Scenario) -> Tuple[np.ndarray, np.ndarray]:
@@ -105,17 +187,16 @@ def command_effort(batch: BatchResult, scenario: Scenario) -> Tuple[np.ndarray, 
     return effort, share
 
 
-def evaluate(scenarios: Sequence[Scenario], points: Sequence[Tuple[float, float, float, float]],
-             gains: Sequence[Gains], *, effort_weight: float = EFFORT_WEIGHT
-             ) -> List[Candidate]:
-    """Run every candidate's gains on every scenario (a batch per scenario); score them."""
+def evaluate(scenarios: Sequence[Scenario], space: Space, points: Sequence[Point], *,
+             effort_weight: float = EFFORT_WEIGHT) -> List[Candidate]:
+    """Run every point on every scenario (a batch per scenario) and score it."""
     rmse = np.zeros((len(scenarios), len(points)))
     effort, share = np.zeros_like(rmse), np.zeros_like(rmse)
     finite = np.ones(len(points), dtype=bool)
     for i, scenario in enumerate(scenarios):
-        batch = simulate_batch([replace(scenario, controller=replace(scenario.controller,
-                                                                     gains=k))
-                                for k in gains])
+        batch = simulate_batch([replace(scenario, controller=space.config(scenario.controller,
+                                                                          p))
+                                for p in points])
         rmse[i] = [m.rmse_position for m in batch.metrics]
         effort[i], share[i] = command_effort(batch, scenario)
         finite &= np.isfinite(rmse[i]) & np.isfinite(effort[i])
@@ -125,7 +206,8 @@ def evaluate(scenarios: Sequence[Scenario], points: Sequence[Tuple[float, float,
     for j, point in enumerate(points):
         admissible = bool(finite[j] and worst[j] <= MAX_OVER_LIMIT)
         cost = float(mean_rmse[j] + effort_weight * mean_effort[j]) if admissible else math.inf
-        out.append(Candidate(tuple(float(v) for v in point), gains[j], cost,
+        out.append(Candidate(tuple(float(v) for v in point),
+                             space.config(scenarios[0].controller, point), cost,
                              float(mean_rmse[j]), float(mean_effort[j]), float(worst[j]),
                              admissible))
     return out
@@ -135,7 +217,7 @@ def evaluate(scenarios: Sequence[Scenario], points: Sequence[Tuple[float, float,
 class Tuning:
     """A finished search: every candidate, best first, and the scenarios' own gains."""
 
-    space: str
+    space: Space
     law: Law
     candidates: Tuple[Candidate, ...]     # sorted by cost
     baseline: Candidate                   # the gains the first scenario comes with
@@ -146,73 +228,71 @@ class Tuning:
         return self.candidates[0]
 
 
-def tune(scenarios: Sequence[Scenario], law: Law, space: str = 'poles', *,
+def tune(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *,
          effort_weight: float = EFFORT_WEIGHT) -> Tuning:
     """
     Search the gains of ``law`` that minimize J over ``scenarios`` (see the module doc).
 
-    :raises ValueError: for an unknown space, no scenario, or no admissible candidate
+    :param space: poles or lqr for the paper's law; None: the law's own (poles for it)
+    :raises ValueError: for a law without gains, a space not the law's, no scenario, or no
+        admissible candidate
     """
-    if space not in SPACES:
-        msg = f'space must be one of {", ".join(SPACES)}, got {space!r}'
-        raise ValueError(msg)
+    chosen = space_for(law, space)
     if not scenarios:
         msg = 'tuning needs at least one scenario'
         raise ValueError(msg)
     runs = [s.with_law(law) for s in scenarios]
-    first, second = (FREQUENCIES, DAMPINGS) if space == 'poles' else \
-        (POSITION_WEIGHTS, VELOCITY_WEIGHTS)
-    found = _shared_grid(runs, space, list(first), list(second), effort_weight)
+    found = _grid(runs, chosen, list(chosen.first), list(chosen.second), effort_weight)
     best = min(found, key=lambda c: c.cost)
     if not best.admissible:
         msg = ('no candidate of the search stays within the wheel limits on every '
                'scenario; lower the reference speed or raise the limits')
         raise ValueError(msg)
-    # each axis on its own: the position gain of x and of y scaled by REFINE (the
-    # frequency, or the square root of the position weight), again around the best while
-    # the best lies on the edge of the last refinement (at most REFINE_ROUNDS times)
     seen = {c.parameters for c in found}
-    for _ in range(REFINE_ROUNDS):
-        a_x, b_x, a_y, b_y = best.parameters
-        power = 1 if space == 'poles' else 2
-        axes = [(a_x * fx ** power, b_x, a_y * fy ** power, b_y)
-                for fx in REFINE for fy in REFINE]
-        axes = [p for p in axes if p not in seen]
-        seen.update(axes)
-        found += evaluate(runs, axes, [gains_of(space, p) for p in axes],
-                          effort_weight=effort_weight)
-        previous, best = best, min(found, key=lambda c: c.cost)
-        edge = {a_x * REFINE[i] ** power for i in (0, -1)} | \
-            {a_y * REFINE[i] ** power for i in (0, -1)}
-        if best is previous or not ({best.parameters[0], best.parameters[2]} & edge):
+    for _ in range(LOCAL_ROUNDS):
+        around = []
+        for move in chosen.moves:
+            for factor in STEPS:
+                point = tuple(v * factor if i in move else v
+                              for i, v in enumerate(best.parameters))
+                if point not in seen:
+                    around.append(point)
+                    seen.add(point)
+        if not around:
             break
-    baseline = _baseline(runs, space, effort_weight)
+        found += evaluate(runs, chosen, around, effort_weight=effort_weight)
+        previous, best = best, min(found, key=lambda c: c.cost)
+        if best is previous:
+            break
+    baseline = evaluate(runs, chosen, [chosen.own(runs[0].controller)],
+                        effort_weight=effort_weight)[0]
     ranked = tuple(sorted(found, key=lambda c: (c.cost, c.parameters)))
-    return Tuning(space, law, ranked, baseline)
+    return Tuning(chosen, law, ranked, baseline)
 
 
-def _shared_grid(runs: Sequence[Scenario], space: str, first: List[float],
-                 second: List[float], effort_weight: float) -> List[Candidate]:
+def _grid(runs: Sequence[Scenario], space: Space, first: List[float], second: List,
+          effort_weight: float) -> List[Candidate]:
     """
-    Evaluate the grid shared by both axes, grown where its best lies on an edge.
+    Evaluate the grid of the space's two parameters, grown where its best lies on an edge.
 
     An edge of the grid is no optimum: while the best lies on the top of either list (or
     the bottom of the first), that list grows by one more step of its spacing in that
     direction (at most EXTEND_ROUNDS times).
     """
     found: List[Candidate] = []
-    seen = set()
+    pair_of: Dict[Point, Tuple[float, Optional[float]]] = {}
     for _ in range(EXTEND_ROUNDS + 1):
-        points = [(a, b, a, b) for a in first for b in second if (a, b) not in seen]
-        seen.update((a, b) for a, b, _, _ in points)
-        if not points:
+        pairs = [(a, b) for a in first for b in second
+                 if space.point(a, b) not in pair_of]
+        if not pairs:
             break
-        found += evaluate(runs, points, [gains_of(space, p) for p in points],
-                          effort_weight=effort_weight)
+        points = [space.point(a, b) for a, b in pairs]
+        pair_of.update(zip(points, pairs))
+        found += evaluate(runs, space, points, effort_weight=effort_weight)
         best = min(found, key=lambda c: c.cost)
         if not best.admissible:
             break
-        a, b = best.parameters[:2]
+        a, b = pair_of[best.parameters]
         grown = False
         if a == first[-1]:
             first.append(first[-1] * first[-1] / first[-2])
@@ -220,7 +300,7 @@ def _shared_grid(runs: Sequence[Scenario], space: str, first: List[float],
         elif a == first[0]:
             first.insert(0, first[0] * first[0] / first[1])
             grown = True
-        if b == second[-1]:
+        if b is not None and b == second[-1]:
             second.append(second[-1] * second[-1] / second[-2])
             grown = True
         if not grown:
@@ -228,33 +308,14 @@ def _shared_grid(runs: Sequence[Scenario], space: str, first: List[float],
     return found
 
 
-def _baseline(runs: Sequence[Scenario], space: str, effort_weight: float) -> Candidate:
-    """Score the gains the first scenario comes with, named in the search's terms."""
-    gains = runs[0].controller.gains
-    # as poles (k1 = wn^2, k2 = 2 zeta wn) or as LQR weights with r = 1 (q_p = k1^2,
-    # q_v = k2^2 - 2 k1; below 0 the gains are no LQR solution)
-    if space == 'poles':
-        wn_x, wn_y = math.sqrt(gains.k1), math.sqrt(gains.k3)
-        point = (wn_x, gains.k2 / (2 * wn_x), wn_y, gains.k4 / (2 * wn_y))
-    else:
-        point = (gains.k1 ** 2, gains.k2 ** 2 - 2 * gains.k1,
-                 gains.k3 ** 2, gains.k4 ** 2 - 2 * gains.k3)
-    return evaluate(runs, [point], [gains], effort_weight=effort_weight)[0]
-
-
 def parameter_snippet(tuning: Tuning, command: Optional[str] = None) -> str:
     """Return the best gains as the controller's parameter YAML (config/controller.yaml)."""
     best = tuning.best
-    names = _names(tuning.space)
-    lines = []
-    if command:
-        lines.append(f'# {command}')
+    lines = [f'# {command}'] if command else []
     lines += [f'# cost {1e3 * best.cost:.3f} mm against {1e3 * tuning.baseline.cost:.3f} mm '
-              f'with the scenario gains; K = ({best.gains.k1:.4g}, {best.gains.k2:.4g}, '
-              f'{best.gains.k3:.4g}, {best.gains.k4:.4g})',
-              '/**/controller:', '  ros__parameters:',
-              f'    law: {tuning.law.value}', f'    gain_source: {tuning.space}']
-    lines += [f'    {name}: {value:.6g}' for name, value in zip(names, best.parameters)]
-    if tuning.space == 'lqr':
-        lines += ['    lqr_r_x: 1.0', '    lqr_r_y: 1.0']
+              f'with the scenario gains',
+              '/**/controller:', '  ros__parameters:', f'    law: {tuning.law.value}']
+    for name, value in tuning.space.parameters(best.parameters).items():
+        lines.append(f'    {name}: {value:.6g}' if isinstance(value, float)
+                     else f'    {name}: {value}')
     return '\n'.join(lines)

@@ -3,7 +3,10 @@ The tracking laws, each one a :class:`~.base.TrackingLaw`.
 
 - :mod:`.base`: the interface (state, reference and memory in; command and memory out);
 - :mod:`.feedforward_feedback`: the paper's law, eqs. (9)-(16), in its three variants
-  ``ff``, ``fb`` and ``ff_fb`` (:class:`Law`).
+  ``ff``, ``fb`` and ``ff_fb`` (:class:`Law`);
+- :mod:`.kanayama`: Kanayama et al. 1990, the classic stable tracking law (``kanayama``);
+- :mod:`.pure_pursuit`: pure pursuit on the timed reference (``pure_pursuit``);
+- :mod:`.limits`: the limits every law's command goes through.
 
 :func:`make_law` builds the law a :class:`ControllerConfig` selects. A new law gets a
 module here, a member of :class:`Law` and an entry in ``_FACTORIES``; the supervision, the
@@ -12,15 +15,19 @@ tracker and the nodes then run it unchanged.
 
 from typing import Callable, Dict
 
-from .base import LawStep, MeasuredState, TrackingLaw
+from .base import Law, LAW_LABELS, LawStep, MeasuredState, PAPER_LAWS, TrackingLaw
 from .feedforward_feedback import (control_input, control_step, ControllerConfig,
-                                   ControlOutput, FeedforwardFeedback, Gains, Law, LAW_LABELS,
+                                   ControlOutput, FeedforwardFeedback, Gains,
                                    measured_state_vector)
+from .kanayama import Kanayama
+from .pure_pursuit import PurePursuit
 
 _FACTORIES: Dict[Law, Callable[[ControllerConfig], TrackingLaw]] = {
     Law.FF: FeedforwardFeedback,
     Law.FB: FeedforwardFeedback,
     Law.FF_FB: FeedforwardFeedback,
+    Law.KANAYAMA: Kanayama,
+    Law.PURE_PURSUIT: PurePursuit,
 }
 
 
@@ -30,5 +37,6 @@ def make_law(config: ControllerConfig) -> TrackingLaw:
 
 
 __all__ = ['control_input', 'control_step', 'ControllerConfig', 'ControlOutput',
-           'FeedforwardFeedback', 'Gains', 'Law', 'LAW_LABELS', 'LawStep', 'make_law',
-           'measured_state_vector', 'MeasuredState', 'TrackingLaw']
+           'FeedforwardFeedback', 'Gains', 'Kanayama', 'Law', 'LAW_LABELS', 'LawStep',
+           'make_law', 'measured_state_vector', 'MeasuredState', 'PAPER_LAWS',
+           'PurePursuit', 'TrackingLaw']

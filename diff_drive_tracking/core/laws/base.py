@@ -15,10 +15,43 @@ supervision's (:mod:`..supervision`, :mod:`..tracker`), written once for every l
 """
 
 import abc
+import enum
 from typing import Any, NamedTuple
 
 from ..model import Pose2D, Twist2D
 from ..trajectories import ReferenceSample
+
+
+class Law(str, enum.Enum):
+    """Every law the controller can run; the first three are the paper's variants."""
+
+    FF = 'ff'         # U = u_inv: feedforward of the reference acceleration only (eq. 12)
+    FB = 'fb'         # U = K (X_d - X): state feedback only
+    FF_FB = 'ff_fb'   # U = K (X_d - X) + u_inv: the paper's combined law
+    KANAYAMA = 'kanayama'           # Kanayama et al. 1990 (:mod:`.kanayama`)
+    PURE_PURSUIT = 'pure_pursuit'   # pure pursuit on the timed reference (:mod:`.pure_pursuit`)
+
+    @property
+    def uses_feedforward(self) -> bool:
+        """Return whether u_inv of eq. (12) is part of U (the paper's variants only)."""
+        return self in (Law.FF, Law.FF_FB)
+
+    @property
+    def uses_feedback(self) -> bool:
+        """Return whether K (X_d - X) of eq. (12) is part of U (the paper's variants)."""
+        return self in (Law.FB, Law.FF_FB)
+
+    @property
+    def has_gains(self) -> bool:
+        """Return whether the law has gains a search can tune."""
+        return self is not Law.FF
+
+
+PAPER_LAWS = (Law.FF, Law.FB, Law.FF_FB)   # the paper's comparison, Table 1
+
+# how tables, figures and bag labels name each law
+LAW_LABELS = {Law.FF: 'FF', Law.FB: 'FB', Law.FF_FB: 'FF+FB', Law.KANAYAMA: 'Kanayama',
+              Law.PURE_PURSUIT: 'PP'}
 
 
 class MeasuredState(NamedTuple):

@@ -53,41 +53,19 @@ Corner cases handled here, not by the caller:
 """
 
 from dataclasses import dataclass
-import enum
 import math
 from typing import NamedTuple, Tuple
 
 import numpy as np
 
-from .base import LawStep, MeasuredState, TrackingLaw
-from .limits import clamp, limit_scale, SATURATIONS
+from .base import Law, LawStep, MeasuredState, TrackingLaw
+from .limits import clamp, clamp_batch, limit_scale, limit_scale_batch, SATURATIONS
 from ..estimation import EstimatorConfig
 from ..model import DiffDriveGeometry, Twist2D
 from ..trajectories import ReferenceSample
 
 
-class Law(str, enum.Enum):
-    """Which terms of eq. (12) the controller uses."""
-
-    FF = 'ff'         # U = u_inv: feedforward of the reference acceleration only
-    FB = 'fb'         # U = K (X_d - X): state feedback only
-    FF_FB = 'ff_fb'   # U = K (X_d - X) + u_inv: the paper's combined law
-
-    @property
-    def uses_feedforward(self) -> bool:
-        """Return whether u_inv is part of U."""
-        return self in (Law.FF, Law.FF_FB)
-
-    @property
-    def uses_feedback(self) -> bool:
-        """Return whether K (X_d - X) is part of U."""
-        return self in (Law.FB, Law.FF_FB)
-
-
 MOVING = 1e-6   # [m/s] a reference slower than this has no direction of travel of its own
-
-# how tables, figures and bag labels name each law
-LAW_LABELS = {Law.FF: 'FF', Law.FB: 'FB', Law.FF_FB: 'FF+FB'}
 
 
 @dataclass(frozen=True)
@@ -180,13 +158,20 @@ class ControllerConfig:
     integral_time: float = 0.0                 # [s] T_i; 0: no integral action
     integral_limit: float = 0.5                # [m/s^2] bound of the integral term per axis
     saturation: str = 'independent'            # independent | curvature
+    # the peer laws' gains (:mod:`.kanayama`, :mod:`.pure_pursuit`)
+    kanayama_kx: float = 10.0                  # [1/s] along-track error
+    kanayama_ky: float = 64.0                  # [1/m^2] cross-track error
+    kanayama_kth: float = 16.0                 # [1/m] heading error (2 sqrt(ky): critical)
+    lookahead_time: float = 0.5                # [s] pure pursuit: point this far ahead
+    min_lookahead: float = 0.05                # [m] pure pursuit: distance floor
     geometry: DiffDriveGeometry = DiffDriveGeometry()   # the base's wheels and limit
     estimator: EstimatorConfig = EstimatorConfig()      # where the law's state comes from
 
     def __post_init__(self):
         object.__setattr__(self, 'law', Law(self.law))
         for name in ('min_speed', 'max_linear_speed', 'max_angular_speed',
-                     'max_linear_acceleration', 'integral_limit'):
+                     'max_linear_acceleration', 'integral_limit', 'kanayama_kx',
+                     'kanayama_ky', 'kanayama_kth', 'lookahead_time', 'min_lookahead'):
             value = getattr(self, name)
             if not value > 0.0 or math.isnan(value):
                 msg = f'{name} must be > 0, got {value!r}'
@@ -375,11 +360,6 @@ def start_batch(x: np.ndarray, theta: np.ndarray, v: np.ndarray) -> BatchMemory:
     return BatchMemory(v.copy(), zero, zero.copy(), theta.copy(), np.zeros(x.shape, bool))
 
 
-def _clamp(value, limit):
-    """Return :func:`.limits.clamp` elementwise."""
-    return np.minimum(np.maximum(value, -limit), limit)
-
-
 def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.ndarray,
                y: np.ndarray, theta: np.ndarray, v: np.ndarray, reference: ReferenceSample,
                memory: BatchMemory, dt: float) -> Tuple[np.ndarray, np.ndarray, BatchMemory]:
@@ -413,7 +393,7 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
         cross = np.where(free, cross + (-ex * sin_h + ey * cos_h) * dt, cross)
         ki = np.minimum(k1, k3) / config.integral_time     # integral_gain, per run
         bound = config.integral_limit / ki
-        along, cross = _clamp(along, bound), _clamp(cross, bound)
+        along, cross = clamp_batch(along, bound), clamp_batch(cross, bound)
         a_along, a_cross = ki * along, ki * cross
         extra = (a_along * cos_h - a_cross * sin_h, a_along * sin_h + a_cross * cos_h)
     # U of eq. (12), as control_input
@@ -435,7 +415,7 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
     with np.errstate(divide='ignore', invalid='ignore'):
         omega = np.where(np.abs(v_integrated) >= config.min_speed, lateral / v_integrated,
                          lateral * sigma / config.min_speed)
-    limited_vdot = _clamp(vdot, config.max_linear_acceleration)
+    limited_vdot = clamp_batch(vdot, config.max_linear_acceleration)
     command_v = unlimited_v = v_integrated + limited_vdot * dt
     if config.saturation == 'curvature':
         scale = limit_scale_batch(command_v, omega, config.max_linear_speed,
@@ -443,26 +423,10 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
         command_v, command_omega = command_v * scale, omega * scale
         saturated = scale < 1.0
     else:
-        command_v = _clamp(command_v, config.max_linear_speed)
-        command_omega = _clamp(omega, config.max_angular_speed)
+        command_v = clamp_batch(command_v, config.max_linear_speed)
+        command_omega = clamp_batch(omega, config.max_angular_speed)
         saturated = (command_v != unlimited_v) | (command_omega != omega)
     saturated = saturated | (limited_vdot != vdot)
     if not integral:
         along, cross, heading = memory.integral_along, memory.integral_cross, memory.heading
     return command_v, command_omega, BatchMemory(command_v, along, cross, heading, saturated)
-
-
-def limit_scale_batch(v: np.ndarray, omega: np.ndarray, max_linear_speed: float,
-                      max_angular_speed: float, geometry: DiffDriveGeometry) -> np.ndarray:
-    """Return :func:`.limits.limit_scale` of every run's command (v, omega)."""
-    scale = np.ones_like(v)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        speed, rate = np.abs(v), np.abs(omega)
-        scale = np.where(speed > max_linear_speed,
-                         np.minimum(scale, max_linear_speed / speed), scale)
-        scale = np.where(rate > max_angular_speed,
-                         np.minimum(scale, max_angular_speed / rate), scale)
-        left, right = geometry.wheel_speeds(Twist2D(v, omega))
-        peak = np.maximum(np.abs(left), np.abs(right))
-        return np.where(peak > geometry.max_wheel_speed,
-                        np.minimum(scale, geometry.max_wheel_speed / peak), scale)

@@ -1,0 +1,120 @@
+"""
+The stable tracking law of Kanayama, Kimura, Miyazaki and Noguchi (1990).
+
+Y. Kanayama, Y. Kimura, F. Miyazaki, T. Noguchi, "A stable tracking control method for an
+autonomous mobile robot", Proc. IEEE ICRA 1990, pp. 384-389. The posture error is taken in
+the robot's frame,
+
+    e_x  =  cos(theta) (x_r - x) + sin(theta) (y_r - y)
+    e_y  = -sin(theta) (x_r - x) + cos(theta) (y_r - y)
+    e_th =  theta_r - theta                                  (wrapped to [-pi, pi))
+
+and the command is
+
+    v     = v_r cos(e_th) + K_x e_x
+    omega = omega_r + v_r (K_y e_y + K_th sin(e_th))
+
+with v_r, omega_r the reference's speed and yaw rate (feedforward of the reference twist,
+no acceleration). The paper proves e = 0 asymptotically stable (a Lyapunov function) for
+K_x, K_y, K_th > 0 and v_r > 0; K_th = 2 sqrt(K_y) damps the lateral error critically.
+
+Driven in reverse (v_r < 0) the lateral term keeps the sign of v_r, as it must (backing
+up, the robot turns the other way to close a lateral gap), but the heading term takes
+|v_r|: with v_r itself it would turn the robot away from the reference's heading. For
+v_r >= 0 this is the paper's law unchanged.
+
+The command goes through the limits every law shares (:func:`.limits.limit_command`).
+"""
+
+from dataclasses import dataclass
+import math
+from typing import NamedTuple, Tuple
+
+import numpy as np
+
+from .base import LawStep, MeasuredState, TrackingLaw
+from .feedforward_feedback import ControllerConfig
+from .limits import limit_command, limit_command_batch
+from ..model import wrap_angle
+from ..trajectories import ReferenceSample
+
+
+class PeerMemory(NamedTuple):
+    """What a peer law keeps between periods: the speed it sent (for the rate limit)."""
+
+    v: float                  # [m/s] the last commanded speed
+    saturated: bool = False   # a limit cut the last command
+
+
+def robot_frame_error(x: float, y: float, theta: float,
+                      reference: ReferenceSample) -> Tuple[float, float, float]:
+    """Return (e_x, e_y, e_th) of the reference in the robot's frame [m, m, rad]."""
+    c, s = math.cos(theta), math.sin(theta)
+    dx, dy = reference.x - x, reference.y - y
+    return c * dx + s * dy, -s * dx + c * dy, wrap_angle(reference.heading - theta)
+
+
+def kanayama_twist(config: ControllerConfig, e_x: float, e_y: float, e_th: float,
+                   v_r: float, omega_r: float) -> Tuple[float, float]:
+    """Return (v, omega) of the law before the limits [m/s, rad/s]."""
+    v = v_r * math.cos(e_th) + config.kanayama_kx * e_x
+    omega = omega_r + v_r * config.kanayama_ky * e_y + \
+        abs(v_r) * config.kanayama_kth * math.sin(e_th)
+    return v, omega
+
+
+@dataclass(frozen=True)
+class Kanayama(TrackingLaw):
+    """Kanayama et al. 1990 as a :class:`~.base.TrackingLaw` (gains in ``config``)."""
+
+    config: ControllerConfig
+
+    def start(self, measured: MeasuredState) -> PeerMemory:
+        """Start from the measured speed."""
+        return PeerMemory(measured.v)
+
+    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: PeerMemory,
+             dt: float) -> LawStep:
+        """Return the command of one period and the speed it sends."""
+        x, y, theta = measured.pose
+        e_x, e_y, e_th = robot_frame_error(x, y, theta, reference)
+        v, omega = kanayama_twist(self.config, e_x, e_y, e_th, float(reference.speed),
+                                  float(reference.angular_rate))
+        c = self.config
+        command, cut = limit_command(v, omega, memory.v, dt, c.max_linear_speed,
+                                     c.max_angular_speed, c.max_linear_acceleration,
+                                     c.saturation, c.geometry)
+        return LawStep(command, PeerMemory(command.v, cut))
+
+
+class BatchPeerMemory(NamedTuple):
+    """:class:`PeerMemory` of N runs."""
+
+    v: np.ndarray
+    saturated: np.ndarray
+
+
+def start_peer_batch(x: np.ndarray, theta: np.ndarray, v: np.ndarray) -> BatchPeerMemory:
+    """Return the peer laws' start memory for every run."""
+    return BatchPeerMemory(v.copy(), np.zeros(x.shape, bool))
+
+
+def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x, y, theta, v,
+               reference: ReferenceSample, memory: BatchPeerMemory, dt: float):
+    """
+    Run :meth:`Kanayama.step` for N runs at once (gains (K_x, K_y, K_th) per run).
+
+    :return: v [m/s], omega [rad/s] and the new memories
+    """
+    kx, ky, kth = gains
+    c, s = np.cos(theta), np.sin(theta)
+    dx, dy = reference.x - x, reference.y - y
+    e_x, e_y = c * dx + s * dy, -s * dx + c * dy
+    e_th = wrap_angle(reference.heading - theta)
+    v_r, omega_r = float(reference.speed), float(reference.angular_rate)
+    v_law = v_r * np.cos(e_th) + kx * e_x
+    omega = omega_r + v_r * ky * e_y + abs(v_r) * kth * np.sin(e_th)
+    out_v, out_omega, cut = limit_command_batch(
+        v_law, omega, memory.v, dt, config.max_linear_speed, config.max_angular_speed,
+        config.max_linear_acceleration, config.saturation, config.geometry)
+    return out_v, out_omega, BatchPeerMemory(out_v, cut)

@@ -1,0 +1,98 @@
+"""
+Pure pursuit on the timed reference: steer along the arc to a point ahead on the trajectory.
+
+R. C. Coulter, "Implementation of the Pure Pursuit Path Tracking Algorithm", CMU-RI-TR-92-01
+(1992). The robot drives the circular arc, tangent to its heading, that passes through a
+goal point on the path ahead; with the goal at (x_l, y_l) in the robot's frame and
+L^2 = x_l^2 + y_l^2, that arc has the curvature
+
+    kappa = 2 y_l / L^2
+
+(Coulter's eq. for the arc through the goal point), and the command is omega = v kappa.
+
+On a timed reference the goal point is the reference ``lookahead_time`` ahead of the
+present (:meth:`..trajectories.ReferenceSample.shifted`, exact to the jerk), and the speed
+is the reference's, v = v_r: no feedback on the error along the path (a robot pushed back
+stays behind in time). L^2 is floored at ``min_lookahead`` squared, so that a goal point on
+top of the robot gives no unbounded turn. Driven in reverse (v_r < 0) the goal point lies
+behind the robot, and the same curvature, driven backwards, reaches it.
+
+The command goes through the limits every law shares (:func:`.limits.limit_command`).
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Tuple
+
+import numpy as np
+
+from .base import LawStep, MeasuredState, TrackingLaw
+from .feedforward_feedback import ControllerConfig
+from .kanayama import BatchPeerMemory, PeerMemory
+from .limits import limit_command, limit_command_batch
+from ..trajectories import ReferenceSample
+
+
+def goal_point(reference: ReferenceSample, lookahead_time: float) -> Tuple[float, float]:
+    """Return the goal point (x, y) [m]: the reference ``lookahead_time`` [s] ahead."""
+    ahead = reference.shifted(lookahead_time)
+    return float(ahead.x), float(ahead.y)
+
+
+def pursuit_curvature(x: float, y: float, theta: float, goal: Tuple[float, float],
+                      min_lookahead: float) -> float:
+    """Return kappa = 2 y_l / L^2 [1/m] of the arc from the pose to the goal point."""
+    dx, dy = goal[0] - x, goal[1] - y
+    c, s = math.cos(theta), math.sin(theta)
+    x_l, y_l = c * dx + s * dy, -s * dx + c * dy
+    return 2.0 * y_l / max(x_l * x_l + y_l * y_l, min_lookahead * min_lookahead)
+
+
+@dataclass(frozen=True)
+class PurePursuit(TrackingLaw):
+    """Pure pursuit as a :class:`~.base.TrackingLaw` (lookahead in ``config``)."""
+
+    config: ControllerConfig
+
+    def start(self, measured: MeasuredState) -> PeerMemory:
+        """Start from the measured speed."""
+        return PeerMemory(measured.v)
+
+    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: PeerMemory,
+             dt: float) -> LawStep:
+        """Return the command of one period and the speed it sends."""
+        c = self.config
+        goal = goal_point(reference, c.lookahead_time)
+        v = float(reference.speed)
+        omega = v * pursuit_curvature(*measured.pose, goal, c.min_lookahead)
+        command, cut = limit_command(v, omega, memory.v, dt, c.max_linear_speed,
+                                     c.max_angular_speed, c.max_linear_acceleration,
+                                     c.saturation, c.geometry)
+        return LawStep(command, PeerMemory(command.v, cut))
+
+
+def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x, y, theta, v,
+               reference: ReferenceSample, memory: BatchPeerMemory, dt: float):
+    """
+    Run :meth:`PurePursuit.step` for N runs at once (``gains``: the lookahead time per run).
+
+    :return: v [m/s], omega [rad/s] and the new memories
+    """
+    (lookahead,) = gains
+    half, sixth = 0.5 * lookahead * lookahead, lookahead * lookahead * lookahead / 6.0
+    # the goal point of every run: ReferenceSample.shifted with its lookahead time
+    goal_x = reference.x + reference.vx * lookahead + reference.ax * half + \
+        reference.jx * sixth
+    goal_y = reference.y + reference.vy * lookahead + reference.ay * half + \
+        reference.jy * sixth
+    dx, dy = goal_x - x, goal_y - y
+    c, s = np.cos(theta), np.sin(theta)
+    x_l, y_l = c * dx + s * dy, -s * dx + c * dy
+    floor = config.min_lookahead * config.min_lookahead
+    v_r = float(reference.speed)
+    omega = v_r * (2.0 * y_l / np.maximum(x_l * x_l + y_l * y_l, floor))
+    v_law = np.full_like(x, v_r)
+    out_v, out_omega, cut = limit_command_batch(
+        v_law, omega, memory.v, dt, config.max_linear_speed, config.max_angular_speed,
+        config.max_linear_acceleration, config.saturation, config.geometry)
+    return out_v, out_omega, BatchPeerMemory(out_v, cut)
