@@ -6,6 +6,8 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt calibrate SCENARIO [--top N]                     FF-only disturbance calibration
   ddt montecarlo SCENARIO --runs N [--law L ...] [--disturbance-spread D] [--json] ...
                                                        the RMSE spread over N varied runs
+  ddt benchmark [--suite NAME] [--json] [--plots DIR] [--nodes]
+                                                       every law on a suite of scenarios
   ddt tune SCENARIO [SCENARIO ...] --law L [--space S] [--json]
                                                        gains that minimize RMSE + effort
   ddt nodes SCENARIO [--law L] [--real-time] [--json]  the same run through the ROS nodes
@@ -29,6 +31,7 @@ import argparse
 import json
 import math
 import os
+from pathlib import Path
 import sys
 from typing import List, Optional
 
@@ -193,6 +196,57 @@ def run_montecarlo_command(args) -> str:
     return '\n'.join(lines)
 
 
+def run_benchmark_command(args) -> str:
+    """Run the tracking benchmark; return its table (or JSON rows)."""
+    import tempfile
+    from .core.laws import LAW_LABELS
+    from .studies.benchmark import (BenchmarkError, format_rows, load_suite, ROW_KEYS,
+                                    run_benchmark)
+    try:
+        suite = load_suite(args.suite, args.file)
+    except BenchmarkError as error:
+        raise CommandError(str(error))
+    if args.nodes:
+        confine_to_this_machine()
+    with tempfile.TemporaryDirectory() as directory:
+        result = run_benchmark(suite, nodes=args.nodes, directory=Path(directory),
+                               progress=None if args.json else progress_lines())
+    rows = result.rows()
+    if args.plots:
+        from .bags.figures import write_overlay_figure
+        for name, by_law in result.runs.items():
+            write_overlay_figure(
+                Path(args.plots) / f'benchmark_{name}.png', f'{name}: every law',
+                result.references[name],
+                {LAW_LABELS[law]: (run.x, run.y, run.t, run.error)
+                 for law, run in by_law.items()})
+    if args.json:
+        return json.dumps([{key: r[key] for key in ROW_KEYS} for r in rows], indent=2)
+    mode = 'through the nodes in lockstep' if args.nodes else 'offline'
+    lines = [f'suite {suite.name}: {len(suite.scenarios)} scenarios x {len(suite.laws)} laws '
+             f'{mode}; gains tuned on {suite.training} (config/benchmark.yaml)',
+             format_rows(rows)]
+    if args.nodes:
+        worst = max(abs(r[axis] / o[axis] - 1.0) for name in result.runs
+                    for law in result.runs[name]
+                    for r, o in [(result.runs[name][law].row, result.offline[name][law].row)]
+                    for axis in ('rmse_x', 'rmse_y') if o[axis] > 1e-4)
+        lines.append(f'largest difference to the offline runs: {100 * worst:.2f} % of an RMSE')
+    if args.plots:
+        lines.append(f'figures in {args.plots}/benchmark_<scenario>.png')
+    return '\n'.join(lines)
+
+
+def progress_lines():
+    """Return a callback printing each finished step on stderr, None off a terminal."""
+    if not sys.stderr.isatty():
+        return None
+
+    def say(text: str) -> None:
+        print(f'  {text}', file=sys.stderr, flush=True)
+    return say
+
+
 def run_tune_command(args) -> str:
     """Search the gains of one law over scenarios; return the table and the YAML snippet."""
     from .studies.tune import parameter_snippet, tune
@@ -218,7 +272,7 @@ def run_tune_command(args) -> str:
     names = [name.replace('natural_frequency', 'wn').replace('damping', 'zeta')
              .replace('lqr_q_', 'q').replace('kanayama_', '').replace('_time', '')
              for name in space.names]
-    width = max(8, *(len(n) + 1 for n in names))
+    width = max(10, *(len(n) + 2 for n in names))
     lines = [f'{len(tuning.candidates)} candidates of law {law.value} on '
              f'{", ".join(s.name for s in scenarios)}; cost = rmse_position + '
              f'{args.effort_weight:g} s^2 x effort [m/s^2]',
@@ -505,6 +559,22 @@ def build_parser() -> argparse.ArgumentParser:
     carlo.add_argument('--json', action='store_true',
                        help='print {"runs": [{"seed", "law", "rmse_x", "rmse_y", ...}], '
                        '"summary": {law: {metric: {mean, p50, p95, max}}}, ...}')
+    bench_laws = commands.add_parser(
+        'benchmark', help='race every law (ff, fb, ff_fb, kanayama, pure_pursuit) on a suite '
+        'of scenarios with gains tuned beforehand on a training scenario; RMSE, maximum and '
+        'steady error, settling time, effort and saturation per scenario and law')
+    bench_laws.add_argument('--suite', default='default',
+                            help='the suite of config/benchmark.yaml (default %(default)s)')
+    bench_laws.add_argument('--file', help='another benchmark file (suites, laws, gains)')
+    bench_laws.add_argument('--json', action='store_true',
+                            help='print the rows {"scenario", "law", "rmse_x", "rmse_y", '
+                            '"max_error", "steady_rmse", "settling_time", "effort_v", '
+                            '"effort_omega", "saturated"} (SI units, saturated a share)')
+    bench_laws.add_argument('--plots', metavar='DIR',
+                            help='write one figure per scenario with every law overlaid')
+    bench_laws.add_argument('--nodes', action='store_true',
+                            help='run the suite through the nodes in lockstep, recorded, and '
+                            'measure from the bags (minutes)')
     tune_parser = commands.add_parser(
         'tune', help="search a law's gains (the paper's: poles or LQR weights) that minimize "
         'rmse_position + effort_weight x effort over scenarios within the wheel limits; '
@@ -628,6 +698,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             text = run_nodes(args.scenario, law=args.law, real_time=args.real_time,
                              record=args.record,
                              as_json=args.json)
+        elif args.command == 'benchmark':
+            text = run_benchmark_command(args)
         elif args.command == 'tune':
             text = run_tune_command(args)
         elif args.command == 'montecarlo':

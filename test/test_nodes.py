@@ -140,7 +140,8 @@ def test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_
 
 
 @pytest.mark.parametrize('name, value, message', [
-    ('law', 'pid', "parameter 'law' must be one of ff, fb, ff_fb, kanayama, pure_pursuit, got 'pid'"),
+    ('law', 'pid', "parameter 'law' must be one of ff, fb, ff_fb, kanayama, pure_pursuit, "
+                   "got 'pid'"),
     ('k2', -3.0, "parameter 'k2' must be > 0, got -3.0"),
     ('input_timeout', 'soon', "parameter 'input_timeout' must be of type float"),
 ])

@@ -107,7 +107,8 @@ BAD = [
      "scenario 'case.yaml': trajectory.type must be one of circle, figure_eight, line, "
      "waypoints, path_file, got 'spiral'"),
     ('unknown law', MINIMAL + 'controller: {law: pid}\n',
-     "scenario 'case.yaml': controller.law must be one of ff, fb, ff_fb, kanayama, pure_pursuit, got 'pid'"),
+     "scenario 'case.yaml': controller.law must be one of ff, fb, ff_fb, kanayama, "
+     "pure_pursuit, got 'pid'"),
     ('gains and poles', MINIMAL + ('controller: {gains: {k1: 1, k2: 1, k3: 1, k4: 1}, '
                                    'poles: {natural_frequency_x: 1}}\n'),
      "scenario 'case.yaml': controller gives more than one of gains, poles and lqr; give "

@@ -225,11 +225,11 @@ class _Plant:
         end = np.where(capped, rate + np.copysign(step, end - rate), end)
         return end, np.where(capped, 0.5 * (rate + end), mean)
 
-    def step(self, v_cmd, omega_cmd, t: float, dt: float) -> None:
-        """Advance every run from t to t + dt [s] under its command."""
+    def step(self, v_cmd, omega_cmd, t: float, dt: float, t_end: float) -> None:
+        """Advance every run from t to t + dt [s] (the next step starts at t_end)."""
         g, events = self.geometry, self.events
         for kick, kx, ky, kth in events.kicks:
-            if t <= kick.time < t + dt:
+            if t <= kick.time < t_end:
                 self.x, self.y = self.x + kx, self.y + ky
                 self.theta = wrap_angle(self.theta + kth)
         left, right = g.wheel_speeds(Twist2D(v_cmd, omega_cmd))
@@ -358,6 +358,7 @@ class _Filter:
         jump = distance > self.config.gate ** 2
         if jump.any():
             # a jump: take the pose, keep the scales (as SpeedScaleFilter._correct)
+            new[jump] = state[jump]
             new[jump, :3] = np.stack(pose, axis=1)[jump]
             fresh = np.zeros((int(jump.sum()), 5, 5))
             fresh[:, :3, :3] = var[jump][:, :, None] * np.eye(3)
@@ -421,7 +422,9 @@ def simulate_batch(scenarios: Sequence[Scenario],
         if k > 0:
             base = (k - 1) * dt
             for j in range(substeps):
-                plant.step(v_cmd, omega_cmd, base + j * h, h)
+                # the grid times of SimulatedRobot: period k - 1 plus substep j
+                end = base + (j + 1) * h if j + 1 < substeps else k * dt
+                plant.step(v_cmd, omega_cmd, base + j * h, h, end)
         # the odometry of t_k, as SimulatedRobot._sample_odometry
         pose, v, omega = (plant.x, plant.y, plant.theta), plant.v, plant.omega
         if encoders is not None:

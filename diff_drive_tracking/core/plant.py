@@ -16,7 +16,7 @@ kinematic model.
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple, Tuple
+from typing import NamedTuple, Optional, Tuple
 
 from .disturbance import DisturbanceSchedule
 from .model import DiffDriveGeometry, Pose2D, Twist2D, unicycle_step
@@ -93,7 +93,8 @@ def initial_plant_state(pose: Pose2D, speed: float,
 
 def plant_step(state: PlantState, command: Twist2D, t: float, dt: float,
                geometry: DiffDriveGeometry, schedule: DisturbanceSchedule,
-               actuators: Actuators = Actuators()) -> PlantState:
+               actuators: Actuators = Actuators(), t_end: Optional[float] = None
+               ) -> PlantState:
     """
     Advance the true robot from t to t + dt [s] under ``command``.
 
@@ -104,10 +105,13 @@ def plant_step(state: PlantState, command: Twist2D, t: float, dt: float,
     :param geometry: the nominal geometry the command is converted with
     :param schedule: the disturbances and model uncertainty of the run
     :param actuators: the wheels' dynamics (ideal by default)
+    :param t_end: the start of the next step [s], where it is not exactly t + dt in floats
+        (a grid time): the kicks of [t, t_end) act in this step, so that consecutive steps
+        share no kick
     :return: the true state at t + dt
     """
     pose = state.pose
-    for kick in schedule.kicks(t, t + dt):
+    for kick in schedule.kicks(t, t + dt if t_end is None else t_end):
         pose = kick.apply(pose)
     targets = geometry.limit_wheel_speeds(*geometry.wheel_speeds(command))
     if actuators.ideal:

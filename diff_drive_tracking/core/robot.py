@@ -153,9 +153,10 @@ class SimulatedRobot:
                      self.t == self._grid_time(self._grid - 1))
             # a whole grid step is exactly period / substeps, as the ideal runner had it
             dt = self._h if whole else t_next - self.t
-            self.state = plant_step(self.state, command, self.t - self.spec.schedule_start, dt,
+            start = self.spec.schedule_start
+            self.state = plant_step(self.state, command, self.t - start, dt,
                                     self.spec.geometry, self.spec.schedule,
-                                    self.spec.actuators)
+                                    self.spec.actuators, t_end=t_next - start)
             self.t = t_next
             while self._grid_time(self._grid) <= self.t + TIME_EPS:
                 self._grid += 1

@@ -23,11 +23,11 @@ admissible only within the base's limits: in at most MAX_OVER_LIMIT of the contr
 may a commanded wheel speed exceed the wheel limit (or its change the wheel acceleration
 limit, when the base has one), and every run must stay finite.
 
-The search: first a grid of two parameters (for the paper's law shared by both axes), grown
-by one step beyond an edge while the best lies on it; then a local search around the best
-(for the paper's law the position gain of each axis on its own, since a trajectory may use
-x and y differently; for Kanayama the heading gain), repeated around each new best until
-none of its neighbours is better.
+The search: first a grid of two parameters (for the paper's law the same on both axes),
+grown by one step beyond an edge while the best lies on it; then a local search around the
+best, each parameter scaled in turn (for the paper's law both axes together, see
+:data:`BOTH_AXES`; for Kanayama the heading gain as well), repeated around each new best
+until none of its neighbours is better.
 """
 
 from dataclasses import dataclass, replace
@@ -47,6 +47,11 @@ LOCAL_ROUNDS = 6
 EXTEND_ROUNDS = 4
 
 Point = Tuple[float, ...]
+# the paper's law: both axes alike, the position gains together, the damping (or velocity
+# weight) together. The x and y of the odom frame say nothing of the direction of travel:
+# gains that differ between them fit the training trajectory's orientation (tuned apart
+# on a figure-eight, a stiffer x than y made the paper's law diverge on turtlebot_encoders)
+BOTH_AXES = ((0, 2), (1, 3))
 
 
 def _geometric(low: float, high: float, count: int) -> Tuple[float, ...]:
@@ -96,13 +101,13 @@ SPACES: Dict[str, Space] = {
     'poles': Space(
         'poles', ('natural_frequency_x', 'damping_x', 'natural_frequency_y', 'damping_y'),
         _geometric(0.5, 8.0, 9), (0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0),
-        lambda a, b: (a, b, a, b), _poles_config, _poles_of, ((0,), (2,)),
+        lambda a, b: (a, b, a, b), _poles_config, _poles_of, BOTH_AXES,
         (('gain_source', 'poles'),)),
     'lqr': Space(
         'lqr', ('lqr_q_position_x', 'lqr_q_velocity_x', 'lqr_q_position_y',
                 'lqr_q_velocity_y'),
         _geometric(0.1, 1000.0, 9), (0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0),
-        lambda a, b: (a, b, a, b), _lqr_config, _lqr_of, ((0,), (2,)),
+        lambda a, b: (a, b, a, b), _lqr_config, _lqr_of, BOTH_AXES,
         (('gain_source', 'lqr'), ('lqr_r_x', 1.0), ('lqr_r_y', 1.0))),
     'kanayama': Space(
         'kanayama', ('kanayama_kx', 'kanayama_ky', 'kanayama_kth'),

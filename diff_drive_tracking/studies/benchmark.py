@@ -1,0 +1,232 @@
+"""
+The tracking benchmark: every law on every scenario of a suite, with gains fixed beforehand.
+
+The suite and the gains live in ``config/benchmark.yaml``: the scenarios of each suite, and
+per law the controller parameters that ``ddt tune <training scenario> --law L`` found (every
+law tuned by the same procedure on the same training scenario, which is in no suite). A
+law's parameters replace the gains of each suite scenario; everything else of the scenario
+(its base, its limits, its state estimate) stays, and is the same for every law.
+
+Per scenario and law (:func:`row`), from the run's true pose against the reference and its
+commands:
+
+- ``rmse_x``, ``rmse_y``: eq. (17); ``max_error``: the largest position error [m];
+- ``steady_rmse``: the RMS position error from STEADY_AFTER after the last transient (the
+  start, or the onset of the last disturbance) to the end [m];
+- ``settling_time``: after the last transient, how long until the position error is within
+  SETTLED (1 cm) and stays there to the end [s]; None if it never does;
+- ``effort_v``, ``effort_omega``: the integrals of |dv/dt| and |domega/dt| of the command,
+  the sums of its changes [m/s, rad/s];
+- ``saturated``: the share of control periods whose command sits at a limit (speed, yaw
+  rate, a wheel's speed, or the acceleration).
+"""
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import yaml
+
+from .tune import space_for, SPACES
+from ..boundary.scenario_file import find_scenario, load_scenario
+from ..core.laws import Law
+from ..core.model import Twist2D
+from ..core.scenario import Scenario
+from ..core.simulation import simulate
+
+SETTLED = 0.01        # [m] within this the robot has settled
+STEADY_AFTER = 5.0    # [s] the steady state starts this long after the last transient
+LIMIT_SLACK = 1e-9    # a command within this relative distance of a limit sits at it
+ROW_KEYS = ('scenario', 'law', 'rmse_x', 'rmse_y', 'max_error', 'steady_rmse',
+            'settling_time', 'effort_v', 'effort_omega', 'saturated')
+
+
+class BenchmarkError(ValueError):
+    """A suite file or suite name that cannot be run."""
+
+
+@dataclass(frozen=True)
+class Suite:
+    """What ``config/benchmark.yaml`` defines: scenarios, laws and their fixed gains."""
+
+    name: str
+    scenarios: Tuple[str, ...]
+    laws: Tuple[Law, ...]
+    parameters: Dict[Law, Dict[str, object]]     # per law: controller parameters
+    training: str
+
+
+def default_suite_file() -> Path:
+    """Return config/benchmark.yaml beside the shipped scenarios."""
+    return find_scenario('paper_circle').parent.parent / 'benchmark.yaml'
+
+
+def load_suite(name: str = 'default', path: Optional[Path] = None) -> Suite:
+    """Read suite ``name`` from the benchmark file; BenchmarkError if it is not there."""
+    path = Path(path) if path is not None else default_suite_file()
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as error:
+        raise BenchmarkError(f'cannot read the benchmark file {path}: {error}') from None
+    suites = data.get('suites', {}) if isinstance(data, dict) else {}
+    if name not in suites:
+        known = ', '.join(sorted(suites)) or 'none'
+        raise BenchmarkError(f'no suite {name!r} in {path} (suites: {known})')
+    laws = tuple(Law(law) for law in data['laws'])
+    parameters = {Law(law): dict(values or {}) for law, values in data['laws'].items()}
+    return Suite(name, tuple(suites[name]), laws, parameters, data.get('training', ''))
+
+
+def with_gains(scenario: Scenario, law: Law, parameters: Dict[str, object]) -> Scenario:
+    """Return ``scenario`` run by ``law`` with the suite's parameters for it."""
+    run = scenario.with_law(law)
+    if not parameters:
+        return run
+    space = SPACES[str(parameters.get('gain_source', space_for(law).name))]
+    point = tuple(float(parameters[name]) for name in space.names)
+    return replace(run, controller=space.config(run.controller, point))
+
+
+def _last_transient(scenario: Scenario) -> float:
+    times = [t for t in scenario.disturbances.event_times if t < scenario.duration]
+    return max([0.0, *times])
+
+
+def row(scenario: Scenario, law: Law, t: np.ndarray, error_x: np.ndarray,
+        error_y: np.ndarray, v: np.ndarray, omega: np.ndarray) -> Dict[str, object]:
+    """Return the benchmark row of one run from its error and command series (module doc)."""
+    distance = np.hypot(error_x, error_y)
+    last = _last_transient(scenario)
+    steady_from = min(last + STEADY_AFTER, t[-1] - 0.2 * (t[-1] - t[0]))
+    steady = distance[t >= steady_from]
+    after = t >= last
+    outside = np.nonzero(after & (distance > SETTLED))[0]
+    if not outside.size:
+        settling: Optional[float] = 0.0
+    elif outside[-1] == len(t) - 1:
+        settling = None                     # not settled by the end
+    else:
+        settling = float(t[outside[-1] + 1] - last)
+    c = scenario.controller
+    slack = 1.0 - LIMIT_SLACK
+    left, right = c.geometry.wheel_speeds(Twist2D(v, omega))
+    rate = np.abs(np.diff(v, prepend=v[0])) / scenario.control_period
+    at_limit = ((np.abs(v) >= c.max_linear_speed * slack) |
+                (np.abs(omega) >= c.max_angular_speed * slack) |
+                (np.maximum(np.abs(left), np.abs(right)) >= c.geometry.max_wheel_speed * slack) |
+                (rate >= c.max_linear_acceleration * slack))
+    return {'scenario': scenario.name, 'law': law.value,
+            'rmse_x': float(np.sqrt(np.mean(error_x ** 2))),
+            'rmse_y': float(np.sqrt(np.mean(error_y ** 2))),
+            'max_error': float(distance.max()),
+            'steady_rmse': float(np.sqrt(np.mean(steady ** 2))),
+            'settling_time': settling,
+            'effort_v': float(np.sum(np.abs(np.diff(v)))),
+            'effort_omega': float(np.sum(np.abs(np.diff(omega)))),
+            'saturated': float(at_limit.mean())}
+
+
+@dataclass(frozen=True)
+class Run:
+    """One law on one scenario: its row and its path (for the figure)."""
+
+    row: Dict[str, object]
+    x: np.ndarray
+    y: np.ndarray
+    t: np.ndarray
+    error: np.ndarray     # [m] position error
+
+
+def run_offline(scenario: Scenario, law: Law) -> Tuple[Run, Tuple[np.ndarray, np.ndarray]]:
+    """Run one (scenario, law) offline; return it and the reference path."""
+    log = simulate(scenario).log
+    ex, ey = log.x - log.x_ref, log.y - log.y_ref
+    return (Run(row(scenario, law, log.t, ex, ey, log.v_cmd, log.omega_cmd), log.x, log.y,
+                log.t, np.hypot(ex, ey)), (log.x_ref, log.y_ref))
+
+
+def run_nodes(scenario: Scenario, law: Law, directory: Path) -> Run:
+    """Run one (scenario, law) through the nodes in lockstep, recorded; read its bag."""
+    from .experiment import run_in_process
+    path = directory / f'{scenario.name}_{law.value}.yaml'
+    path.write_text(yaml.safe_dump(scenario_document(scenario), sort_keys=False))
+    bag_path = directory / f'{scenario.name}_{law.value}_bag'
+    node = run_in_process(path, law=law, log_level='error', bag_path=bag_path,
+                          timeout=10.0 * scenario.duration + 60.0)
+    t, errors = node.analysis.record.errors_over_time()
+    t_cmd, v, omega = node.analysis.record.commands_over_time()
+    keep = t_cmd <= scenario.duration + 1e-9
+    stamps, poses = node.analysis.record.actual()
+    return Run(row(scenario, law, t, errors.x, errors.y, v[keep], omega[keep]),
+               poses[:, 0], poses[:, 1], t, np.hypot(errors.x, errors.y))
+
+
+def scenario_document(scenario: Scenario) -> Dict[str, object]:
+    """Return the scenario file of ``scenario`` (its shipped file, gains replaced)."""
+    source = yaml.safe_load(find_scenario(scenario.name).read_text())
+    controller = dict(source.get('controller') or {})
+    for key in ('gains', 'poles', 'lqr'):
+        controller.pop(key, None)
+    c = scenario.controller
+    controller.update(law=c.law.value, kanayama_kx=c.kanayama_kx, kanayama_ky=c.kanayama_ky,
+                      kanayama_kth=c.kanayama_kth, lookahead_time=c.lookahead_time,
+                      gains={'k1': c.gains.k1, 'k2': c.gains.k2, 'k3': c.gains.k3,
+                             'k4': c.gains.k4})
+    return {**source, 'controller': controller}
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """A finished benchmark: the suite and, per scenario, the runs of every law."""
+
+    suite: Suite
+    runs: Dict[str, Dict[Law, Run]]       # offline, or through the nodes (``nodes``)
+    references: Dict[str, Tuple[np.ndarray, np.ndarray]]
+    offline: Dict[str, Dict[Law, Run]]    # the offline runs (the same as runs offline)
+    nodes: bool = False
+
+    def rows(self) -> List[Dict[str, object]]:
+        """Return one row per (scenario, law), in suite and law order."""
+        return [self.runs[name][law].row for name in self.runs for law in self.runs[name]]
+
+
+def run_benchmark(suite: Suite, *, nodes: bool = False, directory: Optional[Path] = None,
+                  progress=None) -> Benchmark:
+    """
+    Run every law of ``suite`` on every scenario, offline or (``nodes``) through the nodes.
+
+    :param directory: where the node runs keep their scenario files and bags (nodes only)
+    :param progress: called with one line per finished run
+    """
+    runs: Dict[str, Dict[Law, Run]] = {}
+    offline: Dict[str, Dict[Law, Run]] = {}
+    references = {}
+    for name in suite.scenarios:
+        scenario = load_scenario(name)
+        runs[scenario.name], offline[scenario.name] = {}, {}
+        for law in suite.laws:
+            trial = with_gains(scenario, law, suite.parameters[law])
+            run, references[scenario.name] = run_offline(trial, law)
+            offline[scenario.name][law] = run
+            if nodes:
+                run = run_nodes(trial, law, Path(directory))
+            runs[scenario.name][law] = run
+            if progress is not None:
+                progress(f'{scenario.name} {law.value}')
+    return Benchmark(suite, runs, references, offline, nodes)
+
+
+def format_rows(rows: Sequence[Dict[str, object]]) -> str:
+    """Return the benchmark table (mm, s, m/s, rad/s, %)."""
+    head = (f'{"scenario":<20}{"law":<14}{"rmse_x":>8}{"rmse_y":>8}{"max":>8}{"steady":>8}'
+            f'{"settle":>8}{"eff_v":>8}{"eff_w":>8}{"sat":>6}')
+    lines = [head, f'{"":<34}{"[mm]":>8}{"[mm]":>8}{"[mm]":>8}{"[mm]":>8}{"[s]":>8}'
+             f'{"[m/s]":>8}{"[rad/s]":>8}{"[%]":>6}']
+    for r in rows:
+        settle = '-' if r['settling_time'] is None else f'{r["settling_time"]:.2f}'
+        lines.append(f'{r["scenario"]:<20}{r["law"]:<14}{1e3 * r["rmse_x"]:>8.2f}'
+                     f'{1e3 * r["rmse_y"]:>8.2f}{1e3 * r["max_error"]:>8.1f}'
+                     f'{1e3 * r["steady_rmse"]:>8.2f}{settle:>8}{r["effort_v"]:>8.2f}'
+                     f'{r["effort_omega"]:>8.1f}{100 * r["saturated"]:>6.1f}')
+    return '\n'.join(lines)

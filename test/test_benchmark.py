@@ -1,0 +1,91 @@
+"""ddt benchmark: every law on a suite, gains fixed beforehand (studies.benchmark)."""
+
+import json
+
+from diff_drive_tracking.boundary.scenario_file import load_scenario
+from diff_drive_tracking.cli import main
+from diff_drive_tracking.core.laws import Law
+from diff_drive_tracking.studies.benchmark import load_suite, row, ROW_KEYS, with_gains
+import numpy as np
+import pytest
+
+ALL_LAWS = ['ff', 'fb', 'ff_fb', 'kanayama', 'pure_pursuit']
+
+
+def benchmark(capsys, *args):
+    assert main(['benchmark', *args, '--json']) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_the_default_suite_covers_the_cases_and_every_law():
+    suite = load_suite()
+    assert [law.value for law in suite.laws] == ALL_LAWS
+    assert {'paper_circle', 'paper_infinity', 'start_offset', 'push', 'wrong_wheel_radius',
+            'line_reverse', 'turtlebot_encoders', 'three_point_turn'} == set(suite.scenarios)
+    assert suite.training not in suite.scenarios      # tuned on a scenario it is not run on
+    for name in suite.scenarios:
+        load_scenario(name)
+
+
+def test_every_law_on_every_scenario_and_the_same_table_twice(capsys, tmp_path):
+    first = benchmark(capsys, '--suite', 'quick', '--plots', str(tmp_path))
+    assert [(r['scenario'], r['law']) for r in first] == \
+        [(name, law) for name in ('paper_circle', 'line_reverse') for law in ALL_LAWS]
+    assert all(tuple(r) == ROW_KEYS for r in first)
+    assert benchmark(capsys, '--suite', 'quick') == first
+    for name in ('paper_circle', 'line_reverse'):
+        assert (tmp_path / f'benchmark_{name}.png').read_bytes()[:4] == b'\x89PNG'
+
+
+def test_the_suite_gains_replace_the_scenario_gains():
+    suite = load_suite()
+    scenario = load_scenario('paper_circle')
+    kanayama = with_gains(scenario, Law.KANAYAMA, suite.parameters[Law.KANAYAMA])
+    assert kanayama.controller.kanayama_ky == suite.parameters[Law.KANAYAMA]['kanayama_ky']
+    ff_fb = with_gains(scenario, Law.FF_FB, suite.parameters[Law.FF_FB])
+    wn = suite.parameters[Law.FF_FB]['natural_frequency_x']
+    assert ff_fb.controller.gains.k1 == pytest.approx(wn ** 2)
+    # all else stays the scenario's
+    assert ff_fb.controller.estimator == scenario.controller.estimator
+    assert with_gains(scenario, Law.FF, {}).controller.gains == scenario.controller.gains
+
+
+def test_the_row_metrics_on_series_by_hand():
+    scenario = load_scenario('circle_undisturbed')       # no event: the start is the transient
+    t = np.arange(0.0, 10.0 + 1e-9, 0.02)
+    error_x = np.where(t < 3.0, 0.02, 0.004)             # 2 cm until 3 s, then 4 mm
+    error_y = np.zeros_like(t)
+    v = np.where(t < 1.0, 0.1, 0.3)                      # one step of +0.2 m/s
+    omega = np.zeros_like(t)
+    r = row(scenario, Law.FB, t, error_x, error_y, v, omega)
+    assert r['settling_time'] == pytest.approx(3.0)
+    assert r['steady_rmse'] == pytest.approx(0.004)      # from 5 s on
+    assert r['max_error'] == pytest.approx(0.02) and r['rmse_y'] == 0.0
+    assert r['effort_v'] == pytest.approx(0.2) and r['effort_omega'] == 0.0
+    # the step of 0.2 m/s in one period is 10 m/s^2: beyond max_linear_acceleration, once
+    assert r['saturated'] == pytest.approx(1 / len(t))
+    never = row(scenario, Law.FB, t, np.full_like(t, 0.05), error_y, v, omega)
+    assert never['settling_time'] is None
+
+
+def test_through_the_nodes_the_numbers_agree_with_offline(capsys, tmp_path):
+    suite = tmp_path / 'suite.yaml'
+    suite.write_text(
+        'training: benchmark_training\n'
+        'laws:\n  ff_fb: {gain_source: poles, natural_frequency_x: 3.0, damping_x: 1.0,\n'
+        '          natural_frequency_y: 3.0, damping_y: 1.0}\n'
+        '  kanayama: {kanayama_kx: 5.0, kanayama_ky: 100.0, kanayama_kth: 20.0}\n'
+        'suites:\n  one: [paper_circle]\n')
+    offline = benchmark(capsys, '--file', str(suite), '--suite', 'one')
+    nodes = benchmark(capsys, '--file', str(suite), '--suite', 'one', '--nodes')
+    assert [r['law'] for r in nodes] == ['ff_fb', 'kanayama']
+    for ours, theirs in zip(nodes, offline):
+        for key in ('rmse_x', 'rmse_y', 'max_error', 'steady_rmse', 'effort_v',
+                    'effort_omega'):
+            assert ours[key] == pytest.approx(theirs[key], rel=0.02, abs=2e-5), key
+
+
+def test_an_unknown_suite_is_one_line(capsys):
+    assert main(['benchmark', '--suite', 'nosuch']) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("ddt: error: no suite 'nosuch' in ") and 'default, quick' in err
