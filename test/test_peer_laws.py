@@ -13,8 +13,9 @@ from diff_drive_tracking.core.trajectories import ReferenceSample
 import pytest
 
 HAND = 1e-6     # the hand computations below carry six decimals
-OPEN = dict(max_linear_speed=100.0, max_angular_speed=100.0, max_linear_acceleration=1e6,
-            geometry=DiffDriveGeometry(0.05, 0.3))     # no limit cuts the laws' output
+OPEN = {'max_linear_speed': 100.0, 'max_angular_speed': 100.0,
+        'max_linear_acceleration': 1e6,
+        'geometry': DiffDriveGeometry(0.05, 0.3)}     # no limit cuts the laws' output
 
 
 def sample(x, y, heading, speed, yaw_rate, t=0.0):
