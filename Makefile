@@ -28,7 +28,7 @@ COMPAT_PYTHON ?= python3.12
 COMPAT_VENV := .venv-compat
 ROS_TEST_MODULES := test_flake8 test_pep257 test_conversions test_nodes test_parameter_files \
                     test_processes test_bag_file test_recorder test_experiment test_follow_path \
-                    test_faults test_ecosystem test_fleet
+                    test_faults test_ecosystem test_fleet test_tune test_benchmark
 compat:
 	@$(COMPAT_PYTHON) -c 'import sys' 2>/dev/null || \
 	    { echo "compat: no working $(COMPAT_PYTHON); set COMPAT_PYTHON=/path/to/python3.12"; exit 1; }
