@@ -173,7 +173,7 @@ def run_montecarlo_command(args) -> str:
     study = run_montecarlo(scenario, args.runs, variation, laws, progress_bar())
     plot = None
     if not args.no_plot:
-        from .bags.figures import write_spread_figure
+        from .studies.plots import write_spread_figure
         plot = args.plot or os.path.join('bags', 'montecarlo', f'{scenario.name}.png')
         columns = {name: {LAW_LABELS[law]: values[:, i] for law, values in
                           study.metrics.items()} for i, name in enumerate(METRICS[:2])}
@@ -213,7 +213,7 @@ def run_benchmark_command(args) -> str:
                                progress=None if args.json else progress_lines())
     rows = result.rows()
     if args.plots:
-        from .bags.figures import write_overlay_figure
+        from .studies.plots import write_overlay_figure
         for name, by_law in result.runs.items():
             write_overlay_figure(
                 Path(args.plots) / f'benchmark_{name}.png', f'{name}: every law',

@@ -76,6 +76,7 @@ def test_a_bad_spread_is_one_line_and_status_2(capsys):
 
 
 def test_the_text_report_and_the_box_plot(tmp_path, capsys):
+    pytest.importorskip('matplotlib')    # make compat's Python 3.12 stack has no plotting
     plot = tmp_path / 'spread.png'
     assert main(['montecarlo', 'paper_circle', '--runs', '5', '--plot', str(plot)]) == 0
     out = capsys.readouterr().out
