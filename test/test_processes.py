@@ -22,6 +22,9 @@ from rclpy.parameter_client import AsyncParameterClient
 
 pytestmark = pytest.mark.ros
 RUN_TIMEOUT = 180.0   # [s] bound on one lockstep run (measured: about 10 s)
+# [s] three processes starting, discovering each other and moving: about 9 s alone here,
+# past 30 s twice in a full `make test` on a loaded day
+START_TIMEOUT = 90.0
 AGREEMENT, AGREEMENT_FLOOR = 0.02, 0.0002
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -142,7 +145,7 @@ def test_controller_sends_a_final_zero_on_shutdown(processes, ros_context, sig, 
     started = [processes.start(name, '--params-file', str(params))
                for name in ('trajectory_publisher', 'controller', 'simulator')]
     moving = (lambda: commands and conv.twist_from_command(commands[-1]).v > 0.1)
-    spin_until(executor, moving, 30.0, 'a moving command', started)
+    spin_until(executor, moving, START_TIMEOUT, 'a moving command', started)
     controller = started[1]
     assert processes.stop(controller, sig) == 0, Processes.log(controller)[-3000:]
     count = len(commands)
