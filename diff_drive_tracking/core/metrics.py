@@ -26,7 +26,9 @@ class ErrorComponents(NamedTuple):
 
 def error_components(x, y, theta, x_ref, y_ref, theta_ref) -> ErrorComponents:
     """Return the error of (x, y, theta) against the reference; scalars or arrays."""
-    if all(isinstance(value, float) for value in (x, y, theta, x_ref, y_ref, theta_ref)):
+    if (isinstance(x, float) and isinstance(y, float) and isinstance(theta, float) and
+            isinstance(x_ref, float) and isinstance(y_ref, float) and
+            isinstance(theta_ref, float)):
         # one sample (a control cycle): math, not numpy on 0-d arrays
         ex, ey = x - x_ref, y - y_ref
         heading = (theta - theta_ref + math.pi) % (2.0 * math.pi) - math.pi

@@ -129,20 +129,27 @@ def may_answer(stamp: float, latest_reference: Optional[float], waited: float,
             waited > timeout)
 
 
+def _stamp(sample: ReferenceSample) -> float:
+    return sample.t
+
+
 def reference_at(samples: Sequence[ReferenceSample], t: float) -> ReferenceSample:
     """
     Return the reference at time t [s] from received samples (oldest first).
 
     The latest sample stamped at or before t is moved to t by :meth:`ReferenceSample.shifted`;
     if all samples are later than t, the earliest one is moved back. A sample stamped
-    exactly at t is returned unchanged.
+    exactly at t is returned unchanged. One sorted search (a control cycle, every cycle).
 
     :raises ValueError: if there are no samples
     """
     if not samples:
         msg = 'reference_at needs at least one reference sample'
         raise ValueError(msg)
-    return references_at(samples, (t,))[0]
+    base = samples[-1]
+    if base.t > t:    # not the latest sample (the usual one): search
+        base = samples[max(bisect.bisect_right(samples, t, key=_stamp) - 1, 0)]
+    return base if base.t == t else base.shifted(t - base.t)
 
 
 def references_at(samples: Sequence[ReferenceSample], times: Sequence[float]

@@ -28,7 +28,7 @@ from typing import Any, Callable, Deque, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from .estimation import CommandRecord, predict, SpeedScaleFilter
-from .laws import ControllerConfig, make_law, MeasuredState
+from .laws import ControllerConfig, make_law, MeasuredState, TrackingLaw
 from .metrics import error_components, ErrorComponents, RunningRmse
 from .model import Pose2D, Twist2D
 from .supervision import input_status, ramp_to_rest, reference_at, Status
@@ -56,6 +56,25 @@ class CycleOutput(NamedTuple):
     reference: Optional[ReferenceSample] = None   # at the odometry stamp, when tracking
 
 
+class Ready(NamedTuple):
+    """What a configuration decides for every cycle, worked out once (the hot path)."""
+
+    config: ControllerConfig
+    law: TrackingLaw
+    filtered: bool              # the law's state comes from the filter
+    as_measured: bool           # the law's state is the odometry as it is (the paper's)
+    max_dead_reckoning: float   # [m]
+
+    @classmethod
+    def of(cls, config: ControllerConfig) -> 'Ready':
+        """Return what ``config`` decides."""
+        est = config.estimator
+        as_measured = not (est.filtered or est.latency_compensation or
+                           est.speed_source == 'commanded')
+        return cls(config, make_law(config), est.filtered, as_measured,
+                   est.max_dead_reckoning)
+
+
 @dataclass
 class Tracker:
     """The controller's state between cycles."""
@@ -71,6 +90,7 @@ class Tracker:
     estimator: Optional[SpeedScaleFilter] = None
     _observed: Optional[float] = None   # stamp of the last odometry given to the filter
     dead_reckoned: float = 0.0          # [m] odometry travel since the last localization pose
+    _ready: Optional['Ready'] = None    # what ``config`` decides, built again when it changes
 
     # --- inputs ---------------------------------------------------------------------------
 
@@ -126,6 +146,12 @@ class Tracker:
             speed = reported.v
         return MeasuredState(pose, speed), t_state
 
+    def _prepared(self) -> Ready:
+        """Return what the configuration decides, worked out again when it changes."""
+        if self._ready is None or self._ready.config is not self.config:
+            self._ready = Ready.of(self.config)
+        return self._ready
+
     def _waiting_for_pose(self) -> bool:
         return (self.config.estimator.filtered and
                 (self.estimator is None or not self.estimator.started))
@@ -150,23 +176,22 @@ class Tracker:
         :param trajectory_known: False holds zero (a reference stream without its Path)
         :return: the command, the status and, when tracking, the error at the stamp
         """
-        if odometry is not None:
+        ready = self._prepared()
+        if odometry is not None and ready.filtered:
             self.observe_odometry(odometry)
         if reference_fn is not None:
             reference_stamp = now
         else:
             reference_stamp = references[-1].t if references else None
-
-            def reference_fn(t: float) -> ReferenceSample:
-                return reference_at(references, t)
         status = input_status(now, odometry.stamp if odometry else None, reference_stamp,
                               self.timeout, end_time, start_time,
                               trajectory_known=trajectory_known)
-        if status is Status.TRACKING and self._waiting_for_pose():
-            status = Status.NO_POSE
-        elif (status is Status.TRACKING and
-              self.dead_reckoned > self.config.estimator.max_dead_reckoning):
-            status = Status.STALE_POSE   # the pose is odometry alone: it drifts unbounded
+        tracking = status is Status.TRACKING
+        if tracking and ready.filtered and self._waiting_for_pose():
+            status, tracking = Status.NO_POSE, False
+        elif tracking and self.dead_reckoned > ready.max_dead_reckoning:
+            # the pose is odometry alone: it drifts unbounded
+            status, tracking = Status.STALE_POSE, False
         if dt is None:
             dt = self.period
             if odometry is not None and self.last_stamp is not None:
@@ -176,17 +201,29 @@ class Tracker:
         if odometry is not None:
             self.last_stamp = odometry.stamp
         error = at_stamp = None
-        if status is Status.TRACKING:
-            measured, t_state = self._law_state(now, odometry)
-            reference = reference_fn(t_state)
-            law = make_law(self.config)
+        if tracking:
+            if ready.as_measured:
+                measured, t_state = odometry.state, odometry.stamp
+            else:
+                measured, t_state = self._law_state(now, odometry)
+            if reference_fn is None:
+                reference = reference_at(references, t_state)
+            else:
+                reference = reference_fn(t_state)
+            law = ready.law
             if self.memory is None:
                 # the law starts from the measured state (the paper's: its speed)
                 self.memory = law.start(measured)
             try:
-                with np.errstate(over='ignore', invalid='ignore'):
-                    out = law.step(measured, reference, self.memory, dt)
-                finite = all(math.isfinite(value) for value in out.command)
+                if type(reference.x) is float and type(measured.pose.x) is float:
+                    out = law.step(measured, reference, self.memory, dt)   # plain floats
+                else:
+                    # numpy scalars warn where floats overflow quietly; the check below
+                    # catches either
+                    with np.errstate(over='ignore', invalid='ignore'):
+                        out = law.step(measured, reference, self.memory, dt)
+                v, omega = out.command
+                finite = math.isfinite(v) and math.isfinite(omega)
             except (ValueError, OverflowError, ZeroDivisionError):
                 finite = False      # a non-finite input, or arithmetic that overflowed
             if not finite:
@@ -197,7 +234,12 @@ class Tracker:
             self.memory = out.memory
             self.command = out.command
             pose = odometry.state.pose
-            at_stamp = reference_fn(odometry.stamp)
+            if t_state == odometry.stamp:
+                at_stamp = reference
+            elif reference_fn is None:
+                at_stamp = reference_at(references, odometry.stamp)
+            else:
+                at_stamp = reference_fn(odometry.stamp)
             error = error_components(pose.x, pose.y, pose.theta, at_stamp.x, at_stamp.y,
                                      at_stamp.heading)
             self.rmse.add(float(error.x), float(error.y))

@@ -34,12 +34,12 @@ class Law(str, enum.Enum):
     @property
     def uses_feedforward(self) -> bool:
         """Return whether u_inv of eq. (12) is part of U (the paper's variants only)."""
-        return self in (Law.FF, Law.FF_FB)
+        return self in _FEEDFORWARD
 
     @property
     def uses_feedback(self) -> bool:
         """Return whether K (X_d - X) of eq. (12) is part of U (the paper's variants)."""
-        return self in (Law.FB, Law.FF_FB)
+        return self in _FEEDBACK
 
     @property
     def has_gains(self) -> bool:
@@ -48,6 +48,8 @@ class Law(str, enum.Enum):
 
 
 PAPER_LAWS = (Law.FF, Law.FB, Law.FF_FB)   # the paper's comparison, Table 1
+_FEEDFORWARD = frozenset((Law.FF, Law.FF_FB))   # looked up every cycle: a set, built once
+_FEEDBACK = frozenset((Law.FB, Law.FF_FB))
 
 # how tables, figures and bag labels name each law
 LAW_LABELS = {Law.FF: 'FF', Law.FB: 'FB', Law.FF_FB: 'FF+FB', Law.KANAYAMA: 'Kanayama',

@@ -83,6 +83,8 @@ class Gains:
             if not (math.isfinite(value) and value > 0.0):
                 msg = f'{name} must be > 0 for a stable closed loop, got {value!r}'
                 raise ValueError(msg)
+            # plain floats (a gain from a numpy search would make every product numpy's)
+            object.__setattr__(self, name, float(value))
 
     @classmethod
     def from_poles(cls, natural_frequency_x: float, damping_x: float,
@@ -199,7 +201,7 @@ class ControlOutput(NamedTuple):
     command: Twist2D     # (v, omega) to send for the next control period
     v_integrated: float  # [m/s] new state of the speed integrator (== command.v)
     vdot: float          # [m/s^2] the integrated rate from eq. (16), after limiting
-    u: np.ndarray        # [m/s^2] U of eq. (12), shape (2,)
+    u: Tuple[float, float]   # [m/s^2] U = (u1, u2) of eq. (12)
     saturated: bool = False   # a limit cut the command this step
 
 
@@ -207,6 +209,27 @@ def measured_state_vector(measured: MeasuredState) -> Tuple[float, float, float,
     """Return X = [x, xdot, y, ydot] of eq. (9) from pose and body speed (eq. 1)."""
     x, y, theta = measured.pose
     return x, measured.v * math.cos(theta), y, measured.v * math.sin(theta)
+
+
+def _input(config: ControllerConfig, x: float, y: float, v: float, c: float, s: float,
+           reference: ReferenceSample, extra) -> Tuple[float, float]:
+    """Return U = (u1, u2) of eq. (12) in floats; c, s are cos and sin of the heading."""
+    u1 = u2 = 0.0
+    law = config.law
+    if law.uses_feedforward:
+        # feedforward: reference acceleration (eq. 11)
+        u1, u2 = u1 + reference.ax, u2 + reference.ay
+    if law.uses_feedback:
+        # feedback on position and velocity error (eqs. 12, 13); K is block-diagonal, so
+        # K (X_d - X) is k1 e_x + k2 e_xdot on x and k3 e_y + k4 e_ydot on y, with
+        # X = [x, v cos(theta), y, v sin(theta)] of eq. (9)
+        k = config.gains
+        u1 += k.k1 * (reference.x - x) + k.k2 * (reference.vx - v * c)
+        u2 += k.k3 * (reference.y - y) + k.k4 * (reference.vy - v * s)
+        if extra is not None:
+            # integral action on the position error (see the module doc)
+            u1, u2 = u1 + extra[0], u2 + extra[1]
+    return u1, u2
 
 
 def control_input(config: ControllerConfig, measured: MeasuredState,
@@ -221,21 +244,9 @@ def control_input(config: ControllerConfig, measured: MeasuredState,
         action), added when the variant uses feedback
     :return: U = [u1, u2] [m/s^2]
     """
-    u1 = u2 = 0.0
-    if config.law.uses_feedforward:
-        # feedforward: reference acceleration (eq. 11)
-        u1, u2 = u1 + reference.ax, u2 + reference.ay
-    if config.law.uses_feedback:
-        # feedback on position and velocity error (eqs. 12, 13); K is block-diagonal, so
-        # K (X_d - X) is k1 e_x + k2 e_xdot on x and k3 e_y + k4 e_ydot on y
-        k = config.gains
-        x, xdot, y, ydot = measured_state_vector(measured)
-        u1 += k.k1 * (reference.x - x) + k.k2 * (reference.vx - xdot)
-        u2 += k.k3 * (reference.y - y) + k.k4 * (reference.vy - ydot)
-        if extra is not None:
-            # integral action on the position error (see the module doc)
-            u1, u2 = u1 + extra[0], u2 + extra[1]
-    return np.array([u1, u2])
+    x, y, theta = measured.pose
+    return np.array(_input(config, x, y, measured.v, math.cos(theta), math.sin(theta),
+                           reference, extra))
 
 
 def control_step(config: ControllerConfig, measured: MeasuredState,
@@ -243,6 +254,9 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
                  extra=None) -> ControlOutput:
     """
     Run one control period of the law.
+
+    Plain floats throughout (one cycle costs a few microseconds; numpy on 2-vectors cost
+    more than the arithmetic it did).
 
     :param config: law variant, gains, zero-speed guard and limits
     :param measured: the robot's pose and speed at the sampling instant
@@ -253,22 +267,23 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
     :return: the command to hold for the next period and the new integrator state
     :raises ValueError: on a non-finite input or a non-positive dt
     """
-    values = (*measured.pose, measured.v, v_integrated, dt, *reference)
-    if not all(math.isfinite(value) for value in values):
+    x, y, theta = pose = measured.pose
+    v = measured.v
+    if not (all(map(math.isfinite, pose)) and all(map(math.isfinite, reference)) and
+            math.isfinite(v) and math.isfinite(v_integrated) and math.isfinite(dt)):
         msg = 'control_step got a non-finite value in the state, reference or time step'
         raise ValueError(msg)
     if dt <= 0.0:
         msg = f'dt must be > 0 s, got {dt!r}'
         raise ValueError(msg)
 
-    u = control_input(config, measured, reference, extra)
-    theta = measured.pose.theta
     c, s = math.cos(theta), math.sin(theta)
+    u1, u2 = _input(config, x, y, v, c, s, reference, extra)
     # zero-speed guard: eq. (16) divides by v; below min_speed the inverse follows the
     # reference's signed speed, continuous through a cusp (see the module doc)
     # transform of eq. (16): U -> (vdot, omega)
-    vdot = c * u[0] + s * u[1]
-    lateral = -s * u[0] + c * u[1]
+    vdot = c * u1 + s * u2
+    lateral = -s * u1 + c * u2
     if abs(v_integrated) >= config.min_speed:
         omega = lateral / v_integrated
     else:
@@ -291,7 +306,7 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
     saturated = saturated or limited_vdot != vdot
     # back-calculation: the integrator holds what is sent, and vdot says how it moved
     rate = limited_vdot if v == unlimited_v else (v - v_integrated) / dt
-    return ControlOutput(Twist2D(v, limited_omega), v, rate, u, saturated)
+    return ControlOutput(Twist2D(v, limited_omega), v, rate, (u1, u2), saturated)
 
 
 class Memory(NamedTuple):
@@ -310,6 +325,11 @@ class FeedforwardFeedback(TrackingLaw):
 
     config: ControllerConfig
 
+    def __post_init__(self):
+        # asked every period: decided once
+        integral = self.config.integral_gain != 0.0 and self.config.law.uses_feedback
+        object.__setattr__(self, '_integral', integral)
+
     def start(self, measured: MeasuredState) -> Memory:
         """Start the speed integrator from the measured speed, the integral from zero."""
         return Memory(v_integrated=measured.v, heading=measured.pose.theta)
@@ -318,10 +338,11 @@ class FeedforwardFeedback(TrackingLaw):
              dt: float) -> LawStep:
         """Run :func:`control_step` with the integrator and integral action of ``memory``."""
         c = self.config
-        if c.integral_gain == 0.0 or not c.law.uses_feedback:
+        if not self._integral:
             out = control_step(c, measured, reference, memory.v_integrated, dt)
-            return LawStep(out.command, memory._replace(v_integrated=out.v_integrated,
-                                                        saturated=out.saturated))
+            return LawStep(out.command, Memory(out.v_integrated, memory.integral_along,
+                                               memory.integral_cross, memory.heading,
+                                               out.saturated))
         heading = memory.heading
         if math.hypot(reference.vx, reference.vy) > MOVING:
             heading = math.atan2(reference.vy, reference.vx)

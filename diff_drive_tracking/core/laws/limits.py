@@ -20,8 +20,8 @@ SATURATIONS = ('independent', 'curvature')
 
 
 def clamp(value: float, limit: float) -> float:
-    """Return value clamped to [-limit, limit]."""
-    return min(max(value, -limit), limit)
+    """Return value clamped to [-limit, limit] (NaN stays NaN)."""
+    return -limit if value < -limit else limit if value > limit else value
 
 
 def limit_scale(command: Twist2D, max_linear_speed: float, max_angular_speed: float,
