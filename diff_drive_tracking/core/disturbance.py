@@ -14,7 +14,7 @@ giving magnitudes; the scenario files calibrate them (see README). Four kinds of
 
 from dataclasses import dataclass, field
 import math
-from typing import Iterator, Tuple, Union
+from typing import List, Tuple, Union
 
 import numpy as np
 
@@ -137,6 +137,7 @@ class OdometryNoise:
 
 
 Event = Union[VelocityDisturbance, PoseKick, ModelUncertainty]
+NO_OFFSET = Twist2D(0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -145,28 +146,47 @@ class DisturbanceSchedule:
 
     events: Tuple[Event, ...] = field(default_factory=tuple)
 
+    def __post_init__(self):
+        # each kind on its own, asked at every physics step
+        by_kind = {kind: tuple(e for e in self.events if isinstance(e, kind))
+                   for kind in (VelocityDisturbance, PoseKick, ModelUncertainty)}
+        object.__setattr__(self, '_offsets', by_kind[VelocityDisturbance])
+        kicks = tuple(sorted(by_kind[PoseKick], key=lambda e: e.time))
+        object.__setattr__(self, '_kicks', kicks)
+        object.__setattr__(self, '_models', by_kind[ModelUncertainty])
+        # (nominal, active events, real geometry) of the last call
+        object.__setattr__(self, '_last_geometry', [None, None, None])
+
     def velocity_offset(self, t: float) -> Twist2D:
         """Return the sum of the velocity offsets active at time t [s]."""
-        active = [e for e in self.events if isinstance(e, VelocityDisturbance) and e.active(t)]
+        if not self._offsets:
+            return NO_OFFSET
+        active = [e for e in self._offsets if e.active(t)]
         return Twist2D(sum(e.linear for e in active), sum(e.angular for e in active))
 
-    def kicks(self, t0: float, t1: float) -> Iterator[PoseKick]:
-        """Yield the pose kicks with t0 <= time < t1 [s], in time order."""
-        due = [e for e in self.events if isinstance(e, PoseKick) and t0 <= e.time < t1]
-        yield from sorted(due, key=lambda e: e.time)
+    def kicks(self, t0: float, t1: float) -> List[PoseKick]:
+        """Return the pose kicks with t0 <= time < t1 [s], in time order."""
+        return [e for e in self._kicks if t0 <= e.time < t1]
 
     def geometry(self, t: float, nominal: DiffDriveGeometry) -> DiffDriveGeometry:
         """Return the real geometry of the base at time t [s]."""
-        radius_scale, track_scale = 1.0, 1.0
-        for event in self.events:
-            if isinstance(event, ModelUncertainty) and event.active(t):
-                radius_scale *= event.wheel_radius_scale
-                track_scale *= event.track_width_scale
-        if radius_scale == 1.0 and track_scale == 1.0:
+        if not self._models:
             return nominal
-        return DiffDriveGeometry(nominal.wheel_radius * radius_scale,
-                                 nominal.track_width * track_scale,
-                                 nominal.max_wheel_speed)
+        active = tuple(event for event in self._models if event.active(t))
+        last = self._last_geometry
+        if last[0] is nominal and last[1] == active:
+            return last[2]    # the same events as last step: the same base
+        radius_scale, track_scale = 1.0, 1.0
+        for event in active:
+            radius_scale *= event.wheel_radius_scale
+            track_scale *= event.track_width_scale
+        real = nominal
+        if not (radius_scale == 1.0 and track_scale == 1.0):
+            real = DiffDriveGeometry(nominal.wheel_radius * radius_scale,
+                                     nominal.track_width * track_scale,
+                                     nominal.max_wheel_speed)
+        last[:] = (nominal, active, real)
+        return real
 
     @property
     def event_times(self) -> Tuple[float, ...]:

@@ -55,6 +55,10 @@ class PoseFix(NamedTuple):
 Reading = Union[OdometryReading, PoseFix]
 
 
+def _delivery(reading: Reading) -> float:
+    return reading.delivery
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """Everything that defines a simulated base and its sensors."""
@@ -133,41 +137,50 @@ class SimulatedRobot:
 
     def advance_to(self, t_end: float) -> None:
         """Integrate the true state up to run time ``t_end`` [s], sampling on the way."""
+        spec = self.spec
+        grid_next = self._grid_time(self._grid)
         while True:
             self._sample_due()
-            if self.t >= t_end - TIME_EPS:
+            t = self.t
+            if t >= t_end - TIME_EPS:
                 return
-            candidates = [self._grid_time(self._grid), self._odometry_time(self._next_odometry),
-                          t_end]
-            if self.spec.localization.enabled:
+            # the next instant anything happens: a grid point, an odometry or localization
+            # sample, a command taking effect, or the end
+            after = t + TIME_EPS
+            candidates = [grid_next, self._odometry_time(self._next_odometry)]
+            if spec.localization.enabled:
                 candidates.append(self._fix_time(self._next_fix))
-            index = bisect.bisect_right(self._effective, self.t + TIME_EPS)
+            index = bisect.bisect_right(self._effective, after)
             if index < len(self._effective):
                 candidates.append(self._effective[index])
-            t_next = min(c for c in candidates if c > self.t + TIME_EPS)
-            command = self.active_command(self.t)
+            t_next = t_end
+            for candidate in candidates:
+                if after < candidate < t_next:
+                    t_next = candidate
+            command = self.active_command(t)
             if command is None:
                 # no command yet: the wheels keep their rates
-                command = self.spec.geometry.body_twist(*self.state.wheels)
-            whole = (t_next == self._grid_time(self._grid) and
-                     self.t == self._grid_time(self._grid - 1))
+                command = spec.geometry.body_twist(*self.state.wheels)
+            whole = t_next == grid_next and t == self._grid_time(self._grid - 1)
             # a whole grid step is exactly period / substeps, as the ideal runner had it
-            dt = self._h if whole else t_next - self.t
-            start = self.spec.schedule_start
-            self.state = plant_step(self.state, command, self.t - start, dt,
-                                    self.spec.geometry, self.spec.schedule,
-                                    self.spec.actuators, t_end=t_next - start)
+            dt = self._h if whole else t_next - t
+            start = spec.schedule_start
+            self.state = plant_step(self.state, command, t - start, dt, spec.geometry,
+                                    spec.schedule, spec.actuators, t_end=t_next - start)
             self.t = t_next
-            while self._grid_time(self._grid) <= self.t + TIME_EPS:
+            while grid_next <= t_next + TIME_EPS:
                 self._grid += 1
+                grid_next = self._grid_time(self._grid)
 
     # --- sensors --------------------------------------------------------------------------
 
     def _sample_due(self) -> None:
+        sampled = False
         if abs(self._odometry_time(self._next_odometry) - self.t) <= TIME_EPS:
             self.last_sample = self._sample_odometry()
             self._outbox.append(self.last_sample)
             self._next_odometry += 1
+            sampled = True
         if self.spec.localization.enabled and \
                 abs(self._fix_time(self._next_fix) - self.t) <= TIME_EPS:
             loc = self.spec.localization
@@ -176,7 +189,9 @@ class SimulatedRobot:
                 loc.measure(self.state.pose, self._rng_localization),
                 loc.variance(VARIANCE_FLOOR)))
             self._next_fix += 1
-        self._outbox.sort(key=lambda reading: reading.delivery)
+            sampled = True
+        if sampled:
+            self._outbox.sort(key=_delivery)
 
     def _sample_odometry(self) -> OdometryReading:
         spec, source = self.spec, self.spec.odometry

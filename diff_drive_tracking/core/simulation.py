@@ -21,6 +21,7 @@ from .metrics import tracking_metrics, TrackingMetrics
 from .robot import OdometryReading, SimulatedRobot
 from .scenario import Scenario
 from .tracker import Odometry, Tracker
+from .trajectories import ReferenceSample
 
 INPUT_TIMEOUT = 0.5   # [s] the controller node's default; offline inputs are always fresh
 
@@ -65,6 +66,9 @@ def simulate(scenario: Scenario) -> RunResult:
     steps = int(round(scenario.duration * scenario.control_rate))
     t = np.arange(steps + 1) * dt
     reference = scenario.trajectory.sample(t)
+    # the reference of each control instant as plain floats, the way a message gives it
+    samples = [ReferenceSample(*row) for row in
+               zip(*(np.broadcast_to(field, t.shape).tolist() for field in reference))]
     robot = SimulatedRobot(scenario.robot_spec())
     rows = np.empty((steps + 1, 5))
     tracker = Tracker(scenario.controller, dt, timeout=INPUT_TIMEOUT)
@@ -81,8 +85,8 @@ def simulate(scenario: Scenario) -> RunResult:
                             odometry.twist_variance)
         # the trajectory starts at 0: odometry stamped before it (a base clock that is
         # behind) is answered with zero, as the controller node does
-        out = tracker.step(odometry.delivery, measured, [scenario.trajectory.sample(t[k])],
-                           None, dt=dt, start_time=0.0)
+        out = tracker.step(odometry.delivery, measured, samples[k:k + 1], None, dt=dt,
+                           start_time=0.0)
         robot.command(odometry.delivery, out.command)
         rows[k] = (*odometry.truth.pose, *out.command)
     log = RunLog(t=t, x=rows[:, 0], y=rows[:, 1], theta=rows[:, 2],
