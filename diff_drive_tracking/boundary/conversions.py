@@ -147,10 +147,9 @@ def twist_variance_from_odometry(msg) -> Tuple[float, float]:
 
 def _diagonal(covariance, indices) -> Tuple[float, ...]:
     # a driver that fills no covariance leaves zeros: the estimator then uses its own
-    values = list(covariance)
-    if len(values) != 36:
+    if len(covariance) != 36:
         return tuple(0.0 for _ in indices)
-    return tuple(float(values[i]) for i in indices)
+    return tuple(float(covariance[i]) for i in indices)
 
 
 def fill_odometry(msg, *, stamp_ns: int, frame_id: str, child_frame_id: str, pose: Pose2D,

@@ -574,24 +574,25 @@ class Controller(Node):
             latest = math.inf
         elif self._end_time is None:
             latest = None    # a stream is tracked only with its Path: wait for it too
-        if may_answer(self._odometry.stamp, latest, self._now() - self._pending_since,
+        now = self._now()
+        if may_answer(self._odometry.stamp, latest, now - self._pending_since,
                       self.settings.input_timeout, self._start_time, self._end_time):
             self._pending = False
-            self._cycle(dt=None, stamp_ns=self._odometry_ns)
+            self._cycle(dt=None, stamp_ns=self._odometry_ns, now=now)
 
     def _on_timer(self) -> None:
-        now = self._now()
+        now_ns = self.get_clock().now().nanoseconds
+        now = now_ns / conv.NANOSECONDS
         if self._clock_start is None:
             self._clock_start = now
         if self.settings.trigger == 'timer':
             self._count_overruns(now)
-            self._cycle(dt=self.tracker.period,
-                        stamp_ns=self.get_clock().now().nanoseconds)
+            self._cycle(dt=self.tracker.period, stamp_ns=now_ns, now=now)
         elif self._pending:
             self._try_cycle()
         elif self._odometry_overdue(now):
             # odometry trigger: a watchdog, since no odometry means no cycles
-            self._cycle(dt=self.tracker.period, stamp_ns=self.get_clock().now().nanoseconds)
+            self._cycle(dt=self.tracker.period, stamp_ns=now_ns, now=now)
 
     def _check_clock(self) -> None:
         """Say once when use_sim_time is on and no /clock has come (no cycle ever runs)."""
@@ -623,20 +624,20 @@ class Controller(Node):
         last = self._odometry.stamp if self._odometry is not None else self._clock_start
         return now - last > self.settings.input_timeout
 
-    def _path_cycle(self, dt: Optional[float]):
-        """Run one cycle on the followed plan; return its output, None when idle."""
+    def _path_cycle(self, dt: Optional[float], now: float):
+        """Run one cycle on the followed plan at ``now``; return its output, None when idle."""
         if self._phase == 'idle':
             return None
         if self._phase == 'stopping':
             # cancelled: ramp to rest as at the end of a trajectory
-            out = self.tracker.step(self._now(), self._odometry, [], -math.inf, dt=dt,
+            out = self.tracker.step(now, self._odometry, [], -math.inf, dt=dt,
                                     reference_fn=self.plan.sample)
             if out.command == (0.0, 0.0):
                 self.get_logger().info('at rest after the cancel')
                 self._phase = 'idle'
             return out
         start, end = self.plan.span
-        out = self.tracker.step(self._now(), self._odometry, [], end + GOAL_SETTLE, dt=dt,
+        out = self.tracker.step(now, self._odometry, [], end + GOAL_SETTLE, dt=dt,
                                 start_time=start, reference_fn=self.plan.sample)
         if out.status is Status.FINISHED and out.command == (0.0, 0.0):
             self._say_goal()
@@ -656,9 +657,8 @@ class Controller(Node):
         self.plan.clear()
         self._phase = 'idle'
 
-    def _clear_on_time_jump(self) -> None:
+    def _clear_on_time_jump(self, now: float) -> None:
         """Void every input when the clock jumps back (a /clock reset, an NTP step)."""
-        now = self._now()
         if self._last_now is not None and now < self._last_now - BACKWARD_JUMP:
             self.get_logger().warn(f'the clock jumped back by {self._last_now - now:.3f} s: '
                                    'dropping odometry and reference, commanding zero')
@@ -687,16 +687,17 @@ class Controller(Node):
                 'pose_source localization for a map-frame plan)')
         return True
 
-    def _cycle(self, *, dt: Optional[float], stamp_ns: int) -> None:
+    def _cycle(self, *, dt: Optional[float], stamp_ns: int, now: float) -> None:
+        """Run one control cycle at ``now`` [s] on the node clock (read once per cycle)."""
         if not self._active:
             return   # a managed node, not active: quiet
-        self._clear_on_time_jump()
+        self._clear_on_time_jump(now)
         idle = self.follows_path and self._phase == 'idle'
         held = None if idle else self._held()
         if held is not None:
-            out = self.tracker.hold(self._now(), held)
+            out = self.tracker.hold(now, held)
         elif self.follows_path:
-            out = self._path_cycle(dt)
+            out = self._path_cycle(dt, now)
             if out is None:
                 if self.settings.trigger == 'odometry' and self._odometry_ns is not None:
                     # a lockstep simulator waits for an answer to every odometry message
@@ -704,7 +705,7 @@ class Controller(Node):
                         Twist2D(0.0, 0.0), stamp_ns))
                 return  # idle: one zero was sent when it stopped; nothing more
         else:
-            out = self.tracker.step(self._now(), self._odometry, self._references,
+            out = self.tracker.step(now, self._odometry, self._references,
                                     self._end_time, dt=dt, start_time=self._start_time,
                                     trajectory_known=self._end_time is not None)
             at_rest = out.status is Status.FINISHED and out.command == (0.0, 0.0)
@@ -717,16 +718,21 @@ class Controller(Node):
         if self.settings.trigger == 'odometry' and self._odometry_ns is not None:
             self._answered = (self._odometry_ns, msg)
         if out.error is not None:
-            e, rmse = out.error, self.tracker.rmse
-            conv.fill_tracking_error(self._error_msg, self._error_dimension, {
-                'stamp': self._odometry.stamp, 'error_x': e.x, 'error_y': e.y,
-                'error_heading': e.heading, 'error_along': e.along, 'error_cross': e.cross,
-                'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'samples': rmse.samples})
-            self._error_pub.publish(self._error_msg)
-            frame = self._frames['reference'] or self._frames['pose'] or 'odom'
-            conv.fill_error_pose(self._error_pose, stamp_ns=self._odometry_ns, frame_id=frame,
-                                 error_x=e.x, error_y=e.y, error_heading=e.heading)
+            # each filled and published for a listener only (with none it would go nowhere)
+            e = out.error
+            if self._error_pub.get_subscription_count():
+                rmse = self.tracker.rmse
+                conv.fill_tracking_error(self._error_msg, self._error_dimension, {
+                    'stamp': self._odometry.stamp, 'error_x': e.x, 'error_y': e.y,
+                    'error_heading': e.heading, 'error_along': e.along,
+                    'error_cross': e.cross, 'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y,
+                    'samples': rmse.samples})
+                self._error_pub.publish(self._error_msg)
             if self._error_pose_pub.get_subscription_count():
+                frame = self._frames['reference'] or self._frames['pose'] or 'odom'
+                conv.fill_error_pose(self._error_pose, stamp_ns=self._odometry_ns,
+                                     frame_id=frame, error_x=e.x, error_y=e.y,
+                                     error_heading=e.heading)
                 self._error_pose_pub.publish(self._error_pose)
             self._view = (self._odometry_ns, self._odometry.state.pose, out.reference.x,
                           out.reference.y)
