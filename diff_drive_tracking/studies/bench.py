@@ -52,7 +52,7 @@ from ..core.model import Pose2D, Twist2D
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
 from ..core.tracker import Odometry as Measured, Tracker
-from ..core.trajectories import Circle
+from ..core.trajectories import Circle, ReferenceSample
 
 CIRCLE = Circle(radius=1.0, period=20.0)
 PERIOD = 0.02      # [s] the cycle benchmark's odometry period
@@ -298,11 +298,16 @@ def controller(values: Dict[str, object]):
 
 
 def core_cycle(scenario: str, cycles: int = 750) -> float:
-    """Return the seconds of one Tracker.step (supervision and law, no ROS) on a scenario."""
+    """
+    Return the seconds of one Tracker.step (supervision and law, no ROS) on a scenario.
+
+    The reference samples and the odometry hold plain floats, as the controller decodes
+    them from messages.
+    """
     loaded = load_scenario(scenario)
-    refs = [loaded.trajectory.sample(k * PERIOD) for k in range(cycles + 1)]
-    odometry = [Measured(r.t, MeasuredState(Pose2D(float(r.x) + 0.01, float(r.y),
-                                                   float(r.heading)), float(r.speed)), 0.1)
+    refs = [ReferenceSample(*map(float, loaded.trajectory.sample(k * PERIOD)))
+            for k in range(cycles + 1)]
+    odometry = [Measured(r.t, MeasuredState(Pose2D(r.x + 0.01, r.y, r.heading), r.speed), 0.1)
                 for r in refs]
     tracker = Tracker(loaded.controller, PERIOD, 0.5)
     start = time.perf_counter()
