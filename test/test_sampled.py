@@ -45,6 +45,23 @@ def test_spline_passes_through_its_points_with_consistent_derivatives():
     np.testing.assert_allclose((plus.vy - minus.vy) / (2 * h), mid.ay, atol=1e-5)
 
 
+def test_one_time_gives_exactly_what_the_array_gives():
+    # the scalar path (a controller following a Path, every cycle) skips the arrays: the
+    # same values to the bit, at knots, on a dwell, at a cusp, before the start, past the end
+    points = [TimedPoint(0.0, 0.0, 0.0), TimedPoint(1.0, 0.5, 0.0), TimedPoint(2.0, 1.0, 0.2),
+              TimedPoint(3.0, 1.0, 0.2), TimedPoint(4.0, 0.6, 0.1), TimedPoint(5.0, 0.2, 0.5),
+              TimedPoint(6.0, 0.3, 0.9)]
+    turn = load_scenario('three_point_turn').trajectory
+    for ref, (start, end) in ((SampledReference(points), (0.0, 6.0)), (turn, (0.0, 25.0))):
+        times = np.concatenate([np.random.default_rng(3).uniform(start - 1, end + 1, 500),
+                                np.arange(start - 1.0, end + 1.5, 0.5)])
+        at_once = ref.sample(times)
+        for k, t in enumerate(times):
+            one = ref.sample(float(t))
+            assert all(isinstance(value, float) for value in one)
+            assert one == tuple(np.broadcast_to(f, times.shape)[k] for f in at_once), t
+
+
 def test_a_repeated_place_is_a_dwell_at_rest():
     ref = SampledReference([TimedPoint(0.0, 0.0, 0.0), TimedPoint(2.0, 1.0, 0.0),
                             TimedPoint(5.0, 1.0, 0.0), TimedPoint(7.0, 2.0, 0.0)])

@@ -221,6 +221,8 @@ class SampledReference:
         Before the start and after the end it stands at the first and the last point.
         """
         scalar = np.ndim(t) == 0
+        if scalar:
+            return self._sample_one(float(t))
         times = np.atleast_1d(np.asarray(t, dtype=float))
         x, y, vx, vy, ax, ay, jx, jy, direction = self._evaluate(times)
         beyond = (times < self.start) | (times > self.end)
@@ -234,6 +236,36 @@ class SampledReference:
         if scalar:
             fields = tuple(float(f[0]) for f in fields)
         return ReferenceSample(*fields)
+
+    def _sample_one(self, t: float) -> ReferenceSample:
+        """
+        Return :meth:`sample` of one time, the same values without the masks over arrays.
+
+        A controller following a Path asks for one time every cycle: the array form cost
+        about 0.3 ms a call here. Each piece's spline is evaluated as the array form does
+        (the same call, so the same bits), a later piece overwriting an earlier one at a
+        shared stamp as there.
+        """
+        clipped = min(max(t, self.start), self.end)
+        values = [0.0] * 8      # x, y, vx, vy, ax, ay, jx, jy
+        direction = 1.0
+        for piece in self._pieces:
+            if not piece.t0 <= clipped <= piece.t1:
+                continue
+            if piece.spline is None:
+                values[0], values[1] = piece.point
+                continue
+            for order in range(4):
+                value = piece.spline(clipped, order)
+                values[2 * order], values[2 * order + 1] = float(value[0]), float(value[1])
+            index = int(np.searchsorted(piece.knots, clipped, side='right')) - 1
+            direction = float(piece.directions[min(max(index, 0), len(piece.directions) - 1)])
+        if t < self.start or t > self.end:
+            values[2:] = [0.0] * 6
+        table_t, table_heading = self._headings
+        interval = int(np.searchsorted(table_t, t, side='right')) - 1
+        rest = float(table_heading[min(max(interval, 0), table_t.size - 1)])
+        return ReferenceSample(t, *values, direction, rest)
 
     @property
     def start_heading(self) -> float:
