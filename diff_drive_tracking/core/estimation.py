@@ -293,17 +293,16 @@ def predict(pose: Pose2D, reported: Twist2D, t_from: float, t_to: float,
             break
         unseen.append(record)
     unseen.reverse()
-    times = [c.t + dead for c in unseen]
-    commands = unseen
+    times = [c.t + dead for c in unseen]     # when each acts, in order
+    acting, index = None, 0     # the command acting at t; the next one to act
     while t < t_to - 1e-12:
-        acting = None
-        for when, record in zip(times, commands):
-            if when <= t + 1e-12:
-                acting = record.command
-            else:
-                break
-        upcoming = [when for when in times if when > t + 1e-12]
-        t_next = min([t_to, t + PREDICTION_STEP] + upcoming[:1])
+        # one pass over the commands for the whole prediction, not one per step (at 1 kHz
+        # with a dead time of 0.1 s, a hundred steps each scanning a hundred commands)
+        while index < len(times) and times[index] <= t + 1e-12:
+            acting, index = unseen[index].command, index + 1
+        t_next = min(t_to, t + PREDICTION_STEP)
+        if index < len(times):
+            t_next = min(t_next, times[index])
         dt = t_next - t
         target = acting if acting is not None else wheels
         if tau > 0.0:
