@@ -14,8 +14,16 @@ signal never cuts a callback in half (a recorder writing a message, for one). Py
 the handler only between bytecodes, and ``rclpy.spin`` can block in C for ever (a sim-time
 timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bounded wait:
 ``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
+
+The nodes spin rclpy's EventsExecutor: a lockstep run across processes goes about 1.5
+times as fast as on the SingleThreadedExecutor here (every step waits on three messages
+between processes, and each wake-up of the SingleThreadedExecutor rebuilds its wait set
+in Python). ``DDT_EXECUTOR=single`` in the environment goes back to the
+SingleThreadedExecutor (``events`` forces the other), should the experimental executor
+misbehave on an install.
 """
 
+import os
 from pathlib import Path
 import signal
 import sys
@@ -33,6 +41,7 @@ from .parameters import ParameterError
 from ..core.scenario import ScenarioError
 
 WAKE_PERIOD = 0.1   # [s] longest time a signal waits to be seen
+EXECUTOR_VARIABLE = 'DDT_EXECUTOR'   # events | single: overrides a node's executor
 
 
 def stop_on_signals() -> threading.Event:
@@ -100,8 +109,13 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
     :param loop: ``loop(node, executor, stop_requested)`` does the work instead of spinning
         until a stop is requested (a player that ends with its bag, for one)
     :param events: spin with rclpy's EventsExecutor (several times the callback rate of
-        the SingleThreadedExecutor here; the recorder uses it)
+        the SingleThreadedExecutor here), unless ``DDT_EXECUTOR`` says otherwise
     """
+    choice = os.environ.get(EXECUTOR_VARIABLE, 'events' if events else 'single')
+    if choice not in ('events', 'single'):
+        print(f'{name}: error: {EXECUTOR_VARIABLE} must be events or single, got {choice!r}',
+              file=sys.stderr)
+        return 2
     if not init(name, args):
         return 2
     stop_requested = stop_on_signals()
@@ -116,7 +130,7 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         print(f'{name}: error: {str(error).split(", at /")[0]}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = EventsExecutor() if events else SingleThreadedExecutor()
+    executor = EventsExecutor() if choice == 'events' else SingleThreadedExecutor()
     executor.add_node(node)
     try:
         if loop is not None:
