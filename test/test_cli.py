@@ -88,8 +88,10 @@ def test_bench_quick_prints_every_figure_beside_its_floor(capsys):
     assert main(['bench', '--quick', '--repeats', '1', '--json']) == 0
     report = json.loads(capsys.readouterr().out)
     names = [figure['what'] for figure in report['figures']]
-    assert len(names) == 11 and report['cpus'] >= 1
+    assert len(names) == 14 and report['cpus'] >= 1
     assert 'batch runner, paper_circle, 50 runs' in names
+    assert 'odometry answered across processes, 1000 Hz' in names
+    assert 'answer latency, p99, 1000 Hz' in names
     assert any(name.startswith('lockstep at 100 Hz') and name.endswith('recorded')
                for name in names)
     for figure in report['figures']:

@@ -22,9 +22,13 @@ ping-pong) measured in the same run, their ratio, and the load average:
 """
 
 from dataclasses import dataclass, replace
+import math
 import os
 from pathlib import Path
+import signal
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from typing import Callable, Dict, List, Optional, Tuple
@@ -97,10 +101,11 @@ class Figure:
 
     def line(self) -> str:
         """Return the figure as one line of the table."""
-        text = (f'{self.what:<46} {self.median:9.1f} {self.unit:<11} (min '
-                f'{min(self.values):.1f}, max {max(self.values):.1f})')
+        d = 2 if abs(self.median) < 10.0 else 1    # small figures (ms) with two decimals
+        text = (f'{self.what:<46} {self.median:9.{d}f} {self.unit:<11} (min '
+                f'{min(self.values):.{d}f}, max {max(self.values):.{d}f})')
         if self.floor:
-            text += (f'  floor: {self.floor_what} {statistics.median(self.floor):.1f}, '
+            text += (f'  floor: {self.floor_what} {statistics.median(self.floor):.{d}f}, '
                      f'ratio {self.ratio:.2f}')
         return text
 
@@ -286,6 +291,114 @@ def node_cycle(context, make_node, cycles: int) -> Tuple[float, float]:
     return cpu / counted, wall / counted
 
 
+# --- answers across processes -------------------------------------------------------------
+
+NODE = ('import sys; from diff_drive_tracking.nodes.{module} import main; '
+        'raise SystemExit(main())')
+RELAY = ('import sys; from diff_drive_tracking.nodes.node_main import run; '
+         'from diff_drive_tracking.studies.bench import Relay; '
+         "raise SystemExit(run('relay', Relay, sys.argv, events=True))")
+START_TIMEOUT = 60.0   # [s] bound on the processes starting and answering
+SETTLE = 1.0   # [s] from the first answer to the start of the count
+ANSWER_RATE = 1000.0   # [Hz] the base's odometry rate of the cross-process figures
+
+
+def answers(answerer: str, rate: float, seconds: float,
+            log_dir: Path) -> Tuple[float, List[float]]:
+    """
+    Return the share of odometry answered and each answer's latency [s], across processes.
+
+    A real-time base (the simulator, physics and odometry at ``rate``) runs in one process
+    and the answerer in another: ``controller`` (odometry trigger, following the trajectory
+    publisher's stamped Path, which a third process publishes) or ``relay`` (the floor: one
+    TwistStamped for each Odometry, nothing computed). A listener here hears the odometry
+    and the commands; a command carries the stamp of the odometry it answers, so its latency
+    is its arrival here minus the arrival here of that odometry: what the answerer adds,
+    whatever the base's own delay (its stamps lag its clock when it falls behind).
+    """
+    heard: Dict[str, List[Tuple[int, bytes]]] = {'cmd_vel': [], 'odom': []}
+    context = rclpy.Context()
+    rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
+    listener = Node('answer_listener', context=context)
+    clock = listener.get_clock()
+    for topic, msg_type in (('cmd_vel', TwistStamped), ('odom', Odometry)):
+        # the bytes and their arrival time, decoded after the run: a listener that decoded
+        # as they came would fall behind at 1 kHz and measure its own queue
+        listener.create_subscription(
+            msg_type, topic,
+            lambda data, kept=heard[topic]: kept.append((clock.now().nanoseconds, data)),
+            1000, raw=True)
+    executor = make_executor(context, events=True)
+    executor.add_node(listener)
+    ros = ['--ros-args', '--log-level', 'error']
+    commands_line = {
+        'simulator': [*ros, '-p', f'physics_rate:={rate}', '-p', f'odom_rate:={rate}',
+                      '-p', 'cmd_vel_stamped:=true'],
+        'trajectory_publisher': [*ros, '-p', f'duration:={seconds + START_TIMEOUT}'],
+        'controller': [*ros, '-p', 'trigger:=odometry', '-p', 'reference_source:=path',
+                       '-p', 'cmd_vel_stamped:=true', '-p', f'control_rate:={rate}'],
+    }
+    names = ['simulator'] + (['trajectory_publisher', 'controller']
+                             if answerer == 'controller' else [])
+    started = []
+    try:
+        for name in names:
+            code = NODE.format(module=name)
+            started.append(_start(log_dir / f'{name}.log',
+                                  [sys.executable, '-c', code, *commands_line[name]]))
+        if answerer == 'relay':
+            started.append(_start(log_dir / 'relay.log', [sys.executable, '-c', RELAY, *ros]))
+        deadline = time.monotonic() + START_TIMEOUT
+        while not heard['cmd_vel'] and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        begin = time.monotonic() + SETTLE   # the first answers came: let it settle
+        while time.monotonic() < begin:
+            executor.spin_once(timeout_sec=0.05)
+        first = clock.now().nanoseconds
+        while time.monotonic() < begin + seconds:
+            executor.spin_once(timeout_sec=0.05)
+        last = clock.now().nanoseconds
+        # the odometry stamped in the window, given 0.2 s to be answered
+        for _ in range(4):
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        for process in started:
+            process.send_signal(signal.SIGINT)
+        for process in started:
+            try:
+                process.wait(timeout=10.0)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        executor.shutdown()
+        listener.destroy_node()
+        rclpy.try_shutdown(context=context)
+    stamps = {topic: [(arrival, conv.header_stamp_nanoseconds(
+                          bag.deserialize(data, bag.type_name(kind))))
+                      for arrival, data in heard[topic]]
+              for topic, kind in (('cmd_vel', TwistStamped), ('odom', Odometry))}
+    commands: Dict[int, int] = {}
+    for arrival, stamp in stamps['cmd_vel']:
+        commands.setdefault(stamp, arrival)
+    sent = [(arrival, stamp) for arrival, stamp in stamps['odom'] if first <= arrival < last]
+    latencies = [(commands[stamp] - arrival) / conv.NANOSECONDS for arrival, stamp in sent
+                 if stamp in commands]
+    return (len(latencies) / len(sent) if sent else 0.0), latencies
+
+
+def _start(log: Path, command: List[str]) -> subprocess.Popen:
+    with log.open('w') as out:
+        return subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
+
+
+def percentile(values: List[float], share: float) -> float:
+    """Return the ``share`` quantile of ``values`` (nearest rank); NaN when empty."""
+    if not values:
+        return math.nan
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(math.ceil(share * len(ordered))) - 1)]
+
+
 def controller(values: Dict[str, object]):
     """Return a factory of the controller on sim time, odometry trigger, with ``values``."""
     def make(context):
@@ -388,6 +501,20 @@ def run_bench(repeats: int = 3, quick: bool = False,
     add(Figure(f'batch runner, paper_circle, {runs} runs', 'k steps/s',
                repeated(repeats, lambda: offline_rate(offline, runs) / 1e3),
                'scalar runner', scalar))
+    with tempfile.TemporaryDirectory() as directory:
+        seconds = 2.0 if quick else 10.0
+        for rate in (ANSWER_RATE,):
+            runs = {who: [answers(who, rate, seconds, Path(directory)) for _ in range(repeats)]
+                    for who in ('controller', 'relay')}
+            shares = {who: tuple(100.0 * share for share, _ in found)
+                      for who, found in runs.items()}
+            add(Figure(f'odometry answered across processes, {rate:g} Hz', '%',
+                       shares['controller'], 'relay', shares['relay']))
+            for share in (0.5, 0.99):
+                late = {who: tuple(1e3 * percentile(latencies, share) for _, latencies in found)
+                        for who, found in runs.items()}
+                add(Figure(f'answer latency, p{100 * share:g}, {rate:g} Hz', 'ms',
+                           late['controller'], 'relay', late['relay']))
     context = rclpy.Context()
     rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
     try:
