@@ -26,6 +26,7 @@ v_r >= 0 this is the paper's law unchanged.
 The command goes through the limits every law shares (:func:`.limits.limit_command`).
 """
 
+import abc
 from dataclasses import dataclass
 import math
 from typing import NamedTuple, Tuple
@@ -46,6 +47,35 @@ class PeerMemory(NamedTuple):
     saturated: bool = False   # a limit cut the last command
 
 
+class TwistLaw(TrackingLaw):
+    """
+    A law that gives (v, omega) directly (the peer laws): the shared limits and memory.
+
+    :meth:`twist` is the law; :meth:`step` sends it through :func:`.limits.limit_command`
+    from the speed sent last, which is all such a law remembers.
+    """
+
+    config: ControllerConfig
+
+    @abc.abstractmethod
+    def twist(self, measured: MeasuredState, reference: ReferenceSample) -> Tuple[float, float]:
+        """Return the law's (v [m/s], omega [rad/s]) before the limits."""
+
+    def start(self, measured: MeasuredState) -> PeerMemory:
+        """Start from the measured speed."""
+        return PeerMemory(measured.v)
+
+    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: PeerMemory,
+             dt: float) -> LawStep:
+        """Return the command of one period and the speed it sends."""
+        v, omega = self.twist(measured, reference)
+        c = self.config
+        command, cut = limit_command(v, omega, memory.v, dt, c.max_linear_speed,
+                                     c.max_angular_speed, c.max_linear_acceleration,
+                                     c.saturation, c.geometry)
+        return LawStep(command, PeerMemory(command.v, cut))
+
+
 def robot_frame_error(x: float, y: float, theta: float,
                       reference: ReferenceSample) -> Tuple[float, float, float]:
     """Return (e_x, e_y, e_th) of the reference in the robot's frame [m, m, rad]."""
@@ -64,27 +94,17 @@ def kanayama_twist(config: ControllerConfig, e_x: float, e_y: float, e_th: float
 
 
 @dataclass(frozen=True)
-class Kanayama(TrackingLaw):
+class Kanayama(TwistLaw):
     """Kanayama et al. 1990 as a :class:`~.base.TrackingLaw` (gains in ``config``)."""
 
     config: ControllerConfig
 
-    def start(self, measured: MeasuredState) -> PeerMemory:
-        """Start from the measured speed."""
-        return PeerMemory(measured.v)
-
-    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: PeerMemory,
-             dt: float) -> LawStep:
-        """Return the command of one period and the speed it sends."""
+    def twist(self, measured: MeasuredState, reference: ReferenceSample) -> Tuple[float, float]:
+        """Return Kanayama's (v, omega) from the posture error in the robot's frame."""
         x, y, theta = measured.pose
         e_x, e_y, e_th = robot_frame_error(x, y, theta, reference)
-        v, omega = kanayama_twist(self.config, e_x, e_y, e_th, float(reference.speed),
-                                  float(reference.angular_rate))
-        c = self.config
-        command, cut = limit_command(v, omega, memory.v, dt, c.max_linear_speed,
-                                     c.max_angular_speed, c.max_linear_acceleration,
-                                     c.saturation, c.geometry)
-        return LawStep(command, PeerMemory(command.v, cut))
+        return kanayama_twist(self.config, e_x, e_y, e_th, float(reference.speed),
+                              float(reference.angular_rate))
 
 
 class BatchPeerMemory(NamedTuple):

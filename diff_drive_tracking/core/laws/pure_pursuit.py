@@ -26,10 +26,10 @@ from typing import Tuple
 
 import numpy as np
 
-from .base import LawStep, MeasuredState, TrackingLaw
+from .base import MeasuredState
 from .feedforward_feedback import ControllerConfig
-from .kanayama import BatchPeerMemory, PeerMemory
-from .limits import limit_command, limit_command_batch
+from .kanayama import BatchPeerMemory, TwistLaw
+from .limits import limit_command_batch
 from ..trajectories import ReferenceSample
 
 
@@ -49,26 +49,17 @@ def pursuit_curvature(x: float, y: float, theta: float, goal: Tuple[float, float
 
 
 @dataclass(frozen=True)
-class PurePursuit(TrackingLaw):
+class PurePursuit(TwistLaw):
     """Pure pursuit as a :class:`~.base.TrackingLaw` (lookahead in ``config``)."""
 
     config: ControllerConfig
 
-    def start(self, measured: MeasuredState) -> PeerMemory:
-        """Start from the measured speed."""
-        return PeerMemory(measured.v)
-
-    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: PeerMemory,
-             dt: float) -> LawStep:
-        """Return the command of one period and the speed it sends."""
+    def twist(self, measured: MeasuredState, reference: ReferenceSample) -> Tuple[float, float]:
+        """Return the reference speed and the yaw rate that arcs to the goal point."""
         c = self.config
         goal = goal_point(reference, c.lookahead_time)
         v = float(reference.speed)
-        omega = v * pursuit_curvature(*measured.pose, goal, c.min_lookahead)
-        command, cut = limit_command(v, omega, memory.v, dt, c.max_linear_speed,
-                                     c.max_angular_speed, c.max_linear_acceleration,
-                                     c.saturation, c.geometry)
-        return LawStep(command, PeerMemory(command.v, cut))
+        return v, v * pursuit_curvature(*measured.pose, goal, c.min_lookahead)
 
 
 def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x, y, theta, v,
