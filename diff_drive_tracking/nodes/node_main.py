@@ -23,6 +23,7 @@ SingleThreadedExecutor (``events`` forces the other), should the experimental ex
 misbehave on an install.
 """
 
+import io
 import os
 from pathlib import Path
 import signal
@@ -130,7 +131,14 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         print(f'{name}: error: {str(error).split(", at /")[0]}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = EventsExecutor() if choice == 'events' else SingleThreadedExecutor()
+    executor: Optional[Executor] = None
+    if choice == 'events':
+        try:
+            executor = EventsExecutor()
+        except io.UnsupportedOperation:
+            pass    # it enables faulthandler on sys.stderr, which must then be a file
+    if executor is None:
+        executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         if loop is not None:
