@@ -10,7 +10,11 @@ ping-pong) measured in the same run, their ratio, and the load average:
   the ``mcap`` reader iterating the same file; and how the time grows with the bag;
 - **lockstep**: ``paper_circle`` at 100 Hz through the nodes in this process
   (:func:`~.experiment.run_in_process`), without and with the recorder, in steps per second,
-  against two bare nodes playing ping-pong on the same executor;
+  against two bare nodes playing ping-pong on the same executor; and at its own 50 Hz with
+  each node in a process of its own (as the tests and a user run them);
+- **answers across processes**: a real-time simulator at 1 kHz and the controller in
+  separate processes: the share of odometry answered and the answer latency, against a
+  relay process;
 - **cycle**: Tracker.step alone (supervision and law, no ROS), and one node cycle,
   odometry in to command out, in process CPU time, against a relay node;
 - **offline**: ``paper_circle`` (30 s, 200 Hz physics) through the scalar runner
@@ -45,7 +49,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 import yaml
 
-from .experiment import make_executor, run_in_process
+from .experiment import (make_executor, node_parameters, run_in_process, RunCollector,
+                         write_parameter_file)
 from ..bags import bag
 from ..bags.analysis import analyze_bag
 from ..boundary import conversions as conv
@@ -362,14 +367,7 @@ def answers(answerer: str, rate: float, seconds: float,
         for _ in range(4):
             executor.spin_once(timeout_sec=0.05)
     finally:
-        for process in started:
-            process.send_signal(signal.SIGINT)
-        for process in started:
-            try:
-                process.wait(timeout=10.0)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        _stop(started)
         executor.shutdown()
         listener.destroy_node()
         rclpy.try_shutdown(context=context)
@@ -389,6 +387,57 @@ def answers(answerer: str, rate: float, seconds: float,
 def _start(log: Path, command: List[str]) -> subprocess.Popen:
     with log.open('w') as out:
         return subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
+
+
+def _stop(started: List[subprocess.Popen]) -> None:
+    """Stop the processes as a user would (SIGINT), killing those that do not end."""
+    for process in started:
+        process.send_signal(signal.SIGINT)
+    for process in started:
+        try:
+            process.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
+    """
+    Return the steps per second of a lockstep run with each node in its own process.
+
+    The three nodes run from their parameter file as a user starts them
+    (:func:`~.experiment.node_parameters`), a :class:`~.experiment.RunCollector` here
+    hears the run; the rate counts from the first ground truth to the last.
+    """
+    scenario = load_scenario(scenario_path)
+    params = write_parameter_file(log_dir / 'lockstep_parameters.yaml', node_parameters(
+        scenario_path, scenario, lockstep=True, listeners=1))
+    expected = int(round(scenario.duration * scenario.control_rate)) + 1
+    context = rclpy.Context()
+    rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
+    collector = RunCollector(context=context)
+    executor = make_executor(context, events=True)
+    executor.add_node(collector)
+    started = []
+    try:
+        for name in ('trajectory_publisher', 'controller', 'simulator'):
+            started.append(_start(log_dir / f'lockstep_{name}.log', [
+                sys.executable, '-c', NODE.format(module=name), '--ros-args',
+                '--log-level', 'error', '--params-file', str(params)]))
+        deadline = time.monotonic() + START_TIMEOUT
+        while not collector.record.truth and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        begin, first = time.monotonic(), len(collector.record.truth)
+        deadline = begin + START_TIMEOUT + 10.0 * scenario.duration
+        while len(collector.record.truth) < expected and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        steps = len(collector.record.truth) - first
+        return steps / (time.monotonic() - begin) if steps > 0 else 0.0
+    finally:
+        _stop(started)
+        executor.shutdown()
+        collector.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def percentile(values: List[float], share: float) -> float:
@@ -489,6 +538,10 @@ def run_bench(repeats: int = 3, quick: bool = False,
             floors = repeated(repeats, lambda: ping_pong(steps))
             add(Figure(f'lockstep at 100 Hz, {steps} steps' + (', recorded' if record else ''),
                        'steps/s', tuple(rates), 'ping-pong', floors))
+        scenario = lockstep_scenario(directory, 50.0, 3.0 if quick else None)
+        add(Figure('lockstep across processes, paper_circle at 50 Hz', 'steps/s',
+                   repeated(repeats, lambda: lockstep_across_processes(scenario,
+                                                                       Path(directory)))))
     for name in ('paper_circle', 'slipping_base'):
         add(Figure(f'Tracker.step, {name}', 'us',
                    repeated(repeats, lambda: core_cycle(name) * 1e6)))
