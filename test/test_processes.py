@@ -165,6 +165,21 @@ def test_invalid_parameter_exits_with_one_line_and_no_traceback(processes):
                    "kanayama, pure_pursuit, got 'pid'"]
 
 
+def test_an_unknown_executor_choice_exits_with_one_line(processes):
+    process = processes.start('controller', env={'DDT_EXECUTOR': 'multi'})
+    assert process.wait(timeout=30) == 2
+    assert Processes.log(process).strip().splitlines() == [
+        "controller: error: DDT_EXECUTOR must be events or single, got 'multi'"]
+
+
+@pytest.mark.parametrize('choice', ['single', 'events'])
+def test_either_executor_choice_runs_the_node_and_stops_on_sigint(processes, choice):
+    process = processes.start('trajectory_publisher', env={'DDT_EXECUTOR': choice})
+    time.sleep(3.0)
+    assert process.poll() is None, Processes.log(process)
+    assert processes.stop(process) == 0, Processes.log(process)
+
+
 def test_colcon_build_installs_executables_where_ros2_run_looks(
         processes, tmp_path, ros_context):
     workspace = tmp_path / 'ws'
