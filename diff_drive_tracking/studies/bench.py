@@ -363,7 +363,7 @@ def answers(answerer: str, rate: float, seconds: float,
         while time.monotonic() < begin + seconds:
             executor.spin_once(timeout_sec=0.05)
         last = clock.now().nanoseconds
-        # the odometry stamped in the window, given 0.2 s to be answered
+        # the odometry heard in the window gets 0.2 s more to be answered
         for _ in range(4):
             executor.spin_once(timeout_sec=0.05)
     finally:
