@@ -15,10 +15,11 @@ the handler only between bytecodes, and ``rclpy.spin`` can block in C for ever (
 timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bounded wait:
 ``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
 
-The nodes spin rclpy's EventsExecutor: a lockstep run across processes goes about 1.5
-times as fast as on the SingleThreadedExecutor here (every step waits on three messages
-between processes, and each wake-up of the SingleThreadedExecutor rebuilds its wait set
-in Python). ``DDT_EXECUTOR=single`` in the environment goes back to the
+The nodes spin rclpy's EventsExecutor: a lockstep run across processes goes several
+times as fast as on the SingleThreadedExecutor here (``ddt bench``, with this round's
+other changes: 67 against 270 steps/s; every step waits on three messages between
+processes, and each wake-up of the SingleThreadedExecutor rebuilds its wait set in
+Python). ``DDT_EXECUTOR=single`` in the environment goes back to the
 SingleThreadedExecutor (``events`` forces the other), should the experimental executor
 misbehave on an install.
 """
