@@ -913,12 +913,12 @@ class LifecycleController(Controller, LifecycleNode):
 
 def main(args=None) -> int:
     """Run the controller node."""
-    return run('controller', Controller, args, events=True)
+    return run('controller', Controller, args)
 
 
 def lifecycle_main(args=None) -> int:
     """Run the controller as a managed (lifecycle) node."""
-    return run('lifecycle_controller', LifecycleController, args, events=True)
+    return run('lifecycle_controller', LifecycleController, args)
 
 
 if __name__ == '__main__':

@@ -15,13 +15,13 @@ the handler only between bytecodes, and ``rclpy.spin`` can block in C for ever (
 timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bounded wait:
 ``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
 
-The nodes spin rclpy's EventsExecutor: a lockstep run across processes goes several
-times as fast as on the SingleThreadedExecutor here (``ddt bench``, with this round's
-other changes: 67 against 270 steps/s; every step waits on three messages between
-processes, and each wake-up of the SingleThreadedExecutor rebuilds its wait set in
-Python). ``DDT_EXECUTOR=single`` in the environment goes back to the
-SingleThreadedExecutor (``events`` forces the other), should the experimental executor
-misbehave on an install.
+The nodes spin the SingleThreadedExecutor, the recorder rclpy's EventsExecutor.
+``DDT_EXECUTOR=events`` in the environment puts every node on the EventsExecutor: a
+lockstep run across processes went several times as fast here with it and this round's
+other changes (``ddt bench``: 270 steps/s, 67 before), but a fresh-clone test run with it
+had the process tests fail in a
+cluster once (a lockstep run that stalled, recorders that heard nothing), so it is not
+the default yet; ``DDT_EXECUTOR=single`` puts the recorder on the other.
 """
 
 import io

@@ -546,7 +546,7 @@ class Simulator(Node):
 
 def main(args=None) -> int:
     """Run the simulator node."""
-    return run('simulator', Simulator, args, events=True)
+    return run('simulator', Simulator, args)
 
 
 if __name__ == '__main__':
