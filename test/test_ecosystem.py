@@ -268,7 +268,9 @@ def test_the_lifecycle_controller_tracks_only_when_active(processes, ros_context
     client.spin_for(1.5)
     assert client.commands == [], 'an inactive controller commanded'
     assert client.transition(Transition.TRANSITION_ACTIVATE)
-    client.spin_until(lambda: client.commands and client.commands[-1].linear.x > 0.1,
+    # either way: activated seconds after the reference began, the paper's law may track
+    # the circle driving backwards (see test_processes' final-zero test)
+    client.spin_until(lambda: client.commands and abs(client.commands[-1].linear.x) > 0.1,
                       'a moving command', processes=started)
     assert client.transition(Transition.TRANSITION_DEACTIVATE)
     client.spin_for(0.3)

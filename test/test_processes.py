@@ -52,7 +52,7 @@ def spin_until(executor, condition, timeout, what, processes=()):
             assert process.poll() is None, f'{process.args[0]} exited:\n' + \
                 Processes.log(process)[-2000:]
         if time.monotonic() - start > timeout:
-            raise AssertionError(f'timed out waiting for {what}')
+            raise AssertionError(f'timed out waiting for {what() if callable(what) else what}')
         executor.spin_once(timeout_sec=0.05)
 
 
@@ -144,8 +144,14 @@ def test_controller_sends_a_final_zero_on_shutdown(processes, ros_context, sig, 
         find_scenario('paper_circle'), load_scenario('paper_circle'), lockstep=False))
     started = [processes.start(name, '--params-file', str(params))
                for name in ('trajectory_publisher', 'controller', 'simulator')]
-    moving = (lambda: commands and conv.twist_from_command(commands[-1]).v > 0.1)
-    spin_until(executor, moving, START_TIMEOUT, 'a moving command', started)
+    # moving either way: the paper's law tracks the position, and after a slow start (the
+    # odometry seconds late on a loaded machine, the reference already away) it was seen to
+    # settle on the circle driving backwards (v = -0.31 m/s), which is still a moving robot
+    moving = (lambda: commands and abs(conv.twist_from_command(commands[-1]).v) > 0.1)
+    spin_until(executor, moving, START_TIMEOUT,
+               lambda: f'a moving command ({len(commands)} heard, the last '
+                       f'{conv.twist_from_command(commands[-1]) if commands else None})',
+               started)
     controller = started[1]
     assert processes.stop(controller, sig) == 0, Processes.log(controller)[-3000:]
     count = len(commands)
