@@ -13,7 +13,7 @@ import re
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.defaults import PAPER, REAL_BASE
 from diff_drive_tracking.core.disturbance import (DisturbanceSchedule, ModelUncertainty,
-                                                  OdometryNoise, VelocityDisturbance)
+                                                  OdometryNoise, PoseKick, VelocityDisturbance)
 from diff_drive_tracking.core.estimation import (CommandRecord, EstimatorConfig, predict,
                                                  SpeedScaleFilter)
 from diff_drive_tracking.core.laws import control_step, ControllerConfig, Law, MeasuredState
@@ -233,6 +233,33 @@ def test_the_paper_law_loses_where_the_wheels_and_the_pose_disagree():
     plain = steady(simulate(scenario.with_settings(**PAPER)))
     default = steady(simulate(scenario))
     assert plain.rmse_position > 5.0 * default.rmse_position
+
+
+# --- known limits (README, "Known limits"): strict xfail, so that a fix is noticed ------
+
+def turned_round(name: str, angle: float = 3.0):
+    """Return the run of scenario ``name`` with the robot turned by ``angle`` at t = 10 s."""
+    scenario = load_scenario(name)
+    kick = DisturbanceSchedule((PoseKick(10.0, theta=angle),))
+    return simulate(replace(scenario, disturbances=kick)).log
+
+
+@pytest.mark.xfail(strict=True, reason='known limit: the law tracks the position and can do '
+                   'so driving backwards')
+def test_turned_round_on_the_circle_the_robot_drives_forwards_again():
+    log = turned_round('paper_circle')
+    later = log.t > 20.0
+    assert np.all(log.v_cmd[later] > 0.0), \
+        f'{np.mean(log.v_cmd[later] < 0.0):.0%} of the commands after 20 s drive backwards'
+
+
+@pytest.mark.xfail(strict=True, reason='known limit: at a standstill with late localization, '
+                   'curvature saturation holds v near 0 while omega chatters')
+def test_turned_round_with_late_localization_the_robot_is_back_within_10_s():
+    log = turned_round('localization_10hz')
+    error = np.hypot(log.x - log.x_ref, log.y - log.y_ref)
+    worst = float(error[log.t > 20.0].max())
+    assert worst < 0.05, f'{worst:.3f} m from the reference 10 s and more after the turn'
 
 
 def test_realistic_scenarios_use_the_real_base_defaults_and_paper_ones_the_paper_law():
