@@ -913,12 +913,12 @@ class LifecycleController(Controller, LifecycleNode):
 
 def main(args=None) -> int:
     """Run the controller node."""
-    return run('controller', Controller, args)
+    return run('controller', Controller, args, events=True)
 
 
 def lifecycle_main(args=None) -> int:
     """Run the controller as a managed (lifecycle) node."""
-    return run('lifecycle_controller', LifecycleController, args)
+    return run('lifecycle_controller', LifecycleController, args, events=True)
 
 
 if __name__ == '__main__':

@@ -15,13 +15,18 @@ the handler only between bytecodes, and ``rclpy.spin`` can block in C for ever (
 timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bounded wait:
 ``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
 
-The nodes spin the SingleThreadedExecutor, the recorder rclpy's EventsExecutor.
-``DDT_EXECUTOR=events`` in the environment puts every node on the EventsExecutor: a
-lockstep run across processes went several times as fast here with it and this round's
-other changes (``ddt bench``: 270 steps/s, 67 before), but a fresh-clone test run with it
-had the process tests fail in a
-cluster once (a lockstep run that stalled, recorders that heard nothing), so it is not
-the default yet; ``DDT_EXECUTOR=single`` puts the recorder on the other.
+The nodes spin rclpy's EventsExecutor: each wake-up of the SingleThreadedExecutor rebuilds
+its wait set in Python (the controller's holds 22 QoS event handlers besides its
+subscriptions, timers and services), and a lockstep run across processes went about twice
+as fast with half the CPU on the EventsExecutor (``ddt bench``). ``DDT_EXECUTOR=single`` in
+the environment puts every node on the SingleThreadedExecutor (``events`` forces the other),
+should the experimental executor misbehave on an install.
+
+It was the default once before and was taken back after a fresh-clone test run with it
+failed in a cluster. Of those failures the final-zero one was the test's (it counted only
+forward motion as moving), and the recorder tests had their recorder on the EventsExecutor
+before that change too; the one stalled lockstep run was not seen again (README,
+"Performance").
 """
 
 import io

@@ -546,7 +546,7 @@ class Simulator(Node):
 
 def main(args=None) -> int:
     """Run the simulator node."""
-    return run('simulator', Simulator, args)
+    return run('simulator', Simulator, args, events=True)
 
 
 if __name__ == '__main__':

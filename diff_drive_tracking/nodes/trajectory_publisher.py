@@ -172,7 +172,7 @@ class TrajectoryPublisher(Node):
 
 def main(args=None) -> int:
     """Run the trajectory publisher node."""
-    return run('trajectory_publisher', TrajectoryPublisher, args)
+    return run('trajectory_publisher', TrajectoryPublisher, args, events=True)
 
 
 if __name__ == '__main__':
