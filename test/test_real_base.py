@@ -235,7 +235,8 @@ def test_the_paper_law_loses_where_the_wheels_and_the_pose_disagree():
     assert plain.rmse_position > 5.0 * default.rmse_position
 
 
-# --- known limits (README, "Known limits"): strict xfail, so that a fix is noticed ------
+# --- known limits (README, "Known limits"): strict xfail of the assertion alone, so that
+# a fix is noticed and any other error still fails -------------------------------------
 
 def turned_round(name: str, angle: float = 3.0):
     """Return the run of scenario ``name`` with the robot turned by ``angle`` at t = 10 s."""
@@ -244,8 +245,8 @@ def turned_round(name: str, angle: float = 3.0):
     return simulate(replace(scenario, disturbances=kick)).log
 
 
-@pytest.mark.xfail(strict=True, reason='known limit: the law tracks the position and can do '
-                   'so driving backwards')
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason='known limit: the law tracks the position and can do so backwards')
 def test_turned_round_on_the_circle_the_robot_drives_forwards_again():
     log = turned_round('paper_circle')
     later = log.t > 20.0
@@ -253,8 +254,9 @@ def test_turned_round_on_the_circle_the_robot_drives_forwards_again():
         f'{np.mean(log.v_cmd[later] < 0.0):.0%} of the commands after 20 s drive backwards'
 
 
-@pytest.mark.xfail(strict=True, reason='known limit: at a standstill with late localization, '
-                   'curvature saturation holds v near 0 while omega chatters')
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason='known limit: at a standstill with late localization, curvature '
+                   'saturation holds v near 0 while omega chatters')
 def test_turned_round_with_late_localization_the_robot_is_back_within_10_s():
     log = turned_round('localization_10hz')
     error = np.hypot(log.x - log.x_ref, log.y - log.y_ref)
