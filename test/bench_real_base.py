@@ -17,7 +17,6 @@ one line per run and the median; real-time runs on a shared machine vary from ru
 import argparse
 import os
 from pathlib import Path
-import signal
 import statistics
 import subprocess
 import sys
@@ -41,20 +40,11 @@ def start(executable, config, extra):
     return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def stop(processes):
-    for process in processes:
-        process.send_signal(signal.SIGINT)
-    for process in processes:
-        try:
-            process.wait(timeout=5.0)
-        except subprocess.TimeoutExpired:
-            process.kill()
-
-
 def one_run(seconds: float, paper: bool) -> tuple:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
+    from diff_drive_tracking.studies.bench import stop_processes
     from diff_drive_tracking.studies.experiment import RunCollector
 
     rclpy.init()
@@ -78,7 +68,7 @@ def one_run(seconds: float, paper: bool) -> tuple:
         steady = record.metrics(STEADY_FROM)
         return steady.rmse_x, steady.rmse_y
     finally:
-        stop(processes)
+        stop_processes(processes)
         collector.destroy_node()
         rclpy.shutdown()
 

@@ -16,9 +16,9 @@ timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bound
 ``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
 
 The nodes spin rclpy's EventsExecutor: each wake-up of the SingleThreadedExecutor rebuilds
-its wait set in Python (the controller's holds 22 QoS event handlers besides its
-subscriptions, timers and services), and a lockstep run across processes went about twice
-as fast with half the CPU on the EventsExecutor (``ddt bench``). ``DDT_EXECUTOR=single`` in
+its wait set in Python (two QoS event handlers for every publisher and subscription, besides
+the subscriptions, timers and services), and a lockstep run across processes went about
+twice as fast on the EventsExecutor (``ddt bench``). ``DDT_EXECUTOR=single`` in
 the environment puts every node on the SingleThreadedExecutor (``events`` forces the other),
 should the experimental executor misbehave on an install.
 
@@ -49,6 +49,23 @@ from ..core.scenario import ScenarioError
 
 WAKE_PERIOD = 0.1   # [s] longest time a signal waits to be seen
 EXECUTOR_VARIABLE = 'DDT_EXECUTOR'   # events | single: overrides a node's executor
+
+
+def make_executor(context, events: bool) -> Executor:
+    """
+    Return rclpy's EventsExecutor (``events``) or its SingleThreadedExecutor.
+
+    The EventsExecutor enables faulthandler on sys.stderr, which fails where stderr is no
+    file (captured by a test, a notebook): the SingleThreadedExecutor then, same messages.
+
+    :param context: the rclpy context to spin in; None for the default one
+    """
+    if events:
+        try:
+            return EventsExecutor(context=context)
+        except io.UnsupportedOperation:
+            pass
+    return SingleThreadedExecutor(context=context)
 
 
 def stop_on_signals() -> threading.Event:
@@ -137,14 +154,7 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         print(f'{name}: error: {str(error).split(", at /")[0]}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor: Optional[Executor] = None
-    if choice == 'events':
-        try:
-            executor = EventsExecutor()
-        except io.UnsupportedOperation:
-            pass    # it enables faulthandler on sys.stderr, which must then be a file
-    if executor is None:
-        executor = SingleThreadedExecutor()
+    executor = make_executor(None, choice == 'events')
     executor.add_node(node)
     try:
         if loop is not None:

@@ -49,8 +49,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 import yaml
 
-from .experiment import (make_executor, node_parameters, run_in_process, RunCollector,
-                         write_parameter_file)
+from .experiment import node_parameters, run_in_process, RunCollector, write_parameter_file
 from ..bags import bag
 from ..bags.analysis import analyze_bag
 from ..boundary import conversions as conv
@@ -62,6 +61,7 @@ from ..core.scenario import Scenario
 from ..core.simulation import simulate
 from ..core.tracker import Odometry as Measured, Tracker
 from ..core.trajectories import Circle, ReferenceSample
+from ..nodes.node_main import make_executor
 
 CIRCLE = Circle(radius=1.0, period=20.0)
 PERIOD = 0.02      # [s] the cycle benchmark's odometry period
@@ -367,7 +367,7 @@ def answers(answerer: str, rate: float, seconds: float,
         for _ in range(4):
             executor.spin_once(timeout_sec=0.05)
     finally:
-        _stop(started)
+        stop_processes(started)
         executor.shutdown()
         listener.destroy_node()
         rclpy.try_shutdown(context=context)
@@ -389,7 +389,7 @@ def _start(log: Path, command: List[str]) -> subprocess.Popen:
         return subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
 
 
-def _stop(started: List[subprocess.Popen]) -> None:
+def stop_processes(started: List[subprocess.Popen]) -> None:
     """Stop the processes as a user would (SIGINT), killing those that do not end."""
     for process in started:
         process.send_signal(signal.SIGINT)
@@ -434,7 +434,7 @@ def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
         steps = len(collector.record.truth) - first
         return steps / (time.monotonic() - begin) if steps > 0 else 0.0
     finally:
-        _stop(started)
+        stop_processes(started)
         executor.shutdown()
         collector.destroy_node()
         rclpy.try_shutdown(context=context)

@@ -14,7 +14,6 @@ Launch-free runs of the three nodes, the way a user scripts an integration test.
 
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
-import io
 import multiprocessing
 import os
 from pathlib import Path
@@ -28,8 +27,6 @@ from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray
@@ -46,6 +43,7 @@ from ..core.laws import Law, LAW_LABELS, PAPER_LAWS
 from ..core.metrics import TrackingMetrics
 from ..core.scenario import Scenario
 from ..nodes.controller import Controller, ESTIMATOR_TUNING, PEER_GAINS
+from ..nodes.node_main import make_executor
 from ..nodes.parameters import overrides
 from ..nodes.recorder import RECORDED_BY, Recorder
 from ..nodes.simulator import Simulator
@@ -298,21 +296,6 @@ def heard_total(records: Sequence[RunRecord]) -> Callable[[], int]:
     """Return a function giving the samples the collectors' records hold so far."""
     return lambda: sum(len(r.truth) + len(r.references) + len(r.errors) + len(r.odometry)
                        for r in records)
-
-
-def make_executor(context, events: bool):
-    """
-    Return rclpy's EventsExecutor (``events``) or its SingleThreadedExecutor.
-
-    The EventsExecutor enables faulthandler on sys.stderr, which fails where stderr is no
-    file (captured by a test, a notebook): the SingleThreadedExecutor then, same messages.
-    """
-    if events:
-        try:
-            return EventsExecutor(context=context)
-        except io.UnsupportedOperation:
-            pass
-    return SingleThreadedExecutor(context=context)
 
 
 def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None,

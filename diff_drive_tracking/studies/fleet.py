@@ -16,14 +16,15 @@ from typing import Callable, List, Optional, Sequence, Union
 
 import rclpy
 
-from .experiment import (heard_total, IN_PROCESS_SETTLE, make_executor, node_parameters,
-                         NodeRun, recorded_steps, recorded_total, RECORDER_CLOCK_SUBSCRIPTIONS,
+from .experiment import (heard_total, IN_PROCESS_SETTLE, node_parameters, NodeRun,
+                         recorded_steps, recorded_total, RECORDER_CLOCK_SUBSCRIPTIONS,
                          recorder_parameters, RunCollector, spin_until, wait_until_heard)
 from ..bags.analysis import analyze_bag
 from ..bags.bag import BagError
 from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.scenario import ScenarioError
 from ..nodes.controller import Controller
+from ..nodes.node_main import make_executor
 from ..nodes.parameters import overrides
 from ..nodes.recorder import Recorder
 from ..nodes.simulator import Simulator
