@@ -19,7 +19,8 @@ import os
 import time
 
 # run as a script, test/ is on the path: the benchmarks share one way to start processes
-from bench_real_base import start, stop
+from bench_real_base import start
+from diff_drive_tracking.studies.bench import stop_processes
 
 BASE = ['-p', 'actuator_time_constant:=0.05', '-p', 'position_noise_std:=0.001',
         '-p', 'heading_noise_std:=0.002', '-p', 'physics_rate:=200.0', '-p', 'odom_rate:=50.0',
@@ -66,6 +67,7 @@ def main() -> int:
     os.environ.setdefault('ROS_DOMAIN_ID', str(20 + os.getpid() % 40))
     os.environ.setdefault('ROS_LOG_DIR', '/tmp/ddt_bench_logs')
     import numpy as np
+    from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
     from nav_msgs.msg import Odometry, Path
     from rclpy.executors import SingleThreadedExecutor
@@ -80,6 +82,12 @@ def main() -> int:
                              lambda m: truth.append((conv.header_stamp_nanoseconds(m) / 1e9,
                                                      conv.pose_from_odometry(m))), 1000)
     plan_pub = node.create_publisher(Path, 'plan', 10)
+    # the controller's own word that it hears the base: its odometry age on /diagnostics
+    # (discovery here can take 3 s; a plan sent before would start with the robot behind)
+    heard = []
+    node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: heard.extend(
+        float(kv.value) for status in m.status if status.hardware_id == 'controller'
+        for kv in status.values if kv.key == 'odometry_age'), 10)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
 
@@ -92,7 +100,12 @@ def main() -> int:
         '-p', 'reference_source:=path', '-p', 'wheel_radius:=0.033', '-p', 'track_width:=0.160',
         '-p', 'max_wheel_speed:=6.67'])]
     try:
-        while plan_pub.get_subscription_count() < 1 or not truth:
+        waited = time.monotonic()
+        while plan_pub.get_subscription_count() < 1 or not truth or \
+                not any(age < 1.0 for age in heard):
+            if time.monotonic() - waited > 30.0:
+                print('the controller did not hear the simulator within 30 s', flush=True)
+                return 1
             spin(0.1)
         # 1. the stamped three-point turn, starting 1 s from now
         now = node.get_clock().now().nanoseconds / 1e9
@@ -137,7 +150,7 @@ def main() -> int:
               f'{math.hypot(end.x - l_points[-1][0], end.y - l_points[-1][1]) * 1e3:.1f} mm '
               f'from the end (load {os.getloadavg()[0]:.1f})')
     finally:
-        stop(processes)
+        stop_processes(processes)
         node.destroy_node()
         rclpy.shutdown()
     return 0
