@@ -5,10 +5,10 @@
 training: benchmark_training
 laws:
   ff: {}
-  fb: {gain_source: poles, natural_frequency_x: 2.0, damping_x: 1.7,
-       natural_frequency_y: 2.0, damping_y: 1.7}
-  ff_fb: {gain_source: poles, natural_frequency_x: 1.7, damping_x: 1.4,
-          natural_frequency_y: 1.7, damping_y: 1.4}
+  fb: {gain_source: poles, natural_frequency_x: 1.7, damping_x: 1.4,
+       natural_frequency_y: 1.7, damping_y: 1.4}
+  ff_fb: {gain_source: poles, natural_frequency_x: 1.7, damping_x: 1.19,
+          natural_frequency_y: 1.7, damping_y: 1.19}
   kanayama: {kanayama_kx: 6.40181, kanayama_ky: 59.5, kanayama_kth: 20.0}
   pure_pursuit: {lookahead_time: 4.25411}
 suites:

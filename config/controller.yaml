@@ -36,6 +36,8 @@
     integral_time: 4.0            # [s] integral action on the position error; 0 off
     integral_limit: 0.5           # [m/s^2]
     saturation: curvature         # curvature | independent
+    turn_gain: 5.0                # [1/s] the heading loop at low speed; 0 off (the paper)
+    direction: reference          # reference: never the reference backwards | free
     wheel_radius: 0.033           # [m] TurtleBot3 Burger
     track_width: 0.160            # [m]
     max_wheel_speed: 6.67         # [rad/s] 0.22 m/s at the rim; 0 for no wheel limit

@@ -375,7 +375,8 @@ def run_ablate(scenarios: List[str], *, nodes: bool, as_json: bool) -> str:
         return json.dumps([{'scenario': r.scenario, 'controller': r.variant, 'mode': r.mode,
                             'rmse_x': r.overall.rmse_x, 'rmse_y': r.overall.rmse_y,
                             'steady_rmse_x': r.steady.rmse_x,
-                            'steady_rmse_y': r.steady.rmse_y} for r in rows], indent=2)
+                            'steady_rmse_y': r.steady.rmse_y,
+                            'rmse_heading': r.overall.rmse_heading} for r in rows], indent=2)
     return format_rows(rows)
 
 

@@ -30,7 +30,8 @@ BASE = ['-p', 'odometry_twist:=encoders', '-p', 'wheel_radius_scale:=0.9',
         '-p', 'position_noise_std:=0.003', '-p', 'heading_noise_std:=0.003',
         '-p', 'physics_rate:=200.0', '-p', 'odom_rate:=50.0', '-p', 'seed:=3']
 PAPER = ['-p', 'speed_source:=odometry', '-p', 'latency_compensation:=false',
-         '-p', 'integral_time:=0.0', '-p', 'saturation:=independent']
+         '-p', 'integral_time:=0.0', '-p', 'saturation:=independent',
+         '-p', 'turn_gain:=0.0', '-p', 'direction:=free']
 
 
 def start(executable, config, extra):

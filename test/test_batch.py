@@ -4,7 +4,7 @@ from dataclasses import replace
 
 from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
 from diff_drive_tracking.core.batch import check_batch, simulate_batch, unsupported
-from diff_drive_tracking.core.disturbance import DisturbanceSchedule
+from diff_drive_tracking.core.disturbance import DisturbanceSchedule, PoseKick
 from diff_drive_tracking.core.laws import Gains, Law
 from diff_drive_tracking.core.scenario import InitialState
 from diff_drive_tracking.core.simulation import simulate
@@ -91,3 +91,23 @@ def test_a_batch_refuses_runs_that_differ_in_what_it_shares():
         check_batch([base, replace(base, disturbances=DisturbanceSchedule())])
     with pytest.raises(ValueError, match='at least one'):
         simulate_batch([])
+
+
+def test_turned_round_the_batch_brakes_and_turns_as_the_scalar_law_does():
+    # the real-base turn gain and reference direction act in these runs (each a kick of
+    # a different size at t = 10 s); the batch must take the same branches per run
+    base = load_scenario('paper_circle')
+    for turn_gain in (5.0, 0.0):
+        controller = replace(base.controller, turn_gain=turn_gain, direction='reference')
+        runs = [replace(base, controller=controller, disturbances=DisturbanceSchedule(
+            base.disturbances.events + (PoseKick(10.0, theta=angle),)))
+            for angle in (3.0, -2.0)]
+        batch = simulate_batch(runs)
+        assert batch.vectorized
+        braked = []
+        for index, run in enumerate(runs):
+            scalar = simulate(run)
+            free = simulate(replace(run, controller=replace(controller, direction='free')))
+            braked.append(bool(np.any(scalar.log.v_cmd != free.log.v_cmd)))
+            assert_same_run(batch, index, scalar)
+        assert any(braked) or turn_gain     # without the turn gain, the 3 rad turn brakes

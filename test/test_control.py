@@ -142,3 +142,64 @@ def test_non_finite_input_is_an_error_not_a_nan_command(field):
 def test_unknown_law_is_refused():
     with pytest.raises(ValueError, match="'pid' is not a valid Law"):
         ControllerConfig(law='pid')
+
+
+def test_the_turn_gain_bounds_the_heading_loop_at_rest_to_turn_gain_sin_of_the_angle():
+    ref = Circle().sample(1.0)    # moving forward, sigma = 1
+    robot = MeasuredState(Pose2D(ref.x - 0.5, ref.y + 0.3, 0.4), 0.0)
+    plain = control_step(ControllerConfig(max_angular_speed=100.0), robot, ref, 0.0, DT)
+    bounded = control_step(ControllerConfig(max_angular_speed=100.0, turn_gain=5.0),
+                           robot, ref, 0.0, DT)
+    u1, u2 = plain.u
+    angle = math.atan2(u2, u1) - 0.4     # from the heading to U
+    # without the gain: eq. (16) over min_speed, |U| / 0.05 per unit of sin(angle)
+    assert plain.command.omega == pytest.approx(math.hypot(u1, u2) * math.sin(angle) / 0.05)
+    assert bounded.command.omega == pytest.approx(5.0 * math.sin(angle), rel=1e-12)
+    assert bounded.u == plain.u and bounded.command.v == plain.command.v
+
+
+def test_above_its_floor_the_turn_gain_leaves_eq_16_as_it_is():
+    ref = Circle().sample(1.0)
+    robot = MeasuredState(Pose2D(ref.x - 0.01, ref.y + 0.02, ref.heading + 0.05), ref.speed)
+    plain = control_step(ControllerConfig(), robot, ref, ref.speed, DT)
+    assert math.hypot(*plain.u) / 5.0 < ref.speed     # the floor is below the speed
+    assert control_step(ControllerConfig(turn_gain=5.0), robot, ref, ref.speed, DT) == plain
+
+
+def test_driving_the_reference_backwards_brakes_at_the_acceleration_limit_to_rest():
+    ref = Circle().sample(1.0)
+    # on the reference, facing away from it, driving its way backwards (the other solution
+    # of eqs. 9-16): the paper's law holds it there
+    backwards = MeasuredState(Pose2D(ref.x, ref.y, ref.heading + math.pi), -ref.speed)
+    free = control_step(ControllerConfig(), backwards, ref, -ref.speed, DT)
+    assert free.command.v == pytest.approx(-ref.speed, abs=1e-3)
+    config = ControllerConfig(direction='reference', max_linear_acceleration=2.0)
+    out = control_step(config, backwards, ref, -ref.speed, DT)
+    assert out.command.v == pytest.approx(-ref.speed + 2.0 * DT, rel=1e-12)
+    assert out.saturated and out.vdot == pytest.approx(2.0)
+    # and it does not pass through zero into the reverse of the reverse
+    nearly = control_step(config, backwards, ref, -0.01, DT)
+    assert nearly.command.v == 0.0
+
+
+def test_a_robot_facing_the_reference_way_may_still_back_off_a_little():
+    ref = Circle().sample(1.0)
+    # ahead of the reference and facing along it: slowing through zero into a short
+    # reverse is the fastest way back, and the reference direction leaves it alone
+    along = (ref.vx / ref.speed, ref.vy / ref.speed)
+    ahead = MeasuredState(Pose2D(ref.x + 0.6 * along[0], ref.y + 0.6 * along[1],
+                                 ref.heading), 0.0)
+    free = control_step(ControllerConfig(), ahead, ref, 0.0, DT)
+    assert free.command.v < 0.0
+    assert control_step(ControllerConfig(direction='reference'), ahead, ref, 0.0, DT) == free
+
+
+@pytest.mark.parametrize('key, value, message', [
+    ('turn_gain', -1.0, 'turn_gain must be 0 (off) or a finite gain > 0'),
+    ('turn_gain', math.inf, 'turn_gain must be 0 (off) or a finite gain > 0'),
+    ('turn_gain', math.nan, 'turn_gain must be 0 (off) or a finite gain > 0'),
+    ('direction', 'sideways', 'direction must be one of free, reference'),
+])
+def test_a_bad_turn_gain_or_direction_is_refused(key, value, message):
+    with pytest.raises(ValueError, match=message.replace('(', r'\(').replace(')', r'\)')):
+        ControllerConfig(**{key: value})

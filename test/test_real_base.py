@@ -235,33 +235,51 @@ def test_the_paper_law_loses_where_the_wheels_and_the_pose_disagree():
     assert plain.rmse_position > 5.0 * default.rmse_position
 
 
-# --- known limits (README, "Known limits"): strict xfail of the assertion alone, so that
-# a fix is noticed and any other error still fails -------------------------------------
+# --- turned round: the other solution of eqs. (9)-(16), and a standstill with late poses --
 
-def turned_round(name: str, angle: float = 3.0):
+def turned_round(name: str, angle: float = 3.0, **controller):
     """Return the run of scenario ``name`` with the robot turned by ``angle`` at t = 10 s."""
     scenario = load_scenario(name)
-    kick = DisturbanceSchedule((PoseKick(10.0, theta=angle),))
-    return simulate(replace(scenario, disturbances=kick)).log
+    kick = DisturbanceSchedule(scenario.disturbances.events + (PoseKick(10.0, theta=angle),))
+    return simulate(replace(scenario, disturbances=kick,
+                            controller=replace(scenario.controller, **controller))).log
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason='known limit: the law tracks the position and can do so backwards')
-def test_turned_round_on_the_circle_the_robot_drives_forwards_again():
+def test_turned_round_the_paper_law_as_written_tracks_the_circle_backwards():
+    # X of eq. (9) holds no heading: (v, theta) and (-v, theta + pi) give the same
+    # velocity, and the paper's law settles on whichever it is nearer
     log = turned_round('paper_circle')
+    later = log.t > 20.0
+    assert np.all(log.v_cmd[later] < 0.0)
+    assert np.max(np.hypot(log.x - log.x_ref, log.y - log.y_ref)[later]) < 0.01
+
+
+@pytest.mark.parametrize('angle', [3.0, -2.5, 1.8])
+def test_turned_round_with_the_reference_direction_the_robot_drives_forwards_again(angle):
+    log = turned_round('paper_circle', angle, direction=REAL_BASE['direction'])
     later = log.t > 20.0
     assert np.all(log.v_cmd[later] > 0.0), \
         f'{np.mean(log.v_cmd[later] < 0.0):.0%} of the commands after 20 s drive backwards'
+    assert np.max(np.hypot(log.x - log.x_ref, log.y - log.y_ref)[later]) < 0.01
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason='known limit: at a standstill with late localization, curvature '
-                   'saturation holds v near 0 while omega chatters')
-def test_turned_round_with_late_localization_the_robot_is_back_within_10_s():
-    log = turned_round('localization_10hz')
+@pytest.mark.parametrize('angle', [3.0, -2.0])
+def test_turned_round_with_late_localization_the_robot_is_back_within_10_s(angle):
+    log = turned_round('localization_10hz', angle)
     error = np.hypot(log.x - log.x_ref, log.y - log.y_ref)
     worst = float(error[log.t > 20.0].max())
     assert worst < 0.05, f'{worst:.3f} m from the reference 10 s and more after the turn'
+    assert np.all(log.v_cmd[log.t > 20.0] > 0.0)
+
+
+def test_without_the_turn_gain_late_localization_holds_the_robot_near_a_standstill():
+    # the guard's heading loop at rest, |U| / min_speed (about 60 1/s here), is too fast
+    # for poses 100 ms late: omega swings between its limits, and the curvature-keeping
+    # saturation scales v down to almost zero each period
+    log = turned_round('localization_10hz', turn_gain=0.0)
+    later = log.t > 20.0
+    assert np.max(np.hypot(log.x - log.x_ref, log.y - log.y_ref)[later]) > 0.5
+    assert np.median(np.abs(log.v_cmd[later])) < 0.05
 
 
 def test_realistic_scenarios_use_the_real_base_defaults_and_paper_ones_the_paper_law():
@@ -272,7 +290,8 @@ def test_realistic_scenarios_use_the_real_base_defaults_and_paper_ones_the_paper
     for name in ('paper_circle', 'paper_infinity'):
         c = load_scenario(name).controller
         assert (c.estimator.speed_source, c.estimator.latency_compensation,
-                c.integral_time, c.saturation) == tuple(PAPER.values())
+                c.integral_time, c.saturation, c.turn_gain, c.direction) == \
+            tuple(PAPER.values())
 
 
 @pytest.mark.parametrize('section, key, value, message', [
@@ -282,6 +301,8 @@ def test_realistic_scenarios_use_the_real_base_defaults_and_paper_ones_the_paper
     ('controller', 'speed_source', 'gps', 'controller.speed_source must be one of'),
     ('controller', 'integral_time', 0.1, 'controller.integral_time must be 0 (off) or in'),
     ('controller', 'saturation', 'soft', 'controller.saturation must be one of'),
+    ('controller', 'direction', 'back', 'controller.direction must be one of'),
+    ('controller', 'turn_gain', -5.0, 'controller.turn_gain must be'),
 ])
 def test_a_bad_real_base_key_names_the_key_and_what_is_allowed(section, key, value,
                                                                message):

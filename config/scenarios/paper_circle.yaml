@@ -15,6 +15,8 @@ controller:
   latency_compensation: false
   integral_time: 0.0
   saturation: independent
+  turn_gain: 0.0
+  direction: free
 robot:
   wheel_radius: 0.05
   track_width: 0.30

@@ -15,6 +15,8 @@ REAL_BASE = {
     'latency_compensation': True,      # predict the state to when the command acts
     'integral_time': 4.0,              # [s] integral action on the position error
     'saturation': 'curvature',         # scale v and omega together, wheels included
+    'turn_gain': 5.0,                  # [1/s] the heading loop at low speed, bounded
+    'direction': 'reference',          # drive the reference's way round, never backwards
 }
 
 PAPER = {
@@ -22,4 +24,6 @@ PAPER = {
     'latency_compensation': False,
     'integral_time': 0.0,
     'saturation': 'independent',
+    'turn_gain': 0.0,
+    'direction': 'free',
 }

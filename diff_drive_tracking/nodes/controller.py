@@ -58,6 +58,7 @@ from ..boundary import conversions as conv
 from ..core.defaults import REAL_BASE
 from ..core.estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
 from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
+from ..core.laws.feedforward_feedback import DIRECTIONS
 from ..core.laws.limits import SATURATIONS
 from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
 from ..core.plan import CANCELLED, PlanFollower, PlanLimits, SAME
@@ -181,6 +182,14 @@ SPECS = (
          'that no limit (wheels included) is passed and the robot stays on the commanded '
          'arc; independent: clamp each alone (the paper), which bends the path.',
          choices=SATURATIONS),
+    Spec('turn_gain', REAL_BASE['turn_gain'], 'laws ff, fb, ff_fb: bound of the heading '
+         'loop at low speed [1/s]: the divisor of eq. (16) is floored at |U| / turn_gain '
+         'too, so a robot at rest turns at turn_gain sin(angle to U) at most, which late '
+         'localization or a lagging base can follow; 0 leaves only min_speed (the '
+         'paper).', 0.0, 1e3),
+    Spec('direction', REAL_BASE['direction'], 'laws ff, fb, ff_fb: reference: a robot '
+         'driving the reference backwards (facing away from it) brakes and turns round; '
+         'free: either sense, as eq. (16) allows (the paper).', choices=DIRECTIONS),
     Spec('wheel_radius', 0.033, 'Wheel radius of the base [m], for the wheel limit.', 0.0,
          10.0, exclusive_minimum=True),
     Spec('track_width', 0.160, 'Distance between the wheels [m], for the wheel limit.', 0.0,
@@ -277,6 +286,8 @@ def settings_from(values: Dict) -> Settings:
                                integral_time=values['integral_time'],
                                integral_limit=values['integral_limit'],
                                saturation=values['saturation'], geometry=geometry,
+                               turn_gain=values['turn_gain'],
+                               direction=values['direction'],
                                **{name: values[name] for name in PEER_GAINS},
                                estimator=estimator)
     except ValueError as error:

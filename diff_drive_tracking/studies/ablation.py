@@ -29,6 +29,8 @@ VARIANTS: Tuple[Tuple[str, dict], ...] = (
     ('- latency compensation', {'latency_compensation': False}),
     ('- integral action', {'integral_time': 0.0}),
     ('- curvature saturation', {'saturation': 'independent'}),
+    ('- turn gain', {'turn_gain': 0.0}),
+    ('- reference direction', {'direction': 'free'}),
 )
 
 
@@ -81,16 +83,18 @@ def ablate(names: Sequence[str], *, nodes: bool = False,
 
 def format_rows(rows: Sequence[AblationRow]) -> str:
     """Render the rows as a table, RMSE in millimetres."""
-    lines = [f'RMSE of eq. (17) [mm]: whole run, and steady state after {STEADY_FROM:g} s',
+    lines = [f'RMSE of eq. (17) [mm]: whole run, and steady state after {STEADY_FROM:g} s; '
+             'RMSE of the heading over the whole run [rad]',
              f'{"scenario":<20}{"controller":<25}{"mode":<10}{"x":>8}{"y":>8}'
-             f'{"steady x":>10}{"steady y":>10}']
+             f'{"steady x":>10}{"steady y":>10}{"heading":>9}']
     for r in rows:
         lines.append(f'{r.scenario:<20}{r.variant:<25}{r.mode:<10}'
                      f'{r.overall.rmse_x * 1e3:>8.2f}{r.overall.rmse_y * 1e3:>8.2f}'
-                     f'{r.steady.rmse_x * 1e3:>10.2f}{r.steady.rmse_y * 1e3:>10.2f}')
+                     f'{r.steady.rmse_x * 1e3:>10.2f}{r.steady.rmse_y * 1e3:>10.2f}'
+                     f'{r.overall.rmse_heading:>9.3f}')
     return '\n'.join(lines) + '\n'
 
 
 def default_scenarios() -> List[str]:
     """Return the shipped realistic scenarios."""
-    return ['turtlebot_encoders', 'localization_10hz', 'slipping_base']
+    return ['turtlebot_encoders', 'localization_10hz', 'slipping_base', 'turned_round']

@@ -78,7 +78,7 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
         'max_angular_speed': c.max_angular_speed,
         'max_linear_acceleration': c.max_linear_acceleration,
         'integral_time': c.integral_time, 'integral_limit': c.integral_limit,
-        'saturation': c.saturation,
+        'saturation': c.saturation, 'turn_gain': c.turn_gain, 'direction': c.direction,
         **{name: getattr(c, name) for name in PEER_GAINS},
         'wheel_radius': c.geometry.wheel_radius, 'track_width': c.geometry.track_width,
         'max_wheel_speed': (0.0 if c.geometry.max_wheel_speed == float('inf')

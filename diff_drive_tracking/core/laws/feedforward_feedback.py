@@ -32,6 +32,24 @@ Corner cases handled here, not by the caller:
   flipping from +min_speed to -min_speed, which would flip omega). A reference at rest
   (a goal, a dwell) gives sigma = 0: the robot does not spin on the spot. vdot needs no
   guard.
+- **Turn gain** (``turn_gain`` k_t > 0). Near a standstill the guard's yaw rate is
+  |U| sin(phi) / min_speed, phi the angle from the heading to U: a heading loop of gain
+  |U| / min_speed, 60 1/s for a 3 m/s^2 demand, faster than a lagging base or poses that
+  arrive 100 ms late can follow (omega then swings between its limits, and a
+  curvature-keeping saturation scales v down to almost nothing each period). With k_t the
+  floor of the divisor is max(min_speed, |U| / k_t), so below that speed
+  omega = sigma k_t sin(phi): the robot turns towards U at most at rate k_t, then pulls
+  away. Where |v| >= |U| / k_t, eq. (16) is unchanged. 0 leaves the floor at min_speed
+  (the paper's law).
+- **Direction** (``direction: reference``). X of eq. (9) holds no heading: (v, theta) and
+  (-v, theta + pi) have the same velocity, so eq. (16) can follow the reference backwards,
+  and does once it is there (after a turn of the robot by about pi, or a late start).
+  With ``reference``, when the integrated v has the sign opposite to sigma while the
+  robot faces away from the reference's heading (sigma (cos(theta) xdot_d +
+  sin(theta) ydot_d) < 0), the integrator brakes towards 0 at max_linear_acceleration
+  instead, without passing through it; at rest the guard turns the robot round, and it
+  drives the reference's way. A robot facing the reference's way may still back off (it
+  is ahead of the reference, say); ``free`` (the paper's) allows either sense always.
 - **Saturation.** vdot is clamped to max_linear_acceleration. Then, with ``saturation:
   independent`` (the paper's), the speed integrator is clamped to max_linear_speed and omega
   to max_angular_speed, each on its own; with ``saturation: curvature`` v and omega are
@@ -66,6 +84,7 @@ from ..trajectories import ReferenceSample
 
 
 MOVING = 1e-6   # [m/s] a reference slower than this has no direction of travel of its own
+DIRECTIONS = ('free', 'reference')   # the sense of travel: any (eq. 16), the reference's
 
 
 @dataclass(frozen=True)
@@ -160,6 +179,8 @@ class ControllerConfig:
     integral_time: float = 0.0                 # [s] T_i; 0: no integral action
     integral_limit: float = 0.5                # [m/s^2] bound of the integral term per axis
     saturation: str = 'independent'            # independent | curvature
+    turn_gain: float = 0.0                     # [1/s] bound of the heading loop at low speed
+    direction: str = 'free'                    # free | reference: who decides the sense
     # the peer laws' gains (:mod:`.kanayama`, :mod:`.pure_pursuit`)
     kanayama_kx: float = 10.0                  # [1/s] along-track error
     kanayama_ky: float = 64.0                  # [1/m^2] cross-track error
@@ -180,6 +201,12 @@ class ControllerConfig:
                 raise ValueError(msg)
         if self.saturation not in SATURATIONS:
             msg = f'saturation must be one of {", ".join(SATURATIONS)}, got {self.saturation!r}'
+            raise ValueError(msg)
+        if self.direction not in DIRECTIONS:
+            msg = f'direction must be one of {", ".join(DIRECTIONS)}, got {self.direction!r}'
+            raise ValueError(msg)
+        if not (0.0 <= self.turn_gain < math.inf):
+            msg = f'turn_gain must be 0 (off) or a finite gain > 0 [1/s], got {self.turn_gain!r}'
             raise ValueError(msg)
         shortest = 1.0 / min(self.gains.k2, self.gains.k4)
         if not (self.integral_time == 0.0 or shortest < self.integral_time <= 1e4):
@@ -279,19 +306,29 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
 
     c, s = math.cos(theta), math.sin(theta)
     u1, u2 = _input(config, x, y, v, c, s, reference, extra)
-    # zero-speed guard: eq. (16) divides by v; below min_speed the inverse follows the
+    # zero-speed guard: eq. (16) divides by v; below the floor the inverse follows the
     # reference's signed speed, continuous through a cusp (see the module doc)
     # transform of eq. (16): U -> (vdot, omega)
     vdot = c * u1 + s * u2
     lateral = -s * u1 + c * u2
-    if abs(v_integrated) >= config.min_speed:
+    floor = config.min_speed
+    if config.turn_gain:
+        # the heading loop at low speed no faster than turn_gain (see the module doc)
+        floor = max(floor, math.hypot(u1, u2) / config.turn_gain)
+    sigma = clamp(float(reference.speed) / config.min_speed, 1.0)
+    if abs(v_integrated) >= floor:
         omega = lateral / v_integrated
     else:
-        sigma = clamp(float(reference.speed) / config.min_speed, 1.0)
-        omega = lateral * sigma / config.min_speed
+        omega = lateral * sigma / floor
     # saturation: acceleration first
     limited_vdot = clamp(vdot, config.max_linear_acceleration)
     v = unlimited_v = v_integrated + limited_vdot * dt
+    if (config.direction == 'reference' and sigma * v < 0.0 and
+            sigma * (c * reference.vx + s * reference.vy) < 0.0):
+        # driving the reference backwards, facing away from it: brake to a standstill,
+        # where the guard turns the robot round (see the module doc)
+        against = -1.0 if sigma > 0.0 else 1.0     # the sign of the wrong sense
+        v = against * max(0.0, against * v_integrated - config.max_linear_acceleration * dt)
     if config.saturation == 'curvature':
         # one factor for v and omega keeps the curvature; the wheels' limit included
         scale = limit_scale(Twist2D(v, omega), config.max_linear_speed,
@@ -303,7 +340,7 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
         v = clamp(v, config.max_linear_speed)
         limited_omega = clamp(omega, config.max_angular_speed)
         saturated = v != unlimited_v or limited_omega != omega
-    saturated = saturated or limited_vdot != vdot
+    saturated = saturated or limited_vdot != vdot or v != unlimited_v
     # back-calculation: the integrator holds what is sent, and vdot says how it moved
     rate = limited_vdot if v == unlimited_v else (v - v_integrated) / dt
     return ControlOutput(Twist2D(v, limited_omega), v, rate, (u1, u2), saturated)
@@ -432,12 +469,22 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
     v_integrated = memory.v_integrated
     vdot = c * u1 + s * u2
     lateral = -s * u1 + c * u2
+    floor = config.min_speed
+    if config.turn_gain:
+        floor = np.maximum(floor, np.hypot(u1, u2) / config.turn_gain)
     sigma = min(max(float(reference.speed) / config.min_speed, -1.0), 1.0)
     with np.errstate(divide='ignore', invalid='ignore'):
-        omega = np.where(np.abs(v_integrated) >= config.min_speed, lateral / v_integrated,
-                         lateral * sigma / config.min_speed)
+        omega = np.where(np.abs(v_integrated) >= floor, lateral / v_integrated,
+                         lateral * sigma / floor)
     limited_vdot = clamp_batch(vdot, config.max_linear_acceleration)
     command_v = unlimited_v = v_integrated + limited_vdot * dt
+    if config.direction == 'reference' and sigma != 0.0:
+        against = -1.0 if sigma > 0.0 else 1.0
+        opposed = (sigma * command_v < 0.0) & (sigma * (c * reference.vx + s * reference.vy)
+                                               < 0.0)
+        braked = against * np.maximum(0.0, against * v_integrated
+                                      - config.max_linear_acceleration * dt)
+        command_v = np.where(opposed, braked, command_v)
     if config.saturation == 'curvature':
         scale = limit_scale_batch(command_v, omega, config.max_linear_speed,
                                   config.max_angular_speed, config.geometry)
@@ -447,7 +494,7 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
         command_v = clamp_batch(command_v, config.max_linear_speed)
         command_omega = clamp_batch(omega, config.max_angular_speed)
         saturated = (command_v != unlimited_v) | (command_omega != omega)
-    saturated = saturated | (limited_vdot != vdot)
+    saturated = saturated | (limited_vdot != vdot) | (command_v != unlimited_v)
     if not integral:
         along, cross, heading = memory.integral_along, memory.integral_cross, memory.heading
     return command_v, command_omega, BatchMemory(command_v, along, cross, heading, saturated)
