@@ -19,7 +19,7 @@ import os
 import time
 
 # run as a script, test/ is on the path: the benchmarks share one way to start processes
-from bench_real_base import start
+from bench_real_base import controller_hears_odometry, start
 from diff_drive_tracking.studies.bench import stop_processes
 
 BASE = ['-p', 'actuator_time_constant:=0.05', '-p', 'position_noise_std:=0.001',
@@ -67,7 +67,6 @@ def main() -> int:
     os.environ.setdefault('ROS_DOMAIN_ID', str(20 + os.getpid() % 40))
     os.environ.setdefault('ROS_LOG_DIR', '/tmp/ddt_bench_logs')
     import numpy as np
-    from diagnostic_msgs.msg import DiagnosticArray
     import rclpy
     from nav_msgs.msg import Odometry, Path
     from rclpy.executors import SingleThreadedExecutor
@@ -82,12 +81,7 @@ def main() -> int:
                              lambda m: truth.append((conv.header_stamp_nanoseconds(m) / 1e9,
                                                      conv.pose_from_odometry(m))), 1000)
     plan_pub = node.create_publisher(Path, 'plan', 10)
-    # the controller's own word that it hears the base: its odometry age on /diagnostics
-    # (discovery here can take 3 s; a plan sent before would start with the robot behind)
-    heard = []
-    node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: heard.extend(
-        float(kv.value) for status in m.status if status.hardware_id == 'controller'
-        for kv in status.values if kv.key == 'odometry_age'), 10)
+    heard = controller_hears_odometry(node)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
 
@@ -101,8 +95,7 @@ def main() -> int:
         '-p', 'max_wheel_speed:=6.67'])]
     try:
         waited = time.monotonic()
-        while plan_pub.get_subscription_count() < 1 or not truth or \
-                not any(age < 1.0 for age in heard):
+        while plan_pub.get_subscription_count() < 1 or not truth or not heard():
             if time.monotonic() - waited > 30.0:
                 print('the controller did not hear the simulator within 30 s', flush=True)
                 return 1

@@ -41,6 +41,21 @@ def start(executable, config, extra):
     return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+def controller_hears_odometry(node):
+    """
+    Subscribe ``node`` to /diagnostics; return a test of the controller hearing odometry.
+
+    The controller's own word (its odometry age), since discovery here can take 3 s: a
+    reference that starts before would start with the robot behind it.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    ages = []
+    node.create_subscription(DiagnosticArray, '/diagnostics', lambda msg: ages.extend(
+        float(kv.value) for status in msg.status if status.hardware_id == 'controller'
+        for kv in status.values if kv.key == 'odometry_age'), 10)
+    return lambda: any(age < 1.0 for age in ages)
+
+
 def one_run(seconds: float, paper: bool) -> tuple:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -52,11 +67,18 @@ def one_run(seconds: float, paper: bool) -> tuple:
     collector = RunCollector()
     executor = SingleThreadedExecutor()
     executor.add_node(collector)
+    heard = controller_hears_odometry(collector)
     processes = [start('simulator', 'simulator.yaml', BASE),
-                 start('controller', 'controller.yaml', PAPER if paper else []),
-                 start('trajectory_publisher', 'trajectory_publisher.yaml',
-                       ['-p', f'duration:={seconds}'])]
+                 start('controller', 'controller.yaml', PAPER if paper else [])]
     try:
+        waited = time.monotonic()
+        while not heard():
+            if time.monotonic() - waited > 30.0:
+                raise RuntimeError('the controller did not hear the simulator within 30 s')
+            executor.spin_once(timeout_sec=0.1)
+        # the reference starts once the controller can have heard it (discovery: 3 s)
+        processes.append(start('trajectory_publisher', 'trajectory_publisher.yaml',
+                               ['-p', f'duration:={seconds}', '-p', 'start_delay:=4.0']))
         deadline = time.monotonic() + seconds + 30.0
         record = collector.record
         while time.monotonic() < deadline:
