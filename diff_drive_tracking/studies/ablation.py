@@ -5,7 +5,9 @@ For every scenario, :func:`ablate` runs the controller as the scenario configure
 real-base defaults, for the realistic scenarios), the paper's law as written
 (:data:`~..core.defaults.PAPER`), and the defaults with one feature switched off at a
 time. Each run reports the RMSE of eq. (17) over the whole run and over the steady state
-(after ``STEADY_FROM``), offline and, with ``nodes``, through the nodes in lockstep.
+(after ``STEADY_FROM``) and the heading's RMSE over the whole run (which shows a robot that
+tracks the position driving backwards), offline and, with ``nodes``, through the nodes in
+lockstep.
 """
 
 from dataclasses import dataclass
