@@ -310,3 +310,19 @@ def test_a_bad_real_base_key_names_the_key_and_what_is_allowed(section, key, val
             'control_rate': 50.0, section: {key: value}}
     with pytest.raises(ScenarioError, match=re.escape(f"scenario 'bad.yaml': {message}")):
         scenario_from_dict(data, source='bad.yaml')
+
+
+def test_ablate_runs_every_variant_and_prints_the_heading(tmp_path):
+    from diff_drive_tracking.boundary.scenario_file import find_scenario
+    from diff_drive_tracking.studies.ablation import ablate, format_rows, VARIANTS
+    text = find_scenario('turned_round').read_text().replace('duration: 60.0', 'duration: 20.0')
+    short = tmp_path / 'turned_round.yaml'
+    short.write_text(text)
+    rows = ablate([str(short)])
+    assert [r.variant for r in rows] == [label for label, _ in VARIANTS]
+    by_variant = {r.variant: r.overall for r in rows}
+    # from the turn at 10 s on the paper's law drives backwards (heading about pi off), the
+    # defaults turn about (0.64 and 2.15 rad RMS over the 20 s when written)
+    assert by_variant['paper law'].rmse_heading > 2.0 * by_variant['as configured'].rmse_heading
+    table = format_rows(rows)
+    assert 'heading' in table.splitlines()[1] and len(table.splitlines()) == 2 + len(VARIANTS)
