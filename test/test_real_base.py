@@ -312,6 +312,7 @@ def test_a_bad_real_base_key_names_the_key_and_what_is_allowed(section, key, val
         scenario_from_dict(data, source='bad.yaml')
 
 
+@pytest.mark.ros    # studies.ablation imports the experiment, which imports ROS messages
 def test_ablate_runs_every_variant_and_prints_the_heading(tmp_path):
     from diff_drive_tracking.boundary.scenario_file import find_scenario
     from diff_drive_tracking.studies.ablation import ablate, format_rows, VARIANTS
