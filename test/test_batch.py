@@ -110,4 +110,5 @@ def test_turned_round_the_batch_brakes_and_turns_as_the_scalar_law_does():
             free = simulate(replace(run, controller=replace(controller, direction='free')))
             braked.append(bool(np.any(scalar.log.v_cmd != free.log.v_cmd)))
             assert_same_run(batch, index, scalar)
-        assert any(braked) or turn_gain     # without the turn gain, the 3 rad turn brakes
+        if turn_gain == 0.0:
+            assert any(braked)     # without the turn gain, the 3 rad turn takes the brake

@@ -1,6 +1,7 @@
 """The tracking law of eqs. (9)-(16): structure, transform, guards and limits."""
 
 import math
+import re
 
 from diff_drive_tracking.core.laws import (control_input, control_step, ControllerConfig,
                                            Gains, Law, measured_state_vector, MeasuredState,
@@ -201,5 +202,5 @@ def test_a_robot_facing_the_reference_way_may_still_back_off_a_little():
     ('direction', 'sideways', 'direction must be one of free, reference'),
 ])
 def test_a_bad_turn_gain_or_direction_is_refused(key, value, message):
-    with pytest.raises(ValueError, match=message.replace('(', r'\(').replace(')', r'\)')):
+    with pytest.raises(ValueError, match=re.escape(message)):
         ControllerConfig(**{key: value})
