@@ -25,6 +25,7 @@ from node_harness import Harness
 from process_harness import Processes
 import pytest
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from visualization_msgs.msg import MarkerArray
@@ -286,6 +287,32 @@ def test_the_lifecycle_controller_tracks_only_when_active(processes, ros_context
     assert processes.stop(managed) == 0
     assert 'Traceback' not in Processes.log(managed)
     client.destroy_node()
+
+
+def test_callbacks_that_run_after_cleanup_do_nothing(ros_context):
+    """An event queued before cleanup: its callback must not end the executor."""
+    from rclpy.serialization import serialize_message
+    node = controller_node.LifecycleController(context=ros_context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('trigger', value='timer')])
+    try:
+        before = set(node.subscriptions), set(node.timers)
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        assert node.trigger_activate() == TransitionCallbackReturn.SUCCESS
+        subscriptions = [s for s in node.subscriptions if s not in before[0]]
+        timers = [t for t in node.timers if t not in before[1]]
+        assert {s.topic_name for s in subscriptions} == {
+            '/odom', '/reference/odom', '/reference/accel', '/reference/path'}
+        assert len(timers) >= 3
+        assert node.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+        assert node.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
+        for subscription in subscriptions:
+            msg = subscription.msg_type()
+            subscription.callback(serialize_message(msg) if subscription.raw else msg)
+        for timer in timers:
+            timer.callback()
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS   # still usable
+    finally:
+        node.destroy_node()
 
 
 def test_configure_refuses_a_bad_parameter_and_says_why(processes, ros_context):

@@ -349,7 +349,8 @@ class Controller(Node):
                           lambda msg: self._on_reference_half('odom', msg)),
             self._decoded(AccelStamped, 'reference/accel',
                           lambda msg: self._on_reference_half('accel', msg))]
-        self.create_subscription(Path, 'reference/path', self._on_path, qos.LATCHED)
+        self.create_subscription(Path, 'reference/path', self._while_configured(self._on_path),
+                                 qos.LATCHED)
         if self.settings.trigger == 'odometry' and not self.follows_path:
             # each odometry message waits for its reference: hear odometry only once the
             # reference stream is matched, or a lockstep simulator, which starts when odom
@@ -357,8 +358,9 @@ class Controller(Node):
             # step can reach us (a volatile sample sent before matching is lost, and the
             # step then waited for the simulator's timeout)
             self._odometry_gate = self.create_timer(
-                ODOMETRY_GATE_PERIOD, lambda: self._subscribe_odometry_when_matched(
-                    reference, sensor_qos), clock=Clock(clock_type=ClockType.STEADY_TIME))
+                ODOMETRY_GATE_PERIOD, self._while_configured(
+                    lambda: self._subscribe_odometry_when_matched(reference, sensor_qos)),
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
         self.plan = PlanFollower(PlanLimits(self._values['path.max_speed'],
@@ -375,21 +377,23 @@ class Controller(Node):
             # once such a publisher shows up, gets the plan it sent before we were there
             # (asking for it from the start would warn of incompatible QoS with every
             # volatile planner); a plan heard twice changes nothing
-            self._plan_sub = self.create_subscription(Path, 'plan', self._on_plan, 10)
-            self.create_timer(PLAN_DISCOVERY, self._discover_latched_plan,
+            self._plan_sub = self.create_subscription(
+                Path, 'plan', self._while_configured(self._on_plan), 10)
+            self.create_timer(PLAN_DISCOVERY, self._while_configured(self._discover_latched_plan),
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         if self.settings.law.estimator.pose_source == 'localization':
             self.create_subscription(PoseWithCovarianceStamped, 'localization',
-                                     self._on_localization, sensor_qos)
+                                     self._while_configured(self._on_localization), sensor_qos)
         self.overruns = Overruns(period)
         # timer trigger: one cycle per period; odometry trigger: a watchdog, which need not
         # wake at a high control rate (1 kHz odometry would mean 1 kHz timer wake-ups): at
         # most every WATCHDOG_PERIOD, and within a tenth of the input timeout
         timer_period = period if self.settings.trigger == 'timer' else max(
             period, min(WATCHDOG_SHARE * self.settings.input_timeout, WATCHDOG_PERIOD))
-        self.create_timer(timer_period, self._on_timer)
-        self._clock_checker = self.create_timer(NO_CLOCK_WARNING, self._check_clock,
-                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(timer_period, self._while_configured(self._on_timer))
+        self._clock_checker = self.create_timer(
+            NO_CLOCK_WARNING, self._while_configured(self._check_clock),
+            clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._build_views()
         self.get_logger().info(
             f'law {self.settings.law.law.value}, trigger {self.settings.trigger}, '
@@ -405,11 +409,13 @@ class Controller(Node):
         if self._values['visualization_rate'] > 0.0:
             self._driven_pub = self.create_publisher(Path, 'driven_path', 1)
             self._markers_pub = self.create_publisher(MarkerArray, 'tracking_markers', 1)
-            self.create_timer(1.0 / self._values['visualization_rate'], self._show)
+            self.create_timer(1.0 / self._values['visualization_rate'],
+                              self._while_configured(self._show))
         namespace = self.get_namespace().strip('/')
         self._marker_prefix = f'{namespace}/' if namespace else ''   # robot1/reference
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(self._values['diagnostics_period'], self._diagnose)
+        self.create_timer(self._values['diagnostics_period'],
+                          self._while_configured(self._diagnose))
 
     def _teardown(self) -> None:
         """Remove what _build created: topics, timers (a managed node's cleanup)."""
@@ -445,6 +451,20 @@ class Controller(Node):
         return (self._odometry.stamp if self._odometry else None,
                 self._references[-1].t if self._references else None)
 
+    def _while_configured(self, callback):
+        """
+        Return ``callback``, made to do nothing while the node has no settings.
+
+        A managed node's cleanup destroys its subscriptions and timers, yet rclpy's
+        EventsExecutor may still run a callback of theirs for an event queued before: with
+        the settings gone it would raise and end the executor, and the node would answer
+        no lifecycle service any more.
+        """
+        def guarded(*args) -> None:
+            if self.settings is not None:
+                callback(*args)
+        return guarded
+
     # --- inputs ---------------------------------------------------------------------------
 
     def _decoded(self, msg_type, topic: str, handler, qos_profile=10):
@@ -465,7 +485,8 @@ class Controller(Node):
                 return
             handler(msg)
 
-        return self.create_subscription(msg_type, topic, take, qos_profile, raw=True)
+        return self.create_subscription(msg_type, topic, self._while_configured(take),
+                                        qos_profile, raw=True)
 
     def _subscribe_odometry_when_matched(self, reference, sensor_qos) -> None:
         if all(s.get_publisher_count() >= 1 for s in reference):
@@ -542,8 +563,8 @@ class Controller(Node):
         infos = self.get_publishers_info_by_topic(self._plan_sub.topic_name)
         if any(info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
                for info in infos):
-            self._latched_plan = self.create_subscription(Path, 'plan', self._on_plan,
-                                                          qos.LATCHED)
+            self._latched_plan = self.create_subscription(
+                Path, 'plan', self._while_configured(self._on_plan), qos.LATCHED)
 
     def _on_plan(self, msg: Path) -> None:
         try:
