@@ -1,23 +1,110 @@
-"""Test session set-up: a private ROS log directory and a ROS domain of its own."""
+"""Test session set-up: a private ROS log directory and a quiet ROS domain of its own."""
 
+import gc
+import importlib.util
 import os
+import sys
 import tempfile
+import time
 
 # rclpy needs a writable log directory; keep ROS logs out of the user's home.
 os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='ddt_ros_log_'))
-# Two test sessions on one domain hear each other: give each its own (0..101 on Linux).
-os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
-os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+MAX_DOMAIN_ID = 101      # the highest domain whose ports Fast DDS can open on Linux
+PROBE_SECONDS = 1.5      # how long a domain must stay silent to count as free
+PROBE_ATTEMPTS = 12
+
+
+def heard_nodes(domains, seconds=PROBE_SECONDS):
+    """Return the ROS nodes heard on any of ``domains`` within ``seconds`` (one probe each)."""
+    import rclpy
+    from rclpy.node import Node
+    probes = []
+    try:
+        for domain in domains:
+            context = rclpy.Context()
+            rclpy.init(args=['--ros-args', '--log-level', 'fatal'], context=context,
+                       domain_id=domain)
+            probes.append((context, Node('ddt_domain_probe', context=context)))
+        deadline = time.monotonic() + seconds
+        while True:
+            heard = [(name, namespace) for _, node in probes
+                     for name, namespace in node.get_node_names_and_namespaces()
+                     if name != 'ddt_domain_probe']
+            if heard or time.monotonic() >= deadline:
+                return heard
+            time.sleep(0.05)
+    finally:
+        for context, node in probes:
+            node.destroy_node()
+            rclpy.try_shutdown(context=context)
+
+
+def quiet_domain(first):
+    """
+    Return a domain d from ``first`` on where neither d nor d + 1 has a ROS node.
+
+    The session's nodes publish ``cmd_vel``, ``odom`` and ``/clock`` under the usual names
+    and wait for subscribers by count; a foreign graph on the same domain (another test
+    session, a benchmark, a robot) answers those counts and feeds them its messages. The
+    experiment's second worker takes d + 1, so both are probed.
+    """
+    domain = first
+    for _ in range(PROBE_ATTEMPTS):
+        pair = (domain, domain + 1 if domain < MAX_DOMAIN_ID else 0)
+        heard = heard_nodes(pair)
+        if not heard:
+            return domain
+        print(f'conftest: domains {pair} are in use ({len(heard)} nodes heard), trying others',
+              file=sys.stderr)
+        domain = (domain + 2) % MAX_DOMAIN_ID
+    print(f'conftest: no quiet domain found; using {domain}', file=sys.stderr)
+    return domain
+
+
+# Never the inherited ROS_DOMAIN_ID: the tests command robots, and a user's domain may hold
+# a real one. DDT_TEST_DOMAIN_ID pins the session's domain without a probe.
+# Discovery stays on this machine for the same reason.
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+if os.environ.get('DDT_TEST_DOMAIN_ID'):
+    os.environ['ROS_DOMAIN_ID'] = os.environ['DDT_TEST_DOMAIN_ID']
+elif importlib.util.find_spec('rclpy') is not None:   # not in the compat run, without ROS
+    os.environ['ROS_DOMAIN_ID'] = str(quiet_domain(1 + os.getpid() % (MAX_DOMAIN_ID - 1)))
 
 
 import pytest  # noqa: E402
 
 
+@pytest.hookimpl(wrapper=True, tryfirst=True)
+def pytest_runtest_makereport(item, call):
+    """Mark a test that failed, so that its fixtures can clear what it left behind."""
+    report = yield
+    if report.failed:
+        item.ddt_failed = True
+    return report
+
+
+def destroy_nodes_of(context):
+    """
+    Destroy every node still alive in ``context``.
+
+    A failed test keeps its nodes alive through its traceback, and a node outlives the
+    shutdown of its context: its subscriptions would stay on the domain and answer the
+    subscriber counts of the tests after it. Only after a failure: the scan costs 0.1 s.
+    """
+    from rclpy.node import Node
+    for node in [obj for obj in gc.get_objects() if isinstance(obj, Node)]:
+        if node.context is context:
+            node.destroy_node()
+
+
 @pytest.fixture
-def ros_context():
+def ros_context(request):
     """Yield an initialized rclpy context of the test's own; shut it down afterwards."""
     import rclpy
     context = rclpy.Context()
     rclpy.init(context=context)
     yield context
+    if getattr(request.node, 'ddt_failed', False):
+        destroy_nodes_of(context)
     rclpy.try_shutdown(context=context)

@@ -17,6 +17,24 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+def heard_by(node, publisher, node_name):
+    """
+    Return whether a node called ``node_name`` subscribes to ``publisher``'s topic, matched.
+
+    A count of matched subscribers alone may be met by another node on the topic (one of the
+    test's own, another graph on the domain) before the awaited one is there: the count
+    must reach every subscription the publisher can match, the awaited one among them.
+    """
+    offered = publisher.qos_profile
+    matchable = [info for info in node.get_subscriptions_info_by_topic(publisher.topic_name)
+                 if not (offered.reliability == ReliabilityPolicy.BEST_EFFORT and
+                         info.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
+                 and not (offered.durability == DurabilityPolicy.VOLATILE and
+                          info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL)]
+    return (any(info.node_name == node_name for info in matchable) and
+            publisher.get_subscription_count() >= len(matchable))
+
+
 class Harness(Node):
     """Publishes clock, odometry and reference; records commands and errors."""
 
@@ -101,8 +119,10 @@ class Harness(Node):
         self.publish_path(start, end, frame_id)
         self.spin_until(lambda: controller.span == (start, end), 'the Path')
 
-    def wait_matched(self, publisher, count=1):
-        self.spin_until(lambda: publisher.get_subscription_count() >= count, 'a subscriber')
+    def wait_matched(self, publisher, node_name='controller'):
+        """Wait until the node under test subscribes to ``publisher``'s topic, matched."""
+        self.spin_until(lambda: heard_by(self, publisher, node_name),
+                        f'{node_name} on {publisher.topic_name}')
 
     def wait_publishers(self, *topics):
         for topic in topics:

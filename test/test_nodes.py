@@ -173,7 +173,7 @@ def test_simulator_stops_the_robot_when_commands_stop_and_reset_puts_it_back(ros
     harness = Harness(ros_context)
     sim = harness.add(Simulator(context=ros_context, parameter_overrides=sim_time(
         physics_rate=100.0, odom_rate=50.0, cmd_timeout=0.2, initial_x=1.0)))
-    harness.wait_matched(harness.cmd_pub)
+    harness.wait_matched(harness.cmd_pub, 'simulator')
     harness.wait_publishers('odom')
     harness.tick(1.0, sim.get_clock())
     cmd = conv.Twist2D(0.5, 0.0)

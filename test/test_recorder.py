@@ -15,6 +15,7 @@ from geometry_msgs.msg import PoseStamped, Twist
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from nav_msgs.msg import Odometry, Path
+from node_harness import heard_by
 from process_harness import BIN, Processes
 import pytest
 from rclpy.executors import SingleThreadedExecutor
@@ -80,7 +81,7 @@ def recorded(ros_context, tmp_path):
     executor.add_node(source)
     executor.add_node(recorder)
     spin_until(executor, lambda: not recorder.pending_topics() and
-               odom_pub.get_subscription_count() >= 1, 'the recorder to subscribe')
+               heard_by(source, odom_pub, 'recorder'), 'the recorder to subscribe')
     spin_until(executor, lambda: recorder.counts.get('/reference/path') == 1, 'the latched Path')
     sent = [odometry(k) for k in range(100)]
     for msg in sent:
@@ -219,7 +220,7 @@ def publish_burst(ros_context):
     odom_pub = node.create_publisher(Odometry, 'odom', 10)
     cmd_pub = node.create_publisher(Twist, 'cmd_vel', 10)
     deadline = time.monotonic() + WAIT
-    while odom_pub.get_subscription_count() < 1 or cmd_pub.get_subscription_count() < 1:
+    while not (heard_by(node, odom_pub, 'recorder') and heard_by(node, cmd_pub, 'recorder')):
         assert time.monotonic() < deadline, 'the recorder never subscribed'
         time.sleep(0.05)
     next_time = time.perf_counter()
@@ -326,7 +327,7 @@ def test_a_write_error_stops_recording_without_a_crash(ros_context, tmp_path):
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(source)
     executor.add_node(recorder)
-    spin_until(executor, lambda: odom_pub.get_subscription_count() >= 1, 'the recorder')
+    spin_until(executor, lambda: heard_by(source, odom_pub, 'recorder'), 'the recorder')
     odom_pub.publish(odometry(0))
     spin_until(executor, lambda: recorder.counts.get('/odom') == 1, 'the first message')
     recorder.bag.flush()
