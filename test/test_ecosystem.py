@@ -292,8 +292,12 @@ def test_the_lifecycle_controller_tracks_only_when_active(processes, ros_context
 def test_callbacks_that_run_after_cleanup_do_nothing(ros_context):
     """An event queued before cleanup: its callback must not end the executor."""
     from rclpy.serialization import serialize_message
-    node = controller_node.LifecycleController(context=ros_context, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('trigger', value='timer')])
+    # a name of its own: rclpy keeps a lifecycle node's services until the node is garbage
+    # collected, and they would answer the next test's calls to controller/get_state
+    node = controller_node.LifecycleController(
+        context=ros_context, cli_args=['--ros-args', '-r', '__node:=cleaned_up_controller'],
+        parameter_overrides=[Parameter('use_sim_time', value=True),
+                             Parameter('trigger', value='timer')])
     try:
         before = set(node.subscriptions), set(node.timers)
         assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
