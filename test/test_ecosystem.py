@@ -292,12 +292,8 @@ def test_the_lifecycle_controller_tracks_only_when_active(processes, ros_context
 def test_callbacks_that_run_after_cleanup_do_nothing(ros_context):
     """An event queued before cleanup: its callback must not end the executor."""
     from rclpy.serialization import serialize_message
-    # a name of its own: rclpy keeps a lifecycle node's services until the node is garbage
-    # collected, and they would answer the next test's calls to controller/get_state
-    node = controller_node.LifecycleController(
-        context=ros_context, cli_args=['--ros-args', '-r', '__node:=cleaned_up_controller'],
-        parameter_overrides=[Parameter('use_sim_time', value=True),
-                             Parameter('trigger', value='timer')])
+    node = controller_node.LifecycleController(context=ros_context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('trigger', value='timer')])
     try:
         before = set(node.subscriptions), set(node.timers)
         assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
@@ -317,6 +313,26 @@ def test_callbacks_that_run_after_cleanup_do_nothing(ros_context):
         assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS   # still usable
     finally:
         node.destroy_node()
+
+
+def test_a_destroyed_managed_controller_leaves_no_service_behind(ros_context):
+    """Destroyed in a script, it must not go on being found under controller/get_state."""
+    node = controller_node.LifecycleController(context=ros_context)
+    observer = Node('observer', context=ros_context)
+
+    def lifecycle_services():
+        return [name for name, types in observer.get_service_names_and_types()
+                if name.startswith('/controller/') and types[0].startswith('lifecycle_msgs/')]
+
+    deadline = time.monotonic() + 10.0
+    while len(lifecycle_services()) < 5:
+        assert time.monotonic() < deadline, lifecycle_services()
+        time.sleep(0.05)
+    node.destroy_node()   # the object lives on in this frame, as in a script
+    while lifecycle_services() or 'controller' in observer.get_node_names():
+        assert time.monotonic() < deadline, lifecycle_services()
+        time.sleep(0.05)
+    observer.destroy_node()
 
 
 def test_configure_refuses_a_bad_parameter_and_says_why(processes, ros_context):

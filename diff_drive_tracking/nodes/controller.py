@@ -942,6 +942,17 @@ class LifecycleController(Controller, LifecycleNode):
         """Stop commanding and go back to unconfigured."""
         return self.on_shutdown(state)
 
+    def destroy_node(self) -> None:
+        """
+        Destroy the node together with its lifecycle services.
+
+        rclpy's LifecycleNode leaves its state machine to the garbage collector, and with it
+        the lifecycle services and the node on the graph: a managed controller destroyed in
+        a script was still found under ``controller/get_state`` and answered nothing.
+        """
+        self._state_machine.destroy_when_not_in_use()
+        super().destroy_node()
+
 
 def main(args=None) -> int:
     """Run the controller node."""
