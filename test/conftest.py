@@ -90,7 +90,8 @@ def destroy_nodes_of(context):
 
     A failed test keeps its nodes alive through its traceback, and a node outlives the
     shutdown of its context: its subscriptions would stay on the domain and answer the
-    subscriber counts of the tests after it. Only after a failure: the scan costs 0.1 s.
+    subscriber counts of the tests after it. Only after a failure: the scan costs about
+    0.06 s here.
     """
     from rclpy.node import Node
     for node in [obj for obj in gc.get_objects() if isinstance(obj, Node)]:

@@ -316,7 +316,9 @@ def test_a_bad_real_base_key_names_the_key_and_what_is_allowed(section, key, val
 def test_ablate_runs_every_variant_and_prints_the_heading(tmp_path):
     from diff_drive_tracking.boundary.scenario_file import find_scenario
     from diff_drive_tracking.studies.ablation import ablate, format_rows, VARIANTS
-    text = find_scenario('turned_round').read_text().replace('duration: 60.0', 'duration: 20.0')
+    text = find_scenario('turned_round').read_text()
+    assert 'duration: 60.0' in text   # else the run below is not the 20 s one it claims
+    text = text.replace('duration: 60.0', 'duration: 20.0')
     short = tmp_path / 'turned_round.yaml'
     short.write_text(text)
     rows = ablate([str(short)])
