@@ -28,13 +28,15 @@ COMPAT_PYTHON ?= python3.12
 COMPAT_VENV := .venv-compat
 ROS_TEST_MODULES := test_flake8 test_pep257 test_conversions test_nodes test_parameter_files \
                     test_processes test_bag_file test_recorder test_experiment test_follow_path \
-                    test_faults test_ecosystem test_fleet test_tune test_benchmark
+                    test_faults test_ecosystem test_fleet test_tune test_benchmark \
+                    test_runtime_parameters
 compat:
 	@$(COMPAT_PYTHON) -c 'import sys' 2>/dev/null || \
 	    { echo "compat: no working $(COMPAT_PYTHON); set COMPAT_PYTHON=/path/to/python3.12"; exit 1; }
 	test -x $(COMPAT_VENV)/bin/python || $(COMPAT_PYTHON) -m venv $(COMPAT_VENV)
 	$(COMPAT_VENV)/bin/pip install --quiet --disable-pip-version-check \
-	    numpy==1.26.4 scipy==1.17.1 PyYAML==6.0.4 pytest==9.2.0 pytest-timeout==2.4.0
+	    numpy==1.26.4 scipy==1.17.1 PyYAML==6.0.4 pytest==9.2.0 pytest-timeout==2.4.0 \
+	    hypothesis==6.170.15 sortedcontainers==2.4.0
 	$(COMPAT_VENV)/bin/python -m pytest -q -p no:cacheprovider -m "not ros" \
 	    $(foreach m,$(ROS_TEST_MODULES),--ignore=test/$(m).py)
 

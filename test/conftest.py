@@ -23,7 +23,8 @@ def heard_nodes(domains, seconds=PROBE_SECONDS):
     try:
         for domain in domains:
             context = rclpy.Context()
-            rclpy.init(args=['--ros-args', '--log-level', 'fatal'], context=context,
+            rclpy.init(args=['--ros-args', '--log-level', 'ddt_domain_probe:=fatal'],
+                       context=context,
                        domain_id=domain)
             probes.append((context, Node('ddt_domain_probe', context=context)))
         deadline = time.monotonic() + seconds

@@ -16,7 +16,9 @@ The outcomes:
 - ``kept``: a finalized bag keeps every message; damaged bytes are never read, replayed or
   recovered as data;
 - ``applied``: the values given are the ones in force (none silently dropped);
-- ``logged``: a warning, at most one a second, says what happened and how often.
+- ``logged``: a warning, at most one a second, says what happened and how often;
+- ``bounded``: no callback fails, and every command sent is finite and within the limits
+  in force (the fuzzed inputs).
 """
 
 import importlib
@@ -41,6 +43,7 @@ import pytest
 from rclpy.serialization import serialize_message
 from test_follow_path import drive, plan_message
 from test_follow_path import path_rig  # noqa: F401 (a fixture the plan tests share)
+from test_fuzz import EXAMPLES
 from test_scenario_file import BAD
 
 TEST_DIR = Path(__file__).resolve().parent
@@ -52,7 +55,7 @@ PERIOD = 0.02        # [s] its default control period
 ODOMETRY = 'nav_msgs/msg/Odometry'
 
 ZERO, EXIT_2, REFUSED, KEPT = 'zero', 'exit 2', 'refused', 'kept'
-APPLIED, LOGGED = 'applied', 'logged'
+APPLIED, LOGGED, BOUNDED = 'applied', 'logged', 'bounded'
 
 # --- the matrix --------------------------------------------------------------------------
 
@@ -164,6 +167,49 @@ MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
      'test_bag_file.py::test_recovery_keeps_every_flushed_message_of_a_cut_off_file'),
     ('load', 'the control timer misses periods (1 kHz)', LOGGED,
      'test_faults.py::test_missed_control_periods_are_counted_and_reported'),
+    ('parameters at run time', '`max_linear_speed` set while the speed comes from the '
+     'estimate (the filter was rebuilt empty: IndexError)', APPLIED,
+     'test_reconfigure.py::test_the_reported_crash_max_linear_speed_with_the_speed_estimate'),
+    ('parameters at run time', 'every change of the configuration between two cycles of the '
+     'core (limits, gains, law, speed source, estimator noise)', APPLIED,
+     'test_reconfigure.py::'
+     'test_a_change_between_two_cycles_leaves_a_tracker_the_next_cycle_can_use'),
+    ('parameters at run time', 'every run-time parameter at a valid value while tracking, in '
+     '8 modes', APPLIED, 'test_runtime_parameters.py::'
+     'test_every_run_time_parameter_set_while_tracking_is_refused_or_in_force'),
+    ('parameters at run time', 'every run-time parameter at an invalid value while tracking, '
+     'in 8 modes', REFUSED, 'test_runtime_parameters.py::'
+     'test_every_run_time_parameter_set_while_tracking_is_refused_or_in_force'),
+    ('internal error', 'an exception escapes a callback of the controller', ZERO,
+     'test_faults.py::test_a_fault_in_a_callback_stops_the_robot_and_the_node'),
+    ('internal error', 'the same in the controller process (one error line, exit status 1)',
+     ZERO, 'test_processes.py::test_a_fault_in_a_callback_sends_a_zero_logs_one_line_and_exits_1'),
+    ('clock', '/clock before 1970 (negative seconds; rclpy cannot take it)', LOGGED,
+     'test_fuzz.py::test_the_node_takes_any_clock'),
+] + [
+    ('fuzzed input', f'{what} ({EXAMPLES[key]} examples)', BOUNDED, f'test_fuzz.py::{test}')
+    for what, key, test in (
+        ('Odometry of any values, to the core', 'core: odometry messages',
+         'test_any_odometry_message_is_refused_or_tracked_within_the_limits'),
+        ('any pose, speed and stamp, to the tracker', 'core: tracker states',
+         'test_the_tracker_takes_any_state_and_commands_within_the_limits'),
+        ('any plan, to the plan follower', 'core: plans',
+         'test_any_plan_is_refused_or_followed_within_the_limits'),
+        ('Odometry, to the node', 'node: odometry',
+         'test_the_node_takes_any_odometry'),
+        ('the reference stream, to the node', 'node: reference stream',
+         'test_the_node_takes_any_reference_stream'),
+        ('the reference Path, to the node', 'node: reference path',
+         'test_the_node_takes_any_reference_path'),
+        ('a plan, to the node', 'node: plan',
+         'test_the_node_takes_any_plan'),
+        ('PoseWithCovarianceStamped, to the node', 'node: localization',
+         'test_the_node_takes_any_localization'),
+        ('/clock, to the node', 'node: /clock',
+         'test_the_node_takes_any_clock'),
+        ('random and damaged bytes on the raw subscriptions', 'node: raw bytes',
+         'test_the_node_takes_any_bytes_on_its_raw_subscriptions'),
+    )
 ]
 
 
@@ -179,7 +225,7 @@ def test_every_row_is_held_by_a_test_that_exists():
     for row in MATRIX:
         module, function, _ = held_by(row)
         assert callable(getattr(importlib.import_module(module), function, None)), row
-        assert row[2] in (ZERO, EXIT_2, REFUSED, KEPT, APPLIED, LOGGED), row
+        assert row[2] in (ZERO, EXIT_2, REFUSED, KEPT, APPLIED, LOGGED, BOUNDED), row
 
 
 def matrix_table():
@@ -665,3 +711,33 @@ def test_plots_into_a_place_that_cannot_hold_them(tmp_path, capsys):
     (tmp_path / 'file').write_text('')
     one_line(*ddt(['analyze', str(path), '--plots', str(tmp_path / 'file' / 'figures')],
                   capsys), 'cannot write the figures: Not a directory')
+
+
+@pytest.mark.ros
+def test_a_fault_in_a_callback_stops_the_robot_and_the_node(make_rig, capfd):
+    harness, controller = make_rig()
+    harness.tick(1.0, controller.get_clock())
+    t = track(harness, controller, 1.0, 5)
+    assert controller.status is Status.TRACKING
+    assert last_command(harness) != (0.0, 0.0)
+
+    def step(*args, **kwargs):
+        raise RuntimeError('injected fault')
+
+    controller.tracker.step = step
+    capfd.readouterr()
+    t = track(harness, controller, t, 1)
+    harness.spin_until(lambda: last_command(harness) == (0.0, 0.0), 'the zero')
+    assert controller.failed
+    heard = len(harness.commands)
+    for _ in range(5):       # inputs go on: the failed node takes none and commands nothing
+        ref = harness.publish_reference(CIRCLE, t, t0=1.0)
+        harness.publish_odometry(t, (ref.x, ref.y, ref.heading), ref.speed)
+        t = round(t + PERIOD, 6)
+        harness.tick(t, controller.get_clock())
+    assert len(harness.commands) == heard
+    assert controller.input_stamps[0] < t - 5 * PERIOD
+    captured = capfd.readouterr()
+    errors = [line for line in (captured.out + captured.err).splitlines()
+              if 'internal error' in line]
+    assert len(errors) == 1 and 'RuntimeError: injected fault' in errors[0], captured

@@ -215,3 +215,48 @@ def test_colcon_build_installs_executables_where_ros2_run_looks(
     executor.spin_until_future_complete(future, timeout_sec=10.0)
     assert future.result().values[0].string_value == 'fb'
     node.destroy_node()
+
+
+# the controller with a fault injected into its control cycle: it commands (0.3, 0.1)
+# until the file named by DDT_FAULT_FILE exists, then its cycle raises
+FAULTY_CONTROLLER = """
+import os, sys
+from diff_drive_tracking.core import tracker
+from diff_drive_tracking.core.model import Twist2D
+from diff_drive_tracking.core.supervision import Status
+from diff_drive_tracking.nodes import controller
+
+def step(self, now, *args, **kwargs):
+    if os.path.exists(os.environ['DDT_FAULT_FILE']):
+        raise RuntimeError('injected fault')
+    return tracker.CycleOutput(Twist2D(0.3, 0.1), Status.TRACKING, None)
+
+tracker.Tracker.step = step
+raise SystemExit(controller.main(sys.argv))
+"""
+
+
+def test_a_fault_in_a_callback_sends_a_zero_logs_one_line_and_exits_1(
+        processes, ros_context, tmp_path):
+    commands = []
+    node = Node('cmd_listener', context=ros_context)
+    node.create_subscription(Twist, 'cmd_vel', commands.append, 100)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    fault_file = tmp_path / 'fault'
+    controller = processes.start_command(
+        'controller', [sys.executable, '-c', FAULTY_CONTROLLER, '--ros-args'],
+        env={'DDT_FAULT_FILE': str(fault_file)})
+    spin_until(executor, lambda: commands and commands[-1].linear.x == 0.3, START_TIMEOUT,
+               'the controller commanding (0.3, 0.1)', [controller])
+    fault_file.touch()
+    assert controller.wait(timeout=30) == 1
+    spin_until(executor, lambda: conv.twist_from_command(commands[-1]) == (0.0, 0.0), 5.0,
+               'the zero command after the fault')
+    log = Processes.log(controller)
+    errors = [line for line in log.splitlines() if 'internal error' in line]
+    assert len(errors) == 1, log
+    assert 'RuntimeError: injected fault' in errors[0]
+    assert 'commanding zero and stopping the controller' in errors[0]
+    assert 'Traceback' not in log
+    node.destroy_node()

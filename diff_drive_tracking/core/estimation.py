@@ -127,6 +127,12 @@ class SpeedScaleFilter:
         return bool(self._history)
 
     @property
+    def finite(self) -> bool:
+        """Return whether the newest state and its covariance are finite numbers."""
+        e = self._history[-1]
+        return bool(np.isfinite(e.state).all() and np.isfinite(e.cov).all())
+
+    @property
     def estimate(self) -> Estimate:
         """Return the newest state of the filter (call after the first pose)."""
         e = self._history[-1]

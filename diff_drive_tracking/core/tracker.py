@@ -37,6 +37,11 @@ from .trajectories import ReferenceSample
 COMMAND_HISTORY = 2.0   # [s] commands kept for the latency prediction
 
 
+def _finite(*values: float) -> bool:
+    """Return whether every value is a finite number."""
+    return all(math.isfinite(value) for value in values)
+
+
 class Odometry(NamedTuple):
     """A valid odometry sample."""
 
@@ -95,31 +100,88 @@ class Tracker:
     # --- inputs ---------------------------------------------------------------------------
 
     def _filter(self) -> SpeedScaleFilter:
-        if self.estimator is None or self.estimator.config is not self.config.estimator:
+        """Return the state estimate, made when first needed (the current odometry is fed)."""
+        if self.estimator is None:
             self.estimator = SpeedScaleFilter(self.config.estimator)
+            self._observed = None
+        elif self.estimator.config is not self.config.estimator:
+            # retuned (a parameter change): the state stays, the new noise acts from now on
+            self.estimator.config = self.config.estimator
         return self.estimator
+
+    def reconfigure(self, config: ControllerConfig, timeout: Optional[float] = None) -> None:
+        """
+        Take a new configuration (a run-time parameter change) between two cycles.
+
+        What the next cycle needs stays usable: the state estimate keeps its state under
+        new noise settings, and is dropped when the law's state stops coming from it (so
+        that switching it on again starts from the odometry of then, not from a stale
+        estimate); the law's memory is kept for the same law, and for another law (whose
+        memory has another shape) tracking starts afresh from the measured state.
+
+        :param config: the new configuration
+        :param timeout: the new input timeout [s], None to keep it
+        """
+        old = self.config
+        self.config = config
+        if timeout is not None:
+            self.timeout = timeout
+        self._adopt(old)
+
+    def _adopt(self, old: ControllerConfig) -> None:
+        """Carry the state kept under ``old`` over to ``self.config`` (see reconfigure)."""
+        if old.law is not self.config.law:
+            self.memory = None
+        if not self.config.estimator.filtered:
+            self.estimator, self._observed = None, None
+        elif self.estimator is not None and \
+                self.estimator.config.pose_source != self.config.estimator.pose_source:
+            # poses from elsewhere now: what was fused is of another source
+            self.estimator, self._observed = None, None
+        self.dead_reckoned = 0.0 if self.estimator is None else self.dead_reckoned
+        self._ready = None
 
     def observe_odometry(self, odometry: Odometry) -> None:
         """Give one odometry message to the state estimate (once per stamp)."""
-        if not self.config.estimator.filtered or odometry.stamp == self._observed:
-            return
+        if not self.config.estimator.filtered or odometry.stamp == self._observed or \
+                not _finite(odometry.stamp, *odometry.state.pose, odometry.state.v,
+                            odometry.omega):
+            return      # nothing new, or a value no estimate can take (refused)
         from_localization = self.config.estimator.pose_source == 'localization'
         if from_localization and self._observed is not None:
             delta = odometry.stamp - self._observed
             if 0.0 < delta <= self.timeout:
                 self.dead_reckoned += abs(odometry.state.v) * delta
         self._observed = odometry.stamp
-        self._filter().add_odometry(
+        self._filtering(lambda f: f.add_odometry(
             odometry.stamp, None if from_localization else odometry.state.pose,
             Twist2D(odometry.state.v, odometry.omega), odometry.pose_variance,
-            odometry.twist_variance)
+            odometry.twist_variance))
 
     def observe_fix(self, stamp: float, pose: Pose2D,
                     variance: Optional[Sequence[float]] = None) -> None:
         """Give one localization pose, stamped with the instant it describes [s]."""
-        if self.config.estimator.pose_source == 'localization':
-            self._filter().add_pose(stamp, pose, variance)
+        if self.config.estimator.pose_source == 'localization' and _finite(stamp, *pose):
+            self._filtering(lambda f: f.add_pose(stamp, pose, variance))
             self.dead_reckoned = 0.0
+
+    def _filtering(self, update: Callable[[SpeedScaleFilter], None]) -> None:
+        """
+        Run one update of the state estimate; drop the estimate if the update broke it.
+
+        Finite but extreme inputs (a pose of 1e308 m) can overflow the filter's arithmetic:
+        the estimate is then dropped rather than left holding NaN, and the next pose starts
+        it again (until then the robot is held, as before the first pose).
+        """
+        estimate = self._filter()
+        try:
+            with np.errstate(all='ignore'):
+                update(estimate)
+            broken = estimate.started and not estimate.finite
+        except (ValueError, ArithmeticError):     # LinAlgError is a ValueError
+            broken = True
+        if broken:
+            self.estimator, self._observed = None, None
 
     # --- the cycle ------------------------------------------------------------------------
 
@@ -149,12 +211,18 @@ class Tracker:
     def _prepared(self) -> Ready:
         """Return what the configuration decides, worked out again when it changes."""
         if self._ready is None or self._ready.config is not self.config:
+            if self._ready is not None:
+                self._adopt(self._ready.config)    # ``config`` was assigned directly
             self._ready = Ready.of(self.config)
         return self._ready
 
+    @property
+    def in_force(self) -> Optional[ControllerConfig]:
+        """Return the configuration the last cycle ran with (None before the first)."""
+        return None if self._ready is None else self._ready.config
+
     def _waiting_for_pose(self) -> bool:
-        return (self.config.estimator.filtered and
-                (self.estimator is None or not self.estimator.started))
+        return self.config.estimator.filtered and not self._filter().started
 
     def step(self, now: float, odometry: Optional[Odometry],
              references: Sequence[ReferenceSample], end_time: Optional[float], *,
@@ -202,19 +270,19 @@ class Tracker:
             self.last_stamp = odometry.stamp
         error = at_stamp = None
         if tracking:
-            if ready.as_measured:
-                measured, t_state = odometry.state, odometry.stamp
-            else:
-                measured, t_state = self._law_state(now, odometry)
-            if reference_fn is None:
-                reference = reference_at(references, t_state)
-            else:
-                reference = reference_fn(t_state)
             law = ready.law
-            if self.memory is None:
-                # the law starts from the measured state (the paper's: its speed)
-                self.memory = law.start(measured)
             try:
+                if ready.as_measured:
+                    measured, t_state = odometry.state, odometry.stamp
+                else:
+                    measured, t_state = self._law_state(now, odometry)
+                if reference_fn is None:
+                    reference = reference_at(references, t_state)
+                else:
+                    reference = reference_fn(t_state)
+                if self.memory is None:
+                    # the law starts from the measured state (the paper's: its speed)
+                    self.memory = law.start(measured)
                 if type(reference.x) is float and type(measured.pose.x) is float:
                     out = law.step(measured, reference, self.memory, dt)   # plain floats
                 else:

@@ -34,7 +34,9 @@ topics, shutdown does both.
 from collections import deque
 from dataclasses import dataclass
 import math
+from pathlib import Path as FilePath
 import time
+import traceback
 from typing import Deque, Dict, Optional, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -300,6 +302,12 @@ def settings_from(values: Dict) -> Settings:
                     values['cmd_vel_stamped'], values['base_frame_id'])
 
 
+def plan_limits(values: Dict) -> PlanLimits:
+    """Return the time law's limits for untimed plans from the parameter values."""
+    return PlanLimits(values['path.max_speed'], values['path.max_acceleration'],
+                      values['path.max_lateral_acceleration'], values['path.max_angular_speed'])
+
+
 class Controller(Node):
     """The tracking controller node."""
 
@@ -310,7 +318,10 @@ class Controller(Node):
         # a managed node declares what it is given and refuses bad values on configure
         self._values = parameters.declare(self, SPECS, check=not self.managed)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(lambda parameters: self._guard_clock())
+        self._guard_clock()
         self.settings: Optional[Settings] = None
+        self._failure: Optional[str] = None   # what a callback raised (see _fail)
         self._active = not self.managed   # commands go out (a managed node: once active)
         self._before: Optional[Tuple[set, set, set]] = None   # entities before _build
         if not self.managed:
@@ -363,11 +374,7 @@ class Controller(Node):
                 clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
-        self.plan = PlanFollower(PlanLimits(self._values['path.max_speed'],
-                                            self._values['path.max_acceleration'],
-                                            self._values['path.max_lateral_acceleration'],
-                                            self._values['path.max_angular_speed']),
-                                 self._values['path.blend_time'])
+        self.plan = PlanFollower(plan_limits(self._values), self._values['path.blend_time'])
         self._phase = 'idle'     # path: idle | following | stopping
         self._rested = False     # stream: at rest after the end, the final zero sent
         self._last_now: Optional[float] = None   # [s] the clock at the last cycle
@@ -453,17 +460,72 @@ class Controller(Node):
 
     def _while_configured(self, callback):
         """
-        Return ``callback``, made to do nothing while the node has no settings.
+        Return ``callback``, made to do nothing while the node has no settings or failed.
 
         A managed node's cleanup destroys its subscriptions and timers, yet rclpy's
         EventsExecutor may still run a callback of theirs for an event queued before: with
         the settings gone it would raise and end the executor, and the node would answer
         no lifecycle service any more.
+
+        An exception out of the callback is a fault of this node (see :meth:`_fail`): the
+        robot is stopped, not left driving on the last command of a dead process.
         """
         def guarded(*args) -> None:
-            if self.settings is not None:
+            if self.settings is None or self.failed:
+                return
+            try:
                 callback(*args)
+            except Exception as error:     # noqa: B902 the one place every fault ends
+                self._fail(error)
         return guarded
+
+    def _guard_clock(self) -> None:
+        """
+        Refuse a /clock message that rclpy's time source cannot take (negative seconds).
+
+        rclpy's own /clock callback (there with use_sim_time) raises on a time before 1970,
+        and that would end the executor: the message is dropped and said once instead.
+        Called again after every parameter change, since use_sim_time set at run time makes
+        rclpy subscribe to /clock anew.
+        """
+        clock = next((s for s in self.subscriptions if s.topic_name == '/clock'), None)
+        if clock is None or getattr(clock.callback, 'refuses_negative_time', False):
+            return
+        take = clock.callback
+
+        def guarded(msg) -> None:
+            if msg.clock.sec >= 0:
+                take(msg)
+            elif not self._clock_refused:
+                self._clock_refused = True
+                self.get_logger().warn(f'ignoring /clock at {msg.clock.sec} s: a time before '
+                                       '1970 is no ROS time (said once)')
+
+        guarded.refuses_negative_time = True
+        self._clock_refused = False
+        clock.callback = guarded
+
+    @property
+    def failed(self) -> bool:
+        """Return whether a callback raised: the node sent its zero and does nothing more."""
+        return self._failure is not None
+
+    def _fail(self, error: Exception) -> None:
+        """
+        Stop the robot after ``error`` escaped a callback: one error line, then a zero.
+
+        The node then runs no callback of its own any more; :func:`.node_main.run` sees
+        :attr:`failed` and ends the process with status 1, so that a supervisor (a launch
+        file's respawn, systemd) can start it again. A base without a command timeout stays
+        at rest on the zero instead of driving on with the last command.
+        """
+        frame = traceback.extract_tb(error.__traceback__)[-1]
+        where = f'{FilePath(frame.filename).name}:{frame.lineno}'
+        self._failure = f'{type(error).__name__}: {error} (at {where})'
+        self.get_logger().error(f'internal error, {self._failure}: commanding zero and '
+                                'stopping the controller')
+        if self._active and self.context.ok():
+            self._send_zero()
 
     # --- inputs ---------------------------------------------------------------------------
 
@@ -853,6 +915,13 @@ class Controller(Node):
 
     def _on_set_parameters(self, changes):
         try:
+            return self._set_parameters(changes)
+        except Exception as error:     # noqa: B902 a fault of the node, not of the value
+            self._fail(error)
+            return parameters.result(error)
+
+    def _set_parameters(self, changes):
+        try:
             values = parameters.updated(SPECS, self._values, changes)
             settings = settings_from(values)
         except ParameterError as error:
@@ -861,8 +930,10 @@ class Controller(Node):
             self._values = values   # a managed node, not configured: checked, kept
             return parameters.result(None)
         self._values, self.settings = values, settings
-        self.tracker.config = settings.law
-        self.tracker.timeout = settings.input_timeout
+        # in force from the next cycle on; the tracker keeps what that cycle needs
+        self.tracker.reconfigure(settings.law, settings.input_timeout)
+        self.plan.limits = plan_limits(values)          # from the next untimed plan on
+        self.plan.blend_time = values['path.blend_time']
         return parameters.result(None)
 
     def stop(self) -> None:
@@ -904,6 +975,7 @@ class LifecycleController(Controller, LifecycleNode):
         except ParameterError as error:
             self.get_logger().error(f'configure refused: {error}')
             return TransitionCallbackReturn.FAILURE
+        self._failure = None     # configured again after a fault: a fresh start
         self._build()
         return TransitionCallbackReturn.SUCCESS
 

@@ -4,7 +4,8 @@ The Jazzy-form ``main`` shared by the three nodes.
 ``rclpy.init(args=args)``; construct the node (a refused parameter ends the process with
 one line on stderr and status 2, no traceback); ``rclpy.spin``; on Ctrl-C or an external
 shutdown stop cleanly; finally let the node send its last messages, destroy it and shut
-down.
+down. A node that failed in a callback (the controller: one error line, then a zero
+command) ends the process with status 1, as does an exception that escapes the executor.
 
 rclpy's own signal handler shuts the context down before ``finally`` runs, and a node can
 then publish nothing: the controller could not send its final zero. So SIGINT, SIGTERM and
@@ -156,19 +157,28 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         return 2
     executor = make_executor(None, choice == 'events')
     executor.add_node(node)
+    status = 0
     try:
         if loop is not None:
             loop(node, executor, stop_requested)
         else:
-            while rclpy.ok() and not stop_requested.is_set():
+            while rclpy.ok() and not stop_requested.is_set() and not failed(node):
                 executor.spin_once(timeout_sec=WAKE_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception as error:     # noqa: B902 a callback's fault: stop, in one line
+        node.get_logger().error(f'internal error, {type(error).__name__}: {error}: stopping')
+        status = 1
     finally:
         stop = getattr(node, 'stop', None)
         if stop is not None:
-            stop()
+            stop()      # the controller's final zero
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return 1 if failed(node) else status
+
+
+def failed(node: Node) -> bool:
+    """Return whether ``node`` stopped itself after a fault in a callback (the controller)."""
+    return bool(getattr(node, 'failed', False))
