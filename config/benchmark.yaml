@@ -24,3 +24,14 @@ suites:
   quick:
     - paper_circle
     - line_reverse
+  # transients the integral action must not wind up on
+  transients:
+    - kicked_line           # kicked 0.2 m sideways on a line
+    - kicks_circle          # kicked 0.1, 0.2 and 0.3 m on a slipping base
+    - localization_jump     # the localization corrects the pose by 0.2 m
+    - start_turned_round    # starting 0.5 m off and facing the wrong way
+    - late_start            # the reference 1 s along at the first odometry
+    - unmodelled_lag        # lag and dead time the controller is not told of
+  # 60 cases nobody tuned for: the held-out scenario family (studies/family.py), drawn with
+  # another seed than the training family that ddt tune --family tunes on
+  robust: {family: 60, seed: 7919}

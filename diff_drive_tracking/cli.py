@@ -8,7 +8,7 @@ ddt: run diff_drive_tracking experiments from the command line.
                                                        the RMSE spread over N varied runs
   ddt benchmark [--suite NAME] [--json] [--plots DIR] [--nodes]
                                                        every law on a suite of scenarios
-  ddt tune SCENARIO [SCENARIO ...] --law L [--space S] [--json]
+  ddt tune [SCENARIO ...] [--family N] --law L [--space S] [--optimizer tpe] [--json]
                                                        gains that minimize RMSE + effort
   ddt nodes SCENARIO [--law L] [--real-time] [--json]  the same run through the ROS nodes
   ddt experiment [--output DIR] [--jobs N]             the paper's six runs through the
@@ -41,6 +41,7 @@ from .core.metrics import tracking_metrics, TrackingMetrics
 from .core.scenario import ScenarioError
 from .core.simulation import simulate
 from .studies.calibration import calibrate, GRID
+from .studies.family import HELD_OUT_SEED, TRAINING_SEED
 from .studies.table import format_table, PAPER_SCENARIOS, PAPER_TABLE_1
 
 LAWS = [law.value for law in Law]
@@ -93,6 +94,17 @@ def positive_integer(text: str) -> int:
         value = 0
     if value < 1:
         raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {text!r}')
+    return value
+
+
+def non_negative_integer(text: str) -> int:
+    """Return ``text`` as an integer >= 0 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 0, got {text!r}')
     return value
 
 
@@ -200,8 +212,8 @@ def run_benchmark_command(args) -> str:
     """Run the tracking benchmark; return its table (or JSON rows)."""
     import tempfile
     from .core.laws import LAW_LABELS
-    from .studies.benchmark import (BenchmarkError, format_rows, load_suite, ROW_KEYS,
-                                    run_benchmark)
+    from .studies.benchmark import (BenchmarkError, format_rows, format_summary, load_suite,
+                                    ROW_KEYS, run_benchmark, summary)
     try:
         suite = load_suite(args.suite, args.file)
     except BenchmarkError as error:
@@ -210,7 +222,8 @@ def run_benchmark_command(args) -> str:
         confine_to_this_machine()
     with tempfile.TemporaryDirectory() as directory:
         result = run_benchmark(suite, nodes=args.nodes, directory=Path(directory),
-                               progress=None if args.json else progress_lines())
+                               progress=None if args.json else progress_lines(),
+                               jobs=args.jobs)
     rows = result.rows()
     if args.plots:
         from .studies.plots import write_overlay_figure
@@ -224,8 +237,11 @@ def run_benchmark_command(args) -> str:
         return json.dumps([{key: r[key] for key in ROW_KEYS} for r in rows], indent=2)
     mode = 'through the nodes in lockstep' if args.nodes else 'offline'
     lines = [f'suite {suite.name}: {len(suite.scenarios)} scenarios x {len(suite.laws)} laws '
-             f'{mode}; gains tuned on {suite.training} (config/benchmark.yaml)',
-             format_rows(rows)]
+             f'{mode}; gains tuned on {suite.training} (config/benchmark.yaml)']
+    if len(suite.scenarios) <= MAX_ROWS_SHOWN or args.rows:
+        lines.append(format_rows(rows))
+    lines += ['', 'over the scenarios, per law: median (p50) and 90th percentile (p90)',
+              format_summary(summary(rows))]
     if args.nodes:
         worst = max(abs(r[axis] / o[axis] - 1.0) for name in result.runs
                     for law in result.runs[name]
@@ -249,33 +265,56 @@ def progress_lines():
 
 def run_tune_command(args) -> str:
     """Search the gains of one law over scenarios; return the table and the YAML snippet."""
-    from .studies.tune import parameter_snippet, tune
+    from .studies.family import family
+    from .studies.tune import held_out_costs, optimize, parameter_snippet, tune
     scenarios = [load_scenario(name) for name in args.scenarios]
+    if args.family:
+        scenarios += family(args.family, args.family_seed)
+    if not scenarios:
+        raise CommandError('give scenarios to tune on, or --family COUNT')
     law = Law(args.law)
     if not args.effort_weight >= 0.0:
         raise CommandError(f'--effort-weight must be >= 0 s^2, got {args.effort_weight}')
     try:
-        tuning = tune(scenarios, law, args.space, effort_weight=args.effort_weight)
+        if args.optimizer == 'tpe':
+            tuning = optimize(scenarios, law, args.space, trials=args.trials,
+                              effort_weight=args.effort_weight, jobs=args.jobs)
+        else:
+            tuning = tune(scenarios, law, args.space, effort_weight=args.effort_weight,
+                          jobs=args.jobs)
     except ValueError as error:
         raise CommandError(str(error))
     space = tuning.space
+    held_out = None
+    if args.held_out:
+        best, own = held_out_costs(tuning, family(args.held_out, args.held_out_seed),
+                                   effort_weight=args.effort_weight, jobs=args.jobs)
+        held_out = {'scenarios': args.held_out, 'seed': args.held_out_seed,
+                    'best': best.as_dict(space), 'baseline': own.as_dict(space)}
     command = ' '.join(['ddt tune', *args.scenarios, '--law', law.value, '--space',
-                        space.name])
+                        space.name] +
+                       ([f'--family {args.family}', f'--family-seed {args.family_seed}']
+                        if args.family else []) +
+                       ([f'--optimizer tpe --trials {args.trials}']
+                        if args.optimizer == 'tpe' else []))
     if args.json:
         return json.dumps({'law': law.value, 'space': space.name,
                            'scenarios': [s.name for s in scenarios],
                            'effort_weight': args.effort_weight,
+                           'optimizer': args.optimizer,
                            'best': tuning.best.as_dict(space),
                            'baseline': tuning.baseline.as_dict(space),
+                           'held_out': held_out,
                            'candidates': [c.as_dict(space) for c in tuning.candidates],
                            'snippet': parameter_snippet(tuning, command)}, indent=2)
     names = [name.replace('natural_frequency', 'wn').replace('damping', 'zeta')
              .replace('lqr_q_', 'q').replace('kanayama_', '').replace('_time', '')
              for name in space.names]
     width = max(10, *(len(n) + 2 for n in names))
-    lines = [f'{len(tuning.candidates)} candidates of law {law.value} on '
-             f'{", ".join(s.name for s in scenarios)}; cost = rmse_position + '
-             f'{args.effort_weight:g} s^2 x effort [m/s^2]',
+    on = (f'{len(scenarios)} scenarios ({", ".join(s.name for s in scenarios[:3])}, ...)'
+          if len(scenarios) > 4 else ', '.join(s.name for s in scenarios))
+    lines = [f'{len(tuning.candidates)} candidates of law {law.value} on {on}; cost = '
+             f'rmse_position + {args.effort_weight:g} s^2 x effort [m/s^2]',
              f'{"rank":>4} ' + ''.join(f'{n:>{width}}' for n in names) +
              f'{"cost mm":>9}{"rmse mm":>9}{"effort":>8}{"over":>6}   gains']
 
@@ -285,12 +324,19 @@ def run_tune_command(args) -> str:
                 f'{100 * c.over_limit:>5.1f}%   ' + ', '.join(f'{k:.3g}' for k in c.gains))
     for rank, candidate in enumerate(tuning.candidates[:args.top], start=1):
         lines.append(row(str(rank), candidate))
-    lines += [row('own', tuning.baseline) + '   (the scenario gains)', '',
-              parameter_snippet(tuning, command)]
+    lines.append(row('own', tuning.baseline) + '   (the scenario gains)')
+    if held_out is not None:
+        lines.append(f'held-out family ({args.held_out} scenarios, seed {args.held_out_seed}):'
+                     f' cost {1e3 * held_out["best"]["cost"]:.3f} mm with the best, '
+                     f'{1e3 * held_out["baseline"]["cost"]:.3f} mm with the scenario gains '
+                     f'(training: {1e3 * tuning.best.cost:.3f} and '
+                     f'{1e3 * tuning.baseline.cost:.3f} mm)')
+    lines += ['', parameter_snippet(tuning, command)]
     return '\n'.join(lines)
 
 
 STEADY_FROM = 10.0   # [s] the steady state: after the start-up transient
+MAX_ROWS_SHOWN = 20  # a benchmark suite larger than this prints its summary only
 
 
 def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
@@ -562,7 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
                        '"summary": {law: {metric: {mean, p50, p95, max}}}, ...}')
     bench_laws = commands.add_parser(
         'benchmark', help='race every law (ff, fb, ff_fb, kanayama, pure_pursuit) on a suite '
-        'of scenarios with gains tuned beforehand on a training scenario; RMSE, maximum and '
+        'of scenarios with gains tuned beforehand on a training family; RMSE, maximum and '
         'steady error, settling time, effort and saturation per scenario and law')
     bench_laws.add_argument('--suite', default='default',
                             help='the suite of config/benchmark.yaml (default %(default)s)')
@@ -573,6 +619,12 @@ def build_parser() -> argparse.ArgumentParser:
                             '"effort_omega", "saturated"} (SI units, saturated a share)')
     bench_laws.add_argument('--plots', metavar='DIR',
                             help='write one figure per scenario with every law overlaid')
+    bench_laws.add_argument('--jobs', type=positive_integer, default=1,
+                            help='processes that run the scenarios side by side offline '
+                            '(default %(default)s; the numbers are the same)')
+    bench_laws.add_argument('--rows', action='store_true',
+                            help=f'print every row also for a suite of more than '
+                            f'{MAX_ROWS_SHOWN} scenarios (else only the summary)')
     bench_laws.add_argument('--nodes', action='store_true',
                             help='run the suite through the nodes in lockstep, recorded, and '
                             'measure from the bags (minutes)')
@@ -580,8 +632,29 @@ def build_parser() -> argparse.ArgumentParser:
         'tune', help="search a law's gains (the paper's: poles or LQR weights) that minimize "
         'rmse_position + effort_weight x effort over scenarios within the wheel limits; '
         'print the table and the best gains as controller parameter YAML')
-    tune_parser.add_argument('scenarios', nargs='+', metavar='SCENARIO',
+    tune_parser.add_argument('scenarios', nargs='*', metavar='SCENARIO',
                              help='scenario files or names (the cost is their mean)')
+    tune_parser.add_argument('--family', type=non_negative_integer, default=0,
+                             metavar='COUNT', help='tune on COUNT scenarios of the randomized '
+                             'training family too (studies/family.py)')
+    tune_parser.add_argument('--family-seed', type=non_negative_integer,
+                             default=TRAINING_SEED, metavar='SEED',
+                             help='the training family (default %(default)s)')
+    tune_parser.add_argument('--held-out', type=non_negative_integer, default=0,
+                             metavar='COUNT', help='report the cost of the best and of the '
+                             'scenario gains on COUNT scenarios of the held-out family')
+    tune_parser.add_argument('--held-out-seed', type=non_negative_integer,
+                             default=HELD_OUT_SEED, metavar='SEED',
+                             help='the held-out family (default %(default)s, the robust '
+                             'benchmark suite)')
+    tune_parser.add_argument('--optimizer', choices=('grid', 'tpe'), default='grid',
+                             help='grid: a grid, then a local search (default); tpe: '
+                             "Optuna's TPE sampler with --trials points")
+    tune_parser.add_argument('--trials', type=positive_integer, default=48,
+                             help='the TPE budget: points tried (default %(default)s)')
+    tune_parser.add_argument('--jobs', type=positive_integer, default=1,
+                             help='processes that run the scenarios side by side (the same '
+                             'numbers; default %(default)s)')
     tune_parser.add_argument('--law', choices=LAWS, required=True,
                              help='the law whose gains are tuned (every law but ff)')
     tune_parser.add_argument('--space', choices=('poles', 'lqr', 'kanayama', 'lookahead'),

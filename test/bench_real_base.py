@@ -8,10 +8,13 @@ controller run with the shipped config files (the default 1 m circle at 0.16 m/s
 trigger, real-base defaults), each in its own process. A listener in this process computes
 the RMSE of eq. (17) of the ground truth against the reference after a 10 s transient.
 
-    .venv/bin/python test/bench_real_base.py [--runs N] [--paper]
+    .venv/bin/python test/bench_real_base.py [--runs N] [--paper] [--late SECONDS]
 
-``--paper`` runs the controller with the paper's plain law instead, for comparison. Prints
-one line per run and the median; real-time runs on a shared machine vary from run to run.
+``--paper`` runs the controller with the paper's plain law instead, for comparison.
+``--late`` starts the base only once the reference has run that long (a late start: slow
+discovery, a late driver), so the controller first hears odometry at least that late.
+Prints one line per run and the median; real-time runs on a shared machine vary from run
+to run.
 """
 
 import argparse
@@ -56,7 +59,8 @@ def controller_hears_odometry(node):
     return lambda: any(age < 1.0 for age in ages)
 
 
-def one_run(seconds: float, paper: bool) -> tuple:
+def one_run(seconds: float, paper: bool, late: float = 0.0,
+            steady_from: float = STEADY_FROM) -> tuple:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -68,17 +72,29 @@ def one_run(seconds: float, paper: bool) -> tuple:
     executor = SingleThreadedExecutor()
     executor.add_node(collector)
     heard = controller_hears_odometry(collector)
-    processes = [start('simulator', 'simulator.yaml', BASE),
-                 start('controller', 'controller.yaml', PAPER if paper else [])]
+    processes = [start('controller', 'controller.yaml', PAPER if paper else [])]
     try:
+        if late > 0.0:
+            # the reference first; the base once the reference has run ``late`` seconds
+            processes.append(start('trajectory_publisher', 'trajectory_publisher.yaml',
+                                   ['-p', f'duration:={seconds}', '-p', 'start_delay:=4.0']))
+            waited = time.monotonic()
+            while not collector.record.references or max(
+                    r.t for r in collector.record.references.values()) - min(
+                    r.t for r in collector.record.references.values()) < late:
+                if time.monotonic() - waited > 60.0:
+                    raise RuntimeError('no reference within 60 s')
+                executor.spin_once(timeout_sec=0.05)
+        processes.append(start('simulator', 'simulator.yaml', BASE))
         waited = time.monotonic()
         while not heard():
             if time.monotonic() - waited > 30.0:
                 raise RuntimeError('the controller did not hear the simulator within 30 s')
             executor.spin_once(timeout_sec=0.1)
-        # the reference starts once the controller can have heard it (discovery: 3 s)
-        processes.append(start('trajectory_publisher', 'trajectory_publisher.yaml',
-                               ['-p', f'duration:={seconds}', '-p', 'start_delay:=4.0']))
+        if late == 0.0:
+            # the reference starts once the controller can have heard it (discovery: 3 s)
+            processes.append(start('trajectory_publisher', 'trajectory_publisher.yaml',
+                                   ['-p', f'duration:={seconds}', '-p', 'start_delay:=4.0']))
         deadline = time.monotonic() + seconds + 30.0
         record = collector.record
         while time.monotonic() < deadline:
@@ -88,8 +104,11 @@ def one_run(seconds: float, paper: bool) -> tuple:
                     max(refs.values(), key=lambda r: r.t).t - min(
                         refs.values(), key=lambda r: r.t).t >= seconds - 0.05:
                 break
-        steady = record.metrics(STEADY_FROM)
-        return steady.rmse_x, steady.rmse_y
+        steady = record.metrics(steady_from)
+        # how long the reference had run at the first pose of the base [s]
+        first_reference = min(r.t for r in record.references.values())
+        lateness = min(record.truth) / 1e9 - first_reference
+        return steady.rmse_x, steady.rmse_y, lateness
     finally:
         stop_processes(processes)
         collector.destroy_node()
@@ -104,6 +123,12 @@ def main(argv=None) -> int:
     parser.add_argument('--seconds', type=float, default=40.0,
                         help='trajectory duration [s] (default 40)')
     parser.add_argument('--paper', action='store_true', help="the paper's plain law")
+    parser.add_argument('--steady-from', type=float, default=STEADY_FROM, metavar='SECONDS',
+                        help='the steady state starts at this trajectory time [s] (default '
+                        '%(default)s; a late start needs longer to catch up)')
+    parser.add_argument('--late', type=float, default=0.0, metavar='SECONDS',
+                        help='start the base once the reference has run this long [s] '
+                        '(default 0: the reference starts after the controller hears it)')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
@@ -111,11 +136,13 @@ def main(argv=None) -> int:
     label = 'paper law' if args.paper else 'defaults'
     results = []
     for k in range(args.runs):
-        x, y = one_run(args.seconds, args.paper)
+        x, y, lateness = one_run(args.seconds, args.paper, args.late, args.steady_from)
         results.append((x, y))
         load = os.getloadavg()[0]
-        print(f'run {k + 1} ({label}): RMSE after {STEADY_FROM:g} s x {x * 1e3:.2f} mm, '
-              f'y {y * 1e3:.2f} mm (load {load:.1f})', flush=True)
+        when = (f'{lateness:.2f} s after' if lateness >= 0.0 else f'{-lateness:.2f} s before')
+        print(f'run {k + 1} ({label}): RMSE after {args.steady_from:g} s x {x * 1e3:.2f} mm, '
+              f'y {y * 1e3:.2f} mm; the base started {when} the reference '
+              f'(load {load:.1f})', flush=True)
     print(f'median: x {statistics.median(r[0] for r in results) * 1e3:.2f} mm, '
           f'y {statistics.median(r[1] for r in results) * 1e3:.2f} mm')
     return 0

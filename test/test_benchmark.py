@@ -6,6 +6,7 @@ from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.cli import main
 from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.studies.benchmark import load_suite, row, ROW_KEYS, with_gains
+from diff_drive_tracking.studies.family import member_name, TRAINING_SEED
 import numpy as np
 import pytest
 
@@ -22,7 +23,10 @@ def test_the_default_suite_covers_the_cases_and_every_law():
     assert [law.value for law in suite.laws] == ALL_LAWS
     assert {'paper_circle', 'paper_infinity', 'start_offset', 'push', 'wrong_wheel_radius',
             'line_reverse', 'turtlebot_encoders', 'three_point_turn'} == set(suite.scenarios)
-    assert suite.training not in suite.scenarios      # tuned on a scenario it is not run on
+    # tuned on the training family, whose members are in no suite
+    trained = {member_name(TRAINING_SEED, i) for i in range(100)}
+    for name in ('default', 'quick', 'transients', 'robust'):
+        assert not trained & set(load_suite(name).scenarios)
     for name in suite.scenarios:
         load_scenario(name)
 

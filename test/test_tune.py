@@ -103,3 +103,43 @@ def test_tune_prints_the_table_and_refuses_a_law_without_gains(capsys):
     assert report['best'] == report['candidates'][0]
     assert report['best']['cost'] <= report['baseline']['cost']
     assert 'gain_source: poles' in report['snippet']
+
+
+def test_the_optimizer_is_seeded_keeps_its_budget_and_scores_as_the_grid_does(
+        short_scenarios):
+    from diff_drive_tracking.studies.tune import evaluate, optimize
+    first = optimize(short_scenarios, Law.KANAYAMA, trials=6, batch=3, seed=4)
+    again = optimize(short_scenarios, Law.KANAYAMA, trials=6, batch=3, seed=4)
+    assert len(first.candidates) == 6
+    assert [c.parameters for c in first.candidates] == [c.parameters for c in again.candidates]
+    # every point within the box of the space (kth a factor of the critical 2 sqrt(ky))
+    for c in first.candidates:
+        kx, ky, kth = c.parameters
+        assert 0.3 <= kx <= 30.0 and 1.0 <= ky <= 1000.0
+        assert 0.25 <= kth / (2.0 * math.sqrt(ky)) <= 4.0
+    best = first.best
+    runs = [s.with_law(Law.KANAYAMA) for s in short_scenarios]
+    assert best.cost == evaluate(runs, first.space, [best.parameters])[0].cost
+    assert best.cost == pytest.approx(scalar_cost(runs, first.space, best.parameters),
+                                      rel=1e-9)
+    with pytest.raises(ValueError, match='batch <= trials'):
+        optimize(short_scenarios, Law.KANAYAMA, trials=2, batch=3)
+
+
+def test_scenarios_run_side_by_side_give_the_same_costs(short_scenarios):
+    from diff_drive_tracking.studies.tune import evaluate, SPACES
+    points = [(2.0, 1.0, 2.0, 1.0), (3.0, 0.8, 3.0, 0.8)]
+    runs = [s.with_law(Law.FF_FB) for s in short_scenarios]
+    alone = evaluate(runs, SPACES['poles'], points)
+    side_by_side = evaluate(runs, SPACES['poles'], points, jobs=2)
+    assert [c.cost for c in alone] == [c.cost for c in side_by_side]
+
+
+def test_the_held_out_costs_run_the_tuned_law(short_scenarios):
+    """The held-out scenarios come with the paper's law: they must run the tuned one."""
+    from diff_drive_tracking.studies.tune import held_out_costs
+    tuning = tune(short_scenarios[:1], Law.KANAYAMA)
+    best, _ = held_out_costs(tuning, short_scenarios[1:])
+    expected = scalar_cost([s.with_law(Law.KANAYAMA) for s in short_scenarios[1:]],
+                           tuning.space, tuning.best.parameters)
+    assert best.cost == pytest.approx(expected, rel=1e-9)

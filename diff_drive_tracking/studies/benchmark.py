@@ -1,9 +1,10 @@
 """
 The tracking benchmark: every law on every scenario of a suite, with gains fixed beforehand.
 
-The suite and the gains live in ``config/benchmark.yaml``: the scenarios of each suite, and
-per law the controller parameters that ``ddt tune <training scenario> --law L`` found (every
-law tuned by the same procedure on the same training scenario, which is in no suite). A
+The suite and the gains live in ``config/benchmark.yaml``: the scenarios of each suite (a
+list of names, or a family of randomized scenarios, :mod:`.family`), and per law the
+controller parameters that ``ddt tune --family 16 --law L --optimizer tpe`` found (every law
+tuned by the same procedure and budget on the training family, which is in no suite). A
 law's parameters replace the gains of each suite scenario; everything else of the scenario
 (its base, its limits, its state estimate) stays, and is the same for every law.
 
@@ -19,8 +20,13 @@ commands:
   the sums of its changes [m/s, rad/s];
 - ``saturated``: the share of control periods whose command sits at a limit (speed, yaw
   rate, a wheel's speed, or the acceleration).
+
+:func:`summary` gives per law the median and the 90th percentile over the scenarios of the
+position RMSE, the steady RMSE and the largest error: what a suite of many randomized
+scenarios is read by.
 """
 
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -28,6 +34,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
+from .family import document, member, member_name, parse_name
 from .tune import space_for, SPACES
 from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.laws import Law
@@ -51,10 +58,33 @@ class Suite:
     """What ``config/benchmark.yaml`` defines: scenarios, laws and their fixed gains."""
 
     name: str
-    scenarios: Tuple[str, ...]
+    scenarios: Tuple[str, ...]     # names or files; members of a family by their names
     laws: Tuple[Law, ...]
     parameters: Dict[Law, Dict[str, object]]     # per law: controller parameters
     training: str
+
+
+def _suite_scenarios(name: str, entry, path: Path) -> Tuple[str, ...]:
+    """
+    Return the scenarios of one suite entry: a list of names, or a family.
+
+    A family is ``{family: COUNT, seed: SEED}``: the first COUNT members of the scenario
+    family of SEED (:mod:`.family`), named ``family_<seed>_<index>``.
+    """
+    if isinstance(entry, list) and all(isinstance(item, str) for item in entry):
+        return tuple(entry)
+    if isinstance(entry, dict) and set(entry) == {'family', 'seed'} and \
+            all(isinstance(entry[k], int) and entry[k] >= 0 for k in entry) and entry['family']:
+        return tuple(member_name(entry['seed'], i) for i in range(entry['family']))
+    msg = (f'suite {name!r} in {path}: give a list of scenario names or '
+           f'{{family: COUNT, seed: SEED}} (COUNT >= 1), got {entry!r}')
+    raise BenchmarkError(msg)
+
+
+def suite_scenario(name: str) -> Scenario:
+    """Return a suite's scenario by name: a family member, or a shipped name or file."""
+    found = parse_name(name)
+    return member(*found) if found is not None else load_scenario(name)
 
 
 def default_suite_file() -> Path:
@@ -75,7 +105,8 @@ def load_suite(name: str = 'default', path: Optional[Path] = None) -> Suite:
         raise BenchmarkError(f'no suite {name!r} in {path} (suites: {known})')
     laws = tuple(Law(law) for law in data['laws'])
     parameters = {Law(law): dict(values or {}) for law, values in data['laws'].items()}
-    return Suite(name, tuple(suites[name]), laws, parameters, data.get('training', ''))
+    return Suite(name, _suite_scenarios(name, suites[name], path), laws, parameters,
+                 data.get('training', ''))
 
 
 def with_gains(scenario: Scenario, law: Law, parameters: Dict[str, object]) -> Scenario:
@@ -164,7 +195,9 @@ def run_nodes(scenario: Scenario, law: Law, directory: Path) -> Run:
 
 def scenario_document(scenario: Scenario) -> Dict[str, object]:
     """Return the scenario file of ``scenario`` (its shipped file, gains replaced)."""
-    source = yaml.safe_load(find_scenario(scenario.name).read_text())
+    found = parse_name(scenario.name)
+    source = document(*found) if found is not None else \
+        yaml.safe_load(find_scenario(scenario.name).read_text())
     controller = dict(source.get('controller') or {})
     for key in ('gains', 'poles', 'lqr'):
         controller.pop(key, None)
@@ -192,29 +225,89 @@ class Benchmark:
 
 
 def run_benchmark(suite: Suite, *, nodes: bool = False, directory: Optional[Path] = None,
-                  progress=None) -> Benchmark:
+                  progress=None, jobs: int = 1) -> Benchmark:
     """
     Run every law of ``suite`` on every scenario, offline or (``nodes``) through the nodes.
 
     :param directory: where the node runs keep their scenario files and bags (nodes only)
     :param progress: called with one line per finished run
+    :param jobs: processes that run the scenarios offline side by side (the same numbers)
     """
     runs: Dict[str, Dict[Law, Run]] = {}
     offline: Dict[str, Dict[Law, Run]] = {}
     references = {}
-    for name in suite.scenarios:
-        scenario = load_scenario(name)
-        runs[scenario.name], offline[scenario.name] = {}, {}
-        for law in suite.laws:
-            trial = with_gains(scenario, law, suite.parameters[law])
-            run, references[scenario.name] = run_offline(trial, law)
-            offline[scenario.name][law] = run
-            if nodes:
-                run = run_nodes(trial, law, Path(directory))
-            runs[scenario.name][law] = run
-            if progress is not None:
-                progress(f'{scenario.name} {law.value}')
+    if nodes or jobs == 1:
+        done = map(_offline_runs, ((name, suite) for name in suite.scenarios))
+        pool = None
+    else:
+        pool = ProcessPoolExecutor(max_workers=jobs)
+        done = pool.map(_offline_runs, ((name, suite) for name in suite.scenarios))
+    try:
+        for name, by_law, reference in done:
+            references[name], offline[name], runs[name] = reference, by_law, dict(by_law)
+            for law in suite.laws:
+                if nodes:
+                    trial = with_gains(suite_scenario(name), law, suite.parameters[law])
+                    runs[name][law] = run_nodes(trial, law, Path(directory))
+                if progress is not None:
+                    progress(f'{name} {law.value}')
+    finally:
+        if pool is not None:
+            pool.shutdown()
     return Benchmark(suite, runs, references, offline, nodes)
+
+
+def _offline_runs(job) -> Tuple[str, Dict[Law, Run], Tuple[np.ndarray, np.ndarray]]:
+    """Run every law of a suite on one scenario offline (one job of a process pool)."""
+    name, suite = job
+    scenario = suite_scenario(name)
+    by_law, reference = {}, None
+    for law in suite.laws:
+        by_law[law], reference = run_offline(with_gains(scenario, law, suite.parameters[law]),
+                                             law)
+    return scenario.name, by_law, reference
+
+
+SUMMARY_METRICS = ('rmse', 'steady_rmse', 'max_error')
+
+
+def summary(rows: Sequence[Dict[str, object]]) -> Dict[str, Dict[str, Dict[str, float]]]:
+    """
+    Return per law and metric the median and the 90th percentile over the scenarios [m].
+
+    ``rmse`` is the position RMSE of eq. (17) on both axes, sqrt(rmse_x^2 + rmse_y^2).
+    """
+    by_law: Dict[str, List[Dict[str, object]]] = {}
+    for r in rows:
+        by_law.setdefault(str(r['law']), []).append(r)
+    out = {}
+    for law, mine in by_law.items():
+        values = {'rmse': [float(np.hypot(r['rmse_x'], r['rmse_y'])) for r in mine],
+                  'steady_rmse': [float(r['steady_rmse']) for r in mine],
+                  'max_error': [float(r['max_error']) for r in mine]}
+        out[law] = {name: {'p50': float(np.percentile(values[name], 50)),
+                           'p90': float(np.percentile(values[name], 90))}
+                    for name in SUMMARY_METRICS}
+    return out
+
+
+def format_summary(table: Dict[str, Dict[str, Dict[str, float]]],
+                   reference: str = 'kanayama') -> str:
+    """Return the per-law summary table [mm], with each law's medians over ``reference``'s."""
+    lines = [f'{"law":<14}{"rmse p50":>10}{"p90":>8}{"steady p50":>12}{"p90":>8}'
+             f'{"max p50":>10}{"p90":>8}   median / {reference}: rmse, steady',
+             f'{"":<14}{"[mm]":>10}{"[mm]":>8}{"[mm]":>12}{"[mm]":>8}{"[mm]":>10}{"[mm]":>8}']
+    base = table.get(reference)
+    for law, metrics in table.items():
+        ratio = ''
+        if base is not None:
+            ratio = '   ' + ', '.join(
+                f'{metrics[m]["p50"] / base[m]["p50"]:.2f}x' if base[m]['p50'] > 0 else '-'
+                for m in ('rmse', 'steady_rmse'))
+        lines.append(f'{law:<14}' + ''.join(
+            f'{1e3 * metrics[m]["p50"]:>{10 if m != "steady_rmse" else 12}.2f}'
+            f'{1e3 * metrics[m]["p90"]:>8.2f}' for m in SUMMARY_METRICS) + ratio)
+    return '\n'.join(lines)
 
 
 def format_rows(rows: Sequence[Dict[str, object]]) -> str:

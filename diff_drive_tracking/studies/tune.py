@@ -23,13 +23,23 @@ admissible only within the base's limits: in at most MAX_OVER_LIMIT of the contr
 may a commanded wheel speed exceed the wheel limit (or its change the wheel acceleration
 limit, when the base has one), and every run must stay finite.
 
-The search: first a grid of two parameters (for the paper's law the same on both axes),
-grown by one step beyond an edge while the best lies on it; then a local search around the
-best, each parameter scaled in turn (for the paper's law both axes together, see
-:data:`BOTH_AXES`; for Kanayama the heading gain as well), repeated around each new best
-until none of its neighbours is better.
+Two searches:
+
+- ``grid`` (:func:`tune`): first a grid of two parameters (for the paper's law the same on
+  both axes), grown by one step beyond an edge while the best lies on it; then a local
+  search around the best, each parameter scaled in turn (for the paper's law both axes
+  together, see :data:`BOTH_AXES`; for Kanayama the heading gain as well), repeated around
+  each new best until none of its neighbours is better;
+- ``tpe`` (:func:`optimize`): Optuna's TPE sampler over the box of the law's space, the
+  same budget of points for every law.
+
+Tuned on one scenario, the best gains fit that scenario (its noise decides between
+candidates within a tenth of a percent); tuned on a family of randomized scenarios
+(:mod:`.family`, ``ddt tune --family``), they fit what the family varies, and
+``--held-out`` reports their cost on a family drawn with another seed.
 """
 
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 import math
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
@@ -45,6 +55,9 @@ MAX_OVER_LIMIT = 0.01      # share of control periods a command may exceed a whe
 STEPS = (0.7, 0.85, 1.2, 1.4)   # the local search's factors on one parameter
 LOCAL_ROUNDS = 6
 EXTEND_ROUNDS = 4
+TRIALS = 48                # the optimizer's budget per law: points tried in all
+TRIAL_BATCH = 12           # points it proposes at a time (one batch per scenario)
+INADMISSIBLE = 1e3         # [m] the cost told to the optimizer of a point beyond a limit
 
 Point = Tuple[float, ...]
 # the paper's law: both axes alike, the position gains together, the damping (or velocity
@@ -71,6 +84,10 @@ class Space:
     own: Callable[[ControllerConfig], Point]            # a config's gains as a point
     moves: Tuple[Tuple[int, ...], ...]  # the local search: which entries scale together
     fixed: Tuple[Tuple[str, object], ...] = ()          # parameters set besides the point
+    # the optimizer's search box: (name, low, high) of each free value, sampled on a log
+    # scale, and how they make a point (for the paper's law both axes alike)
+    box: Tuple[Tuple[str, float, float], ...] = ()
+    from_box: Optional[Callable[..., Point]] = None
 
     def parameters(self, point: Point) -> Dict[str, object]:
         """Return the controller parameters, name to value, that give ``point``."""
@@ -102,23 +119,28 @@ SPACES: Dict[str, Space] = {
         'poles', ('natural_frequency_x', 'damping_x', 'natural_frequency_y', 'damping_y'),
         _geometric(0.5, 8.0, 9), (0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0),
         lambda a, b: (a, b, a, b), _poles_config, _poles_of, BOTH_AXES,
-        (('gain_source', 'poles'),)),
+        (('gain_source', 'poles'),),
+        (('natural_frequency', 0.5, 8.0), ('damping', 0.5, 5.0)), lambda a, b: (a, b, a, b)),
     'lqr': Space(
         'lqr', ('lqr_q_position_x', 'lqr_q_velocity_x', 'lqr_q_position_y',
                 'lqr_q_velocity_y'),
         _geometric(0.1, 1000.0, 9), (0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0),
         lambda a, b: (a, b, a, b), _lqr_config, _lqr_of, BOTH_AXES,
-        (('gain_source', 'lqr'), ('lqr_r_x', 1.0), ('lqr_r_y', 1.0))),
+        (('gain_source', 'lqr'), ('lqr_r_x', 1.0), ('lqr_r_y', 1.0)),
+        (('q_position', 0.1, 1000.0), ('q_velocity', 0.01, 100.0)), lambda a, b: (a, b, a, b)),
     'kanayama': Space(
         'kanayama', ('kanayama_kx', 'kanayama_ky', 'kanayama_kth'),
         _geometric(0.3, 30.0, 9), _geometric(1.0, 1000.0, 7),
         lambda a, b: (a, b, 2.0 * math.sqrt(b)),
         lambda c, p: replace(c, kanayama_kx=p[0], kanayama_ky=p[1], kanayama_kth=p[2]),
-        lambda c: (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth), ((2,), (0,), (1,))),
+        lambda c: (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth), ((2,), (0,), (1,)), (),
+        (('kx', 0.3, 30.0), ('ky', 1.0, 1000.0), ('kth_over_critical', 0.25, 4.0)),
+        lambda kx, ky, factor: (kx, ky, factor * 2.0 * math.sqrt(ky))),
     'lookahead': Space(
         'lookahead', ('lookahead_time',), _geometric(0.05, 3.0, 9), (None,),
         lambda a, b: (a,), lambda c, p: replace(c, lookahead_time=p[0]),
-        lambda c: (c.lookahead_time,), ((0,),)),
+        lambda c: (c.lookahead_time,), ((0,),), (),
+        (('lookahead_time', 0.05, 3.0),), lambda a: (a,)),
 }
 
 
@@ -192,18 +214,34 @@ def command_effort(batch: BatchResult, scenario: Scenario) -> Tuple[np.ndarray, 
     return effort, share
 
 
+def _scores(job) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run the points of one scenario as one batch: RMSE, effort and share beyond a limit."""
+    scenario, space_name, points = job
+    space = SPACES[space_name]
+    batch = simulate_batch([replace(scenario, controller=space.config(scenario.controller, p))
+                            for p in points])
+    effort, share = command_effort(batch, scenario)
+    return np.array([m.rmse_position for m in batch.metrics]), effort, share
+
+
 def evaluate(scenarios: Sequence[Scenario], space: Space, points: Sequence[Point], *,
-             effort_weight: float = EFFORT_WEIGHT) -> List[Candidate]:
-    """Run every point on every scenario (a batch per scenario) and score it."""
+             effort_weight: float = EFFORT_WEIGHT, jobs: int = 1) -> List[Candidate]:
+    """
+    Run every point on every scenario (a batch per scenario) and score it.
+
+    :param jobs: processes that run the scenarios side by side (the same numbers)
+    """
     rmse = np.zeros((len(scenarios), len(points)))
     effort, share = np.zeros_like(rmse), np.zeros_like(rmse)
     finite = np.ones(len(points), dtype=bool)
-    for i, scenario in enumerate(scenarios):
-        batch = simulate_batch([replace(scenario, controller=space.config(scenario.controller,
-                                                                          p))
-                                for p in points])
-        rmse[i] = [m.rmse_position for m in batch.metrics]
-        effort[i], share[i] = command_effort(batch, scenario)
+    work = [(scenario, space.name, list(points)) for scenario in scenarios]
+    if jobs > 1 and len(scenarios) > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            scores = list(pool.map(_scores, work))
+    else:
+        scores = [_scores(job) for job in work]
+    for i, (r, e, sh) in enumerate(scores):
+        rmse[i], effort[i], share[i] = r, e, sh
         finite &= np.isfinite(rmse[i]) & np.isfinite(effort[i])
     mean_rmse, mean_effort = rmse.mean(axis=0), effort.mean(axis=0)
     worst = share.max(axis=0)
@@ -234,7 +272,7 @@ class Tuning:
 
 
 def tune(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *,
-         effort_weight: float = EFFORT_WEIGHT) -> Tuning:
+         effort_weight: float = EFFORT_WEIGHT, jobs: int = 1) -> Tuning:
     """
     Search the gains of ``law`` that minimize J over ``scenarios`` (see the module doc).
 
@@ -247,7 +285,7 @@ def tune(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *
         msg = 'tuning needs at least one scenario'
         raise ValueError(msg)
     runs = [s.with_law(law) for s in scenarios]
-    found = _grid(runs, chosen, list(chosen.first), list(chosen.second), effort_weight)
+    found = _grid(runs, chosen, list(chosen.first), list(chosen.second), effort_weight, jobs)
     best = min(found, key=lambda c: c.cost)
     if not best.admissible:
         msg = ('no candidate of the search stays within the wheel limits on every '
@@ -265,18 +303,75 @@ def tune(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *
                     seen.add(point)
         if not around:
             break
-        found += evaluate(runs, chosen, around, effort_weight=effort_weight)
+        found += evaluate(runs, chosen, around, effort_weight=effort_weight, jobs=jobs)
         previous, best = best, min(found, key=lambda c: c.cost)
         if best is previous:
             break
     baseline = evaluate(runs, chosen, [chosen.own(runs[0].controller)],
-                        effort_weight=effort_weight)[0]
+                        effort_weight=effort_weight, jobs=jobs)[0]
     ranked = tuple(sorted(found, key=lambda c: (c.cost, c.parameters)))
     return Tuning(chosen, law, ranked, baseline)
 
 
+def optimize(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *,
+             trials: int = TRIALS, batch: int = TRIAL_BATCH, seed: int = 0,
+             effort_weight: float = EFFORT_WEIGHT, jobs: int = 1) -> Tuning:
+    """
+    Search the gains of ``law`` with Optuna's TPE sampler, ``trials`` points in all.
+
+    The sampler proposes ``batch`` points at a time (a constant liar keeps them apart), which
+    run as one batch per scenario; each point is told its cost J (module doc), and the
+    sampler's next points follow. Every law gets the same number of trials, in the box of
+    its own space (:attr:`Space.box`, log scales). The sampler is seeded: the same seed,
+    scenarios and budget give the same search.
+
+    :raises ValueError: as :func:`tune`, or for a budget below one batch
+    """
+    import optuna
+    chosen = space_for(law, space)
+    if not scenarios:
+        msg = 'tuning needs at least one scenario'
+        raise ValueError(msg)
+    if not (1 <= batch <= trials):
+        msg = f'the optimizer needs 1 <= batch <= trials, got batch {batch}, trials {trials}'
+        raise ValueError(msg)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=batch,
+                                         constant_liar=True)
+    study = optuna.create_study(direction='minimize', sampler=sampler)
+    runs = [s.with_law(law) for s in scenarios]
+    found: List[Candidate] = []
+    while len(found) < trials:
+        asked = [study.ask() for _ in range(min(batch, trials - len(found)))]
+        points = [chosen.from_box(*(t.suggest_float(name, low, high, log=True)
+                                    for name, low, high in chosen.box)) for t in asked]
+        scored = evaluate(runs, chosen, points, effort_weight=effort_weight, jobs=jobs)
+        for trial, candidate in zip(asked, scored):
+            study.tell(trial, candidate.cost if candidate.admissible else INADMISSIBLE)
+        found += scored
+    if not any(c.admissible for c in found):
+        msg = ('no candidate of the search stays within the wheel limits on every '
+               'scenario; lower the reference speed or raise the limits')
+        raise ValueError(msg)
+    baseline = evaluate(runs, chosen, [chosen.own(runs[0].controller)],
+                        effort_weight=effort_weight, jobs=jobs)[0]
+    ranked = tuple(sorted(found, key=lambda c: (c.cost, c.parameters)))
+    return Tuning(chosen, law, ranked, baseline)
+
+
+def held_out_costs(tuning: Tuning, scenarios: Sequence[Scenario], *,
+                   effort_weight: float = EFFORT_WEIGHT,
+                   jobs: int = 1) -> Tuple[Candidate, Candidate]:
+    """Return the best and the baseline candidate of ``tuning`` scored on other scenarios."""
+    runs = [s.with_law(tuning.law) for s in scenarios]
+    best, baseline = evaluate(runs, tuning.space,
+                              [tuning.best.parameters, tuning.baseline.parameters],
+                              effort_weight=effort_weight, jobs=jobs)
+    return best, baseline
+
+
 def _grid(runs: Sequence[Scenario], space: Space, first: List[float], second: List,
-          effort_weight: float) -> List[Candidate]:
+          effort_weight: float, jobs: int = 1) -> List[Candidate]:
     """
     Evaluate the grid of the space's two parameters, grown where its best lies on an edge.
 
@@ -293,7 +388,7 @@ def _grid(runs: Sequence[Scenario], space: Space, first: List[float], second: Li
             break
         points = [space.point(a, b) for a, b in pairs]
         pair_of.update(zip(points, pairs))
-        found += evaluate(runs, space, points, effort_weight=effort_weight)
+        found += evaluate(runs, space, points, effort_weight=effort_weight, jobs=jobs)
         best = min(found, key=lambda c: c.cost)
         if not best.admissible:
             break

@@ -1,0 +1,162 @@
+"""
+A family of scenarios: randomized cases nobody tuned for, to tune on and to judge by.
+
+A controller tuned on one scenario fits that scenario: its pushes, its speed, its base.
+:func:`family` draws ``count`` scenarios, each from its own seeded generator, over what a
+robot meets in use:
+
+- the trajectory: a circle (either way round) or a figure-eight of random size and speed,
+  or a straight line from rest to rest, forwards or out and back in reverse;
+- kicks: up to two pose kicks of 0.05 to 0.3 m (a collision, a localization correction)
+  and a push along for half a second to a second;
+- the base: wheels that slip (the real wheel radius 0.88 to 1.08 of the nominal, the track
+  0.85 to 1.15), a speed lag of up to 0.1 s, and in a fifth of the cases a command dead
+  time of up to 50 ms, none of which the controller is told of; odometry noise;
+- the pose: in a fifth of the cases from a localization source at 5 to 20 Hz arriving up
+  to 0.2 s late, over dead-reckoned encoder odometry;
+- the start: in a third of the cases late (the reference has run 0.5 to 1.5 s before the
+  first odometry), in a third off the reference by up to 0.5 m and turned by any angle.
+
+Each scenario runs the controller's defaults (:data:`..core.defaults.REAL_BASE`) on a
+TurtleBot-class base. The *training* family (:data:`TRAINING_SEED`) is what ``ddt tune
+--family`` tunes on; the *held-out* family (:data:`HELD_OUT_SEED`) is drawn the same way with
+another seed, and is the benchmark's ``robust`` suite. The same seed and count give the
+same scenarios, run for run.
+"""
+
+import math
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+
+from ..core.scenario import Scenario, scenario_from_dict
+
+TRAINING_SEED = 2025
+HELD_OUT_SEED = 7919
+FAMILY_STREAM = 25      # the generator [seed, FAMILY_STREAM, i] draws member i
+CONTROL_RATE = 50.0     # [Hz]
+PHYSICS_RATE = 200.0    # [Hz]
+LIMITS = {'max_linear_speed': 0.3, 'max_angular_speed': 2.84,
+          'max_linear_acceleration': 1.0}
+ROBOT = {'wheel_radius': 0.033, 'track_width': 0.160, 'max_wheel_speed': 12.0}
+
+
+def _trajectory(rng: np.random.Generator) -> Dict[str, object]:
+    """Draw a trajectory and the duration that shows it: (trajectory, duration [s])."""
+    kind = rng.choice(['circle', 'figure_eight', 'line', 'reverse'], p=[0.3, 0.3, 0.2, 0.2])
+    speed = float(rng.uniform(0.08, 0.25))         # [m/s] cruise or mean speed
+    if kind == 'circle':
+        radius = float(rng.uniform(0.4, 2.0))
+        return {'type': 'circle', 'radius': radius, 'period': 2.0 * math.pi * radius / speed,
+                'direction': str(rng.choice(['ccw', 'cw']))}, 30.0
+    if kind == 'figure_eight':
+        a = float(rng.uniform(0.6, 1.6))
+        b = a * float(rng.uniform(0.3, 0.7))
+        # one lap is about 2 pi sqrt((a^2 + 4 b^2) / 2) long
+        length = 2.0 * math.pi * math.sqrt((a * a + 4.0 * b * b) / 2.0)
+        return {'type': 'figure_eight', 'amplitude_x': a, 'amplitude_y': b,
+                'period': length / speed}, 30.0
+    length = float(rng.uniform(1.5, 4.0))
+    profile = 'trapezoid' if kind == 'line' else 'reverse'
+    legs = 1 if kind == 'line' else 2
+    duration = legs * (length / speed + speed / 0.5) + 6.0
+    return {'type': 'line', 'profile': profile, 'speed': speed, 'length': length,
+            'max_acceleration': 0.5, 'heading': float(rng.uniform(-math.pi, math.pi))}, \
+        min(duration, 60.0)
+
+
+def member(seed: int, index: int) -> Scenario:
+    """Return member ``index`` of the family of ``seed`` (see the module doc)."""
+    name = member_name(seed, index)
+    return scenario_from_dict(document(seed, index), source=name)
+
+
+def member_name(seed: int, index: int) -> str:
+    """Return the name of member ``index`` of the family of ``seed``."""
+    return f'family_{seed}_{index:03d}'
+
+
+def parse_name(name: str) -> Optional[Tuple[int, int]]:
+    """Return (seed, index) of a member's name, None for any other name."""
+    parts = name.split('_')
+    if len(parts) != 3 or parts[0] != 'family' or not all(p.isdigit() for p in parts[1:]):
+        return None
+    return int(parts[1]), int(parts[2])
+
+
+def document(seed: int, index: int) -> Dict[str, object]:
+    """Return member ``index`` of the family of ``seed`` as a scenario file's mapping."""
+    rng = np.random.default_rng([seed, FAMILY_STREAM, index])
+    trajectory, duration = _trajectory(rng)
+    disturbances: List[Dict[str, object]] = [
+        {'type': 'model_uncertainty', 'start': 0.0,
+         'wheel_radius_scale': float(rng.uniform(0.88, 1.08)),
+         'track_width_scale': float(rng.uniform(0.85, 1.15))}]
+    for _ in range(int(rng.integers(0, 3))):
+        size, bearing = float(rng.uniform(0.05, 0.3)), float(rng.uniform(-math.pi, math.pi))
+        disturbances.append({'type': 'pose_kick',
+                             'time': float(rng.uniform(0.2, 0.6)) * duration,
+                             'x': size * math.cos(bearing), 'y': size * math.sin(bearing),
+                             'theta': float(rng.uniform(-0.3, 0.3))})
+    if rng.uniform() < 0.5:
+        disturbances.append({'type': 'velocity', 'start': float(rng.uniform(0.2, 0.6)) * duration,
+                             'duration': float(rng.uniform(0.5, 1.0)),
+                             'linear': float(rng.uniform(-0.1, 0.1)),
+                             'angular': float(rng.uniform(-0.5, 0.5))})
+    actuators: Dict[str, float] = {'time_constant': float(rng.uniform(0.0, 0.1))}
+    if rng.uniform() < 0.2:
+        actuators['dead_time'] = float(rng.uniform(0.01, 0.05))
+    controller: Dict[str, object] = {'law': 'ff_fb', **LIMITS}
+    data: Dict[str, object] = {}
+    if rng.uniform() < 0.2:
+        controller['pose_source'] = 'localization'
+        data['odometry'] = {'pose': 'encoders', 'twist': 'encoders',
+                            'encoder_resolution': 4096}
+        data['localization'] = {'rate': float(rng.uniform(5.0, 20.0)),
+                                'latency': float(rng.uniform(0.0, 0.2)),
+                                'position_std': 0.003, 'heading_std': 0.003}
+    initial: Dict[str, float] = {'speed': 0.0}
+    start = rng.uniform()
+    if start < 1.0 / 3.0 and trajectory['type'] != 'line':
+        # a late start: the reference has run ``late`` seconds when the robot starts where
+        # it began (the phase moves the reference ahead, the robot stays at phase 0)
+        late = float(rng.uniform(0.5, 1.5))
+        sample = scenario_from_dict({'name': 'x', 'trajectory': trajectory, 'duration': 1.0,
+                                     'control_rate': CONTROL_RATE},
+                                    source='family').trajectory.sample(0.0)
+        trajectory['phase'] = 2.0 * math.pi * late / trajectory['period']
+        initial.update(x=float(sample.x), y=float(sample.y), theta=float(sample.heading))
+    elif start < 2.0 / 3.0:
+        distance = float(rng.uniform(0.1, 0.5))
+        bearing = float(rng.uniform(-math.pi, math.pi))
+        initial.update(offset_x=distance * math.cos(bearing),
+                       offset_y=distance * math.sin(bearing),
+                       turn=float(rng.uniform(-math.pi, math.pi)))
+    noise = {'position_std': float(rng.uniform(0.0005, 0.003)),
+             'heading_std': float(rng.uniform(0.0005, 0.003))}
+    name = member_name(seed, index)
+    data.update({
+        'name': name, 'description': f'member {index} of the scenario family of seed {seed}',
+        'trajectory': trajectory, 'duration': duration, 'control_rate': CONTROL_RATE,
+        'physics_rate': PHYSICS_RATE, 'controller': controller, 'robot': dict(ROBOT),
+        'actuators': actuators, 'disturbances': disturbances, 'noise': noise,
+        'seed': int(rng.integers(0, 2 ** 31 - 1))})
+    offset = {key: initial.pop(key) for key in ('offset_x', 'offset_y', 'turn')
+              if key in initial}
+    if offset:
+        # off the reference's start: its pose moved and turned
+        start_pose = scenario_from_dict({**data, 'initial': {}},
+                                        source=name).initial_pose()
+        initial.update(x=start_pose.x + offset['offset_x'],
+                       y=start_pose.y + offset['offset_y'],
+                       theta=start_pose.theta + offset['turn'])
+    data['initial'] = initial
+    return data
+
+
+def family(count: int, seed: int = TRAINING_SEED) -> List[Scenario]:
+    """Return the first ``count`` members of the family of ``seed``."""
+    if count < 1:
+        msg = f'a family needs count >= 1 scenarios, got {count!r}'
+        raise ValueError(msg)
+    return [member(seed, index) for index in range(count)]

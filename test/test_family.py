@@ -1,0 +1,87 @@
+"""The scenario family: seeded, varied, valid; the robust suite and its summary (no ROS)."""
+
+from collections import Counter
+
+from diff_drive_tracking.core.batch import unsupported
+from diff_drive_tracking.core.disturbance import ModelUncertainty, PoseKick
+from diff_drive_tracking.studies.benchmark import (BenchmarkError, load_suite,
+                                                   suite_scenario, summary)
+from diff_drive_tracking.studies.family import (family, HELD_OUT_SEED, member, parse_name,
+                                                TRAINING_SEED)
+import numpy as np
+import pytest
+
+COUNT = 60
+
+
+@pytest.fixture(scope='module')
+def held_out():
+    return family(COUNT, HELD_OUT_SEED)
+
+
+def test_a_family_is_the_same_for_the_same_seed_and_another_for_another(held_out):
+    again = family(5, HELD_OUT_SEED)
+    assert again == held_out[:5]
+    training = family(5, TRAINING_SEED)
+    assert all(a.trajectory != b.trajectory for a, b in zip(training, again))
+    assert member(HELD_OUT_SEED, 3) == held_out[3]
+
+
+def test_the_held_out_family_varies_what_a_robot_meets(held_out):
+    kinds = Counter(type(s.trajectory).__name__ for s in held_out)
+    assert set(kinds) == {'Circle', 'FigureEight', 'Line'}
+    assert min(kinds.values()) >= 8
+    kicks = [e for s in held_out for e in s.disturbances.events if isinstance(e, PoseKick)]
+    sizes = [np.hypot(e.x, e.y) for e in kicks]
+    assert len(kicks) >= 30 and min(sizes) >= 0.05 and max(sizes) <= 0.3
+    assert all(any(isinstance(e, ModelUncertainty) for e in s.disturbances.events)
+               for s in held_out)
+    localized = [s for s in held_out if s.controller.estimator.pose_source == 'localization']
+    dead = [s for s in held_out if s.actuators.dead_time > 0.0]
+    late = [s for s in held_out if getattr(s.trajectory, 'phase', 0.0) > 0.0]
+    assert len(localized) >= 6 and len(dead) >= 6 and len(late) >= 8
+    # the controller is told of none of the lag or the dead time
+    assert all(s.controller.estimator.actuator_dead_time == 0.0 for s in held_out)
+    assert sum(unsupported(s) is None for s in held_out) >= COUNT // 2
+
+
+def test_a_late_start_puts_the_robot_where_the_reference_was_before_it_started(held_out):
+    late = next(s for s in held_out if getattr(s.trajectory, 'phase', 0.0) > 0.0)
+    start = late.initial_pose()
+    reference = late.trajectory.sample(0.0)
+    gap = np.hypot(start.x - float(reference.x), start.y - float(reference.y))
+    speed = float(late.trajectory.sample(5.0).speed)
+    assert 0.4 * speed <= gap <= 1.6 * speed       # 0.5 to 1.5 s of the reference's travel
+
+
+def test_member_names_name_their_seed_and_index():
+    assert parse_name('family_7919_012') == (7919, 12)
+    assert parse_name('paper_circle') is None
+    assert parse_name('family_x_1') is None
+    assert suite_scenario('family_7919_012') == member(7919, 12)
+
+
+def test_the_robust_suite_is_the_held_out_family():
+    suite = load_suite('robust')
+    assert len(suite.scenarios) >= 50
+    assert suite.scenarios[:2] == ('family_7919_000', 'family_7919_001')
+
+
+def test_a_suite_that_is_neither_a_list_nor_a_family_is_refused(tmp_path):
+    path = tmp_path / 'benchmark.yaml'
+    path.write_text('laws: {ff: {}}\nsuites:\n  bad: {family: 0, seed: 3}\n')
+    with pytest.raises(BenchmarkError, match=r"suite 'bad' .* give a list of scenario names"):
+        load_suite('bad', path)
+
+
+def test_the_summary_gives_the_median_and_p90_per_law():
+    rows = [{'law': 'a', 'rmse_x': 0.003 * k, 'rmse_y': 0.004 * k, 'steady_rmse': 0.001 * k,
+             'max_error': 0.01 * k} for k in range(1, 11)]
+    rows.append({'law': 'b', 'rmse_x': 0.0, 'rmse_y': 0.0, 'steady_rmse': 0.0,
+                 'max_error': 0.0})
+    table = summary(rows)
+    # rmse = 5 mm x k, k = 1..10: the median is 27.5 mm, the 90th percentile 45.5 mm
+    assert table['a']['rmse']['p50'] == pytest.approx(0.0275)
+    assert table['a']['rmse']['p90'] == pytest.approx(0.0455)
+    assert table['a']['steady_rmse']['p50'] == pytest.approx(0.0055)
+    assert table['b']['max_error'] == {'p50': 0.0, 'p90': 0.0}
