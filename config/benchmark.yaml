@@ -1,16 +1,18 @@
 # ddt benchmark: the suites, and the gains of every law, fixed for all of them.
-# Every law was tuned by the same procedure on the training scenario, which is in no suite:
-#   ddt tune benchmark_training --law L      (L = fb, ff_fb, kanayama, pure_pursuit)
-# and its best parameters were copied here (ff has no gains). README, "The benchmark".
-training: benchmark_training
+# Every law was tuned by the same procedure and budget on the training family of
+# randomized scenarios (studies/family.py), which no suite holds:
+#   ddt tune --family 16 --law L --optimizer tpe --trials 48 --jobs 2
+#     (L = fb, ff_fb, kanayama, pure_pursuit; ff has no gains)
+# and its best parameters were copied here. README, "The benchmark".
+training: the training family (16 scenarios, seed 2025)
 laws:
   ff: {}
-  fb: {gain_source: poles, natural_frequency_x: 1.7, damping_x: 1.4,
-       natural_frequency_y: 1.7, damping_y: 1.4}
-  ff_fb: {gain_source: poles, natural_frequency_x: 1.7, damping_x: 1.19,
-          natural_frequency_y: 1.7, damping_y: 1.19}
-  kanayama: {kanayama_kx: 6.40181, kanayama_ky: 59.5, kanayama_kth: 20.0}
-  pure_pursuit: {lookahead_time: 4.25411}
+  fb: {gain_source: poles, natural_frequency_x: 4.21784, damping_x: 1.16311,
+       natural_frequency_y: 4.21784, damping_y: 1.16311}
+  ff_fb: {gain_source: poles, natural_frequency_x: 3.77374, damping_x: 1.02005,
+          natural_frequency_y: 3.77374, damping_y: 1.02005}
+  kanayama: {kanayama_kx: 4.61163, kanayama_ky: 38.8776, kanayama_kth: 11.0361}
+  pure_pursuit: {lookahead_time: 1.00191}
 suites:
   default:
     - paper_circle          # the paper's circle: pushes at 5 and 20 s, a wider track

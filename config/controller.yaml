@@ -6,10 +6,10 @@
   ros__parameters:
     law: ff_fb                    # ff | fb | ff_fb (eq. 12)
     gain_source: poles            # poles | gains | lqr
-    natural_frequency_x: 2.0      # [rad/s] k1 = wn^2, k2 = 2 zeta wn
-    damping_x: 1.0
-    natural_frequency_y: 2.0      # [rad/s] k3, k4 likewise
-    damping_y: 1.0
+    natural_frequency_x: 3.77     # [rad/s] k1 = wn^2, k2 = 2 zeta wn (tuned on the family)
+    damping_x: 1.02
+    natural_frequency_y: 3.77     # [rad/s] k3, k4 likewise
+    damping_y: 1.02
     # gain_source lqr: per axis k_p = sqrt(q_position / r), k_v = sqrt(q_velocity / r + 2 k_p)
     lqr_q_position_x: 4.0         # [1/m^2]
     lqr_q_velocity_x: 0.0         # [s^2/m^2]
@@ -35,6 +35,7 @@
     actuator_time_constant: 0.0   # [s] the base's speed lag, if known
     integral_time: 4.0            # [s] integral action on the position error; 0 off
     integral_limit: 0.5           # [m/s^2]
+    integral_band: 0.02           # [m] integrate only this near the reference (no windup)
     saturation: curvature         # curvature | independent
     turn_gain: 5.0                # [1/s] the heading loop at low speed; 0 off (the paper)
     direction: reference          # reference: never the reference backwards | free

@@ -19,6 +19,18 @@ REAL_BASE = {
     'direction': 'reference',          # drive the reference's way round, never backwards
 }
 
+# the closed-loop poles of eq. (13) for a real base, the same on both axes: what the tuning
+# over the randomized scenario family found (README, "Gains that generalize"):
+#   ddt tune --family 16 --law ff_fb --optimizer tpe --trials 48
+# (best: natural frequency 3.774 rad/s, damping 1.020; rounded here). Stiffer than the
+# paper's 2 rad/s, so that a kick or a late start is recovered from in about 2 s.
+REAL_BASE_POLES = {
+    'natural_frequency_x': 3.77,       # [rad/s] k1 = wn^2 = 14.2 1/s^2
+    'damping_x': 1.02,                 # k2 = 2 zeta wn = 7.69 1/s
+    'natural_frequency_y': 3.77,       # [rad/s]
+    'damping_y': 1.02,
+}
+
 PAPER = {
     'speed_source': 'odometry',
     'latency_compensation': False,

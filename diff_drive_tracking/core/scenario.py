@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, fields, MISSING, replace
 import math
 from typing import Any, Mapping, Optional, Tuple
 
-from .defaults import REAL_BASE
+from .defaults import REAL_BASE, REAL_BASE_POLES
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
 from .estimation import EstimatorConfig
@@ -320,7 +320,8 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
     if law not in tuple(m.value for m in Law):
         allowed = ', '.join(m.value for m in Law)
         raise where.key('law').fail(f'must be one of {allowed}, got {law!r}')
-    gains = None
+    # the file gives no gains: the real-base poles (core.defaults)
+    gains = Gains.from_poles(**REAL_BASE_POLES)
     if 'gains' in data:
         gains = _build(Gains, data.pop('gains'), where.key('gains'))
     elif 'poles' in data:
@@ -338,9 +339,8 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
             raise where.key('lqr').fail(f'give no gains: {error}') from None
     estimator = _build(EstimatorConfig, {key: data.pop(key) for key in _ESTIMATOR_KEYS
                                          if key in data}, where)
-    given = {'law': Law(law), 'estimator': estimator, 'geometry': DiffDriveGeometry()}
-    if gains is not None:
-        given['gains'] = gains
+    given = {'law': Law(law), 'estimator': estimator, 'geometry': DiffDriveGeometry(),
+             'gains': gains}
     return _build(ControllerConfig, data, where, given=given,
                   skip=('law', 'gains', 'poles', 'lqr') + _ESTIMATOR_KEYS)
 

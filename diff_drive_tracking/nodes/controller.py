@@ -57,7 +57,7 @@ from .node_main import run
 from .parameters import ParameterError, Spec
 from ..bags import bag
 from ..boundary import conversions as conv
-from ..core.defaults import REAL_BASE
+from ..core.defaults import REAL_BASE, REAL_BASE_POLES
 from ..core.estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
 from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
 from ..core.laws.feedforward_feedback import DIRECTIONS
@@ -91,15 +91,15 @@ SPECS = (
     Spec('gain_source', 'poles', 'Take K (eq. 13) from the poles (natural_frequency_*, '
          'damping_*), from k1..k4 directly, or from the continuous LQR of each axis '
          '(lqr_*).', choices=('poles', 'gains', 'lqr')),
-    Spec('natural_frequency_x', 2.0, 'Closed-loop natural frequency of the x axis [rad/s]; '
-         'too high amplifies odometry noise and saturates the base.', 0.0, 50.0,
-         exclusive_minimum=True),
-    Spec('damping_x', 1.0, 'Damping ratio of the x axis; below about 0.5 the error '
-         'overshoots.', 0.0, 10.0, exclusive_minimum=True),
-    Spec('natural_frequency_y', 2.0, 'Closed-loop natural frequency of the y axis [rad/s].',
-         0.0, 50.0, exclusive_minimum=True),
-    Spec('damping_y', 1.0, 'Damping ratio of the y axis.', 0.0, 10.0,
-         exclusive_minimum=True),
+    Spec('natural_frequency_x', REAL_BASE_POLES['natural_frequency_x'], 'Closed-loop '
+         'natural frequency of the x axis [rad/s]; too high amplifies odometry noise and '
+         'saturates the base.', 0.0, 50.0, exclusive_minimum=True),
+    Spec('damping_x', REAL_BASE_POLES['damping_x'], 'Damping ratio of the x axis; below '
+         'about 0.5 the error overshoots.', 0.0, 10.0, exclusive_minimum=True),
+    Spec('natural_frequency_y', REAL_BASE_POLES['natural_frequency_y'], 'Closed-loop '
+         'natural frequency of the y axis [rad/s].', 0.0, 50.0, exclusive_minimum=True),
+    Spec('damping_y', REAL_BASE_POLES['damping_y'], 'Damping ratio of the y axis.', 0.0,
+         10.0, exclusive_minimum=True),
     Spec('k1', 4.0, 'Gain on the x position error [1/s^2] (gain_source gains).', 0.0, 1e4,
          exclusive_minimum=True),
     Spec('k2', 4.0, 'Gain on the x velocity error [1/s] (gain_source gains).', 0.0, 1e3,
@@ -180,6 +180,11 @@ SPECS = (
          '1 / k4, or the loop is unstable.', 0.0, 1e4),
     Spec('integral_limit', 0.5, 'Bound of the integral term [m/s^2] (anti-windup).', 0.0,
          50.0, exclusive_minimum=True),
+    Spec('integral_band', 0.02, 'The integral action integrates only while the position '
+         'error plus its rate over the loop frequency is within this [m] (conditional '
+         'integration); too large and a kick or a late start winds it up for tens of '
+         'seconds, too small and a slip larger than it is left to the speed estimate.',
+         0.0, 100.0, exclusive_minimum=True),
     Spec('saturation', REAL_BASE['saturation'], 'curvature: scale v and omega together so '
          'that no limit (wheels included) is passed and the robot stays on the commanded '
          'arc; independent: clamp each alone (the paper), which bends the path.',
@@ -287,6 +292,7 @@ def settings_from(values: Dict) -> Settings:
                                max_linear_acceleration=values['max_linear_acceleration'],
                                integral_time=values['integral_time'],
                                integral_limit=values['integral_limit'],
+                               integral_band=values['integral_band'],
                                saturation=values['saturation'], geometry=geometry,
                                turn_gain=values['turn_gain'],
                                direction=values['direction'],

@@ -30,6 +30,7 @@ VARIANTS: Tuple[Tuple[str, dict], ...] = (
     ('- speed estimate', {'speed_source': 'odometry'}),
     ('- latency compensation', {'latency_compensation': False}),
     ('- integral action', {'integral_time': 0.0}),
+    ('- conditional integration', {'integral_band': 100.0}),
     ('- curvature saturation', {'saturation': 'independent'}),
     ('- turn gain', {'turn_gain': 0.0}),
     ('- reference direction', {'direction': 'free'}),
@@ -87,10 +88,10 @@ def format_rows(rows: Sequence[AblationRow]) -> str:
     """Render the rows as a table, RMSE in millimetres."""
     lines = [f'RMSE of eq. (17) [mm]: whole run, and steady state after {STEADY_FROM:g} s; '
              'RMSE of the heading over the whole run [rad]',
-             f'{"scenario":<20}{"controller":<25}{"mode":<10}{"x":>8}{"y":>8}'
+             f'{"scenario":<20}{"controller":<28}{"mode":<10}{"x":>8}{"y":>8}'
              f'{"steady x":>10}{"steady y":>10}{"heading":>9}']
     for r in rows:
-        lines.append(f'{r.scenario:<20}{r.variant:<25}{r.mode:<10}'
+        lines.append(f'{r.scenario:<20}{r.variant:<28}{r.mode:<10}'
                      f'{r.overall.rmse_x * 1e3:>8.2f}{r.overall.rmse_y * 1e3:>8.2f}'
                      f'{r.steady.rmse_x * 1e3:>10.2f}{r.steady.rmse_y * 1e3:>10.2f}'
                      f'{r.overall.rmse_heading:>9.3f}')

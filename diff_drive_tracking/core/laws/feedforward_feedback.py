@@ -65,7 +65,13 @@ Corner cases handled here, not by the caller:
   time of a PID adds e / T_i to the proportional term. The error polynomial
   s^3 + k2 s^2 + k1 s + ki of each axis is stable for k1 k2 > ki, that is for
   T_i > 1 / k2 (and 1 / k4). Anti-windup: the integral stops while the command is
-  saturated, and its term is bounded by ``integral_limit``.
+  saturated, and its term is bounded by ``integral_limit``. It is also conditional: it
+  integrates only while the robot is near the reference, |e| + |e'| / w_n within
+  ``integral_band`` (w_n = sqrt(min(k1, k3)), so |e'| / w_n is about where the error is
+  heading within one time constant of the loop). A persistent disturbance leaves a small
+  error, which it removes; a transient (a kick, a localization correction, a late start)
+  leaves a large one, which the proportional and derivative terms remove, and which would
+  otherwise wind the integral up and take tens of seconds to unwind.
 - **Non-finite input.** A NaN or Inf in the measured state or the reference raises
   ValueError instead of producing a NaN command.
 """
@@ -178,6 +184,7 @@ class ControllerConfig:
     max_linear_acceleration: float = 2.0       # [m/s^2]
     integral_time: float = 0.0                 # [s] T_i; 0: no integral action
     integral_limit: float = 0.5                # [m/s^2] bound of the integral term per axis
+    integral_band: float = 0.02                # [m] integrate only while |e| + |e'| / w_n <= it
     saturation: str = 'independent'            # independent | curvature
     turn_gain: float = 0.0                     # [1/s] bound of the heading loop at low speed
     direction: str = 'free'                    # free | reference: who decides the sense
@@ -193,8 +200,9 @@ class ControllerConfig:
     def __post_init__(self):
         object.__setattr__(self, 'law', Law(self.law))
         for name in ('min_speed', 'max_linear_speed', 'max_angular_speed',
-                     'max_linear_acceleration', 'integral_limit', 'kanayama_kx',
-                     'kanayama_ky', 'kanayama_kth', 'lookahead_time', 'min_lookahead'):
+                     'max_linear_acceleration', 'integral_limit', 'integral_band',
+                     'kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
+                     'min_lookahead'):
             value = getattr(self, name)
             if not value > 0.0 or math.isnan(value):
                 msg = f'{name} must be > 0, got {value!r}'
@@ -366,6 +374,16 @@ class FeedforwardFeedback(TrackingLaw):
         # asked every period: decided once
         integral = self.config.integral_gain != 0.0 and self.config.law.uses_feedback
         object.__setattr__(self, '_integral', integral)
+        # [rad/s] the slower axis' natural frequency, sqrt(k1) or sqrt(k3)
+        object.__setattr__(self, '_frequency',
+                           math.sqrt(min(self.config.gains.k1, self.config.gains.k3)))
+
+    def _near(self, measured: MeasuredState, reference: ReferenceSample, ex: float,
+              ey: float) -> bool:
+        """Return whether the error, with its rate over the loop's frequency, is in band."""
+        theta, v = measured.pose.theta, measured.v
+        rate = math.hypot(reference.vx - v * math.cos(theta), reference.vy - v * math.sin(theta))
+        return math.hypot(ex, ey) + rate / self._frequency <= self.config.integral_band
 
     def start(self, measured: MeasuredState) -> Memory:
         """Start the speed integrator from the measured speed, the integral from zero."""
@@ -386,8 +404,9 @@ class FeedforwardFeedback(TrackingLaw):
         cos_h, sin_h = math.cos(heading), math.sin(heading)
         ex, ey = reference.x - measured.pose.x, reference.y - measured.pose.y
         along, cross = memory.integral_along, memory.integral_cross
-        if not memory.saturated:
-            # anti-windup: integrate only while the last command was within the limits
+        if not memory.saturated and self._near(measured, reference, ex, ey):
+            # anti-windup: integrate only while the last command was within the limits and
+            # the robot is near the reference (conditional integration, module doc)
             along += (ex * cos_h + ey * sin_h) * dt
             cross += (-ex * sin_h + ey * cos_h) * dt
         bound = c.integral_limit / c.integral_gain
@@ -446,7 +465,9 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
             heading = np.full_like(x, math.atan2(reference.vy, reference.vx))
         cos_h, sin_h = np.cos(heading), np.sin(heading)
         ex, ey = reference.x - x, reference.y - y
-        free = ~memory.saturated
+        rate = np.hypot(reference.vx - v * np.cos(theta), reference.vy - v * np.sin(theta))
+        near = np.hypot(ex, ey) + rate / np.sqrt(np.minimum(k1, k3)) <= config.integral_band
+        free = ~memory.saturated & near
         along = np.where(free, along + (ex * cos_h + ey * sin_h) * dt, along)
         cross = np.where(free, cross + (-ex * sin_h + ey * cos_h) * dt, cross)
         ki = np.minimum(k1, k3) / config.integral_time     # integral_gain, per run
