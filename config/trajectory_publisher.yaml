@@ -18,3 +18,4 @@
     start_delay: 2.0              # [s] time for the controller to connect
     frame_id: odom
     child_frame_id: base_link
+    anchor: robot                 # robot: start where the first odometry is | fixed

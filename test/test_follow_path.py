@@ -136,3 +136,31 @@ def test_a_plan_latched_before_the_controller_started_is_heard(ros_context):
     assert controller.plan.span == (1.0, 5.0)
     controller.destroy_node()
     harness.destroy_node()
+
+
+def test_a_finished_plan_sent_again_or_its_last_piece_leaves_the_robot_at_rest(
+        path_rig, capfd):
+    """A planner republishes its plan and replans its remaining piece: no motion after."""
+    harness, controller = path_rig
+    harness.tick(1.0, controller.get_clock())
+    plan = plan_message([(0.0, 0.0), (0.3, 0.0), (0.5, 0.0)], timed=False)
+    harness.plan_pub.publish(plan)
+    harness.spin_until(lambda: controller.plan.active, 'the plan')
+    _, end = controller.plan.span
+    reference = controller.plan.reference
+    drive(harness, controller, 1.0, end + 2.0,
+          x_of_t=lambda t: float(reference.sample(min(t, end)).x))
+    assert not controller.plan.active                 # the goal was reached
+    goal_x = float(reference.sample(end).x)
+    piece = plan_message([(0.45, 0.0), (0.5, 0.0)], timed=False)
+    t = end + 2.0
+    for again in (plan, plan, piece, piece, plan):
+        again.header.stamp.sec += 1                   # a republish renews the header stamp
+        harness.plan_pub.publish(again)
+        assert drive(harness, controller, t, t + 0.3, x_of_t=lambda t: goal_x) == []
+        t += 0.3
+    assert not controller.plan.active
+    log = capfd.readouterr().err
+    assert log.count('following a new plan') == 1, log
+    assert log.count('goal reached: at rest') == 1 and 'beyond goal_tolerance' not in log
+    assert log.count('at the end of the new plan already') == 1

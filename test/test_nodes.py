@@ -207,7 +207,7 @@ def test_lockstep_needs_stamped_commands(ros_context):
 def test_late_subscriber_gets_the_latched_path(ros_context):
     harness = Harness(ros_context)
     publisher = harness.add(TrajectoryPublisher(context=ros_context, parameter_overrides=sim_time(
-        duration=5.0, path_period=0.5)))
+        duration=5.0, path_period=0.5, anchor='fixed')))
     harness.tick(2.0, publisher.get_clock())
     harness.spin_for()
     late = Node('late_subscriber', context=ros_context)
@@ -293,3 +293,26 @@ def test_odometry_published_best_effort_is_heard(controller_rig):
         feed(harness, controller, round(1.0 + 0.02 * k, 6), t0=1.0)
         harness.tick(round(1.02 + 0.02 * k, 6), controller.get_clock())
     assert controller.status is Status.TRACKING
+
+
+def test_anchor_robot_starts_the_trajectory_at_the_first_odometry_pose(ros_context):
+    """The base at (2, -1) facing 2 rad: the reference's Path starts there, facing so."""
+    harness = Harness(ros_context)
+    publisher = harness.add(TrajectoryPublisher(context=ros_context, parameter_overrides=sim_time(
+        duration=5.0, path_period=0.5)))
+    paths = []
+    harness.create_subscription(Path, 'reference/path', paths.append, LATCHED)
+    harness.tick(1.0, publisher.get_clock())
+    harness.spin_for()
+    assert paths == []                  # no odometry yet: nothing is published
+    harness.wait_matched(harness.odom_pub, 'trajectory_publisher')
+    harness.publish_odometry(1.0, (2.0, -1.0, 2.0), 0.0)
+    harness.spin_until(lambda: publisher._anchored, 'the anchor')
+    harness.tick(1.5, publisher.get_clock())
+    harness.spin_until(lambda: paths, 'the Path')
+    first = paths[0].poses[0].pose
+    assert (first.position.x, first.position.y) == pytest.approx((2.0, -1.0), abs=1e-9)
+    assert conv.yaw_from_quaternion(first.orientation) == pytest.approx(2.0, abs=1e-9)
+    assert conv.path_span_seconds(paths[0])[0] == pytest.approx(1.5)
+    publisher.destroy_node()
+    harness.destroy_node()

@@ -71,3 +71,89 @@ def test_the_goal_is_reached_at_rest_within_tolerance_after_the_end():
     assert not follower.goal_reached(21.0, goal, 0.05, 0.05)     # still moving
     assert not follower.goal_reached(21.0, Pose2D(2.1, 0.5, 0.0), 0.0, 0.05)
     assert follower.goal_reached(21.0, Pose2D(2.03, 0.5, 0.0), 0.0, 0.05)
+
+
+def rounded_l(spacing=0.05):
+    """Return an untimed rounded L as a planner sends it: 1.5 m along x, a turn, 1 m up."""
+    points = [TimedPoint(0.0, x, 0.0) for x in np.arange(0.0, 1.5, spacing)]
+    for a in np.linspace(-np.pi / 2, 0.0, 8)[1:-1]:
+        points.append(TimedPoint(0.0, 1.5 + 0.3 * np.cos(a), 0.3 + 0.3 * np.sin(a)))
+    points += [TimedPoint(0.0, 1.8, y) for y in np.arange(0.3, 1.3 + 1e-9, spacing)]
+    return points
+
+
+def test_a_finished_plan_sent_again_is_a_repeat_and_another_frame_is_another_plan():
+    from diff_drive_tracking.core.plan import AT_GOAL  # noqa: F401 (the event of the next test)
+    for plan in (STAMPED, UNTIMED):
+        follower = PlanFollower()
+        assert follower.receive(plan, 9.0, 0.0, frame='odom') is NEW
+        follower.clear()                        # the goal was reached
+        assert follower.receive(list(plan), 30.0, 0.0, frame='odom') is SAME
+        assert not follower.active
+        assert follower.receive(plan, 31.0, 0.0, frame='map') is NEW
+
+
+def test_a_robot_at_rest_at_the_end_of_a_new_plan_stays_at_rest_unless_it_leads_away():
+    from diff_drive_tracking.core.plan import AT_GOAL
+    plan = rounded_l()
+    end = plan[-1]
+    follower = PlanFollower()
+    at_end = Pose2D(end.x + 0.01, end.y - 0.02, 1.57)
+    # the remaining piece of the plan just finished, as a replanner sends it
+    assert follower.receive(plan[-2:], 40.0, 0.0, pose=at_end, tolerance=0.05) is AT_GOAL
+    assert not follower.active
+    assert follower.receive(plan[-2:], 41.0, 0.0, pose=at_end, tolerance=0.05) is SAME
+    # a loop that starts and ends where the robot stands is driven
+    loop = [TimedPoint(0.0, at_end.x, at_end.y), TimedPoint(0.0, at_end.x + 1.0, at_end.y),
+            TimedPoint(0.0, at_end.x + 1.0, at_end.y + 1.0),
+            TimedPoint(0.0, at_end.x, at_end.y)]
+    assert follower.receive(loop, 42.0, 0.0, pose=at_end, tolerance=0.05) is NEW
+    # farther than the tolerance, or still moving: followed
+    assert PlanFollower().receive(plan[-2:], 40.0, 0.0, pose=Pose2D(end.x, end.y - 0.2, 0.0),
+                                  tolerance=0.05) is NEW
+    assert PlanFollower().receive(plan[-2:], 40.0, 0.1, pose=at_end, tolerance=0.05) is NEW
+
+
+def test_replanning_once_a_second_from_the_nearest_pose_keeps_the_speed_and_comes_to_rest():
+    """A Nav2-like planner: each second, the plan from the pose nearest the robot on."""
+    from diff_drive_tracking.core.plan import AT_GOAL
+    plan = rounded_l()
+    follower = PlanFollower()
+    t, dt = 0.0, 0.02
+    assert follower.receive(plan, t, 0.0) is NEW
+    single_end = follower.span[1]
+    speeds, events, ends = [], [], []
+    while t < 30.0:
+        t = round(t + dt, 6)
+        if follower.active:
+            sample = follower.sample(min(t, follower.span[1]))
+            robot, speed = Pose2D(float(sample.x), float(sample.y), 0.0), float(sample.speed)
+            if t >= follower.span[1] + 0.5:
+                follower.clear()        # at rest at the end: the goal is reached
+        speeds.append(speed)
+        if abs(t - round(t)) < 1e-9:     # a replan each second
+            nearest = min(range(len(plan)), key=lambda i: np.hypot(plan[i].x - robot.x,
+                                                                   plan[i].y - robot.y))
+            events.append(follower.receive(plan[nearest:] if nearest < len(plan) - 1
+                                           else plan[-2:], t, speed, pose=robot,
+                                           tolerance=0.05))
+            if follower.active:
+                ends.append(follower.span[1])
+    speeds = np.array(speeds)
+    cruise = speeds[(np.arange(len(speeds)) * dt > 2.0)][:int(8.0 / dt)]
+    # the time law's own speed through the L: its cruise at 0.2 m/s, slower only in the bend
+    single = PlanFollower()
+    single.receive(plan, 0.0, 0.0)
+    along = np.array([float(single.sample(k * dt).speed) for k in range(len(speeds))])
+    assert speeds.max() == pytest.approx(along.max(), rel=2e-3)    # the spline: 0.2028
+    # no dip at a replan: never slower than the single plan is at the same path progress
+    assert cruise.min() >= along[(np.arange(len(along)) * dt > 2.0)][:int(8.0 / dt)].min() \
+        - 0.01
+    assert not follower.active and abs(speeds[-1]) < 1e-9
+    # every replan continued the same motion: the end stayed at the single plan's end
+    # (measured: within 0.057 s; the projection onto the chords of the bend)
+    assert ends and max(abs(e - single_end) for e in ends) < 0.1, (ends, single_end)
+    # once at rest at the goal, the replans (its last piece, again and again) change nothing
+    finished = events.index(SAME)
+    assert set(events[finished:]) == {SAME} and len(events) - finished >= 10
+    assert AT_GOAL not in events and NEW not in events[1:]

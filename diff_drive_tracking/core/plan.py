@@ -7,8 +7,19 @@ into the reference the law tracks and decides what a new plan means:
 - stamped poses are followed by their stamps (:class:`.trajectories.SampledReference`);
 - poses whose stamps are all zero (a planner's untimed output) get a time law from the
   robot's current speed, starting now (:func:`.trajectories.timed_reference`);
-- the same plan again changes nothing;
-- a different plan while one is being followed replaces it without a jump: for
+- the same plan again changes nothing, whether it is being followed or was the last one
+  finished: planners republish (for late joiners, on reconnect), and a repeat of a
+  finished plan must not drive it again. Equality is by content: the frame and every pose
+  (position, orientation and stamp), not the header stamp, which a planner may renew;
+- an untimed plan received while another is followed continues the motion: it is timed
+  from the point of the new path nearest to where the reference is now, at the reference's
+  speed, so a planner that replans from the nearest pose (Nav2's planner server, once a
+  second) neither restarts the robot from rest nor pulls it back to a pose it passed;
+- a robot at rest within the goal tolerance of a new plan's end, where that end is also
+  the part of the plan nearest to it (a replan that is only the remaining piece of the
+  plan just finished), stays at rest (:data:`AT_GOAL`); a plan whose end is farther away,
+  or that leads away and back (a loop), is followed;
+- a different stamped plan while one is being followed replaces it without a jump: for
   ``blend_time`` the reference moves from the old to the new one along a quintic
   smoothstep, so the reference's position, velocity and acceleration stay continuous and
   so does the command;
@@ -19,7 +30,7 @@ into the reference the law tracks and decides what a new plan means:
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple, Optional, Sequence, Tuple
+from typing import List, NamedTuple, Optional, Sequence, Tuple
 
 from .model import Pose2D
 from .trajectories import ReferenceSample, SampledReference, timed_reference, TimedPoint
@@ -33,6 +44,9 @@ NEW = PlanEvent('following a new plan')
 SAME = PlanEvent('the same plan again: nothing changes')
 REPLACED = PlanEvent('a new plan replaces the one being followed')
 CANCELLED = PlanEvent('an empty plan: cancelling, bringing the robot to rest')
+AT_GOAL = PlanEvent('the robot is at rest at the end of the new plan already: staying at rest')
+REST_SPEED = 0.01        # [m/s] slower than this the robot is at rest
+CONTINUE_DISTANCE = 0.5  # [m] a new untimed plan this near the reference continues from it
 
 
 @dataclass(frozen=True)
@@ -91,29 +105,50 @@ class PlanFollower:
         self.reference: Optional[SampledReference] = None
         self._points: Optional[Tuple[TimedPoint, ...]] = None
         self._blend: Optional[_Blend] = None
+        self._identity: Optional[Tuple] = None   # (frame, poses) of the plan followed
+        self._finished: Optional[Tuple] = None   # and of the last one finished or refused
 
     @property
     def active(self) -> bool:
         """Return whether there is a plan to follow."""
         return self.reference is not None
 
-    def receive(self, points: Sequence[TimedPoint], now: float, speed: float) -> PlanEvent:
+    def receive(self, points: Sequence[TimedPoint], now: float, speed: float, *,
+                frame: str = '', pose: Optional[Pose2D] = None,
+                tolerance: float = 0.0) -> PlanEvent:
         """
         Take a plan received at ``now`` [s] while the robot moves at ``speed`` [m/s].
 
         :param points: the plan's poses; t None (or every t 0) for an untimed plan
+        :param frame: the plan's frame (part of its identity)
+        :param pose: the robot's pose, if known (for a plan it has reached already)
+        :param tolerance: the goal tolerance [m]; 0 never takes a plan as reached
         :raises SampleError: if the poses make no reference (the old plan stays)
         """
         points = tuple(TimedPoint(*p) for p in points)
         if not points:
             self.reference, self._points, self._blend = None, None, None
+            self._identity = None
             return CANCELLED
-        if points == self._points:
+        identity = (frame, points)
+        if identity in (self._identity, self._finished):
             return SAME
+        if pose is not None and abs(speed) <= REST_SPEED and \
+                _reached(points, pose, tolerance):
+            self._finished = identity
+            return AT_GOAL
         untimed = all(p.t is None or p.t == 0.0 for p in points)
+        old = self.reference
+        blend = old is not None and self.blend_time > 0.0 and now <= old.end
         if untimed:
-            reference = timed_reference([TimedPoint(None, p.x, p.y, p.yaw) for p in points],
-                                        start_speed=abs(speed), start_time=now,
+            start_speed, route = abs(speed), [TimedPoint(None, p.x, p.y, p.yaw) for p in points]
+            if old is not None and now <= old.end:
+                here = self.sample(now)
+                continued = _from_nearest(route, float(here.x), float(here.y))
+                if continued is not None:
+                    # continue along the new path from where the reference is, at its speed
+                    route, start_speed, blend = continued, float(here.speed), False
+            reference = timed_reference(route, start_speed=start_speed, start_time=now,
                                         max_speed=self.limits.max_speed,
                                         max_acceleration=self.limits.max_acceleration,
                                         max_lateral_acceleration=(
@@ -121,12 +156,9 @@ class PlanFollower:
                                         max_angular_speed=self.limits.max_angular_speed)
         else:
             reference = SampledReference(points)
-        old = self.reference
         event = NEW if old is None else REPLACED
-        self._blend = None
-        if old is not None and self.blend_time > 0.0 and now <= old.end:
-            self._blend = _Blend(old, now, self.blend_time)
-        self.reference, self._points = reference, points
+        self._blend = _Blend(old, now, self.blend_time) if blend else None
+        self.reference, self._points, self._identity = reference, points, identity
         return event
 
     def sample(self, t: float) -> ReferenceSample:
@@ -161,5 +193,63 @@ class PlanFollower:
         return self.distance_to_goal(pose) <= tolerance and abs(speed) <= rest_speed
 
     def clear(self) -> None:
-        """Forget the plan (the goal was reached)."""
+        """Forget the plan (the goal was reached); the same plan again changes nothing."""
+        self._finished = self._identity
         self.reference, self._points, self._blend = None, None, None
+        self._identity = None
+
+
+def _nearest(points: Sequence[TimedPoint], x: float,
+             y: float) -> Tuple[float, int, float, float]:
+    """
+    Return the point of the polyline through ``points`` nearest to (x, y).
+
+    :return: (distance [m], index of the segment's first point, and the nearest point's x,
+        y); the first of equally near points
+    """
+    best = (math.hypot(x - points[0].x, y - points[0].y), 0, points[0].x, points[0].y)
+    for i in range(len(points) - 1):
+        a, b = points[i], points[i + 1]
+        dx, dy = b.x - a.x, b.y - a.y
+        length2 = dx * dx + dy * dy
+        u = 0.0 if length2 == 0.0 else min(max(((x - a.x) * dx + (y - a.y) * dy) / length2,
+                                               0.0), 1.0)
+        px, py = a.x + u * dx, a.y + u * dy
+        distance = math.hypot(x - px, y - py)
+        if distance < best[0] - 1e-12:
+            best = (distance, i, px, py)
+    return best
+
+
+def _remaining(points: Sequence[TimedPoint], index: int, x: float, y: float) -> float:
+    """Return the path length [m] from (x, y) on segment ``index`` to the last point."""
+    length = math.hypot(points[index + 1].x - x, points[index + 1].y - y) \
+        if index + 1 < len(points) else 0.0
+    return length + sum(math.hypot(b.x - a.x, b.y - a.y)
+                        for a, b in zip(points[index + 1:], points[index + 2:]))
+
+
+def _reached(points: Sequence[TimedPoint], pose: Pose2D, tolerance: float) -> bool:
+    """Return whether ``pose`` is within ``tolerance`` of the plan's end, along it too."""
+    end = points[-1]
+    if math.hypot(pose.x - end.x, pose.y - end.y) > tolerance:
+        return False
+    _, index, x, y = _nearest(points, pose.x, pose.y)
+    return _remaining(points, index, x, y) <= tolerance
+
+
+def _from_nearest(points: Sequence[TimedPoint], x: float,
+                  y: float) -> Optional[List[TimedPoint]]:
+    """
+    Return the plan's points from the one of its path nearest to (x, y) on, or None.
+
+    None when the path passes farther than CONTINUE_DISTANCE from (x, y), or when what is
+    left of it is too short to be timed (less than a millimetre).
+    """
+    distance, index, px, py = _nearest(points, x, y)
+    if distance > CONTINUE_DISTANCE:
+        return None
+    rest = [p for p in points[index + 1:] if math.hypot(p.x - px, p.y - py) > 1e-9]
+    if not rest or _remaining(points, index, px, py) < 1e-3:
+        return None
+    return [TimedPoint(None, px, py, points[index].yaw), *rest]

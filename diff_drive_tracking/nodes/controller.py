@@ -63,7 +63,7 @@ from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
 from ..core.laws.feedforward_feedback import DIRECTIONS
 from ..core.laws.limits import SATURATIONS
 from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
-from ..core.plan import CANCELLED, PlanFollower, PlanLimits, SAME
+from ..core.plan import AT_GOAL, CANCELLED, PlanFollower, PlanLimits, SAME
 from ..core.supervision import may_answer, Overruns, Status
 from ..core.tracker import Odometry, Tracker
 from ..core.trajectories import ReferenceSample
@@ -382,6 +382,7 @@ class Controller(Node):
             self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
         self.plan = PlanFollower(plan_limits(self._values), self._values['path.blend_time'])
         self._phase = 'idle'     # path: idle | following | stopping
+        self._said_at_goal = False   # the plan's end reached already: said once
         self._rested = False     # stream: at rest after the end, the final zero sent
         self._last_now: Optional[float] = None   # [s] the clock at the last cycle
         self._latched_plan = None
@@ -635,9 +636,12 @@ class Controller(Node):
                 Path, 'plan', self._while_configured(self._on_plan), qos.LATCHED)
 
     def _on_plan(self, msg: Path) -> None:
+        pose = self._odometry.state.pose if self._odometry is not None else None
         try:
             points = conv.points_from_path(msg)
-            event = self.plan.receive(points, self._now(), self.tracker.command.v)
+            event = self.plan.receive(points, self._now(), self.tracker.command.v,
+                                      frame=conv.frame_of(msg), pose=pose,
+                                      tolerance=self._values['goal_tolerance'])
         except (conv.MessageError, ValueError, ArithmeticError) as error:
             # a SampleError (a ValueError) names what is wrong; whatever else a Path can
             # make the numerics raise is refused the same way: a bad plan never ends the node
@@ -648,6 +652,12 @@ class Controller(Node):
             self._frames['reference'] = conv.frame_of(msg)
         if event is SAME:
             return
+        if event is AT_GOAL:
+            if not self._said_at_goal:      # a replanner sends such pieces every second
+                self._said_at_goal = True
+                self.get_logger().info(f'{event} ({len(points)} poses; said once)')
+            return
+        self._said_at_goal = False
         self.get_logger().info(f'{event} ({len(points)} poses)')
         self._phase = 'stopping' if event is CANCELLED else 'following'
 
@@ -748,7 +758,8 @@ class Controller(Node):
         state = self._odometry.state
         error = self.plan.distance_to_goal(state.pose)
         tolerance = self._values['goal_tolerance']
-        if self.plan.goal_reached(self._now(), state.pose, state.v, tolerance):
+        # the command has come to rest: whether the goal is reached is where it stopped
+        if error <= tolerance:
             self.get_logger().info(f'goal reached: at rest {error:.3f} m from the last pose '
                                    f'(goal_tolerance {tolerance:g} m)')
         else:

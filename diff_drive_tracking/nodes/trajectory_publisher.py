@@ -13,10 +13,14 @@ Publishes, in ``frame_id`` (default ``odom``):
   (xdd_d, ydd_d) in the odom frame for the exact feedforward of eq. (11), and omegadot_d.
 
 The trajectory comes from a scenario file (``scenario``) or from the ``trajectory.*``
-parameters. Its time origin is ``start_time`` on the node clock, or, when that is negative,
-the first nonzero clock reading (with ``use_sim_time``: the first /clock received) plus
-``start_delay``. After
-``duration`` the stream stops; the Path's last stamp tells the controller the end.
+parameters. With ``anchor: robot`` (the default) the node waits for the first odometry on
+``odom`` and moves and turns the whole trajectory to start at the robot's pose, heading
+included (:mod:`..core.trajectories.anchored`): put the robot anywhere and it starts from
+there; ``anchor: fixed`` keeps the trajectory where it is given, as a scenario run does.
+Its time origin is ``start_time`` on the node clock, or, when that is negative, the first
+nonzero clock reading (with ``use_sim_time``: the first /clock received; with ``anchor:
+robot``: the first after the odometry) plus ``start_delay``. After ``duration`` the stream
+stops; the Path's last stamp tells the controller the end.
 """
 
 from dataclasses import fields, MISSING
@@ -33,6 +37,7 @@ from .parameters import ParameterError, Spec
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario
 from ..core.trajectories import sample_times, Trajectory, TRAJECTORY_TYPES
+from ..core.trajectories.anchored import anchored
 
 
 # the analytic types take their fields as parameters; waypoints come from a scenario
@@ -77,6 +82,10 @@ SPECS = (
     Spec('frame_id', 'odom', 'Frame of the reference poses (REP 105).', read_only=True),
     Spec('child_frame_id', 'base_link', 'Frame of the reference twist (REP 105).',
          read_only=True),
+    Spec('anchor', 'robot', 'robot: wait for the first odometry on "odom" and move and turn '
+         'the trajectory to start at its pose, heading included; fixed: the trajectory as '
+         'given (a robot placed elsewhere starts off it).', choices=('robot', 'fixed'),
+         read_only=True),
 )
 
 
@@ -109,7 +118,6 @@ class TrajectoryPublisher(Node):
         self._start_ns: Optional[int] = (None if values['start_time'] < 0.0 else
                                          conv.seconds_to_nanoseconds(values['start_time']))
         self._finished = False
-        self._last_tau = -1.0   # [s] trajectory time of the last sample published
         self._path: Optional[Path] = None
         self._path_pub = self.create_publisher(Path, 'reference/path', qos.LATCHED)
         # the same Path on plan, where a controller with reference_source path listens
@@ -118,6 +126,10 @@ class TrajectoryPublisher(Node):
         self._accel_pub = self.create_publisher(AccelStamped, 'reference/accel', 10)
         # filled anew for every sample (publish copies it out)
         self._odom_msg, self._accel_msg = Odometry(), AccelStamped()
+        self._anchored = values['anchor'] == 'fixed'   # robot: once the odometry came
+        if not self._anchored:
+            self._odom_sub = self.create_subscription(
+                Odometry, 'odom', self._on_odometry, qos.sensor_input('best_effort'))
         self.create_timer(1.0 / values['publish_rate'], self._on_timer)
         self.get_logger().info(f'{type(self.trajectory).__name__} for {self.duration:g} s at '
                                f'{values["publish_rate"]:g} Hz in {values["frame_id"]}')
@@ -127,7 +139,22 @@ class TrajectoryPublisher(Node):
         """Return whether the reference has run to its end."""
         return self._finished
 
+    def _on_odometry(self, msg: Odometry) -> None:
+        """Anchor the trajectory at the first valid odometry pose; then ignore odometry."""
+        if self._anchored:
+            return
+        try:
+            pose = conv.pose_from_odometry(msg)
+        except conv.MessageError as error:
+            self.get_logger().warn(f'ignoring odometry for the anchor: {error}')
+            return
+        self.trajectory, self._anchored = anchored(self.trajectory, pose), True
+        self.get_logger().info(f'anchored at the robot: ({pose.x:.3f}, {pose.y:.3f}) m, '
+                               f'{pose.theta:.3f} rad')
+
     def _on_timer(self) -> None:
+        if not self._anchored:
+            return      # anchor robot: no odometry yet
         now_ns = self.get_clock().now().nanoseconds
         if self._start_ns is None:
             if now_ns <= 0:
@@ -148,7 +175,6 @@ class TrajectoryPublisher(Node):
         self._publish_sample(tau, now_ns)
 
     def _publish_sample(self, tau: float, stamp_ns: int) -> None:
-        self._last_tau = tau
         if tau >= self.duration - 1e-9 and not self._finished:
             self._finished = True      # the end sample is out: nothing more to send
             self.get_logger().info('reference finished')

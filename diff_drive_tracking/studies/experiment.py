@@ -100,7 +100,9 @@ def node_parameters(scenario_path: Union[str, Path], scenario: Scenario, *,
     simulator = {'scenario': str(scenario_path), 'lockstep': lockstep,
                  'cmd_vel_stamped': lockstep, 'lockstep_subscribers': 1 + listeners,
                  'lockstep_clock_subscribers': 2 + clock_listeners}
-    publisher = {'scenario': str(scenario_path), 'publish_rate': scenario.control_rate}
+    # a scenario puts its reference where it is, the robot perhaps off it (start_offset)
+    publisher = {'scenario': str(scenario_path), 'publish_rate': scenario.control_rate,
+                 'anchor': 'fixed'}
     if not lockstep:
         # the controller answers each odometry message as soon as a reference at or after
         # its stamp is in: publishing the reference faster keeps that wait short
