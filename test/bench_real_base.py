@@ -9,6 +9,7 @@ trigger, real-base defaults), each in its own process. A listener in this proces
 the RMSE of eq. (17) of the ground truth against the reference after a 10 s transient.
 
     .venv/bin/python test/bench_real_base.py [--runs N] [--paper] [--late SECONDS]
+        [--steady-from SECONDS] [--at X Y THETA]
 
 ``--paper`` runs the controller with the paper's plain law instead, for comparison.
 ``--late`` starts the base only once the reference has run that long (a late start: slow
@@ -60,7 +61,7 @@ def controller_hears_odometry(node):
 
 
 def one_run(seconds: float, paper: bool, late: float = 0.0,
-            steady_from: float = STEADY_FROM) -> tuple:
+            steady_from: float = STEADY_FROM, at=None) -> tuple:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -85,7 +86,10 @@ def one_run(seconds: float, paper: bool, late: float = 0.0,
                 if time.monotonic() - waited > 60.0:
                     raise RuntimeError('no reference within 60 s')
                 executor.spin_once(timeout_sec=0.05)
-        processes.append(start('simulator', 'simulator.yaml', BASE))
+        placed = [] if at is None else [
+            '-p', f'initial_x:={at[0]}', '-p', f'initial_y:={at[1]}',
+            '-p', f'initial_theta:={at[2]}']
+        processes.append(start('simulator', 'simulator.yaml', BASE + placed))
         waited = time.monotonic()
         while not heard():
             if time.monotonic() - waited > 30.0:
@@ -126,6 +130,10 @@ def main(argv=None) -> int:
     parser.add_argument('--steady-from', type=float, default=STEADY_FROM, metavar='SECONDS',
                         help='the steady state starts at this trajectory time [s] (default '
                         '%(default)s; a late start needs longer to catch up)')
+    parser.add_argument('--at', type=float, nargs=3, metavar=('X', 'Y', 'THETA'),
+                        help="start the base at this pose [m, m, rad] instead of the "
+                        "circle's start (the trajectory publisher's anchor: robot moves "
+                        'the circle there)')
     parser.add_argument('--late', type=float, default=0.0, metavar='SECONDS',
                         help='start the base once the reference has run this long [s] '
                         '(default 0: the reference starts after the controller hears it)')
@@ -136,7 +144,8 @@ def main(argv=None) -> int:
     label = 'paper law' if args.paper else 'defaults'
     results = []
     for k in range(args.runs):
-        x, y, lateness = one_run(args.seconds, args.paper, args.late, args.steady_from)
+        x, y, lateness = one_run(args.seconds, args.paper, args.late, args.steady_from,
+                                 args.at)
         results.append((x, y))
         load = os.getloadavg()[0]
         when = (f'{lateness:.2f} s after' if lateness >= 0.0 else f'{-lateness:.2f} s before')
