@@ -131,9 +131,8 @@ def main(argv=None) -> int:
                         help='the steady state starts at this trajectory time [s] (default '
                         '%(default)s; a late start needs longer to catch up)')
     parser.add_argument('--at', type=float, nargs=3, metavar=('X', 'Y', 'THETA'),
-                        help="start the base at this pose [m, m, rad] instead of the "
-                        "circle's start (the trajectory publisher's anchor: robot moves "
-                        'the circle there)')
+                        help='start the base at this pose [m, m, rad] instead of at the '
+                        'start of the circle (anchor: robot moves the circle there)')
     parser.add_argument('--late', type=float, default=0.0, metavar='SECONDS',
                         help='start the base once the reference has run this long [s] '
                         '(default 0: the reference starts after the controller hears it)')
