@@ -8,9 +8,9 @@ process (the controller's log in a file). This process is the planner, on a 3 m 
 of poses 5 cm apart, all stamps zero (the controller times it):
 
 1. ``single``: the L once; the reference run;
-2. ``replan``: every second a fresh Path (new header stamp) from the pose of the L nearest
-   the robot to the end, as Nav2's planner server does while navigating, and on for 20 s
-   after the robot came to rest;
+2. ``replan``: every second (``--rate``) a fresh Path (new header stamp) from the pose of
+   the L nearest the robot to the end, as Nav2's planner server does while navigating, and
+   on for 20 s after the robot came to rest;
 3. ``repeat``: the L once, then, after the robot came to rest, the same Path every second
    for 30 s;
 4. ``timed``: the L timed (stamped poses), then after its end the same Path every second
@@ -21,7 +21,7 @@ ground truth from the L, where the robot stops, how far it moves after it first 
 rest, the commands it is sent after that with |v| or |omega| above 1e-3, and the
 controller's log lines about plans. Each case restarts both processes.
 
-    .venv/bin/python test/bench_replan.py [--cases single replan repeat timed]
+    .venv/bin/python test/bench_replan.py [--cases single replan repeat timed] [--rate HZ]
 """
 
 import argparse
@@ -61,7 +61,7 @@ def start(executable, extra, log):
                             stdout=log, stderr=subprocess.STDOUT)
 
 
-def run_case(case: str, directory: FilePath) -> str:
+def run_case(case: str, directory: FilePath, rate: float = 1.0) -> str:
     import numpy as np
     import rclpy
     from geometry_msgs.msg import Twist
@@ -91,7 +91,7 @@ def run_case(case: str, directory: FilePath) -> str:
                      start('controller', ['-p', 'reference_source:=path'], controller_log)]
         try:
             return measure(case, node, executor, plan_pub, heard, truth, commands, route,
-                           log_path, np, conv, timed_reference, TimedPoint)
+                           log_path, np, conv, timed_reference, TimedPoint, rate)
         finally:
             stop_processes(processes)
             node.destroy_node()
@@ -99,7 +99,7 @@ def run_case(case: str, directory: FilePath) -> str:
 
 
 def measure(case, node, executor, plan_pub, heard, truth, commands, route, log_path, np,
-            conv, timed_reference, TimedPoint) -> str:
+            conv, timed_reference, TimedPoint, rate) -> str:
     """Run one case with the processes up; return its line of figures."""
     def spin(seconds, every=None, action=None):
         end = time.monotonic() + seconds
@@ -151,7 +151,7 @@ def measure(case, node, executor, plan_pub, heard, truth, commands, route, log_p
                                  else route[-2:]))
 
     if case == 'replan':
-        spin(25.0, 1.0, replan)
+        spin(25.0, 1.0 / rate, replan)
     else:
         spin(25.0)
     rest = rested_at()
@@ -159,7 +159,7 @@ def measure(case, node, executor, plan_pub, heard, truth, commands, route, log_p
         return f'{case}: the robot did not come to rest within 25 s'
     rest_time, rest_pose = truth[rest][0], truth[rest][1]
     if case == 'replan':
-        spin(20.0, 1.0, replan)
+        spin(20.0, 1.0 / rate, replan)
     elif case == 'repeat':
         spin(30.0, 1.0, lambda: plan_pub.publish(first))
     elif case == 'timed':
@@ -195,13 +195,15 @@ def main(argv=None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--cases', nargs='+', default=['single', 'replan', 'repeat', 'timed'],
                         choices=['single', 'replan', 'repeat', 'timed'])
+    parser.add_argument('--rate', type=float, default=1.0,
+                        help='replans per second in the replan case [Hz] (default 1)')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.setdefault('ROS_DOMAIN_ID', str(20 + os.getpid() % 40))
     os.environ.setdefault('ROS_LOG_DIR', '/tmp/ddt_bench_logs')
     with tempfile.TemporaryDirectory() as directory:
         for case in args.cases:
-            print(run_case(case, FilePath(directory)), flush=True)
+            print(run_case(case, FilePath(directory), args.rate), flush=True)
     return 0
 
 

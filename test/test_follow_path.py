@@ -164,3 +164,42 @@ def test_a_finished_plan_sent_again_or_its_last_piece_leaves_the_robot_at_rest(
     assert log.count('following a new plan') == 1, log
     assert log.count('goal reached: at rest') == 1 and 'beyond goal_tolerance' not in log
     assert log.count('at the end of the new plan already') == 1
+
+
+def test_replanning_at_5_hz_from_the_nearest_pose_keeps_the_speed_and_rests_quiet(
+        path_rig, capfd):
+    """A planner in the loop: every 0.2 s the plan from the pose nearest the robot on."""
+    harness, controller = path_rig
+    harness.tick(1.0, controller.get_clock())
+    xs = [0.05 * k for k in range(21)]                     # 1 m along +x, 5 cm apart
+    harness.plan_pub.publish(plan_message([(x, 0.0) for x in xs], timed=False))
+    harness.spin_until(lambda: controller.plan.active, 'the plan')
+    x, v, t, speeds = 0.0, 0.0, 1.0, []
+    rested = None
+    for step in range(int(12.0 / 0.02)):
+        sent = len(harness.commands)
+        harness.publish_odometry(t, (x, 0.0, 0.0), v)
+        harness.spin_until(lambda: controller.input_stamps[0] == pytest.approx(t), 'odometry')
+        if step % 10 == 0 and step:
+            nearest = min(range(len(xs)), key=lambda i: abs(xs[i] - x))
+            piece = xs[nearest:] if nearest < len(xs) - 1 else xs[-2:]
+            harness.plan_pub.publish(plan_message([(p, 0.0) for p in piece], timed=False))
+            harness.spin_for(5)
+        t = round(t + 0.02, 6)
+        harness.tick(t, controller.get_clock())
+        commands = [conv.twist_from_command(m) for m in harness.commands[sent:]]
+        if commands:
+            v = commands[-1].v          # a kinematic base: it drives the command
+            speeds.append(v)
+        elif rested is None and not controller.plan.active:
+            rested, v = t, 0.0
+        x += v * 0.02
+    assert rested is not None and rested < 9.0           # at rest after the 1 m, then quiet
+    assert x == pytest.approx(1.0, abs=0.01)
+    cruise = [s for s in speeds if s > 0.15]
+    # the time law cruises at path.max_speed (0.2 m/s): no dip and no surge at the replans
+    # (measured: 0.198 to 0.200 m/s)
+    assert len(cruise) > 150
+    assert 0.19 < min(cruise[20:-20]) and max(cruise) < 0.21
+    log = capfd.readouterr().err
+    assert log.count('following a new plan') == 1 and log.count('goal reached') == 1, log

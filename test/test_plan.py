@@ -116,7 +116,7 @@ def test_a_robot_at_rest_at_the_end_of_a_new_plan_stays_at_rest_unless_it_leads_
 
 def test_replanning_once_a_second_from_the_nearest_pose_keeps_the_speed_and_comes_to_rest():
     """A Nav2-like planner: each second, the plan from the pose nearest the robot on."""
-    from diff_drive_tracking.core.plan import AT_GOAL
+    from diff_drive_tracking.core.plan import AT_GOAL, CONTINUED
     plan = rounded_l()
     follower = PlanFollower()
     t, dt = 0.0, 0.02
@@ -157,3 +157,5 @@ def test_replanning_once_a_second_from_the_nearest_pose_keeps_the_speed_and_come
     finished = events.index(SAME)
     assert set(events[finished:]) == {SAME} and len(events) - finished >= 10
     assert AT_GOAL not in events and NEW not in events[1:]
+    # while moving, each replan continued the plan (logged at debug level by the node)
+    assert events[1:finished] and set(events[1:finished]) == {CONTINUED}

@@ -45,6 +45,7 @@ SAME = PlanEvent('the same plan again: nothing changes')
 REPLACED = PlanEvent('a new plan replaces the one being followed')
 CANCELLED = PlanEvent('an empty plan: cancelling, bringing the robot to rest')
 AT_GOAL = PlanEvent('the robot is at rest at the end of the new plan already: staying at rest')
+CONTINUED = PlanEvent('a new plan continues the motion from the nearest point of its path')
 REST_SPEED = 0.01        # [m/s] slower than this the robot is at rest
 CONTINUE_DISTANCE = 0.5  # [m] a new untimed plan this near the reference continues from it
 
@@ -140,11 +141,17 @@ class PlanFollower:
         untimed = all(p.t is None or p.t == 0.0 for p in points)
         old = self.reference
         blend = old is not None and self.blend_time > 0.0 and now <= old.end
+        continued = None
         if untimed:
             start_speed, route = abs(speed), [TimedPoint(None, p.x, p.y, p.yaw) for p in points]
             if old is not None and now <= old.end:
                 here = self.sample(now)
                 continued = _from_nearest(route, float(here.x), float(here.y))
+                if continued == []:
+                    # the reference is at the new path's end already: the plan followed
+                    # ends there too, and goes on as it is
+                    self._identity = identity
+                    return CONTINUED
                 if continued is not None:
                     # continue along the new path from where the reference is, at its speed
                     route, start_speed, blend = continued, float(here.speed), False
@@ -156,7 +163,7 @@ class PlanFollower:
                                         max_angular_speed=self.limits.max_angular_speed)
         else:
             reference = SampledReference(points)
-        event = NEW if old is None else REPLACED
+        event = NEW if old is None else REPLACED if continued is None else CONTINUED
         self._blend = _Blend(old, now, self.blend_time) if blend else None
         self.reference, self._points, self._identity = reference, points, identity
         return event
@@ -243,13 +250,18 @@ def _from_nearest(points: Sequence[TimedPoint], x: float,
     """
     Return the plan's points from the one of its path nearest to (x, y) on, or None.
 
-    None when the path passes farther than CONTINUE_DISTANCE from (x, y), or when what is
-    left of it is too short to be timed (less than a millimetre).
+    A path that starts ahead of (x, y) is led into from (x, y). None when the path passes
+    farther than CONTINUE_DISTANCE from (x, y); empty when (x, y) is at its end already
+    (less than a millimetre of it left).
     """
     distance, index, px, py = _nearest(points, x, y)
     if distance > CONTINUE_DISTANCE:
         return None
+    if index == 0 and (px, py) == (points[0].x, points[0].y) and distance > 1e-9:
+        # the new path starts ahead of (x, y) (the planner's nearest pose is ahead of the
+        # reference): lead into it from (x, y), not jump to its start
+        return [TimedPoint(None, x, y, None), *points]
     rest = [p for p in points[index + 1:] if math.hypot(p.x - px, p.y - py) > 1e-9]
     if not rest or _remaining(points, index, px, py) < 1e-3:
-        return None
+        return []
     return [TimedPoint(None, px, py, points[index].yaw), *rest]

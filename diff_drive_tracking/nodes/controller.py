@@ -63,7 +63,7 @@ from ..core.laws import ControllerConfig, Gains, Law, MeasuredState
 from ..core.laws.feedforward_feedback import DIRECTIONS
 from ..core.laws.limits import SATURATIONS
 from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
-from ..core.plan import AT_GOAL, CANCELLED, PlanFollower, PlanLimits, SAME
+from ..core.plan import AT_GOAL, CANCELLED, CONTINUED, PlanFollower, PlanLimits, SAME
 from ..core.supervision import may_answer, Overruns, Status
 from ..core.tracker import Odometry, Tracker
 from ..core.trajectories import ReferenceSample
@@ -658,7 +658,9 @@ class Controller(Node):
                 self.get_logger().info(f'{event} ({len(points)} poses; said once)')
             return
         self._said_at_goal = False
-        self.get_logger().info(f'{event} ({len(points)} poses)')
+        # a replanner continues the plan every second or faster: that is no news
+        say = self.get_logger().debug if event is CONTINUED else self.get_logger().info
+        say(f'{event} ({len(points)} poses)')
         self._phase = 'stopping' if event is CANCELLED else 'following'
 
     def _refuse_input(self, what: str, error: Exception) -> None:
