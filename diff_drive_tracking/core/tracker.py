@@ -138,7 +138,8 @@ class Tracker:
                 self.estimator.config.pose_source != self.config.estimator.pose_source:
             # poses from elsewhere now: what was fused is of another source
             self.estimator, self._observed = None, None
-        self.dead_reckoned = 0.0 if self.estimator is None else self.dead_reckoned
+        if self.estimator is None:
+            self.dead_reckoned = 0.0    # the travel since a pose of an estimate now gone
         self._ready = None
 
     def observe_odometry(self, odometry: Odometry) -> None:
