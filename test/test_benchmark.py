@@ -9,6 +9,7 @@ from diff_drive_tracking.studies.benchmark import load_suite, row, ROW_KEYS, wit
 from diff_drive_tracking.studies.family import member_name, TRAINING_SEED
 import numpy as np
 import pytest
+from shortened import short_scenario
 
 ALL_LAWS = ['ff', 'fb', 'ff_fb', 'kanayama', 'pure_pursuit']
 
@@ -72,21 +73,25 @@ def test_the_row_metrics_on_series_by_hand():
     assert never['settling_time'] is None
 
 
-def test_through_the_nodes_the_numbers_agree_with_offline(capsys, tmp_path):
+@pytest.mark.ros
+def test_through_the_nodes_the_numbers_are_the_offline_ones(capsys, tmp_path):
+    """A suite of a scenario file, not a shipped name: the nodes run that file, in lockstep."""
+    short = short_scenario(tmp_path, 'paper_circle', 8.0)
     suite = tmp_path / 'suite.yaml'
     suite.write_text(
         'training: benchmark_training\n'
         'laws:\n  ff_fb: {gain_source: poles, natural_frequency_x: 3.0, damping_x: 1.0,\n'
         '          natural_frequency_y: 3.0, damping_y: 1.0}\n'
         '  kanayama: {kanayama_kx: 5.0, kanayama_ky: 100.0, kanayama_kth: 20.0}\n'
-        'suites:\n  one: [paper_circle]\n')
+        f'suites:\n  one: [{short}]\n')
     offline = benchmark(capsys, '--file', str(suite), '--suite', 'one')
     nodes = benchmark(capsys, '--file', str(suite), '--suite', 'one', '--nodes')
     assert [r['law'] for r in nodes] == ['ff_fb', 'kanayama']
     for ours, theirs in zip(nodes, offline):
         for key in ('rmse_x', 'rmse_y', 'max_error', 'steady_rmse', 'effort_v',
-                    'effort_omega'):
-            assert ours[key] == pytest.approx(theirs[key], rel=0.02, abs=2e-5), key
+                    'effort_omega', 'saturated'):
+            # the same arithmetic (measured: within 1e-14)
+            assert ours[key] == pytest.approx(theirs[key], abs=1e-9), key
 
 
 def test_an_unknown_suite_is_one_line(capsys):

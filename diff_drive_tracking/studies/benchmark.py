@@ -177,11 +177,16 @@ def run_offline(scenario: Scenario, law: Law) -> Tuple[Run, Tuple[np.ndarray, np
                 log.t, np.hypot(ex, ey)), (log.x_ref, log.y_ref))
 
 
-def run_nodes(scenario: Scenario, law: Law, directory: Path) -> Run:
-    """Run one (scenario, law) through the nodes in lockstep, recorded; read its bag."""
+def run_nodes(scenario: Scenario, law: Law, directory: Path,
+              source: Optional[str] = None) -> Run:
+    """
+    Run one (scenario, law) through the nodes in lockstep, recorded; read its bag.
+
+    :param source: the suite's entry the scenario came from (a name or a file), if not its name
+    """
     from .experiment import run_in_process
     path = directory / f'{scenario.name}_{law.value}.yaml'
-    path.write_text(yaml.safe_dump(scenario_document(scenario), sort_keys=False))
+    path.write_text(yaml.safe_dump(scenario_document(scenario, source), sort_keys=False))
     bag_path = directory / f'{scenario.name}_{law.value}_bag'
     node = run_in_process(path, law=law, log_level='error', bag_path=bag_path,
                           timeout=10.0 * scenario.duration + 60.0)
@@ -193,11 +198,16 @@ def run_nodes(scenario: Scenario, law: Law, directory: Path) -> Run:
                poses[:, 0], poses[:, 1], t, np.hypot(errors.x, errors.y))
 
 
-def scenario_document(scenario: Scenario) -> Dict[str, object]:
-    """Return the scenario file of ``scenario`` (its shipped file, gains replaced)."""
-    found = parse_name(scenario.name)
+def scenario_document(scenario: Scenario, entry: Optional[str] = None) -> Dict[str, object]:
+    """
+    Return the scenario file of ``scenario`` (its file, gains replaced).
+
+    :param entry: the suite's entry it came from, a name or a file (default its name)
+    """
+    entry = scenario.name if entry is None else entry
+    found = parse_name(entry)
     source = document(*found) if found is not None else \
-        yaml.safe_load(find_scenario(scenario.name).read_text())
+        yaml.safe_load(find_scenario(entry).read_text())
     controller = dict(source.get('controller') or {})
     for key in ('gains', 'poles', 'lqr'):
         controller.pop(key, None)
@@ -243,12 +253,13 @@ def run_benchmark(suite: Suite, *, nodes: bool = False, directory: Optional[Path
         pool = ProcessPoolExecutor(max_workers=jobs)
         done = pool.map(_offline_runs, ((name, suite) for name in suite.scenarios))
     try:
-        for name, by_law, reference in done:
+        for entry, (name, by_law, reference) in zip(suite.scenarios, done):
             references[name], offline[name], runs[name] = reference, by_law, dict(by_law)
             for law in suite.laws:
                 if nodes:
-                    trial = with_gains(suite_scenario(name), law, suite.parameters[law])
-                    runs[name][law] = run_nodes(trial, law, Path(directory))
+                    # the suite's entry (a name or a file), which the scenario's name may not be
+                    trial = with_gains(suite_scenario(entry), law, suite.parameters[law])
+                    runs[name][law] = run_nodes(trial, law, Path(directory), source=entry)
                 if progress is not None:
                     progress(f'{name} {law.value}')
     finally:
