@@ -52,6 +52,30 @@ WAKE_PERIOD = 0.1   # [s] longest time a signal waits to be seen
 EXECUTOR_VARIABLE = 'DDT_EXECUTOR'   # events | single: overrides a node's executor
 
 
+def init_context(log_level: str, domain_id: Optional[int] = None):
+    """
+    Return a new initialized rclpy context whose nodes log at ``log_level`` and above.
+
+    ``--log-level`` sets the level of the whole process (rcutils' default logger), not of
+    the context: the caller's own nodes would go quiet too, for good. So the level before
+    is kept on the context, and :func:`end_context` puts it back.
+    """
+    previous = rclpy.logging.get_logger_level('')
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '--log-level', log_level], context=context,
+               domain_id=domain_id)
+    context.ddt_log_level = previous
+    return context
+
+
+def end_context(context) -> None:
+    """Shut down a context of :func:`init_context` and give the process its log level back."""
+    rclpy.try_shutdown(context=context)
+    previous = getattr(context, 'ddt_log_level', None)
+    if previous is not None:
+        rclpy.logging.set_logger_level('', previous)
+
+
 def make_executor(context, events: bool) -> Executor:
     """
     Return rclpy's EventsExecutor (``events``) or its SingleThreadedExecutor.

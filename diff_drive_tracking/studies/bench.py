@@ -61,7 +61,7 @@ from ..core.scenario import Scenario
 from ..core.simulation import simulate
 from ..core.tracker import Odometry as Measured, Tracker
 from ..core.trajectories import Circle, ReferenceSample
-from ..nodes.node_main import make_executor
+from ..nodes.node_main import end_context, init_context, make_executor
 
 CIRCLE = Circle(radius=1.0, period=20.0)
 PERIOD = 0.02      # [s] the cycle benchmark's odometry period
@@ -322,8 +322,7 @@ def answers(answerer: str, rate: float, seconds: float,
     whatever the base's own delay (its stamps lag its clock when it falls behind).
     """
     heard: Dict[str, List[Tuple[int, bytes]]] = {'cmd_vel': [], 'odom': []}
-    context = rclpy.Context()
-    rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
+    context = init_context('error')
     listener = Node('answer_listener', context=context)
     clock = listener.get_clock()
     for topic, msg_type in (('cmd_vel', TwistStamped), ('odom', Odometry)):
@@ -370,7 +369,7 @@ def answers(answerer: str, rate: float, seconds: float,
         stop_processes(started)
         executor.shutdown()
         listener.destroy_node()
-        rclpy.try_shutdown(context=context)
+        end_context(context)
     stamps = {topic: [(arrival, conv.header_stamp_nanoseconds(
                           bag.deserialize(data, bag.type_name(kind))))
                       for arrival, data in heard[topic]]
@@ -413,8 +412,7 @@ def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
     params = write_parameter_file(log_dir / 'lockstep_parameters.yaml', node_parameters(
         scenario_path, scenario, lockstep=True, listeners=1))
     expected = int(round(scenario.duration * scenario.control_rate)) + 1
-    context = rclpy.Context()
-    rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
+    context = init_context('error')
     collector = RunCollector(context=context)
     executor = make_executor(context, events=True)
     executor.add_node(collector)
@@ -437,7 +435,7 @@ def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
         stop_processes(started)
         executor.shutdown()
         collector.destroy_node()
-        rclpy.try_shutdown(context=context)
+        end_context(context)
 
 
 def percentile(values: List[float], share: float) -> float:
@@ -568,8 +566,7 @@ def run_bench(repeats: int = 3, quick: bool = False,
                         for who, found in runs.items()}
                 add(Figure(f'answer latency, p{100 * share:g}, {rate:g} Hz', 'ms',
                            late['controller'], 'relay', late['relay']))
-    context = rclpy.Context()
-    rclpy.init(context=context, args=['--ros-args', '--log-level', 'error'])
+    context = init_context('error')
     try:
         relay = [node_cycle(context, lambda c: Relay(context=c), cycles)[0] * 1e6
                  for _ in range(repeats)]
@@ -578,5 +575,5 @@ def run_bench(repeats: int = 3, quick: bool = False,
                    for _ in range(repeats)]
             add(Figure(f'node cycle (CPU), {label}', 'us', tuple(cpu), 'relay', tuple(relay)))
     finally:
-        rclpy.try_shutdown(context=context)
+        end_context(context)
     return figures

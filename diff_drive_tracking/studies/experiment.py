@@ -24,7 +24,6 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -43,7 +42,7 @@ from ..core.laws import Law, LAW_LABELS, PAPER_LAWS
 from ..core.metrics import TrackingMetrics
 from ..core.scenario import Scenario
 from ..nodes.controller import Controller, ESTIMATOR_TUNING, PEER_GAINS
-from ..nodes.node_main import make_executor
+from ..nodes.node_main import end_context, init_context, make_executor
 from ..nodes.parameters import overrides
 from ..nodes.recorder import RECORDED_BY, Recorder
 from ..nodes.simulator import Simulator
@@ -339,9 +338,7 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
     if lockstep:
         # one process, one participant: the nodes find each other at once
         parameters['simulator']['lockstep_settle'] = IN_PROCESS_SETTLE
-    context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '--log-level', log_level], context=context,
-               domain_id=domain_id)
+    context = init_context(log_level, domain_id)
     nodes = []
     recorder = collector = None
     try:
@@ -403,7 +400,7 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
             recorder.stop()
         for node in nodes:
             node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        end_context(context)
 
 
 # --- the paper's experiment -------------------------------------------------------------

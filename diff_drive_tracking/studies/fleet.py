@@ -14,8 +14,6 @@ from pathlib import Path
 import time
 from typing import Callable, List, Optional, Sequence, Union
 
-import rclpy
-
 from .experiment import (heard_total, IN_PROCESS_SETTLE, node_parameters, NodeRun,
                          recorded_steps, recorded_total, RECORDER_CLOCK_SUBSCRIPTIONS,
                          recorder_parameters, RunCollector, spin_until, wait_until_heard)
@@ -24,7 +22,7 @@ from ..bags.bag import BagError
 from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.scenario import ScenarioError
 from ..nodes.controller import Controller
-from ..nodes.node_main import make_executor
+from ..nodes.node_main import end_context, init_context, make_executor
 from ..nodes.parameters import overrides
 from ..nodes.recorder import Recorder
 from ..nodes.simulator import Simulator
@@ -77,9 +75,7 @@ def run_fleet(scenarios: Sequence[Union[str, Path]], *, timeout: float = 600.0,
                 msg = (f'bag {str(Path(bag_directory) / namespace)!r} exists already; '
                        'choose another directory or remove it')
                 raise BagError(msg)
-    context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '--log-level', log_level], context=context,
-               domain_id=domain_id)
+    context = init_context(log_level, domain_id)
     nodes, listeners, recorders = [], [], []
     try:
         for namespace, path, scenario in zip(namespaces, paths, loaded):
@@ -156,4 +152,4 @@ def run_fleet(scenarios: Sequence[Union[str, Path]], *, timeout: float = 600.0,
             recorder.stop()
         for node in nodes:
             node.destroy_node()
-        rclpy.try_shutdown(context=context)
+        end_context(context)
