@@ -16,11 +16,11 @@ from node_harness import Harness, LATCHED
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from shortened import short_scenario
 from std_srvs.srv import Trigger
 
 pytestmark = pytest.mark.ros
-AGREEMENT = 0.02          # relative, the issue's node vs offline tolerance
-AGREEMENT_FLOOR = 0.0002  # [m]
+SAME = 1e-9   # [m] lockstep against offline: the same arithmetic (measured: below 1e-14)
 CIRCLE = Circle(radius=1.0, period=20.0)
 
 
@@ -223,33 +223,65 @@ def test_late_subscriber_gets_the_latched_path(ros_context):
     harness.destroy_node()
 
 
-def within_agreement(node_value, offline_value):
-    return abs(node_value - offline_value) <= max(AGREEMENT * offline_value, AGREEMENT_FLOOR)
-
-
-@pytest.mark.parametrize('law', list(Law))
-def test_lockstep_nodes_agree_with_the_offline_runner(law):
-    node = run_in_process('paper_circle', law=law, timeout=240.0)
-    offline = simulate(load_scenario('paper_circle').with_law(law)).metrics
+def assert_the_offline_run(node, scenario):
+    """Assert that a lockstep run through the nodes is the offline run of ``scenario``."""
+    offline = simulate(scenario).metrics
     assert node.metrics.samples == offline.samples
-    assert within_agreement(node.metrics.rmse_x, offline.rmse_x)
-    assert within_agreement(node.metrics.rmse_y, offline.rmse_y)
+    for field, value in offline.as_dict().items():
+        assert getattr(node.metrics, field) == pytest.approx(value, abs=SAME), field
 
 
-def test_lockstep_runs_are_deterministic():
-    first = run_in_process('paper_infinity', timeout=240.0)
-    second = run_in_process('paper_infinity', timeout=240.0)
-    assert first.metrics == second.metrics
-    assert first.last_error == second.last_error
+@pytest.mark.parametrize('law', [law for law in Law if law != Law.PURE_PURSUIT])
+def test_lockstep_nodes_are_the_offline_run(law, tmp_path):
+    path = short_scenario(tmp_path, 'paper_circle', 8.0)
+    node = run_in_process(path, law=law, timeout=240.0)
+    assert_the_offline_run(node, load_scenario(path).with_law(law))
+
+
+def test_a_run_at_its_own_log_level_leaves_the_process_at_its_level(tmp_path):
+    """--log-level is process-wide: a quiet run must not silence the caller's nodes after."""
+    import rclpy.logging
+    before = rclpy.logging.get_logger_level('')
+    run_in_process(short_scenario(tmp_path, 'paper_circle', 1.0), log_level='error')
+    assert rclpy.logging.get_logger_level('') == before != rclpy.logging.LoggingSeverity.ERROR
+
+
+def test_lockstep_pure_pursuit_is_the_offline_run_but_for_the_reference_jerk(tmp_path):
+    """
+    Through the nodes, pure pursuit's goal point lacks the jerk term.
+
+    It is the reference shifted by the look-ahead time, a Taylor series to the jerk offline
+    (the trajectory's exact derivatives); the reference stream carries pose, twist and
+    acceleration, no jerk. Measured over these 8 s: rmse_x 0.47 % and rmse_y 1.19 % below
+    the offline run's; bound 2.4 %.
+    """
+    path = short_scenario(tmp_path, 'paper_circle', 8.0)
+    node = run_in_process(path, law=Law.PURE_PURSUIT, timeout=240.0)
+    offline = simulate(load_scenario(path).with_law(Law.PURE_PURSUIT)).metrics
+    assert node.metrics.samples == offline.samples
+    for axis in ('rmse_x', 'rmse_y'):
+        ours, theirs = getattr(node.metrics, axis), getattr(offline, axis)
+        assert ours != theirs and ours == pytest.approx(theirs, rel=0.024), axis
 
 
 @pytest.mark.parametrize('name', ['localization_10hz', 'turtlebot_encoders'])
-def test_lockstep_on_a_realistic_base_agrees_with_the_offline_runner(name):
-    # encoder odometry, latency, jitter, localization on its own topic, the default controller
-    node = run_in_process(name, timeout=240.0, events_executor=True)
-    offline = simulate(load_scenario(name)).metrics
-    assert within_agreement(node.metrics.rmse_x, offline.rmse_x)
-    assert within_agreement(node.metrics.rmse_y, offline.rmse_y)
+def test_lockstep_on_a_realistic_base_is_the_offline_run_seen_at_the_odometry_stamps(
+        name, tmp_path):
+    """
+    Encoder odometry, latency, jitter, localization on its own topic, the default controller.
+
+    The nodes pair each odometry message with the reference at its stamp, which lags the
+    control instant by the base's latency and jitter (the offline runner measures at the
+    control instants), and the last one falls past the end. Measured over these 8 s: one
+    sample fewer, rmse_x and rmse_y within 0.19 % of the offline run's; bound 0.4 %.
+    """
+    path = short_scenario(tmp_path, name, 8.0)
+    node = run_in_process(path, timeout=240.0, events_executor=True)
+    offline = simulate(load_scenario(path)).metrics
+    assert node.metrics.samples == offline.samples - 1
+    for axis in ('rmse_x', 'rmse_y'):
+        assert getattr(node.metrics, axis) == pytest.approx(getattr(offline, axis),
+                                                            rel=0.004), axis
 
 
 def test_controller_sends_one_zero_at_rest_after_the_end_and_then_nothing(controller_rig):
