@@ -8,7 +8,7 @@ import time
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
-from diff_drive_tracking.core.laws import Law, PAPER_LAWS
+from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.experiment import (node_parameters, RunCollector,
                                                     write_parameter_file)
@@ -19,13 +19,14 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
+from shortened import short_scenario
 
 pytestmark = pytest.mark.ros
 RUN_TIMEOUT = 180.0   # [s] bound on one lockstep run (measured: about 10 s)
 # [s] three processes starting, discovering each other and moving: about 9 s alone here,
 # past 30 s twice in a full `make test` on a loaded day
 START_TIMEOUT = 90.0
-AGREEMENT, AGREEMENT_FLOOR = 0.02, 0.0002
+SAME = 1e-9   # [m] lockstep against offline: the same arithmetic (measured: below 1e-14)
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -70,46 +71,44 @@ def first_departure(collector, offline_run):
             f'reference {len(refs)} from {refs[0]} to {refs[-1]} ns')
 
 
-def lockstep_run(processes, tmp_path, scenario_name, law, *, remap=(), listeners=1):
-    path = find_scenario(scenario_name)
-    scenario = load_scenario(path).with_law(law)
+def lockstep_run(processes, tmp_path, scenario, law, *, remap=(), listeners=1):
+    """Start the three nodes as processes on ``scenario`` (a name or a path) in lockstep."""
+    path = find_scenario(scenario) if isinstance(scenario, str) else scenario
+    run = load_scenario(path).with_law(law)
     params = write_parameter_file(tmp_path / f'{law.value}.yaml', node_parameters(
-        path, scenario, lockstep=True, listeners=listeners))
+        path, run, lockstep=True, listeners=listeners))
     started = [processes.start(name, '--params-file', str(params), *remap)
                for name in ('trajectory_publisher', 'controller', 'simulator')]
-    return scenario, started
+    return run, started
 
 
-def test_three_processes_in_lockstep_match_offline_and_keep_the_paper_ordering(
+def test_three_processes_in_lockstep_are_the_offline_run_step_for_step(
         processes, tmp_path, ros_context):
+    """Across process boundaries, lockstep is the offline run: every true pose, to 1e-9 m."""
     executor = SingleThreadedExecutor(context=ros_context)
-    published = {}
-    for law in PAPER_LAWS:
-        # a new listener per run: it subscribes to odom only once matched to the run's
-        # publishers, and the lockstep simulator waits for that subscription
-        collector = RunCollector(context=ros_context)
-        executor.add_node(collector)
-        scenario, started = lockstep_run(processes, tmp_path, 'paper_infinity', law)
-        expected = int(round(scenario.duration * scenario.control_rate)) + 1
-        spin_until(executor,
-                   lambda: (collector.last_error() or {}).get('samples', 0) >= expected,
-                   RUN_TIMEOUT, f'the last tracking error of {law.value}', started)
-        spin_until(executor, lambda: len(collector.record.truth) >= expected, RUN_TIMEOUT,
-                   f'the last ground truth of {law.value}', started)
-        node, offline_run = collector.metrics(), simulate(scenario)
-        for axis in ('rmse_x', 'rmse_y'):
-            ours, theirs = getattr(node, axis), getattr(offline_run.metrics, axis)
-            assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR), \
-                f'{law.value}: {first_departure(collector, offline_run)}'
-        error = collector.last_error()
-        published[law] = (error['rmse_x'], error['rmse_y'])
-        for process in started:
-            assert processes.stop(process) == 0, Processes.log(process)[-2000:]
-        executor.remove_node(collector)
-        collector.destroy_node()
-    # what the controller published on tracking_error keeps the paper's ordering
-    for axis in (0, 1):
-        assert published[Law.FF_FB][axis] < published[Law.FB][axis] < published[Law.FF][axis]
+    collector = RunCollector(context=ros_context)
+    executor.add_node(collector)
+    short = short_scenario(tmp_path, 'paper_infinity', 8.0)
+    scenario, started = lockstep_run(processes, tmp_path, short, Law.FF_FB)
+    expected = int(round(scenario.duration * scenario.control_rate)) + 1
+    spin_until(executor, lambda: (collector.last_error() or {}).get('samples', 0) >= expected,
+               RUN_TIMEOUT, 'the last tracking error', started)
+    spin_until(executor, lambda: len(collector.record.truth) >= expected, RUN_TIMEOUT,
+               'the last ground truth', started)
+    offline = simulate(scenario)
+    stamps = sorted(collector.record.truth)
+    assert len(stamps) == len(offline.log.t) == expected
+    for k, stamp in enumerate(stamps):
+        truth = collector.record.truth[stamp]
+        assert abs(truth.x - offline.log.x[k]) <= SAME and \
+            abs(truth.y - offline.log.y[k]) <= SAME, first_departure(collector, offline)
+    node = collector.metrics()
+    for axis in ('rmse_x', 'rmse_y'):
+        assert getattr(node, axis) == pytest.approx(getattr(offline.metrics, axis),
+                                                    abs=SAME), axis
+    for process in started:
+        assert processes.stop(process) == 0, Processes.log(process)[-2000:]
+    collector.destroy_node()
 
 
 def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
@@ -120,15 +119,21 @@ def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
     probe.create_subscription(Odometry, '/robot/odom', remapped.append, 5000)
     executor.add_node(probe)
     # on /robot/odom the simulator waits for the controller and the probe
-    scenario, started = lockstep_run(processes, tmp_path, 'paper_circle', Law.FF_FB,
+    scenario, started = lockstep_run(processes, tmp_path,
+                                     short_scenario(tmp_path, 'paper_circle', 8.0), Law.FF_FB,
                                      remap=('-r', '/odom:=/robot/odom'), listeners=1)
     expected = int(round(scenario.duration * scenario.control_rate)) + 1
     spin_until(executor, lambda: len(collector.record.truth) >= expected, RUN_TIMEOUT,
                'the end of the run', started)
     spin_until(executor, lambda: len(remapped) >= expected, RUN_TIMEOUT,
                'every step on /robot/odom', started)
+    spin_until(executor, lambda: len(collector.record.references) >= expected, RUN_TIMEOUT,
+               'every reference sample', started)
     assert probe.count_publishers('/odom') == 0
-    assert collector.metrics().rmse_x < 0.005
+    # remapped, it is still the run: the offline numbers to 1e-9 m
+    offline = simulate(scenario).metrics
+    assert collector.metrics().rmse_x == pytest.approx(offline.rmse_x, abs=SAME)
+    assert collector.metrics().rmse_y == pytest.approx(offline.rmse_y, abs=SAME)
     probe.destroy_node()
 
 
@@ -153,12 +158,15 @@ def test_controller_sends_a_final_zero_on_shutdown(processes, ros_context, sig, 
                        f'{conv.twist_from_command(commands[-1]) if commands else None})',
                started)
     controller = started[1]
+    before = len(commands)    # all of them moving or on the way: the robot was driving
     assert processes.stop(controller, sig) == 0, Processes.log(controller)[-3000:]
-    count = len(commands)
-    deadline = time.monotonic() + 1.0
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    assert len(commands) >= count and conv.twist_from_command(commands[-1]) == (0.0, 0.0)
+    # the controller has exited: what it sent after the signal is in the queue, and the
+    # last of it must be the final zero
+    final = (lambda: len(commands) > before and
+             conv.twist_from_command(commands[-1]) == (0.0, 0.0))
+    spin_until(executor, final, 10.0,
+               lambda: f'a zero after the signal ({len(commands) - before} commands after '
+                       f'it, the last {conv.twist_from_command(commands[-1])})')
     assert 'Traceback' not in Processes.log(controller)
     node.destroy_node()
 
@@ -179,11 +187,20 @@ def test_an_unknown_executor_choice_exits_with_one_line(processes):
 
 
 @pytest.mark.parametrize('choice', ['single', 'events'])
-def test_either_executor_choice_runs_the_node_and_stops_on_sigint(processes, choice):
-    process = processes.start('trajectory_publisher', env={'DDT_EXECUTOR': choice})
-    time.sleep(3.0)
-    assert process.poll() is None, Processes.log(process)
+def test_either_executor_choice_runs_the_node_and_stops_on_sigint(
+        processes, choice, ros_context):
+    heard = []
+    node = Node('reference_listener', context=ros_context)
+    node.create_subscription(Odometry, 'reference/odom', heard.append, 10)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    process = processes.start('trajectory_publisher', '-p', 'anchor:=fixed',
+                              env={'DDT_EXECUTOR': choice})
+    # the executor runs the node's timer: the reference is published, again and again
+    spin_until(executor, lambda: len(heard) >= 10, START_TIMEOUT,
+               lambda: f'ten reference samples ({len(heard)} heard)', [process])
     assert processes.stop(process) == 0, Processes.log(process)
+    node.destroy_node()
 
 
 def test_colcon_build_installs_executables_where_ros2_run_looks(
