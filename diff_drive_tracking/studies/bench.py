@@ -319,7 +319,10 @@ def answers(answerer: str, rate: float, seconds: float,
     TwistStamped for each Odometry, nothing computed). A listener here hears the odometry
     and the commands; a command carries the stamp of the odometry it answers, so its latency
     is its arrival here minus the arrival here of that odometry: what the answerer adds,
-    whatever the base's own delay (its stamps lag its clock when it falls behind).
+    whatever the base's own delay (its stamps lag its clock when it falls behind). Arrival
+    is the middleware's reception time of each message, not when the listener's callback
+    ran: on a loaded machine the listener falls behind at 1 kHz, and its callbacks' times
+    would measure its own queue (and once gave latencies below zero).
     """
     heard: Dict[str, List[Tuple[int, bytes]]] = {'cmd_vel': [], 'odom': []}
     context = init_context('error')
@@ -330,9 +333,11 @@ def answers(answerer: str, rate: float, seconds: float,
         # as they came would fall behind at 1 kHz and measure its own queue
         listener.create_subscription(
             msg_type, topic,
-            lambda data, kept=heard[topic]: kept.append((clock.now().nanoseconds, data)),
+            lambda data, info, kept=heard[topic]: kept.append((info['received_timestamp'],
+                                                               data)),
             1000, raw=True)
-    executor = make_executor(context, events=True)
+    # the SingleThreadedExecutor hands a callback of two arguments the message's info
+    executor = make_executor(context, events=False)
     executor.add_node(listener)
     ros = ['--ros-args', '--log-level', 'error']
     commands_line = {
