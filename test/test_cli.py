@@ -1,6 +1,7 @@
 """The ddt command line: simulate and table."""
 
 import json
+import math
 
 from diff_drive_tracking.cli import main
 import pytest
@@ -10,10 +11,15 @@ def test_simulate_json_prints_the_metrics(capsys):
     assert main(['simulate', 'paper_circle', '--law', 'fb', '--json']) == 0
     report = json.loads(capsys.readouterr().out)
     assert report['scenario'] == 'paper_circle' and report['law'] == 'fb'
-    assert 0.0 < report['rmse_x'] < 1.0 and 0.0 < report['rmse_y'] < 1.0
-    for key in ('rmse_position', 'max_position_error', 'rmse_heading', 'rmse_along_track',
-                'rmse_cross_track'):
-        assert key in report
+    # the printed metrics are the offline run's own, every one of them, to the bit
+    from diff_drive_tracking.boundary.scenario_file import load_scenario
+    from diff_drive_tracking.core.laws import Law
+    from diff_drive_tracking.core.simulation import simulate
+    expected = simulate(load_scenario('paper_circle').with_law(Law.FB)).metrics.as_dict()
+    for key in ('rmse_x', 'rmse_y', 'rmse_position', 'max_position_error', 'rmse_heading',
+                'rmse_along_track', 'rmse_cross_track'):
+        assert report[key] == expected[key], key
+    assert report['rmse_x'] > 0.0 and report['rmse_y'] > 0.0
 
 
 def test_simulate_text_names_the_law_and_rmse(capsys):
@@ -70,7 +76,7 @@ def test_nodes_json_reports_the_node_run_beside_the_offline_one(tmp_path, capsys
     assert report['nodes']['samples'] == report['offline']['samples'] == 151
     for axis in ('rmse_x', 'rmse_y'):
         ours, theirs = report['nodes'][axis], report['offline'][axis]
-        assert abs(ours - theirs) <= max(0.02 * theirs, 0.0002)
+        assert abs(ours - theirs) <= 1e-9     # lockstep: the same arithmetic (1e-14)
 
 
 def test_from_rest_copy_differs_only_in_the_initial_speed(tmp_path):
@@ -97,5 +103,7 @@ def test_bench_quick_prints_every_figure_beside_its_floor(capsys):
     assert any(name.startswith('lockstep at 100 Hz') and name.endswith('recorded')
                for name in names)
     for figure in report['figures']:
-        assert figure['min'] <= figure['median'] <= figure['max']
-        assert (figure['floor_median'] is None) == (figure['ratio'] is None)
+        # every figure is a rate, a share, a ratio or a time that the bench measured
+        assert math.isfinite(figure['median']) and figure['median'] > 0.0, figure
+        if figure['floor_median'] is not None:
+            assert figure['ratio'] == pytest.approx(figure['median'] / figure['floor_median'])

@@ -18,8 +18,7 @@ import matplotlib.image
 import pytest
 
 pytestmark = pytest.mark.ros
-AGREEMENT, AGREEMENT_FLOOR = 0.02, 0.0002   # the nodes issue's tolerance: 2 % or 0.2 mm
-SAME = 1e-9                                 # [m] bag against live: the same numbers
+SAME = 1e-9   # [m] bag against live, lockstep against offline: the same arithmetic (1e-14)
 
 
 @pytest.fixture(scope='module')
@@ -37,8 +36,8 @@ def test_the_table_from_the_bags_matches_the_offline_runner(experiment):
         offline = simulate(load_scenario(name).with_law(law)).metrics
         for axis in ('rmse_x', 'rmse_y'):
             ours, theirs = getattr(run.metrics, axis), getattr(offline, axis)
-            assert abs(ours - theirs) <= max(AGREEMENT * theirs, AGREEMENT_FLOOR), \
-                f'{name} {law.value} {axis}: bag {ours}, offline {theirs}'
+            assert abs(ours - theirs) <= SAME, f'{name} {law.value} {axis}: bag {ours}, ' \
+                f'offline {theirs}'
     for name in PAPER_SCENARIOS:
         for axis in ('rmse_x', 'rmse_y'):
             ff, fb, ff_fb = (getattr(result.bags[(name, law)].metrics, axis)
@@ -128,7 +127,8 @@ def test_one_run_in_this_process_gives_what_the_worker_processes_gave(experiment
     alone = run_experiment(tmp_path, progress=lambda line: None, jobs=1, runs=[key])
     assert alone.bags[key].metrics == result.bags[key].metrics
     assert alone.bags[key].counts == result.bags[key].counts
-    single = run_in_process(key[0], law=key[1])   # the SingleThreadedExecutor, no recorder
+    # the SingleThreadedExecutor (the experiment's workers run the EventsExecutor), no recorder
+    single = run_in_process(key[0], law=key[1], events_executor=False)
     assert single.metrics == result.bags[key].metrics
 
 
