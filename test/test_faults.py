@@ -22,6 +22,7 @@ The outcomes:
 """
 
 import importlib
+import math
 from pathlib import Path
 import random
 import re
@@ -45,6 +46,8 @@ from test_follow_path import drive, plan_message
 from test_follow_path import path_rig  # noqa: F401 (a fixture the plan tests share)
 from test_fuzz import EXAMPLES
 from test_scenario_file import BAD
+
+pytestmark = pytest.mark.ros   # the module imports the ROS stack
 
 TEST_DIR = Path(__file__).resolve().parent
 README = TEST_DIR.parent / 'README.md'
@@ -92,8 +95,9 @@ MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
     ('parameters at start', 'shipped parameter files under a namespace (`-r __ns:=/robot1`)',
      APPLIED, 'test_parameter_files.py::test_parameter_file_is_what_the_node_runs_with'),
     ('parameters at start', 'every parameter of the three nodes at a bad value (tiny, huge, '
-     'inf, nan, long or invalid names)', EXIT_2,
-     'test_faults.py::test_every_parameter_at_a_bad_value_is_refused_or_runs'),
+     'inf, nan, long or invalid names) that its declared type, range or choices exclude',
+     EXIT_2,
+     'test_faults.py::test_every_parameter_at_a_bad_value_is_refused_as_its_descriptor_says'),
     ('parameters at run time', 'a gain out of range, an unknown law, a read-only rate',
      REFUSED, 'test_nodes.py::'
      'test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_value'),
@@ -308,25 +312,52 @@ def bad_values(spec):
     return [['bad name']]
 
 
+def declared_refusal(spec, value):
+    """
+    Return whether the constraints that ``spec`` declares (its descriptor) exclude ``value``.
+
+    Written from the declaration alone (type, range, choices), not from the validation code,
+    so that the two are held against each other.
+    """
+    kind = type(spec.default)
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return True
+        value = float(value)
+        if math.isnan(value):
+            return True
+    elif kind is tuple:
+        return not (isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value))
+    elif type(value) is not kind:
+        return True
+    if spec.minimum is not None and (value < spec.minimum or
+                                     (spec.exclusive_minimum and value == spec.minimum)):
+        return True
+    if spec.maximum is not None and value > spec.maximum:
+        return True
+    return bool(spec.choices) and value not in spec.choices
+
+
 @pytest.mark.ros
-def test_every_parameter_at_a_bad_value_is_refused_or_runs(ros_context):
-    """Construction either refuses the value in one ParameterError (exit 2) or makes a node."""
-    from diff_drive_tracking.core.scenario import ScenarioError
+def test_every_parameter_at_a_bad_value_is_refused_as_its_descriptor_says():
+    """Validation (a pure function) refuses exactly what each parameter's declaration excludes."""
     from diff_drive_tracking.nodes import controller, simulator, trajectory_publisher
-    from diff_drive_tracking.nodes.parameters import ParameterError
-    from rclpy.parameter import Parameter
-    for module, cls in ((controller, controller.Controller),
-                        (simulator, simulator.Simulator),
-                        (trajectory_publisher, trajectory_publisher.TrajectoryPublisher)):
+    from diff_drive_tracking.nodes.parameters import ParameterError, validated
+    refused = accepted = 0
+    for module in (controller, simulator, trajectory_publisher):
         for spec in module.SPECS:
             for value in bad_values(spec):
-                try:
-                    node = cls(context=ros_context,
-                               parameter_overrides=[Parameter(spec.name, value=value)])
-                except (ParameterError, ScenarioError) as error:
-                    assert '\n' not in str(error)
+                if declared_refusal(spec, value):
+                    with pytest.raises(ParameterError, match=f"^parameter '{spec.name}' ") as e:
+                        validated(spec, value)
+                    assert '\n' not in str(e.value)
+                    refused += 1
                 else:
-                    node.destroy_node()
+                    assert validated(spec, value) == (tuple(value) if isinstance(value, list)
+                                                      else value)
+                    accepted += 1
+    # both kinds occur: the sweep tries values on either side of the declarations
+    assert refused > 100 and accepted > 50, (refused, accepted)
 
 
 def test_a_misspelt_parameter_names_the_closest_one():
