@@ -1,0 +1,131 @@
+"""One step of each law's array form against its scalar form, over many random states."""
+
+from dataclasses import replace
+import math
+
+from diff_drive_tracking.core.laws import ControllerConfig, Gains, Law, make_law, MeasuredState
+from diff_drive_tracking.core.laws import feedforward_feedback as paper
+from diff_drive_tracking.core.laws import kanayama, pure_pursuit
+from diff_drive_tracking.core.laws.feedforward_feedback import Memory
+from diff_drive_tracking.core.laws.kanayama import PeerMemory
+from diff_drive_tracking.core.model import Pose2D
+from diff_drive_tracking.core.trajectories import Circle, FigureEight
+import numpy as np
+import pytest
+
+RUNS = 400
+DT = 0.02
+SAME = 1e-12
+# the settings whose branches the array form repeats: each a variation of the defaults
+SETTINGS = {
+    'paper': {},
+    'real base': {'integral_time': 4.0, 'integral_band': 0.05, 'saturation': 'curvature',
+                  'turn_gain': 5.0, 'direction': 'reference'},
+    'tight limits': {'max_linear_speed': 0.3, 'max_angular_speed': 0.8,
+                     'max_linear_acceleration': 0.5, 'saturation': 'curvature'},
+    'integral, independent limits': {'integral_time': 2.0, 'integral_band': 1.0,
+                                     'integral_limit': 0.05},
+}
+
+
+def states(seed):
+    """Return RUNS random states around the reference: pose, speed and the law's memory."""
+    rng = np.random.default_rng(seed)
+    x, y = rng.normal(0.0, 0.4, RUNS), rng.normal(0.0, 0.4, RUNS)
+    theta = rng.uniform(-math.pi, math.pi, RUNS)
+    v = np.where(rng.uniform(size=RUNS) < 0.2, 0.0, rng.normal(0.0, 0.5, RUNS))
+    v_integrated = np.where(rng.uniform(size=RUNS) < 0.5, v, rng.normal(0.0, 0.5, RUNS))
+    along, cross = rng.normal(0.0, 0.05, RUNS), rng.normal(0.0, 0.05, RUNS)
+    heading = rng.uniform(-math.pi, math.pi, RUNS)
+    saturated = rng.uniform(size=RUNS) < 0.3
+    return x, y, theta, v, v_integrated, along, cross, heading, saturated
+
+
+REFERENCES = {'circle': Circle().sample(1.3), 'figure eight': FigureEight().sample(2.1),
+              'at rest': Circle().sample(0.0)._replace(vx=0.0, vy=0.0, ax=0.0, ay=0.0)}
+
+
+@pytest.mark.parametrize('reference', list(REFERENCES), ids=list(REFERENCES))
+@pytest.mark.parametrize('setting', list(SETTINGS))
+@pytest.mark.parametrize('law', [Law.FF, Law.FB, Law.FF_FB])
+def test_the_paper_laws_array_step_is_its_scalar_step(law, setting, reference):
+    ref = REFERENCES[reference]
+    # unequal axes, so that a swapped gain shows
+    config = ControllerConfig(law=law, gains=Gains(9.0, 6.0, 4.0, 3.0), **SETTINGS[setting])
+    x, y, theta, v, v_int, along, cross, heading, saturated = states(7)
+    memory = paper.BatchMemory(v_int.copy(), along.copy(), cross.copy(), heading.copy(),
+                               saturated.copy())
+    gains = (config.gains.k1, config.gains.k2, config.gains.k3, config.gains.k4)
+    out_v, out_omega, out_memory = paper.step_batch(config, gains, x, y, theta, v, ref,
+                                                    memory, DT)
+    scalar = make_law(config)
+    for i in range(RUNS):
+        step = scalar.step(MeasuredState(Pose2D(x[i], y[i], theta[i]), v[i]), ref,
+                           Memory(v_int[i], along[i], cross[i], heading[i],
+                                  bool(saturated[i])), DT)
+        assert out_v[i] == pytest.approx(step.command.v, abs=SAME), i
+        assert out_omega[i] == pytest.approx(step.command.omega, abs=SAME), i
+        assert out_memory.v_integrated[i] == pytest.approx(step.memory.v_integrated, abs=SAME)
+        assert out_memory.integral_along[i] == pytest.approx(step.memory.integral_along,
+                                                             abs=SAME)
+        assert out_memory.integral_cross[i] == pytest.approx(step.memory.integral_cross,
+                                                             abs=SAME)
+        assert math.remainder(out_memory.heading[i] - step.memory.heading, math.tau) == \
+            pytest.approx(0.0, abs=SAME)
+        assert bool(out_memory.saturated[i]) == step.memory.saturated, i
+
+
+def test_the_array_start_is_the_scalar_start():
+    x, _, theta, v, *_ = states(3)
+    memory = paper.start_batch(x, theta, v)
+    scalar = make_law(ControllerConfig())
+    for i in range(RUNS):
+        start = scalar.start(MeasuredState(Pose2D(x[i], 0.0, theta[i]), v[i]))
+        assert (memory.v_integrated[i], memory.integral_along[i], memory.integral_cross[i],
+                memory.heading[i], bool(memory.saturated[i])) == tuple(start)
+    peer = kanayama.start_peer_batch(x, theta, v)
+    assert np.array_equal(peer.v, v) and not peer.saturated.any()
+
+
+@pytest.mark.parametrize('reference', list(REFERENCES), ids=list(REFERENCES))
+@pytest.mark.parametrize('saturation', ['independent', 'curvature'])
+@pytest.mark.parametrize('law', [Law.KANAYAMA, Law.PURE_PURSUIT])
+def test_the_peer_laws_array_step_is_their_scalar_step(law, saturation, reference):
+    ref = REFERENCES[reference]
+    config = ControllerConfig(law=law, kanayama_kx=3.0, kanayama_ky=20.0, kanayama_kth=7.0,
+                              lookahead_time=0.7, min_lookahead=0.1, saturation=saturation,
+                              max_linear_speed=0.5, max_angular_speed=1.5)
+    x, y, theta, v, v_sent, *_ = states(11)
+    memory = kanayama.BatchPeerMemory(v_sent.copy(), np.zeros(RUNS, bool))
+    if law == Law.KANAYAMA:
+        gains = (config.kanayama_kx, config.kanayama_ky, config.kanayama_kth)
+        out_v, out_omega, out_memory = kanayama.step_batch(config, gains, x, y, theta, v, ref,
+                                                           memory, DT)
+    else:
+        out_v, out_omega, out_memory = pure_pursuit.step_batch(
+            config, (config.lookahead_time,), x, y, theta, v, ref, memory, DT)
+    scalar = make_law(config)
+    for i in range(RUNS):
+        step = scalar.step(MeasuredState(Pose2D(x[i], y[i], theta[i]), v[i]), ref,
+                           PeerMemory(v_sent[i]), DT)
+        assert out_v[i] == pytest.approx(step.command.v, abs=SAME), i
+        assert out_omega[i] == pytest.approx(step.command.omega, abs=SAME), i
+        assert bool(out_memory.saturated[i]) == step.memory.saturated, i
+
+
+def test_per_run_gains_are_each_runs_own():
+    """The gains of a batch may differ per run: run i is the scalar law with gains i."""
+    ref = Circle().sample(0.7)
+    x, y, theta, v, v_int, *_ = states(5)
+    k = np.linspace(1.0, 16.0, RUNS)
+    config = ControllerConfig(max_angular_speed=50.0, max_linear_speed=50.0,
+                              max_linear_acceleration=50.0)
+    memory = paper.start_batch(x, theta, v_int)
+    out_v, out_omega, _ = paper.step_batch(config, (k, 2.0 * np.sqrt(k), k / 2.0, np.sqrt(k)),
+                                           x, y, theta, v, ref, memory, DT)
+    for i in range(0, RUNS, 7):
+        gains = Gains(k[i], 2.0 * math.sqrt(k[i]), k[i] / 2.0, math.sqrt(k[i]))
+        step = make_law(replace(config, gains=gains)).step(
+            MeasuredState(Pose2D(x[i], y[i], theta[i]), v[i]), ref,
+            Memory(v_int[i], heading=theta[i]), DT)
+        assert (out_v[i], out_omega[i]) == pytest.approx(tuple(step.command), abs=SAME)
