@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export ROS_LOG_DIR ?= $(CURDIR)/build/ros_log
 
-.PHONY: demo test compat venv clean
+.PHONY: demo test fuzz compat mutants venv clean
 
 venv: $(STAMP)
 
@@ -18,18 +18,20 @@ $(STAMP): requirements.txt setup.py
 demo: $(STAMP)
 	$(BIN)/ddt experiment
 
+# Every test, on TEST_JOBS processes side by side (pytest-xdist; each its own ROS domains).
+# The fuzz tests run a fifth of their examples here; make fuzz runs all 10 000.
+TEST_JOBS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_JOBS)
+
+fuzz: $(STAMP)
+	DDT_FUZZ=full $(BIN)/python -m pytest -q test/test_fuzz.py
 
 # The pure core on the other supported stack: Python 3.12 with numpy 1.26 (Ubuntu 24.04's).
-# No ROS there: the modules that import ROS or the bag libraries are left out by name, and
-# the ROS tests of the remaining modules are deselected by their marker.
+# No ROS there: the tests marked ros are deselected, and the modules marked ros as a whole
+# (they import the ROS stack) are not collected (test/conftest.py).
 COMPAT_PYTHON ?= python3.12
 COMPAT_VENV := .venv-compat
-ROS_TEST_MODULES := test_flake8 test_pep257 test_conversions test_nodes test_parameter_files \
-                    test_processes test_bag_file test_recorder test_experiment test_follow_path \
-                    test_faults test_ecosystem test_fleet test_tune test_benchmark \
-                    test_runtime_parameters
 compat:
 	@$(COMPAT_PYTHON) -c 'import sys' 2>/dev/null || \
 	    { echo "compat: no working $(COMPAT_PYTHON); set COMPAT_PYTHON=/path/to/python3.12"; exit 1; }
@@ -37,8 +39,16 @@ compat:
 	$(COMPAT_VENV)/bin/pip install --quiet --disable-pip-version-check \
 	    numpy==1.26.4 scipy==1.17.1 PyYAML==6.0.4 pytest==9.2.0 pytest-timeout==2.4.0 \
 	    hypothesis==6.170.15 sortedcontainers==2.4.0
-	$(COMPAT_VENV)/bin/python -m pytest -q -p no:cacheprovider -m "not ros" \
-	    $(foreach m,$(ROS_TEST_MODULES),--ignore=test/$(m).py)
+	$(COMPAT_VENV)/bin/python -m pytest -q -p no:cacheprovider -m "not ros"
+
+# Mutation testing of the core's control modules (setup.cfg [mutmut]; not part of make test):
+# every mutant of the laws, the tracker, the estimator, the plan follower, the time law and
+# supervision against their unit tests, then the score per module (docs/mutation.md).
+# No ROS domain probe: the mutants run in forked processes, which must not inherit DDS.
+mutants: $(STAMP)
+	rm -rf mutants
+	DDT_TEST_DOMAIN_ID=0 $(BIN)/mutmut run --max-children $(or $(JOBS),2)
+	$(BIN)/python test/mutation_scores.py
 
 clean:
-	rm -rf $(VENV) $(COMPAT_VENV) build install log *.egg-info
+	rm -rf $(VENV) $(COMPAT_VENV) build install log *.egg-info mutants

@@ -63,6 +63,20 @@ def quiet_domain(first):
     return domain
 
 
+def first_domain():
+    """
+    Return the first domain to probe for this test process.
+
+    A session of its own starts from its process id. The workers of one ``pytest -n N``
+    session (pytest-xdist) start from their session's (their parent's) process id, two
+    domains apart each (a worker takes d and d + 1), so that they never share a graph.
+    """
+    worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+    if worker.startswith('gw') and worker[2:].isdigit():
+        return 1 + (os.getppid() + 2 * int(worker[2:])) % (MAX_DOMAIN_ID - 1)
+    return 1 + os.getpid() % (MAX_DOMAIN_ID - 1)
+
+
 # Never the inherited ROS_DOMAIN_ID: the tests command robots, and a user's domain may hold
 # a real one. DDT_TEST_DOMAIN_ID pins the session's domain without a probe.
 # Discovery stays on this machine for the same reason.
@@ -70,10 +84,39 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 if os.environ.get('DDT_TEST_DOMAIN_ID'):
     os.environ['ROS_DOMAIN_ID'] = os.environ['DDT_TEST_DOMAIN_ID']
 elif importlib.util.find_spec('rclpy') is not None:   # not in the compat run, without ROS
-    os.environ['ROS_DOMAIN_ID'] = str(quiet_domain(1 + os.getpid() % (MAX_DOMAIN_ID - 1)))
+    os.environ['ROS_DOMAIN_ID'] = str(quiet_domain(first_domain()))
 
 
 import pytest  # noqa: E402
+
+ROS_AVAILABLE = importlib.util.find_spec('rclpy') is not None
+
+
+def marked_ros(path):
+    """Return whether the test module at ``path`` carries the ``ros`` mark as a whole."""
+    import ast
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for statement in tree.body:
+        if (isinstance(statement, ast.Assign) and
+                any(getattr(target, 'id', None) == 'pytestmark' for target in statement.targets)):
+            return 'mark.ros' in ast.unparse(statement.value)
+    return False
+
+
+def pytest_ignore_collect(collection_path, config):
+    """
+    Leave out a module marked ``ros`` as a whole where its tests are not run.
+
+    Such a module imports the ROS stack (rclpy, the bag or lint tools) when it is collected:
+    without ROS (the compat run) its import would fail, and under ``-m "not ros"`` every one
+    of its tests is deselected anyway, so it is not imported at all. The mark alone decides.
+    """
+    if collection_path.suffix != '.py' or not collection_path.name.startswith('test_'):
+        return None
+    deselected = (config.getoption('markexpr', '') or '').strip() == 'not ros'
+    if (deselected or not ROS_AVAILABLE) and marked_ros(collection_path):
+        return True
+    return None
 
 
 @pytest.hookimpl(wrapper=True, tryfirst=True)

@@ -12,6 +12,8 @@ import pytest
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                 QosReliability, QosTime)
 
+pytestmark = pytest.mark.ros   # the module imports the ROS stack
+
 STORE = bag.TYPESTORE
 ODOMETRY = 'nav_msgs/msg/Odometry'
 INFINITE = QosTime(9223372036, 854775807)

@@ -8,6 +8,8 @@ import ament_flake8
 from ament_flake8.main import main_with_errors
 import pytest
 
+pytestmark = pytest.mark.ros   # the module imports the ROS stack
+
 
 @pytest.mark.flake8
 @pytest.mark.linter
@@ -21,7 +23,9 @@ def test_flake8(tmp_path):
     path = tmp_path / 'flake8.ini'
     with path.open('w') as stream:
         config.write(stream)
-    rc, errors = main_with_errors(argv=['--config', str(path)])
+    # not the copy of the package that `make mutants` leaves in mutants/
+    mutants = Path(__file__).resolve().parents[1] / 'mutants'
+    rc, errors = main_with_errors(argv=['--config', str(path), '--exclude', str(mutants)])
     assert rc == 0, \
         'Found %d code style errors / warnings:\n' % len(errors) + \
         '\n'.join(errors)

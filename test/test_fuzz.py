@@ -14,10 +14,12 @@ inputs go
 
 Both hold when nothing raises (the node: no callback failed), and every command is finite
 and within the limits. The examples are derandomized (the same in every run) and their
-counts, in :data:`EXAMPLES`, add up to more than 10 000.
+counts, in :data:`EXAMPLES`, add up to more than 10 000 (``make fuzz``; ``make test``
+runs a fifth of each).
 """
 
 import math
+import os
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.estimation import EstimatorConfig
@@ -48,14 +50,26 @@ EXAMPLES = {
 }
 
 
+# `make test` runs a fifth of each count (about 2000 examples, half a minute); `make fuzz`
+# (and CI) runs them all: DDT_FUZZ=full
+FULL = os.environ.get('DDT_FUZZ', '') == 'full'
+SHARE = 1.0 if FULL else 0.2
+
+
+def examples(name):
+    """Return the examples of one input in this run."""
+    return max(1, int(EXAMPLES[name] * SHARE))
+
+
 def fuzz(name):
     """Return the hypothesis settings of one input (derandomized, no database)."""
-    return settings(max_examples=EXAMPLES[name], deadline=None, derandomize=True,
+    return settings(max_examples=examples(name), deadline=None, derandomize=True,
                     database=None, suppress_health_check=list(HealthCheck))
 
 
 def test_the_fuzzing_runs_more_than_ten_thousand_examples():
     assert sum(EXAMPLES.values()) >= 10_000
+    assert sum(map(examples, EXAMPLES)) == (sum(EXAMPLES.values()) if FULL else 2000)
 
 
 # --- strategies ---------------------------------------------------------------------------

@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 import yaml
 
+pytestmark = pytest.mark.ros   # the module imports the ROS stack
+
 
 @pytest.fixture(scope='module')
 def short_scenarios():
