@@ -252,6 +252,7 @@ def processes(tmp_path):
     started.stop_all()
 
 
+@pytest.mark.slow
 def test_the_lifecycle_controller_tracks_only_when_active(processes, ros_context, tmp_path):
     """configure: topics, no commands; activate: tracking; deactivate: one zero, quiet."""
     params = write_parameter_file(tmp_path / 'rt.yaml', node_parameters(
@@ -335,6 +336,7 @@ def test_a_destroyed_managed_controller_leaves_no_service_behind(ros_context):
     observer.destroy_node()
 
 
+@pytest.mark.slow
 def test_configure_refuses_a_bad_parameter_and_says_why(processes, ros_context):
     managed = processes.start('lifecycle_controller', '-p', 'k1:=-1.0', '-p',
                               'max_linear_speed:=fast')

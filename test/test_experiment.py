@@ -132,6 +132,7 @@ def test_one_run_in_this_process_gives_what_the_worker_processes_gave(experiment
     assert single.metrics == result.bags[key].metrics
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_the_experiment_with_every_bag_closed(tmp_path):
     """SIGINT in the middle: exit status 130, one line, and no bag left without its index."""
     process = subprocess.Popen([str(Path(sys.executable).parent / 'ddt'), 'experiment',

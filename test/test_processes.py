@@ -203,6 +203,7 @@ def test_either_executor_choice_runs_the_node_and_stops_on_sigint(
     node.destroy_node()
 
 
+@pytest.mark.slow
 def test_colcon_build_installs_executables_where_ros2_run_looks(
         processes, tmp_path, ros_context):
     workspace = tmp_path / 'ws'
