@@ -159,3 +159,50 @@ def test_replanning_once_a_second_from_the_nearest_pose_keeps_the_speed_and_come
     assert AT_GOAL not in events and NEW not in events[1:]
     # while moving, each replan continued the plan (logged at debug level by the node)
     assert events[1:finished] and set(events[1:finished]) == {CONTINUED}
+
+
+def test_a_blend_carries_the_derivatives_of_the_product():
+    """old + s (new - old): its velocity, acceleration and jerk are the blend's derivatives."""
+    from diff_drive_tracking.core.plan import blend
+    from diff_drive_tracking.core.trajectories import Circle, FigureEight
+    old, new, duration, start = Circle(radius=1.0, period=9.0), FigureEight(), 1.5, 2.0
+
+    def at(t):
+        return blend(old.sample(t), new.sample(t), smoothstep((t - start) / duration),
+                     duration)
+
+    h = 1e-4
+    for t in (2.2, 2.75, 3.1):
+        here, before, after = at(t), at(t - h), at(t + h)
+        for p, v, a, j in (('x', 'vx', 'ax', 'jx'), ('y', 'vy', 'ay', 'jy')):
+            rate = (getattr(after, p) - getattr(before, p)) / (2.0 * h)
+            accel = (getattr(after, v) - getattr(before, v)) / (2.0 * h)
+            jerk = (getattr(after, a) - getattr(before, a)) / (2.0 * h)
+            assert getattr(here, v) == pytest.approx(rate, abs=1e-6)
+            assert getattr(here, a) == pytest.approx(accel, abs=1e-5)
+            assert getattr(here, j) == pytest.approx(jerk, abs=1e-4)
+    # at either end it is the one trajectory, and its sense and rest heading switch halfway
+    assert at(start - 0.1) == old.sample(start - 0.1)._replace(t=start - 0.1)
+    assert tuple(at(start + duration + 0.1))[:9] == \
+        pytest.approx(tuple(new.sample(start + duration + 0.1))[:9], abs=1e-12)
+    reverse = new.sample(2.0)._replace(direction=-1.0, rest_heading=1.0)
+    forward = old.sample(2.0)
+    assert blend(forward, reverse, smoothstep(0.49), 1.0).direction == forward.direction
+    assert blend(forward, reverse, smoothstep(0.5), 1.0).direction == -1.0
+    assert blend(forward, reverse, smoothstep(0.5), 1.0).rest_heading == 1.0
+
+
+def test_the_goal_is_reached_only_after_the_end_within_the_tolerance_and_at_rest():
+    follower = PlanFollower()
+    assert not follower.goal_reached(30.0, Pose2D(2.0, 0.5, 0.0), 0.0, 0.1)   # no plan
+    follower.receive(STAMPED, 9.0, 0.0)
+    goal = Pose2D(2.0, 0.5, 0.5)
+    assert follower.distance_to_goal(Pose2D(2.3, 0.9, 0.0)) == pytest.approx(0.5)
+    assert not follower.goal_reached(19.99, goal, 0.0, 0.1)      # before the end
+    assert follower.goal_reached(20.0, goal, 0.0, 0.1)           # at the end
+    near = Pose2D(2.06, 0.58, 0.0)                               # 0.1 m away
+    assert follower.goal_reached(25.0, near, 0.0, 0.1 + 1e-9)
+    assert not follower.goal_reached(25.0, near, 0.0, 0.1 - 1e-9)
+    assert follower.goal_reached(25.0, goal, 0.01, 0.1)          # rest speed, inclusive
+    assert not follower.goal_reached(25.0, goal, -0.0101, 0.1)
+    assert follower.goal_reached(25.0, goal, -0.03, 0.1, rest_speed=0.05)
