@@ -162,7 +162,7 @@ def test_replanning_once_a_second_from_the_nearest_pose_keeps_the_speed_and_come
 
 
 def test_a_blend_carries_the_derivatives_of_the_product():
-    """old + s (new - old): its velocity, acceleration and jerk are the blend's derivatives."""
+    """Blend as old + s (new - old): its velocity, acceleration and jerk are its derivatives."""
     from diff_drive_tracking.core.plan import blend
     from diff_drive_tracking.core.trajectories import Circle, FigureEight
     old, new, duration, start = Circle(radius=1.0, period=9.0), FigureEight(), 1.5, 2.0
