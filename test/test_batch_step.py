@@ -83,8 +83,10 @@ def test_the_array_start_is_the_scalar_start():
         start = scalar.start(MeasuredState(Pose2D(x[i], 0.0, theta[i]), v[i]))
         assert (memory.v_integrated[i], memory.integral_along[i], memory.integral_cross[i],
                 memory.heading[i], bool(memory.saturated[i])) == tuple(start)
+    assert memory.saturated.dtype == bool     # negated (~) by the step: no float zeros
     peer = kanayama.start_peer_batch(x, theta, v)
     assert np.array_equal(peer.v, v) and not peer.saturated.any()
+    assert peer.saturated.dtype == bool
 
 
 @pytest.mark.parametrize('reference', list(REFERENCES), ids=list(REFERENCES))
@@ -104,6 +106,7 @@ def test_the_peer_laws_array_step_is_their_scalar_step(law, saturation, referenc
     else:
         out_v, out_omega, out_memory = pure_pursuit.step_batch(
             config, (config.lookahead_time,), x, y, theta, v, ref, memory, DT)
+    np.testing.assert_array_equal(out_memory.v, out_v)     # the speed sent, remembered
     scalar = make_law(config)
     for i in range(RUNS):
         step = scalar.step(MeasuredState(Pose2D(x[i], y[i], theta[i]), v[i]), ref,

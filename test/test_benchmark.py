@@ -32,12 +32,17 @@ def test_the_default_suite_covers_the_cases_and_every_law():
         load_scenario(name)
 
 
-def test_every_law_on_every_scenario_and_the_same_table_twice(capsys, tmp_path):
-    first = benchmark(capsys, '--suite', 'quick', '--plots', str(tmp_path))
+def test_every_law_on_every_scenario_and_the_same_table_twice(capsys):
+    first = benchmark(capsys, '--suite', 'quick')
     assert [(r['scenario'], r['law']) for r in first] == \
         [(name, law) for name in ('paper_circle', 'line_reverse') for law in ALL_LAWS]
     assert all(tuple(r) == ROW_KEYS for r in first)
     assert benchmark(capsys, '--suite', 'quick') == first
+
+
+def test_the_plots_show_every_scenario(capsys, tmp_path):
+    pytest.importorskip('matplotlib')    # make compat's Python 3.12 stack has no plotting
+    assert main(['benchmark', '--suite', 'quick', '--plots', str(tmp_path)]) == 0
     for name in ('paper_circle', 'line_reverse'):
         assert (tmp_path / f'benchmark_{name}.png').read_bytes()[:4] == b'\x89PNG'
 

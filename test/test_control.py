@@ -50,6 +50,20 @@ def test_lqr_gains_are_the_riccati_solution_of_each_double_integrator(weights):
 def test_lqr_refuses_weights_without_a_stabilizing_solution(bad):
     with pytest.raises(ValueError, match='LQR weights of y'):
         Gains.from_lqr(1.0, 0.0, 1.0, *bad)
+    with pytest.raises(ValueError, match='LQR weights of x must'):
+        Gains.from_lqr(*bad, 1.0, 0.0, 1.0)
+
+
+def test_the_extra_acceleration_is_added_to_u_with_feedback_only():
+    ref = FigureEight().sample(3.0)
+    measured = MeasuredState(Pose2D(ref.x + 0.1, ref.y - 0.05, ref.heading + 0.2), 0.2)
+    for law in (Law.FB, Law.FF_FB):
+        plain = control_input(ControllerConfig(law=law), measured, ref)
+        pushed = control_input(ControllerConfig(law=law), measured, ref, extra=(0.3, -0.2))
+        np.testing.assert_allclose(pushed - plain, [0.3, -0.2], atol=EXACT)
+    ff = ControllerConfig(law=Law.FF)
+    np.testing.assert_array_equal(control_input(ff, measured, ref, extra=(0.3, -0.2)),
+                                  control_input(ff, measured, ref))
 
 
 def test_gain_matrix_has_the_structure_of_eq_13():
