@@ -1,5 +1,7 @@
 """Plans as a planner sends them: stamped or not, repeated, replaced, cancelled."""
 
+import math
+
 from diff_drive_tracking.core.model import Pose2D
 from diff_drive_tracking.core.plan import (CANCELLED, NEW, PlanFollower, REPLACED, SAME,
                                            smoothstep)
@@ -206,3 +208,79 @@ def test_the_goal_is_reached_only_after_the_end_within_the_tolerance_and_at_rest
     assert follower.goal_reached(25.0, goal, 0.01, 0.1)          # rest speed, inclusive
     assert not follower.goal_reached(25.0, goal, -0.0101, 0.1)
     assert follower.goal_reached(25.0, goal, -0.03, 0.1, rest_speed=0.05)
+
+
+def test_the_smoothstep_and_its_derivatives():
+    """s rises from 0 to 1 with zero rate, acceleration and jerk outside [0, 1]."""
+    assert smoothstep(-0.5) == smoothstep(0.0) == (0.0, 0.0, 0.0, 0.0)
+    assert smoothstep(1.0) == smoothstep(1.5) == (1.0, 0.0, 0.0, 0.0)
+    assert smoothstep(0.5)[0] == pytest.approx(0.5)
+    h = 1e-5
+    for tau in (0.1, 0.3, 0.5, 0.77, 0.95):
+        s, before, after = smoothstep(tau), smoothstep(tau - h), smoothstep(tau + h)
+        for k in range(3):
+            assert s[k + 1] == pytest.approx((after[k] - before[k]) / (2.0 * h), rel=1e-6,
+                                             abs=1e-6)
+
+
+# --- the geometry of replanning: the nearest point, the end, the continuation -------------
+
+L_PATH = [TimedPoint(0.0, 0.0, 0.0, 0.0), TimedPoint(0.0, 2.0, 0.0, 0.0),
+          TimedPoint(0.0, 2.0, 1.0, 1.5708)]
+
+
+@pytest.mark.parametrize('x, y, expected', [
+    (1.0, 0.3, (0.3, 0, 1.0, 0.0)),          # beside the first leg
+    (2.4, 0.5, (0.4, 1, 2.0, 0.5)),          # beside the second
+    (-0.3, -0.4, (0.5, 0, 0.0, 0.0)),        # before the start: the start
+    (2.0, 1.6, (0.6, 1, 2.0, 1.0)),          # past the end: the end
+    (2.5, -0.5, (math.hypot(0.5, 0.5), 0, 2.0, 0.0)),   # at the corner: the first leg's
+])
+def test_the_nearest_point_of_the_polyline(x, y, expected):
+    from diff_drive_tracking.core.plan import _nearest
+    distance, index, px, py = _nearest(L_PATH, x, y)
+    assert (index, px, py) == pytest.approx(expected[1:], abs=1e-12)
+    assert distance == pytest.approx(expected[0], abs=1e-12)
+
+
+def test_a_repeated_point_is_no_segment():
+    from diff_drive_tracking.core.plan import _nearest
+    points = [L_PATH[0], L_PATH[0], L_PATH[1]]
+    assert _nearest(points, 1.0, 0.2) == pytest.approx((0.2, 1, 1.0, 0.0))
+
+
+@pytest.mark.parametrize('pose, tolerance, reached', [
+    (Pose2D(2.0, 0.95, 0.0), 0.06, True),        # 5 cm before the end
+    (Pose2D(2.0, 0.95, 0.0), 0.04, False),
+    (Pose2D(2.04, 0.97, 0.0), 0.051, True),      # beside the end, 5 cm off
+    (Pose2D(1.96, 0.97, 0.0), 0.051, True),
+    (Pose2D(2.04, 0.97, 0.0), 0.049, False),
+    (Pose2D(2.0, 1.0, 0.0), 0.0, True),          # on it: the bound is inclusive
+    (Pose2D(2.0, 0.0, 0.0), 0.5, False),         # near the end as the crow flies only
+])
+def test_the_end_is_reached_within_the_tolerance_along_the_path_too(pose, tolerance, reached):
+    from diff_drive_tracking.core.plan import _reached
+    folded = [TimedPoint(0.0, 2.0, 1.0, 0.0), TimedPoint(0.0, 2.0, 0.0, 0.0),
+              TimedPoint(0.0, 2.0, 0.5, 0.0)]   # passes the end's place, goes on, returns
+    assert _reached(L_PATH, pose, tolerance) is reached
+    assert not _reached(folded[:2] + [TimedPoint(0.0, 2.0, 0.9, 0.0)],
+                        Pose2D(2.0, 1.0, 0.0), 0.2)
+
+
+def test_a_new_path_continues_from_its_point_nearest_the_reference():
+    from diff_drive_tracking.core.plan import _from_nearest
+    on = _from_nearest(L_PATH, 1.2, 0.1)
+    assert [c for p in on for c in (p.x, p.y)] == pytest.approx([1.2, 0.0, 2.0, 0.0, 2.0, 1.0])
+    assert on[0].t is None and on[0].yaw == L_PATH[0].yaw
+    # too far from it: not a continuation
+    assert _from_nearest(L_PATH, 1.0, 0.5 + 1e-6) is None
+    assert _from_nearest(L_PATH, 1.0, 0.5) is not None
+    # at its end already: nothing left
+    assert _from_nearest(L_PATH, 2.0, 1.0 - 1e-4) == []
+    # starting ahead of the reference: led into from where the reference is
+    ahead = _from_nearest(L_PATH, -0.3, 0.0)
+    assert [(p.x, p.y) for p in ahead] == [(-0.3, 0.0), (0.0, 0.0), (2.0, 0.0), (2.0, 1.0)]
+    assert ahead[0].t is None and ahead[0].yaw is None
+    # on the start itself: the path as it is, no lead-in
+    assert [(p.x, p.y) for p in _from_nearest(L_PATH, 0.0, 0.0)] == \
+        [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0)]
