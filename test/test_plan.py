@@ -211,7 +211,7 @@ def test_the_goal_is_reached_only_after_the_end_within_the_tolerance_and_at_rest
 
 
 def test_the_smoothstep_and_its_derivatives():
-    """s rises from 0 to 1 with zero rate, acceleration and jerk outside [0, 1]."""
+    """Rise from 0 to 1, with zero rate, acceleration and jerk outside [0, 1]."""
     assert smoothstep(-0.5) == smoothstep(0.0) == (0.0, 0.0, 0.0, 0.0)
     assert smoothstep(1.0) == smoothstep(1.5) == (1.0, 0.0, 0.0, 0.0)
     assert smoothstep(0.5)[0] == pytest.approx(0.5)
