@@ -8,14 +8,15 @@ from diff_drive_tracking.core.laws import feedforward_feedback as paper
 from diff_drive_tracking.core.laws import kanayama, pure_pursuit
 from diff_drive_tracking.core.laws.feedforward_feedback import Memory
 from diff_drive_tracking.core.laws.kanayama import PeerMemory
-from diff_drive_tracking.core.model import Pose2D
-from diff_drive_tracking.core.trajectories import Circle, FigureEight
+from diff_drive_tracking.core.model import DiffDriveGeometry, Pose2D
+from diff_drive_tracking.core.trajectories import Circle, FigureEight, ReferenceSample
 import numpy as np
 import pytest
 
 RUNS = 400
 DT = 0.02
 SAME = 1e-12
+NARROW = DiffDriveGeometry(max_wheel_speed=8.0)   # [rad/s] binds below the speed limits
 # the settings whose branches the array form repeats: each a variation of the defaults
 SETTINGS = {
     'paper': {},
@@ -25,6 +26,7 @@ SETTINGS = {
                      'max_linear_acceleration': 0.5, 'saturation': 'curvature'},
     'integral, independent limits': {'integral_time': 2.0, 'integral_band': 1.0,
                                      'integral_limit': 0.05},
+    'wheel limit': {'saturation': 'curvature', 'direction': 'reference', 'geometry': NARROW},
 }
 
 
@@ -41,8 +43,15 @@ def states(seed):
     return x, y, theta, v, v_integrated, along, cross, heading, saturated
 
 
-REFERENCES = {'circle': Circle().sample(1.3), 'figure eight': FigureEight().sample(2.1),
-              'at rest': Circle().sample(0.0)._replace(vx=0.0, vy=0.0, ax=0.0, ay=0.0)}
+REFERENCES = {
+    'circle': Circle().sample(1.3), 'figure eight': FigureEight().sample(2.1),
+    'at rest': Circle().sample(0.0)._replace(vx=0.0, vy=0.0, ax=0.0, ay=0.0),
+    # moving along one axis only (the other component exactly zero)
+    'along x': ReferenceSample(1.0, 0.1, -0.1, 0.25, 0.0, 0.1, 0.0, 0.0, 0.0),
+    'along y': ReferenceSample(1.0, 0.1, -0.1, 0.0, -0.3, 0.0, 0.05, 0.0, 0.0),
+    # driven in reverse: a negative signed speed
+    'reverse': ReferenceSample(1.0, 0.0, 0.1, -0.2, 0.1, 0.0, 0.0, 0.0, 0.0, direction=-1.0),
+}
 
 
 @pytest.mark.parametrize('reference', list(REFERENCES), ids=list(REFERENCES))
@@ -90,12 +99,14 @@ def test_the_array_start_is_the_scalar_start():
 
 
 @pytest.mark.parametrize('reference', list(REFERENCES), ids=list(REFERENCES))
-@pytest.mark.parametrize('saturation', ['independent', 'curvature'])
+@pytest.mark.parametrize('saturation', ['independent', 'curvature', 'curvature, wheels'])
 @pytest.mark.parametrize('law', [Law.KANAYAMA, Law.PURE_PURSUIT])
 def test_the_peer_laws_array_step_is_their_scalar_step(law, saturation, reference):
     ref = REFERENCES[reference]
+    geometry = NARROW if saturation.endswith('wheels') else DiffDriveGeometry()
     config = ControllerConfig(law=law, kanayama_kx=3.0, kanayama_ky=20.0, kanayama_kth=7.0,
-                              lookahead_time=0.7, min_lookahead=0.1, saturation=saturation,
+                              lookahead_time=0.7, min_lookahead=0.1,
+                              saturation=saturation.split(',')[0], geometry=geometry,
                               max_linear_speed=0.5, max_angular_speed=1.5)
     x, y, theta, v, v_sent, *_ = states(11)
     memory = kanayama.BatchPeerMemory(v_sent.copy(), np.zeros(RUNS, bool))

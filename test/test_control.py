@@ -21,10 +21,11 @@ def on_reference(ref, speed=None):
 
 
 def test_gains_from_poles_give_the_characteristic_polynomial():
-    gains = Gains.from_poles(2.0, 0.7, 3.0, 1.0)
+    # values at which wn ** 2 and 2 wn, or zeta and 1 / zeta, differ
+    gains = Gains.from_poles(2.5, 0.7, 3.0, 0.8)
     # s^2 + k2 s + k1 must have roots with |s| = wn and -Re(s)/|s| = zeta
-    for k_pos, k_vel, wn, zeta in ((gains.k1, gains.k2, 2.0, 0.7),
-                                   (gains.k3, gains.k4, 3.0, 1.0)):
+    for k_pos, k_vel, wn, zeta in ((gains.k1, gains.k2, 2.5, 0.7),
+                                   (gains.k3, gains.k4, 3.0, 0.8)):
         roots = np.roots([1.0, k_vel, k_pos])
         np.testing.assert_allclose(np.abs(roots), wn, rtol=1e-6)
         np.testing.assert_allclose(-roots.real / np.abs(roots), zeta, rtol=1e-6)

@@ -188,3 +188,109 @@ def test_references_at_is_reference_at_for_every_time():
 def test_references_at_needs_samples():
     with pytest.raises(ValueError, match='at least one reference sample'):
         references_at([], [1.0])
+
+
+# --- Tracker.observe_odometry, the estimate's upkeep ---------------------------------------
+
+def odometry(stamp, v=0.5, pose=Pose2D(0.0, 0.0, 0.0), omega=0.1, **variances):
+    """Return an odometry sample of the core at ``stamp``."""
+    from diff_drive_tracking.core.laws import MeasuredState
+    from diff_drive_tracking.core.tracker import Odometry
+    return Odometry(stamp, MeasuredState(pose, v), omega, **variances)
+
+
+def test_with_localization_the_odometry_travel_is_counted_between_fixes():
+    t = tracker()
+    t.observe_fix(0.9, Pose2D(0.0, 0.0, 0.0))
+    t.observe_odometry(odometry(1.0, v=-0.5))
+    assert t.dead_reckoned == 0.0                  # the first one: no interval yet
+    t.observe_odometry(odometry(1.1, v=-0.5))
+    assert t.dead_reckoned == pytest.approx(0.05)  # |v| dt, backwards too
+    t.observe_odometry(odometry(1.1, v=-0.5))      # the same stamp again: once only
+    assert t.dead_reckoned == pytest.approx(0.05)
+    t.observe_odometry(odometry(1.6, v=0.5))       # 0.5 s: the timeout, still counted
+    assert t.dead_reckoned == pytest.approx(0.3)
+    t.observe_odometry(odometry(2.2, v=0.5))       # a gap beyond the timeout: not travel
+    assert t.dead_reckoned == pytest.approx(0.3)
+    # the odometry's pose is not fused (it comes from localization): the fix's is
+    assert t.estimator.estimate.t == 2.2 and t.estimator.estimate.pose.x != 0.0
+
+
+@pytest.mark.parametrize('bad', [{'stamp': math.nan}, {'v': math.inf}, {'omega': math.nan},
+                                 {'pose': Pose2D(math.nan, 0.0, 0.0)}])
+def test_an_odometry_that_is_no_number_is_not_fused(bad):
+    t = tracker()
+    t.observe_fix(0.9, Pose2D(0.0, 0.0, 0.0))
+    t.observe_odometry(odometry(1.0))
+    before = (t.estimator.estimate, t.dead_reckoned, t._observed)
+    values = {'stamp': 1.1, **bad}
+    t.observe_odometry(odometry(values.pop('stamp'), **values))
+    assert (t.estimator.estimate, t.dead_reckoned, t._observed) == before
+
+
+def test_the_paper_law_keeps_no_estimate():
+    t = tracker(ControllerConfig())
+    t.observe_odometry(odometry(1.0))
+    assert t.estimator is None and t._observed is None
+
+
+def test_odometry_poses_are_fused_with_their_own_variances():
+    config = replace(LOCALIZED, estimator=EstimatorConfig(speed_source='estimate'))
+    variances = {'pose_variance': (1e-6, 1e-6, 1e-6), 'twist_variance': (1e-4, 1e-4)}
+    t = tracker(config)
+    direct = SpeedScaleFilter(config.estimator)
+    for k, x in enumerate((0.0, 0.06, 0.1)):
+        sample = odometry(1.0 + 0.1 * k, pose=Pose2D(x, 0.0, 0.0), **variances)
+        t.observe_odometry(sample)
+        direct.add_odometry(sample.stamp, sample.state.pose, Twist2D(0.5, 0.1),
+                            *variances.values())
+    assert t.estimator.estimate == direct.estimate
+    plain = SpeedScaleFilter(config.estimator)
+    for k, x in enumerate((0.0, 0.06, 0.1)):
+        plain.add_odometry(1.0 + 0.1 * k, Pose2D(x, 0.0, 0.0), Twist2D(0.5, 0.1))
+    assert plain.estimate != direct.estimate       # the variances made a difference
+
+
+def test_a_fix_is_fused_with_its_own_variance():
+    t, direct = tracker(), SpeedScaleFilter(LOCALIZED.estimator)
+    t.observe_fix(0.9, Pose2D(0.0, 0.0, 0.0), (1e-6, 1e-6, 1e-6))
+    direct.add_pose(0.9, Pose2D(0.0, 0.0, 0.0), (1e-6, 1e-6, 1e-6))
+    for stamp in (1.0, 1.1):
+        t.observe_odometry(odometry(stamp))
+        direct.add_odometry(stamp, None, Twist2D(0.5, 0.1))
+    t.observe_fix(1.05, Pose2D(0.03, 0.01, 0.0), (1e-2, 1e-2, 1e-2))
+    direct.add_pose(1.05, Pose2D(0.03, 0.01, 0.0), (1e-2, 1e-2, 1e-2))
+    assert t.estimator.estimate == direct.estimate
+
+
+def test_an_update_that_overflows_drops_the_estimate():
+    t = tracker()
+    t.observe_fix(0.9, Pose2D(1e308, 1e308, 0.0))
+    t.observe_odometry(odometry(1.0, v=1e308))     # the covariance overflows to inf
+    assert t.estimator is None and t._observed is None
+    t.observe_odometry(odometry(1.1))              # a fresh estimate waits for a fix
+    assert t.estimator is not None and not t.estimator.started
+
+
+def test_a_new_pose_source_drops_the_estimate_and_its_dead_reckoning():
+    t = tracker()
+    t.observe_fix(0.9, Pose2D(0.0, 0.0, 0.0))
+    t.observe_odometry(odometry(1.0))
+    t.observe_odometry(odometry(1.1))
+    assert t.dead_reckoned > 0.0
+    same = replace(LOCALIZED, max_linear_speed=0.5)     # retuned, same source
+    t.reconfigure(same)
+    assert t.estimator is not None and t.dead_reckoned > 0.0
+    t.reconfigure(replace(LOCALIZED, estimator=EstimatorConfig(speed_source='estimate')))
+    assert t.estimator is None and t._observed is None and t.dead_reckoned == 0.0
+
+
+@pytest.mark.parametrize('estimator, as_measured', [
+    (EstimatorConfig(), True),
+    (EstimatorConfig(speed_source='commanded'), False),
+    (EstimatorConfig(latency_compensation=True), False),
+    (EstimatorConfig(speed_source='estimate'), False),
+])
+def test_the_law_state_is_the_odometry_as_it_is_only_for_the_paper(estimator, as_measured):
+    from diff_drive_tracking.core.tracker import Ready
+    assert Ready.of(ControllerConfig(estimator=estimator)).as_measured is as_measured

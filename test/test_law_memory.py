@@ -93,6 +93,19 @@ def test_the_band_counts_the_error_and_its_rate_over_the_slower_axis_frequency()
     assert outside.memory.integral_along == 0.0 and outside.memory.integral_cross == 0.0
 
 
+def test_the_band_is_inclusive():
+    ex, speed = 0.01, SPEED - 0.02
+    measured = robot(-ex * math.cos(HEADING), -ex * math.sin(HEADING), speed)
+    # the law's own arithmetic for |e| + |e'| / w_n, w_n = sqrt(min(k1, k3)) = 2 exactly
+    rate = math.hypot(reference().vx - speed * math.cos(HEADING),
+                      reference().vy - speed * math.sin(HEADING))
+    band = math.hypot(reference().x - measured.pose.x, reference().y - measured.pose.y) + \
+        rate / 2.0
+    step = law(integral_band=band).step(measured, reference(), Memory(speed, heading=HEADING),
+                                        DT)
+    assert step.memory.integral_along != 0.0
+
+
 def test_a_saturated_last_command_holds_the_integral():
     memory = Memory(SPEED, 0.01, 0.02, HEADING, saturated=True)
     step = law().step(robot(-0.03, 0.01), reference(), memory, DT)
