@@ -219,3 +219,28 @@ def test_a_robot_facing_the_reference_way_may_still_back_off_a_little():
 def test_a_bad_turn_gain_or_direction_is_refused(key, value, message):
     with pytest.raises(ValueError, match=re.escape(message)):
         ControllerConfig(**{key: value})
+
+
+def test_a_law_given_by_name_becomes_the_law():
+    assert ControllerConfig(law='fb').law is Law.FB
+
+
+@pytest.mark.parametrize('settings, message', [
+    ({'saturation': 'soft'}, 'saturation must be one of independent, curvature, got '
+                             "'soft'"),
+    # 1 / k2 = 0.25 s with wn 2, zeta 1: the bound itself is unstable, 1e4 s the longest
+    ({'integral_time': 0.25}, 'integral_time must be 0 (off) or in (0.25, 1e4] s'),
+    ({'integral_time': 10000.5}, 'integral_time must be 0 (off) or in (0.25, 1e4] s'),
+])
+def test_a_bad_saturation_or_integral_time_is_refused_and_named(settings, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        ControllerConfig(**settings)
+    assert ControllerConfig(integral_time=1e4).integral_time == 1e4
+    assert ControllerConfig(integral_time=0.2501).integral_time == 0.2501
+
+
+@pytest.mark.parametrize('dt', [0.0, -0.02])
+def test_a_period_that_is_not_positive_is_refused(dt):
+    ref = Circle().sample(1.0)
+    with pytest.raises(ValueError, match=re.escape(f'dt must be > 0 s, got {dt!r}')):
+        control_step(ControllerConfig(), on_reference(ref), ref, ref.speed, dt)
