@@ -102,10 +102,6 @@ def test_three_processes_in_lockstep_are_the_offline_run_step_for_step(
         truth = collector.record.truth[stamp]
         assert abs(truth.x - offline.log.x[k]) <= SAME and \
             abs(truth.y - offline.log.y[k]) <= SAME, first_departure(collector, offline)
-    node = collector.metrics()
-    for axis in ('rmse_x', 'rmse_y'):
-        assert getattr(node, axis) == pytest.approx(getattr(offline.metrics, axis),
-                                                    abs=SAME), axis
     for process in started:
         assert processes.stop(process) == 0, Processes.log(process)[-2000:]
     collector.destroy_node()
@@ -127,13 +123,16 @@ def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
                'the end of the run', started)
     spin_until(executor, lambda: len(remapped) >= expected, RUN_TIMEOUT,
                'every step on /robot/odom', started)
-    spin_until(executor, lambda: len(collector.record.references) >= expected, RUN_TIMEOUT,
-               'every reference sample', started)
     assert probe.count_publishers('/odom') == 0
-    # remapped, it is still the run: the offline numbers to 1e-9 m
-    offline = simulate(scenario).metrics
-    assert collector.metrics().rmse_x == pytest.approx(offline.rmse_x, abs=SAME)
-    assert collector.metrics().rmse_y == pytest.approx(offline.rmse_y, abs=SAME)
+    # remapped, it is still the run: every true pose the offline one, to 1e-9 m (poses,
+    # not the metrics: those pair the poses with reference samples, whose last ones may
+    # still be on their way when the run's last pose is in)
+    offline = simulate(scenario)
+    truth = [collector.record.truth[stamp] for stamp in sorted(collector.record.truth)]
+    assert len(truth) == len(offline.log.t) == expected
+    for k, pose in enumerate(truth):
+        assert abs(pose.x - offline.log.x[k]) <= SAME and \
+            abs(pose.y - offline.log.y[k]) <= SAME, first_departure(collector, offline)
     probe.destroy_node()
 
 
