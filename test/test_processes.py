@@ -46,6 +46,16 @@ def listener(ros_context):
     collector.destroy_node()
 
 
+def hearing(context, msg_type, topic, depth, name):
+    """Return (the messages heard, the listening node, an executor spinning it)."""
+    heard = []
+    node = Node(name, context=context)
+    node.create_subscription(msg_type, topic, heard.append, depth)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    return heard, node, executor
+
+
 def spin_until(executor, condition, timeout, what, processes=()):
     start = time.monotonic()
     while not condition():
@@ -139,11 +149,7 @@ def test_remapped_odometry_and_a_parameter_file_work_as_in_a_robot_launch(
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
                          ids=['SIGINT', 'SIGTERM', 'SIGHUP'])
 def test_controller_sends_a_final_zero_on_shutdown(processes, ros_context, sig, tmp_path):
-    commands = []
-    node = Node('cmd_listener', context=ros_context)
-    node.create_subscription(Twist, 'cmd_vel', commands.append, 100)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
+    commands, node, executor = hearing(ros_context, Twist, 'cmd_vel', 100, 'cmd_listener')
     params = write_parameter_file(tmp_path / 'rt.yaml', node_parameters(
         find_scenario('paper_circle'), load_scenario('paper_circle'), lockstep=False))
     started = [processes.start(name, '--params-file', str(params))
@@ -188,11 +194,8 @@ def test_an_unknown_executor_choice_exits_with_one_line(processes):
 @pytest.mark.parametrize('choice', ['single', 'events'])
 def test_either_executor_choice_runs_the_node_and_stops_on_sigint(
         processes, choice, ros_context):
-    heard = []
-    node = Node('reference_listener', context=ros_context)
-    node.create_subscription(Odometry, 'reference/odom', heard.append, 10)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
+    heard, node, executor = hearing(ros_context, Odometry, 'reference/odom', 10,
+                                    'reference_listener')
     process = processes.start('trajectory_publisher', '-p', 'anchor:=fixed',
                               env={'DDT_EXECUTOR': choice})
     # the executor runs the node's timer: the reference is published, again and again
@@ -255,11 +258,7 @@ raise SystemExit(controller.main(sys.argv))
 
 def test_a_fault_in_a_callback_sends_a_zero_logs_one_line_and_exits_1(
         processes, ros_context, tmp_path):
-    commands = []
-    node = Node('cmd_listener', context=ros_context)
-    node.create_subscription(Twist, 'cmd_vel', commands.append, 100)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(node)
+    commands, node, executor = hearing(ros_context, Twist, 'cmd_vel', 100, 'cmd_listener')
     fault_file = tmp_path / 'fault'
     controller = processes.start_command(
         'controller', [sys.executable, '-c', FAULTY_CONTROLLER, '--ros-args'],
