@@ -33,6 +33,15 @@ def test_hold_sends_zero_forgets_the_law_and_remembers_the_zero():
     assert list(t.commands)[-1] == (4.0, Twist2D(0.0, 0.0))
 
 
+def test_a_command_exactly_two_seconds_old_is_kept():
+    t = tracker()
+    for now in (0.0, 1.0, 2.0):
+        t.hold(now, Status.NO_REFERENCE)
+    assert [record.t for record in t.commands] == [0.0, 1.0, 2.0]
+    t.hold(2.5, Status.NO_REFERENCE)
+    assert [record.t for record in t.commands] == [1.0, 2.0, 2.5]
+
+
 def test_the_command_history_keeps_exactly_the_last_two_seconds():
     t = tracker()
     for k in range(400):
@@ -236,7 +245,8 @@ def test_the_paper_law_keeps_no_estimate():
 
 def test_odometry_poses_are_fused_with_their_own_variances():
     config = replace(LOCALIZED, estimator=EstimatorConfig(speed_source='estimate'))
-    variances = {'pose_variance': (1e-6, 1e-6, 1e-6), 'twist_variance': (1e-4, 1e-4)}
+    # neither the configured pose_std nor twist_std (0.01: variances of 1e-4)
+    variances = {'pose_variance': (1e-6, 1e-6, 1e-6), 'twist_variance': (4e-2, 4e-2)}
     t = tracker(config)
     direct = SpeedScaleFilter(config.estimator)
     for k, x in enumerate((0.0, 0.06, 0.1)):
@@ -249,6 +259,11 @@ def test_odometry_poses_are_fused_with_their_own_variances():
     for k, x in enumerate((0.0, 0.06, 0.1)):
         plain.add_odometry(1.0 + 0.1 * k, Pose2D(x, 0.0, 0.0), Twist2D(0.5, 0.1))
     assert plain.estimate != direct.estimate       # the variances made a difference
+    pose_only = SpeedScaleFilter(config.estimator)
+    for k, x in enumerate((0.0, 0.06, 0.1)):
+        pose_only.add_odometry(1.0 + 0.1 * k, Pose2D(x, 0.0, 0.0), Twist2D(0.5, 0.1),
+                               variances['pose_variance'])
+    assert pose_only.estimate != direct.estimate   # and the twist's did too
 
 
 def test_a_fix_is_fused_with_its_own_variance():
@@ -263,6 +278,7 @@ def test_a_fix_is_fused_with_its_own_variance():
     assert t.estimator.estimate == direct.estimate
 
 
+@pytest.mark.filterwarnings('error')     # and quietly: the overflow is expected
 def test_an_update_that_overflows_drops_the_estimate():
     t = tracker()
     t.observe_fix(0.9, Pose2D(1e308, 1e308, 0.0))
@@ -270,6 +286,14 @@ def test_an_update_that_overflows_drops_the_estimate():
     assert t.estimator is None and t._observed is None
     t.observe_odometry(odometry(1.1))              # a fresh estimate waits for a fix
     assert t.estimator is not None and not t.estimator.started
+
+
+def test_an_update_that_raises_drops_the_estimate():
+    t = tracker()
+    t.observe_fix(0.0, Pose2D(0.0, 0.0, 1.75e308))
+    # the heading the yaw rate turns it to overflows: its cosine is a math domain error
+    t.observe_odometry(odometry(0.4, omega=1e308))
+    assert t.estimator is None and t._observed is None
 
 
 def test_a_new_pose_source_drops_the_estimate_and_its_dead_reckoning():
