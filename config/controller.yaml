@@ -1,44 +1,181 @@
-# controller: FF+FB tracking for a real or simulated diff-drive base.
+# controller: tracking a timed reference with a real or simulated diff-drive base.
 #   ros2 run diff_drive_tracking controller --ros-args --params-file config/controller.yaml
-# Topics (remap as your robot needs): odom, reference/odom, reference/accel,
-# reference/path in; cmd_vel, tracking_error out.
-/**/controller:   # any namespace (-r __ns:=/robot1): a bare name would apply only at the root
+# Generated from the schema (diff_drive_tracking/core/parameters) by `ddt parameters --write`:
+# edit the schema, not this file; a test holds the two equal.
+/**/controller:   # any namespace (-r __ns:=/robot1); a bare name applies only at the root
   ros__parameters:
-    law: ff_fb                    # ff | fb | ff_fb (eq. 12)
-    gain_source: poles            # poles | gains | lqr
-    natural_frequency_x: 3.77     # [rad/s] k1 = wn^2, k2 = 2 zeta wn (tuned on the family)
+    # Which terms of eq. (12): ff (feedforward only), fb (feedback only) or ff_fb (both), or a peer
+    #   law: kanayama (Kanayama et al. 1990), pure_pursuit. ff cannot correct any disturbance. (one
+    #   of ff, fb, ff_fb, kanayama, pure_pursuit)
+    law: ff_fb
+    # Take K (eq. 13) from the poles (natural_frequency_*, damping_*), from k1..k4 directly, or
+    #   from the continuous LQR of each axis (lqr_*). (one of poles, gains, lqr)
+    gain_source: poles
+    # Closed-loop natural frequency of the x axis [rad/s]; too high amplifies odometry noise and
+    #   saturates the base. (range (0, 50])
+    natural_frequency_x: 3.77
+    # Damping ratio of the x axis; below about 0.5 the error overshoots. (range (0, 10])
     damping_x: 1.02
-    natural_frequency_y: 3.77     # [rad/s] k3, k4 likewise
+    # Closed-loop natural frequency of the y axis [rad/s]. (range (0, 50])
+    natural_frequency_y: 3.77
+    # Damping ratio of the y axis. (range (0, 10])
     damping_y: 1.02
-    # gain_source lqr: per axis k_p = sqrt(q_position / r), k_v = sqrt(q_velocity / r + 2 k_p)
-    lqr_q_position_x: 4.0         # [1/m^2]
-    lqr_q_velocity_x: 0.0         # [s^2/m^2]
-    lqr_r_x: 1.0                  # [s^4/m^2]
+    # Gain on the x position error [1/s^2] (gain_source gains). (range (0, 10000])
+    k1: 4.0
+    # Gain on the x velocity error [1/s] (gain_source gains). (range (0, 1000])
+    k2: 4.0
+    # Gain on the y position error [1/s^2] (gain_source gains). (range (0, 10000])
+    k3: 4.0
+    # Gain on the y velocity error [1/s] (gain_source gains). (range (0, 1000])
+    k4: 4.0
+    # LQR weight of the x position error [1/m^2] (gain_source lqr): k1 = sqrt(q_position / r).
+    #   (range (0, 1e+08])
+    lqr_q_position_x: 4.0
+    # LQR weight of the x velocity error [s^2/m^2]: k2 = sqrt(q_velocity / r + 2 k1); 0 gives
+    #   damping 0.71. (range [0, 1e+08])
+    lqr_q_velocity_x: 0.0
+    # LQR weight of the x acceleration [s^4/m^2]; larger is gentler. (range (0, 1e+08])
+    lqr_r_x: 1.0
+    # LQR weight of the y position error [1/m^2]. (range (0, 1e+08])
     lqr_q_position_y: 4.0
+    # LQR weight of the y velocity error [s^2/m^2]. (range [0, 1e+08])
     lqr_q_velocity_y: 0.0
+    # LQR weight of the y acceleration [s^4/m^2]. (range (0, 1e+08])
     lqr_r_y: 1.0
-    min_speed: 0.05               # [m/s] zero-speed guard of eq. 16
-    max_linear_speed: 0.22        # [m/s] TurtleBot3 Burger limit
-    max_angular_speed: 2.84       # [rad/s] TurtleBot3 Burger limit
-    max_linear_acceleration: 1.0  # [m/s^2]
-    control_rate: 50.0            # [Hz]
-    trigger: timer                # timer | odometry
-    input_timeout: 0.5            # [s] older odometry or reference stops the robot
-    cmd_vel_stamped: false        # true for ros2_control's diff_drive_controller on Jazzy
+    # law kanayama: gain on the along-track error [1/s] (v = v_r cos e_th + kx e_x). (range (0,
+    #   1000])
+    kanayama_kx: 10.0
+    # law kanayama: gain on the cross-track error [1/m^2] (omega = omega_r + v_r (ky e_y + kth sin
+    #   e_th)). (range (0, 100000])
+    kanayama_ky: 64.0
+    # law kanayama: gain on the heading error [1/m]; 2 sqrt(ky) damps critically. (range (0, 1000])
+    kanayama_kth: 16.0
+    # law pure_pursuit: the goal point is the reference this far ahead [s]; short oscillates, long
+    #   cuts corners. (range (0, 10])
+    lookahead_time: 0.5
+    # law pure_pursuit: floor of the goal distance [m]; bounds the turn when the goal is on the
+    #   robot. (range (0, 10])
+    min_lookahead: 0.05
+    # Zero-speed guard of eq. (16) [m/s]: the divisor of omega is never smaller; too small gives
+    #   violent turns at standstill. (range (0, 10])
+    min_speed: 0.05
+    # Commanded speed limit [m/s]; above the base limit the base saturates instead. (range (0, 20])
+    max_linear_speed: 0.22   # TurtleBot3 Burger limit (default 1.0)
+    # Commanded yaw rate limit [rad/s]. (range (0, 50])
+    max_angular_speed: 2.84   # TurtleBot3 Burger limit (default 3.0)
+    # Limit of vdot [m/s^2], also the deceleration used to bring the robot to rest. (range (0, 50])
+    max_linear_acceleration: 1.0   # gentle on a small base (default 2.0)
+    # Control cycles per second [Hz] (timer trigger; also the watchdog rate). (range [0.1, 1000];
+    #   read-only)
+    control_rate: 50.0
+    # timer: one cycle per control period; odometry: one cycle per odometry message (lockstep
+    #   simulation). (one of timer, odometry; read-only)
+    trigger: timer
+    # Odometry or reference older than this [s] stops the robot. (range (0, 60])
+    input_timeout: 0.5
+    # Publish geometry_msgs/TwistStamped (ros2_control diff_drive_controller on Jazzy) instead of
+    #   Twist. (read-only)
+    cmd_vel_stamped: false
+    # frame_id of stamped commands (REP 105).
     base_frame_id: base_link
-    odometry_reliability: best_effort  # hears reliable and sensor-data (best-effort) odometry
-    # a real base (README, "Accuracy on a real base")
-    speed_source: estimate        # estimate | odometry | commanded: the speed in X (eq. 9)
-    pose_source: odometry         # odometry | localization (topic 'localization', e.g. AMCL)
-    latency_compensation: true    # predict the state to when the command acts
-    actuator_dead_time: 0.0       # [s] the base's command dead time, if known
-    actuator_time_constant: 0.0   # [s] the base's speed lag, if known
-    integral_time: 4.0            # [s] integral action on the position error; 0 off
-    integral_limit: 0.5           # [m/s^2]
-    integral_band: 0.02           # [m] integrate only this near the reference (no windup)
-    saturation: curvature         # curvature | independent
-    turn_gain: 5.0                # [1/s] the heading loop at low speed; 0 off (the paper)
-    direction: reference          # reference: never the reference backwards | free
-    wheel_radius: 0.033           # [m] TurtleBot3 Burger
-    track_width: 0.160            # [m]
-    max_wheel_speed: 6.67         # [rad/s] 0.22 m/s at the rim; 0 for no wheel limit
+    # QoS reliability of the odom and localization subscriptions: best_effort hears reliable and
+    #   best-effort (sensor data) publishers alike; reliable hears only reliable ones. (one of
+    #   best_effort, reliable; read-only)
+    odometry_reliability: best_effort
+    # Where the speed in X (eq. 9) comes from: estimate (a filter that makes it agree with the
+    #   pose; wheel odometry that slips or has a wrong wheel radius otherwise holds a steady
+    #   position error), odometry (the raw twist, the paper) or commanded (the last command). (one
+    #   of odometry, estimate, commanded)
+    speed_source: estimate
+    # Where the pose comes from: odometry, or localization (geometry_msgs/PoseWithCovarianceStamped
+    #   on "localization", e.g. AMCL or motion capture, fused with the odometry twist, late poses
+    #   at their own stamp). With localization the robot holds still until the first pose. (one of
+    #   odometry, localization; read-only)
+    pose_source: odometry
+    # Predict the state from the odometry stamp to when the new command acts (now plus
+    #   actuator_dead_time) with the commands already sent; off, the command answers a state that
+    #   is already old.
+    latency_compensation: true
+    # Command dead time of the base [s] (bus, firmware); the prediction looks this far ahead. Too
+    #   large overshoots. (range [0, 1])
+    actuator_dead_time: 0.0
+    # First-order lag of the base's speed [s], as the prediction models it. (range [0, 2])
+    actuator_time_constant: 0.0
+    # Integral time T_i of the integral action on the position error [s] (ki = k1 / T_i); 0
+    #   switches it off and a persistent disturbance then leaves a steady error; must exceed 1 / k2
+    #   and 1 / k4, or the loop is unstable. (range [0, 10000])
+    integral_time: 4.0
+    # Bound of the integral term [m/s^2] (anti-windup). (range (0, 50])
+    integral_limit: 0.5
+    # The integral action integrates only while the position error plus its rate over the loop
+    #   frequency is within this [m] (conditional integration); too large and a kick or a late
+    #   start winds it up for tens of seconds, too small and a slip larger than it is left to the
+    #   speed estimate. (range (0, 100])
+    integral_band: 0.02
+    # curvature: scale v and omega together so that no limit (wheels included) is passed and the
+    #   robot stays on the commanded arc; independent: clamp each alone (the paper), which bends
+    #   the path. (one of independent, curvature)
+    saturation: curvature
+    # laws ff, fb, ff_fb: bound of the heading loop at low speed [1/s]: the divisor of eq. (16) is
+    #   floored at |U| / turn_gain too, so a robot at rest turns at turn_gain sin(angle to U) at
+    #   most, which late localization or a lagging base can follow; 0 leaves only min_speed (the
+    #   paper). (range [0, 1000])
+    turn_gain: 5.0
+    # laws ff, fb, ff_fb: reference: a robot driving the reference backwards (facing away from it)
+    #   brakes and turns round; free: either sense, as eq. (16) allows (the paper). (one of free,
+    #   reference)
+    direction: reference
+    # Wheel radius of the base [m], for the wheel limit. (range (0, 10])
+    wheel_radius: 0.033
+    # Distance between the wheels [m], for the wheel limit. (range (0, 10])
+    track_width: 0.16
+    # Wheel speed limit of the base [rad/s]; 0 for none. With saturation curvature the command is
+    #   scaled to stay within it. (range [0, 10000])
+    max_wheel_speed: 6.67   # 0.22 m/s at the rim of a TurtleBot3 Burger wheel (default 0.0)
+    # How fast the speed scales may change [1/sqrt(s)]; too small and a changing slip is followed
+    #   slowly, too large and noise moves them. (range [0, 10])
+    estimator.scale_drift: 0.01
+    # Prior spread of the speed scales around 1. (range [0, 10])
+    estimator.initial_scale_std: 0.2
+    # Pose noise [m] assumed when a message has no covariance. (range [0, 100])
+    estimator.pose_std: 0.01
+    # Heading noise [rad] assumed when a message has no covariance. (range [0, 10])
+    estimator.heading_std: 0.01
+    # Twist noise [m/s, rad/s] assumed when a message has no covariance. (range [0, 100])
+    estimator.twist_std: 0.01
+    # Unmodelled pose wander [m/sqrt(s)]. (range [0, 10])
+    estimator.slip_std: 0.002
+    # path: follow the nav_msgs/Path on "plan" (stamped poses by their stamps, all-zero stamps
+    #   timed from the robot's state, volatile and transient-local publishers alike); stream:
+    #   reference/odom plus reference/accel from our trajectory publisher. (one of stream, path;
+    #   read-only)
+    reference_source: stream
+    # Path: the robot at rest within this of the last pose [m] has reached the goal; the final
+    #   error is logged either way. (range (0, 100])
+    goal_tolerance: 0.05
+    # Path: speed limit of the time law for untimed plans [m/s]. (range (0, 20])
+    path.max_speed: 0.2
+    # Path: tangential acceleration of the time law [m/s^2]. (range (0, 50])
+    path.max_acceleration: 0.5
+    # Path: v^2 kappa limit of the time law [m/s^2]; too high and curves are taken too fast to
+    #   track. (range (0, 50])
+    path.max_lateral_acceleration: 0.5
+    # Path: v kappa limit of the time law [rad/s]. (range (0, 50])
+    path.max_angular_speed: 1.5
+    # Path: a new plan mid-run takes over from the old one over this long [s], so the command does
+    #   not jump; 0 switches at once. (range [0, 60])
+    path.blend_time: 1.0
+    # A pose further than this many standard deviations from the prediction resets the pose (a
+    #   push, a re-localization). (range [1, 1000])
+    estimator.gate: 8.0
+    # driven_path and tracking_markers per second [Hz, node clock]; 0 switches both off, else at
+    #   least 0.1. (range [0, 100]; read-only)
+    visualization_rate: 10.0
+    # Poses kept in driven_path; the oldest go first. (range [1, 100000]; read-only)
+    driven_path_length: 1000
+    # Period of the status on /diagnostics [s, node clock]. (range [0.01, 3600]; read-only)
+    diagnostics_period: 1.0
+    # pose_source localization: once the robot has travelled this far [m] on odometry alone since
+    #   the last pose (localization stopped, or lost), it is stopped until a pose comes. AMCL
+    #   publishes only after update_min_d of travel: keep this above it. (range (0, 1e+06])
+    estimator.max_dead_reckoning: 1.0

@@ -50,3 +50,29 @@ def test_recorder_parameter_file_is_what_the_recorder_runs_with(tmp_path):
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize('name, cls', [('controller', Controller), ('simulator', Simulator),
+                                       ('trajectory_publisher', TrajectoryPublisher)])
+def test_the_node_declares_its_schema(name, cls):
+    from diff_drive_tracking.core.parameters import SCHEMAS
+    from diff_drive_tracking.nodes.parameters import ROS_PARAMETERS
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args'], context=context)
+    try:
+        node = cls(context=context)
+        specs = {spec.name: spec for spec in SCHEMAS[name]}
+        listed = node.list_parameters([], 0).names
+        declared = {n for n in listed if n not in ROS_PARAMETERS}
+        assert declared == set(specs)
+        for spec in specs.values():
+            described = node.describe_parameter(spec.name)
+            assert (described.description, described.read_only,
+                    described.additional_constraints) == \
+                (spec.description, spec.read_only, spec.constraints), spec.name
+            if spec.default != ():
+                value = node.get_parameter(spec.name).value
+                assert (tuple(value) if isinstance(value, list) else value) == spec.default
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)

@@ -6,7 +6,7 @@ A scenario: everything that defines one tracking experiment, validated as a whol
 missing field) raises :class:`ScenarioError` with one line naming the source, the key path
 and what is allowed, e.g.
 ``scenario 'paper_circle.yaml': disturbances[1].start must be >= 0 s, got -2.0``.
-The schema itself is documented in the README ("Scenario files").
+The schema itself is documented in docs/scenarios.md.
 """
 
 from dataclasses import asdict, dataclass, fields, MISSING, replace
@@ -19,6 +19,8 @@ from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, 
 from .estimation import EstimatorConfig
 from .laws import ControllerConfig, Gains, Law
 from .model import DiffDriveGeometry, Pose2D
+from .parameters.controller import SCENARIO_KEYS
+from .parameters.schema import ParameterError, validated
 from .plant import Actuators
 from .robot import RobotSpec
 from .sensors import Localization, OdometrySource
@@ -29,7 +31,7 @@ class ScenarioError(ValueError):
     """A scenario that cannot be run as written."""
 
 
-# Bounds of what a scenario may ask for; the nodes accept no more (README, "Scenario files").
+# Bounds of what a scenario may ask for; the nodes accept no more (docs/scenarios.md).
 MAX_MAGNITUDE = 1e6           # any number of the file: metres, seconds, gains, ...
 MAX_SEED = 2 ** 63 - 1        # a ROS int64 parameter (the simulator node's seed)
 MAX_CONTROL_RATE = 1000.0     # [Hz] the controller node's control_rate limit
@@ -341,8 +343,20 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
                                          if key in data}, where)
     given = {'law': Law(law), 'estimator': estimator, 'geometry': DiffDriveGeometry(),
              'gains': gains}
-    return _build(ControllerConfig, data, where, given=given,
-                  skip=('law', 'gains', 'poles', 'lqr') + _ESTIMATOR_KEYS)
+    config = _build(ControllerConfig, data, where, given=given,
+                    skip=('law', 'gains', 'poles', 'lqr') + _ESTIMATOR_KEYS)
+    _within_the_node_ranges(config, where)
+    return config
+
+
+def _within_the_node_ranges(config: ControllerConfig, where: _Where) -> None:
+    """Refuse what the controller node would refuse: each key's range is its parameter's."""
+    for key, spec in SCENARIO_KEYS.items():
+        owner = config.estimator if key in _ESTIMATOR_KEYS else config
+        try:
+            validated(spec, getattr(owner, key))
+        except ParameterError as error:
+            raise where.key(key).fail(str(error).split(' ', 2)[2]) from None
 
 
 def _disturbances(data: Any, where: _Where) -> DisturbanceSchedule:

@@ -1,9 +1,9 @@
 """
-ROS parameters declared once, from a table, with descriptors and one validation path.
+ROS parameters declared from a node's schema, with descriptors and one validation path.
 
-Each node lists its parameters as :class:`Spec` rows (name, default, description, range or
-choices). :func:`declare` declares them with a ParameterDescriptor (the range and choices
-in its ``additional_constraints``) and returns their values;
+Each node's parameters are :class:`~..core.parameters.Spec` rows (the ROS-free schema of
+:mod:`..core.parameters`). :func:`declare` declares them with a ParameterDescriptor (the
+range and choices in its ``additional_constraints``) and returns their values;
 :func:`validated` checks one value against its row, and is used both at start-up and by
 the nodes' set-parameters callbacks, so a value refused at start-up is refused the same way
 at run time. A float parameter accepts an integer (``-p k1:=3``) and stores it as a float.
@@ -11,89 +11,32 @@ at run time. A float parameter accepts an integer (``-p k1:=3``) and stores it a
 
 from dataclasses import dataclass
 import difflib
-import math
-from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, List, Optional, Sequence
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from ..core.parameters.schema import ParameterError, Spec, validated
 
-class ParameterError(ValueError):
-    """A parameter value the node cannot run with."""
-
-
-@dataclass(frozen=True)
-class Spec:
-    """One ROS parameter: its default fixes its type (float, int, bool, str, or a tuple of str)."""
-
-    name: str
-    default: Any
-    description: str
-    minimum: Optional[float] = None      # inclusive
-    maximum: Optional[float] = None      # inclusive
-    choices: Tuple[str, ...] = ()
-    read_only: bool = False
-    exclusive_minimum: bool = False      # minimum itself not allowed (e.g. rates > 0)
-
-    def descriptor(self) -> ParameterDescriptor:
-        """Return the descriptor shown by ``ros2 param describe``."""
-        constraints = []
-        if self.minimum is not None or self.maximum is not None:
-            low = '-inf' if self.minimum is None else f'{self.minimum:g}'
-            high = 'inf' if self.maximum is None else f'{self.maximum:g}'
-            bracket = '(' if self.exclusive_minimum else '['
-            constraints.append(f'range {bracket}{low}, {high}]')
-        if self.choices:
-            constraints.append('one of ' + ', '.join(self.choices))
-        descriptor = ParameterDescriptor(
-            description=self.description, read_only=self.read_only,
-            additional_constraints='; '.join(constraints))
-        if isinstance(self.default, float):
-            # an integer override may stand for a float; validated() types and ranges it
-            descriptor.dynamic_typing = True
-        elif isinstance(self.default, int) and not isinstance(self.default, bool):
-            descriptor.type = ParameterType.PARAMETER_INTEGER
-        elif isinstance(self.default, tuple):
-            # an empty default has no type of its own: say it is a string array
-            descriptor.type = ParameterType.PARAMETER_STRING_ARRAY
-        return descriptor
+__all__ = ['declare', 'descriptor', 'overrides', 'ParameterError', 'read', 'refuse_unknown',
+           'result', 'Spec', 'updated', 'validated']
 
 
-def validated(spec: Spec, value: Any) -> Any:
-    """
-    Return ``value`` checked against ``spec`` and converted to its type.
-
-    :raises ParameterError: naming the parameter, what is allowed and what was given
-    """
-    kind = type(spec.default)
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    if kind is tuple and isinstance(value, (list, tuple)) and \
-            all(isinstance(item, str) for item in value):
-        value = tuple(value)
-    if type(value) is not kind:
-        kind_name = 'list of strings' if kind is tuple else kind.__name__
-        msg = (f'parameter {spec.name!r} must be of type {kind_name}, '
-               f'got {value!r} ({type(value).__name__})')
-        raise ParameterError(msg)
-    if kind is float and math.isnan(value):
-        msg = f'parameter {spec.name!r} must be a number, got nan'
-        raise ParameterError(msg)
-    if spec.minimum is not None and (value < spec.minimum or
-                                     (spec.exclusive_minimum and value == spec.minimum)):
-        relation = '>' if spec.exclusive_minimum else '>='
-        msg = f'parameter {spec.name!r} must be {relation} {spec.minimum:g}, got {value!r}'
-        raise ParameterError(msg)
-    if spec.maximum is not None and value > spec.maximum:
-        msg = f'parameter {spec.name!r} must be <= {spec.maximum:g}, got {value!r}'
-        raise ParameterError(msg)
-    if spec.choices and value not in spec.choices:
-        msg = (f'parameter {spec.name!r} must be one of {", ".join(spec.choices)}, '
-               f'got {value!r}')
-        raise ParameterError(msg)
-    return value
+def descriptor(spec: Spec) -> ParameterDescriptor:
+    """Return the descriptor of ``spec`` that ``ros2 param describe`` shows."""
+    described = ParameterDescriptor(description=spec.description, read_only=spec.read_only,
+                                    additional_constraints=spec.constraints)
+    if isinstance(spec.default, float):
+        # an integer override may stand for a float; validated() types and ranges it
+        described.dynamic_typing = True
+    elif isinstance(spec.default, int) and not isinstance(spec.default, bool):
+        described.type = ParameterType.PARAMETER_INTEGER
+    elif isinstance(spec.default, tuple):
+        # an empty default has no type of its own: say it is a string array
+        described.type = ParameterType.PARAMETER_STRING_ARRAY
+    return described
 
 
 # parameters every rclpy node may be given besides its own
@@ -141,7 +84,7 @@ def declare(node: Node, specs: Sequence[Spec], *, check: bool = True) -> Dict[st
         elif isinstance(default, tuple):
             default = list(default)
         try:
-            node.declare_parameter(spec.name, default, spec.descriptor())
+            node.declare_parameter(spec.name, default, descriptor(spec))
             value = node.get_parameter(spec.name).value
         except ParameterUninitializedException:
             value = spec.default
@@ -149,7 +92,7 @@ def declare(node: Node, specs: Sequence[Spec], *, check: bool = True) -> Dict[st
             msg = f'parameter {spec.name!r} refused: {error}'
             if check:
                 raise ParameterError(msg) from None
-            node.declare_parameter(spec.name, default, spec.descriptor(),
+            node.declare_parameter(spec.name, default, descriptor(spec),
                                    ignore_override=True)
             value = Refused(msg)   # said by read()
         values[spec.name] = validated(spec, value) if check else value

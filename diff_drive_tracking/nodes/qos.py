@@ -23,8 +23,6 @@ NANOSECONDS = 1_000_000_000
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-RELIABILITIES = ('best_effort', 'reliable')
-
 
 def sensor_input(reliability: str, depth: int = 10) -> QoSProfile:
     """

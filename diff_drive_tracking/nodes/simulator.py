@@ -57,114 +57,18 @@ from std_srvs.srv import Trigger
 
 from . import parameters
 from .node_main import run
-from .parameters import ParameterError, Spec
+from .parameters import ParameterError
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario
 from ..core.disturbance import DisturbanceSchedule, ModelUncertainty, OdometryNoise
 from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
+from ..core.parameters.simulator import SPECS
 from ..core.plant import Actuators
 from ..core.robot import PoseFix, RobotSpec, SimulatedRobot, VARIANCE_FLOOR
-from ..core.sensors import Localization, OdometrySource, SOURCES
+from ..core.sensors import Localization, OdometrySource
 
 # a listener that falls behind a fast lockstep run (a loaded machine) loses nothing
 QUEUE = 100
-
-# The robot and the run are read once at start-up (read-only); the timeouts can change.
-SPECS = (
-    Spec('scenario', '', 'Scenario file or name; when set, robot, initial state, rates, '
-         'duration, disturbances, noise and seed come from it (the parameters below that '
-         'say "without a scenario" are then ignored).', read_only=True),
-    Spec('initial_x', 0.0, 'Initial x [m] (without a scenario).', read_only=True),
-    Spec('initial_y', 0.0, 'Initial y [m] (without a scenario).', read_only=True),
-    Spec('initial_theta', 0.0, 'Initial heading [rad] (without a scenario).', read_only=True),
-    Spec('initial_speed', 0.0, 'Initial linear speed [m/s] (without a scenario).', read_only=True),
-    Spec('wheel_radius', 0.033, 'Wheel radius r [m] (without a scenario).', 0.0, 10.0,
-         read_only=True, exclusive_minimum=True),
-    Spec('track_width', 0.160, 'Track width L [m] (without a scenario).', 0.0, 10.0,
-         read_only=True, exclusive_minimum=True),
-    Spec('max_wheel_speed', 1e3, 'Wheel speed limit [rad/s] (without a scenario).', 0.0,
-         1e6, read_only=True, exclusive_minimum=True),
-    Spec('position_noise_std', 0.0, 'Odometry noise on x and y [m] (without a scenario).',
-         0.0, 10.0, read_only=True),
-    Spec('heading_noise_std', 0.0, 'Odometry noise on heading [rad] (without a scenario).',
-         0.0, 10.0, read_only=True),
-    Spec('seed', 0, 'Noise generator seed (without a scenario).', 0, 2 ** 31 - 1,
-         read_only=True),
-    Spec('physics_rate', 200.0, 'Integration steps per second [Hz] (without a scenario); '
-         'an integer multiple of odom_rate.', 0.1, 1e5, read_only=True),
-    Spec('odom_rate', 50.0, 'Odometry messages per second [Hz] (with a scenario: its '
-         'control_rate).', 0.1, 1e4, read_only=True),
-    Spec('duration', 0.0, 'Lockstep: stop after this long [s], 0 for never (without a '
-         'scenario).', 0.0, 1e7, read_only=True),
-    Spec('lockstep', False, 'Own the clock and step only when the controller answers.',
-         read_only=True),
-    Spec('clock_start', 1.0, 'Lockstep: the first /clock value [s] (ROS time 0 means "no '
-         'clock yet").', 0.0, 1e9, read_only=True, exclusive_minimum=True),
-    Spec('lockstep_subscribers', 1, 'Lockstep: publish the first step only once odom has '
-         'this many subscribers (the controller, plus any recorder or listener that must '
-         'not miss the start).', 1, 1000, read_only=True),
-    Spec('lockstep_clock_subscribers', 2, 'Lockstep: publish the first step only once /clock '
-         'has this many subscribers (every node on sim time: by default the trajectory '
-         'publisher and the controller), so none of them misses the first time.', 0, 1000,
-         read_only=True),
-    Spec('lockstep_wait_for', (), 'Lockstep: also wait until each node named here (a '
-         'recorder started by hand: [recorder]; or /ns/name) has subscribed to odom; with '
-         'subscribe_last [odom] it then hears every topic from the first step, and need '
-         'not be counted in the two numbers above.', read_only=True),
-    Spec('lockstep_settle', 0.5, 'Lockstep: once the subscribers are there, wait this long '
-         '[s, wall time] before the first step, so that their other subscriptions match too.',
-         0.0, 60.0, read_only=True),
-    Spec('resend_period', 0.5, 'Lockstep: re-send an unanswered step after this long '
-         '[s, wall time].', 0.0, 60.0, exclusive_minimum=True),
-    Spec('lockstep_timeout', 5.0, 'Lockstep: take an unanswered step with zero velocity '
-         'after this long [s, wall time].', 0.0, 600.0, exclusive_minimum=True),
-    Spec('start_delay', 0.0, 'Real time: the disturbance schedule starts this long [s] after '
-         'the first clock reading; give it the start_delay of the trajectory publisher so '
-         'both count time from the same instant.', 0.0, 3600.0, read_only=True),
-    Spec('cmd_timeout', 0.5, 'Real time: a command older than this [s] stops the robot.',
-         0.0, 60.0, exclusive_minimum=True),
-    Spec('cmd_vel_stamped', False, 'Subscribe to geometry_msgs/TwistStamped instead of '
-         'Twist (required in lockstep).', read_only=True),
-    Spec('frame_id', 'odom', 'Odometry frame (REP 105).', read_only=True),
-    Spec('child_frame_id', 'base_link', 'Body frame (REP 105).', read_only=True),
-    # --- a base like a real one (without a scenario; see the scenario schema) ---
-    Spec('wheel_radius_scale', 1.0, 'Real over nominal wheel radius (slip, wear; without '
-         'a scenario): the base moves this much faster than its encoders say.', 0.5, 2.0,
-         read_only=True),
-    Spec('track_width_scale', 1.0, 'Real over nominal track width (without a scenario).',
-         0.5, 2.0, read_only=True),
-    Spec('actuator_time_constant', 0.0, 'First-order lag of each wheel [s] (without a '
-         'scenario).', 0.0, 10.0, read_only=True),
-    Spec('actuator_dead_time', 0.0, 'Command dead time [s] (without a scenario).', 0.0,
-         10.0, read_only=True),
-    Spec('max_wheel_acceleration', 0.0, 'Wheel acceleration limit [rad/s^2], 0 for none '
-         '(without a scenario).', 0.0, 1e6, read_only=True),
-    Spec('odometry_pose', 'truth', 'Odometry pose: truth (plus noise) or encoders '
-         '(dead-reckoned; without a scenario).', choices=SOURCES, read_only=True),
-    Spec('odometry_twist', 'truth', 'Odometry twist: truth (plus noise) or encoders '
-         '(without a scenario).', choices=SOURCES, read_only=True),
-    Spec('encoder_resolution', 0, 'Encoder ticks per wheel turn, 0 for exact (without a '
-         'scenario).', 0, 10 ** 7, read_only=True),
-    Spec('odometry_latency', 0.0, 'Odometry delivered this long after it was sampled [s] '
-         '(without a scenario).', 0.0, 1.0, read_only=True),
-    Spec('clock_offset', 0.0, 'The base clock minus the controller clock [s]; stamps carry '
-         'it (without a scenario; lockstep: <= 0).', -10.0, 10.0, read_only=True),
-    Spec('localization_rate', 0.0, 'Rate of the localization pose [Hz], 0 for none '
-         '(without a scenario).', 0.0, 1000.0, read_only=True),
-    Spec('localization_latency', 0.0, 'Latency of the localization pose [s] (without a '
-         'scenario).', 0.0, 5.0, read_only=True),
-    Spec('localization_position_std', 0.0, 'Localization noise on x and y [m] (without a '
-         'scenario).', 0.0, 10.0, read_only=True),
-    Spec('localization_heading_std', 0.0, 'Localization noise on heading [rad] (without a '
-         'scenario).', 0.0, 3.2, read_only=True),
-    # --- a fleet (README, "Several robots in one graph") ---
-    Spec('robots', (), 'Host one base per namespace listed (robot1/odom, robot1/cmd_vel, '
-         '...), stepping together in lockstep under one /clock; empty: one base on the '
-         "node's own topics.", read_only=True),
-    Spec('robot_scenarios', (), 'With robots: one scenario per robot, in order; empty: every '
-         'robot runs scenario. The scenarios must share a control_rate (one clock).',
-         read_only=True),
-)
 
 
 @dataclass(frozen=True)

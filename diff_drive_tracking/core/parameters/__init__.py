@@ -1,0 +1,19 @@
+"""
+Every node's parameters as data, without ROS: the one source each is derived from.
+
+- :mod:`.schema`: :class:`Spec` (one parameter) and :func:`validated` (one check);
+- :mod:`.controller`: the controller's table and its mapping to the core's configuration;
+- :mod:`.simulator`, :mod:`.trajectory_publisher`: the other two nodes' tables.
+
+:data:`SCHEMAS` names each node's table; the nodes declare from it
+(:mod:`...nodes.parameters`), and the parameter files and the README's tables are
+generated from it (:mod:`...boundary.parameter_files`).
+"""
+
+from . import controller, simulator, trajectory_publisher
+from .schema import ParameterError, Spec, validated
+
+SCHEMAS = {'controller': controller.SPECS, 'simulator': simulator.SPECS,
+           'trajectory_publisher': trajectory_publisher.SPECS}
+
+__all__ = ['ParameterError', 'SCHEMAS', 'Spec', 'validated']

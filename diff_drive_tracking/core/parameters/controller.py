@@ -1,0 +1,303 @@
+"""
+The controller node's parameters: the schema, and the mapping to the core's configuration.
+
+:data:`SPECS` is the one table of the controller's parameters. :func:`settings_from` turns
+parameter values into the core's configuration (:class:`~..laws.ControllerConfig` with its
+:class:`~..estimation.EstimatorConfig` and :class:`~..model.DiffDriveGeometry`, plus the
+node's own settings), and :func:`values_from` turns a configuration back into parameter
+values (what the studies give the node to run a scenario). :func:`plan_limits` gives the
+time law's limits for untimed plans (:class:`~..plan.PlanLimits`).
+"""
+
+from dataclasses import dataclass
+from typing import Any, Dict
+
+from .schema import ParameterError, Spec
+from ..defaults import REAL_BASE, REAL_BASE_POLES
+from ..estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
+from ..laws import ControllerConfig, Gains, Law
+from ..laws.feedforward_feedback import DIRECTIONS
+from ..laws.limits import SATURATIONS
+from ..model import DiffDriveGeometry
+from ..plan import PlanLimits
+
+MIN_VISUALIZATION_RATE = 0.1   # [Hz] below it (but 0, off) rclpy's timer cannot be made
+RELIABILITIES = ('best_effort', 'reliable')   # QoS reliability of the odometry readers
+LAWS = tuple(law.value for law in Law)
+PEER_GAINS = ('kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
+              'min_lookahead')
+LQR_WEIGHTS = ('q_position_x', 'q_velocity_x', 'r_x', 'q_position_y', 'q_velocity_y', 'r_y')
+
+SPECS = (
+    Spec('law', 'ff_fb', 'Which terms of eq. (12): ff (feedforward only), fb (feedback '
+         'only) or ff_fb (both), or a peer law: kanayama (Kanayama et al. 1990), '
+         'pure_pursuit. ff cannot correct any disturbance.', choices=LAWS),
+    Spec('gain_source', 'poles', 'Take K (eq. 13) from the poles (natural_frequency_*, '
+         'damping_*), from k1..k4 directly, or from the continuous LQR of each axis '
+         '(lqr_*).', choices=('poles', 'gains', 'lqr')),
+    Spec('natural_frequency_x', REAL_BASE_POLES['natural_frequency_x'], 'Closed-loop '
+         'natural frequency of the x axis [rad/s]; too high amplifies odometry noise and '
+         'saturates the base.', 0.0, 50.0, exclusive_minimum=True, unit='rad/s'),
+    Spec('damping_x', REAL_BASE_POLES['damping_x'], 'Damping ratio of the x axis; below '
+         'about 0.5 the error overshoots.', 0.0, 10.0, exclusive_minimum=True),
+    Spec('natural_frequency_y', REAL_BASE_POLES['natural_frequency_y'], 'Closed-loop '
+         'natural frequency of the y axis [rad/s].', 0.0, 50.0, exclusive_minimum=True,
+         unit='rad/s'),
+    Spec('damping_y', REAL_BASE_POLES['damping_y'], 'Damping ratio of the y axis.', 0.0,
+         10.0, exclusive_minimum=True),
+    Spec('k1', 4.0, 'Gain on the x position error [1/s^2] (gain_source gains).', 0.0, 1e4,
+         exclusive_minimum=True, unit='1/s^2'),
+    Spec('k2', 4.0, 'Gain on the x velocity error [1/s] (gain_source gains).', 0.0, 1e3,
+         exclusive_minimum=True, unit='1/s'),
+    Spec('k3', 4.0, 'Gain on the y position error [1/s^2] (gain_source gains).', 0.0, 1e4,
+         exclusive_minimum=True, unit='1/s^2'),
+    Spec('k4', 4.0, 'Gain on the y velocity error [1/s] (gain_source gains).', 0.0, 1e3,
+         exclusive_minimum=True, unit='1/s'),
+    Spec('lqr_q_position_x', 4.0, 'LQR weight of the x position error [1/m^2] (gain_source '
+         'lqr): k1 = sqrt(q_position / r).', 0.0, 1e8, exclusive_minimum=True, unit='1/m^2'),
+    Spec('lqr_q_velocity_x', 0.0, 'LQR weight of the x velocity error [s^2/m^2]: '
+         'k2 = sqrt(q_velocity / r + 2 k1); 0 gives damping 0.71.', 0.0, 1e8, unit='s^2/m^2'),
+    Spec('lqr_r_x', 1.0, 'LQR weight of the x acceleration [s^4/m^2]; larger is gentler.',
+         0.0, 1e8, exclusive_minimum=True, unit='s^4/m^2'),
+    Spec('lqr_q_position_y', 4.0, 'LQR weight of the y position error [1/m^2].', 0.0, 1e8,
+         exclusive_minimum=True, unit='1/m^2'),
+    Spec('lqr_q_velocity_y', 0.0, 'LQR weight of the y velocity error [s^2/m^2].', 0.0,
+         1e8, unit='s^2/m^2'),
+    Spec('lqr_r_y', 1.0, 'LQR weight of the y acceleration [s^4/m^2].', 0.0, 1e8,
+         exclusive_minimum=True, unit='s^4/m^2'),
+    Spec('kanayama_kx', 10.0, 'law kanayama: gain on the along-track error [1/s] '
+         '(v = v_r cos e_th + kx e_x).', 0.0, 1e3, exclusive_minimum=True, unit='1/s'),
+    Spec('kanayama_ky', 64.0, 'law kanayama: gain on the cross-track error [1/m^2] '
+         '(omega = omega_r + v_r (ky e_y + kth sin e_th)).', 0.0, 1e5,
+         exclusive_minimum=True, unit='1/m^2'),
+    Spec('kanayama_kth', 16.0, 'law kanayama: gain on the heading error [1/m]; '
+         '2 sqrt(ky) damps critically.', 0.0, 1e3, exclusive_minimum=True, unit='1/m'),
+    Spec('lookahead_time', 0.5, 'law pure_pursuit: the goal point is the reference this '
+         'far ahead [s]; short oscillates, long cuts corners.', 0.0, 10.0,
+         exclusive_minimum=True, unit='s'),
+    Spec('min_lookahead', 0.05, 'law pure_pursuit: floor of the goal distance [m]; bounds '
+         'the turn when the goal is on the robot.', 0.0, 10.0, exclusive_minimum=True, unit='m'),
+    Spec('min_speed', 0.05, 'Zero-speed guard of eq. (16) [m/s]: the divisor of omega is '
+         'never smaller; too small gives violent turns at standstill.', 0.0, 10.0,
+         exclusive_minimum=True, unit='m/s'),
+    Spec('max_linear_speed', 1.0, 'Commanded speed limit [m/s]; above the base limit the '
+         'base saturates instead.', 0.0, 20.0, exclusive_minimum=True, unit='m/s'),
+    Spec('max_angular_speed', 3.0, 'Commanded yaw rate limit [rad/s].', 0.0, 50.0,
+         exclusive_minimum=True, unit='rad/s'),
+    Spec('max_linear_acceleration', 2.0, 'Limit of vdot [m/s^2], also the deceleration '
+         'used to bring the robot to rest.', 0.0, 50.0, exclusive_minimum=True, unit='m/s^2'),
+    Spec('control_rate', 50.0, 'Control cycles per second [Hz] (timer trigger; also the '
+         'watchdog rate).', 0.1, 1000.0, read_only=True, unit='Hz'),
+    Spec('trigger', 'timer', 'timer: one cycle per control period; odometry: one cycle per '
+         'odometry message (lockstep simulation).', choices=('timer', 'odometry'),
+         read_only=True),
+    Spec('input_timeout', 0.5, 'Odometry or reference older than this [s] stops the robot.',
+         0.0, 60.0, exclusive_minimum=True, unit='s'),
+    Spec('cmd_vel_stamped', False, 'Publish geometry_msgs/TwistStamped (ros2_control '
+         'diff_drive_controller on Jazzy) instead of Twist.', read_only=True),
+    Spec('base_frame_id', 'base_link', 'frame_id of stamped commands (REP 105).'),
+    Spec('odometry_reliability', 'best_effort', 'QoS reliability of the odom and '
+         'localization subscriptions: best_effort hears reliable and best-effort (sensor '
+         'data) publishers alike; reliable hears only reliable ones.',
+         choices=RELIABILITIES, read_only=True),
+    # --- a real base (docs/real_base.md) ---
+    Spec('speed_source', REAL_BASE['speed_source'], 'Where the speed in X (eq. 9) comes '
+         'from: estimate (a filter that makes it agree with the pose; wheel odometry that '
+         'slips or has a wrong wheel radius otherwise holds a steady position error), '
+         'odometry (the raw twist, the paper) or commanded (the last command).',
+         choices=SPEED_SOURCES),
+    Spec('pose_source', 'odometry', 'Where the pose comes from: odometry, or localization '
+         '(geometry_msgs/PoseWithCovarianceStamped on "localization", e.g. AMCL or motion '
+         'capture, fused with the odometry twist, late poses at their own stamp). With '
+         'localization the robot holds still until the first pose.', choices=POSE_SOURCES,
+         read_only=True),
+    Spec('latency_compensation', REAL_BASE['latency_compensation'], 'Predict the state '
+         'from the odometry stamp to when the new command acts (now plus '
+         'actuator_dead_time) with the commands already sent; off, the command answers a '
+         'state that is already old.'),
+    Spec('actuator_dead_time', 0.0, 'Command dead time of the base [s] (bus, firmware); '
+         'the prediction looks this far ahead. Too large overshoots.', 0.0, 1.0, unit='s'),
+    Spec('actuator_time_constant', 0.0, "First-order lag of the base's speed [s], as the "
+         'prediction models it.', 0.0, 2.0, unit='s'),
+    Spec('integral_time', REAL_BASE['integral_time'], 'Integral time T_i of the integral '
+         'action on the position error [s] (ki = k1 / T_i); 0 switches it off and a '
+         'persistent disturbance then leaves a steady error; must exceed 1 / k2 and '
+         '1 / k4, or the loop is unstable.', 0.0, 1e4, unit='s'),
+    Spec('integral_limit', 0.5, 'Bound of the integral term [m/s^2] (anti-windup).', 0.0,
+         50.0, exclusive_minimum=True, unit='m/s^2'),
+    Spec('integral_band', 0.02, 'The integral action integrates only while the position '
+         'error plus its rate over the loop frequency is within this [m] (conditional '
+         'integration); too large and a kick or a late start winds it up for tens of '
+         'seconds, too small and a slip larger than it is left to the speed estimate.',
+         0.0, 100.0, exclusive_minimum=True, unit='m'),
+    Spec('saturation', REAL_BASE['saturation'], 'curvature: scale v and omega together so '
+         'that no limit (wheels included) is passed and the robot stays on the commanded '
+         'arc; independent: clamp each alone (the paper), which bends the path.',
+         choices=SATURATIONS),
+    Spec('turn_gain', REAL_BASE['turn_gain'], 'laws ff, fb, ff_fb: bound of the heading '
+         'loop at low speed [1/s]: the divisor of eq. (16) is floored at |U| / turn_gain '
+         'too, so a robot at rest turns at turn_gain sin(angle to U) at most, which late '
+         'localization or a lagging base can follow; 0 leaves only min_speed (the '
+         'paper).', 0.0, 1e3, unit='1/s'),
+    Spec('direction', REAL_BASE['direction'], 'laws ff, fb, ff_fb: reference: a robot '
+         'driving the reference backwards (facing away from it) brakes and turns round; '
+         'free: either sense, as eq. (16) allows (the paper).', choices=DIRECTIONS),
+    Spec('wheel_radius', 0.033, 'Wheel radius of the base [m], for the wheel limit.', 0.0,
+         10.0, exclusive_minimum=True, unit='m'),
+    Spec('track_width', 0.160, 'Distance between the wheels [m], for the wheel limit.', 0.0,
+         10.0, exclusive_minimum=True, unit='m'),
+    Spec('max_wheel_speed', 0.0, 'Wheel speed limit of the base [rad/s]; 0 for none. '
+         'With saturation curvature the command is scaled to stay within it.', 0.0, 1e4,
+         unit='rad/s'),
+    # --- the speed-scale filter (speed_source estimate, pose_source localization) ---
+    Spec('estimator.scale_drift', 0.01, 'How fast the speed scales may change '
+         '[1/sqrt(s)]; too small and a changing slip is followed slowly, too large and '
+         'noise moves them.', 0.0, 10.0, unit='1/sqrt(s)'),
+    Spec('estimator.initial_scale_std', 0.2, 'Prior spread of the speed scales around 1.',
+         0.0, 10.0),
+    Spec('estimator.pose_std', 0.01, 'Pose noise [m] assumed when a message has no '
+         'covariance.', 0.0, 100.0, unit='m'),
+    Spec('estimator.heading_std', 0.01, 'Heading noise [rad] assumed when a message has no '
+         'covariance.', 0.0, 10.0, unit='rad'),
+    Spec('estimator.twist_std', 0.01, 'Twist noise [m/s, rad/s] assumed when a message has '
+         'no covariance.', 0.0, 100.0, unit='m/s, rad/s'),
+    Spec('estimator.slip_std', 0.002, 'Unmodelled pose wander [m/sqrt(s)].', 0.0, 10.0,
+         unit='m/sqrt(s)'),
+    # --- following any Path (docs/following_a_path.md) ---
+    Spec('reference_source', 'stream', 'path: follow the nav_msgs/Path on "plan" (stamped '
+         "poses by their stamps, all-zero stamps timed from the robot's state, volatile and "
+         'transient-local publishers alike); stream: reference/odom plus reference/accel '
+         'from our trajectory publisher.', choices=('stream', 'path'), read_only=True),
+    Spec('goal_tolerance', 0.05, 'Path: the robot at rest within this of the last pose [m] '
+         'has reached the goal; the final error is logged either way.', 0.0, 100.0,
+         exclusive_minimum=True, unit='m'),
+    Spec('path.max_speed', 0.2, 'Path: speed limit of the time law for untimed plans '
+         '[m/s].', 0.0, 20.0, exclusive_minimum=True, unit='m/s'),
+    Spec('path.max_acceleration', 0.5, 'Path: tangential acceleration of the time law '
+         '[m/s^2].', 0.0, 50.0, exclusive_minimum=True, unit='m/s^2'),
+    Spec('path.max_lateral_acceleration', 0.5, 'Path: v^2 kappa limit of the time law '
+         '[m/s^2]; too high and curves are taken too fast to track.', 0.0, 50.0,
+         exclusive_minimum=True, unit='m/s^2'),
+    Spec('path.max_angular_speed', 1.5, 'Path: v kappa limit of the time law [rad/s].', 0.0,
+         50.0, exclusive_minimum=True, unit='rad/s'),
+    Spec('path.blend_time', 1.0, 'Path: a new plan mid-run takes over from the old one '
+         'over this long [s], so the command does not jump; 0 switches at once.', 0.0,
+         60.0, unit='s'),
+    Spec('estimator.gate', 8.0, 'A pose further than this many standard deviations from '
+         'the prediction resets the pose (a push, a re-localization).', 1.0, 1e3),
+    # --- what the standard tools show (docs/nodes.md, "See it live") ---
+    Spec('visualization_rate', 10.0, 'driven_path and tracking_markers per second [Hz, node '
+         'clock]; 0 switches both off, else at least 0.1.', 0.0, 100.0, read_only=True, unit='Hz'),
+    Spec('driven_path_length', 1000, 'Poses kept in driven_path; the oldest go first.', 1,
+         100_000, read_only=True),
+    Spec('diagnostics_period', 1.0, 'Period of the status on /diagnostics [s, node clock].',
+         0.01, 3600.0, read_only=True, unit='s'),
+    Spec('estimator.max_dead_reckoning', 1.0, 'pose_source localization: once the robot '
+         'has travelled this far [m] on odometry alone since the last pose (localization '
+         'stopped, or lost), it is stopped until a pose comes. AMCL publishes only after '
+         'update_min_d of travel: keep this above it.', 0.0, 1e6, exclusive_minimum=True,
+         unit='m'),
+)
+
+ESTIMATOR_TUNING = ('scale_drift', 'initial_scale_std', 'pose_std', 'heading_std',
+                    'twist_std', 'slip_std', 'gate', 'max_dead_reckoning')
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The controller node's parameters as one typed object."""
+
+    law: ControllerConfig
+    control_rate: float
+    trigger: str
+    input_timeout: float
+    cmd_vel_stamped: bool
+    base_frame_id: str
+
+
+def settings_from(values: Dict) -> Settings:
+    """Build the typed settings from parameter values; ParameterError if inconsistent."""
+    try:
+        estimator = EstimatorConfig(
+            speed_source=values['speed_source'], pose_source=values['pose_source'],
+            latency_compensation=values['latency_compensation'],
+            actuator_dead_time=values['actuator_dead_time'],
+            actuator_time_constant=values['actuator_time_constant'],
+            **{name: values[f'estimator.{name}'] for name in ESTIMATOR_TUNING})
+        geometry = DiffDriveGeometry(values['wheel_radius'], values['track_width'],
+                                     values['max_wheel_speed'] or float('inf'))
+        if values['gain_source'] == 'poles':
+            gains = Gains.from_poles(values['natural_frequency_x'], values['damping_x'],
+                                     values['natural_frequency_y'], values['damping_y'])
+        elif values['gain_source'] == 'lqr':
+            gains = Gains.from_lqr(*(values[f'lqr_{name}'] for name in LQR_WEIGHTS))
+        else:
+            gains = Gains(values['k1'], values['k2'], values['k3'], values['k4'])
+        law = ControllerConfig(law=Law(values['law']), gains=gains,
+                               min_speed=values['min_speed'],
+                               max_linear_speed=values['max_linear_speed'],
+                               max_angular_speed=values['max_angular_speed'],
+                               max_linear_acceleration=values['max_linear_acceleration'],
+                               integral_time=values['integral_time'],
+                               integral_limit=values['integral_limit'],
+                               integral_band=values['integral_band'],
+                               saturation=values['saturation'], geometry=geometry,
+                               turn_gain=values['turn_gain'],
+                               direction=values['direction'],
+                               **{name: values[name] for name in PEER_GAINS},
+                               estimator=estimator)
+    except ValueError as error:
+        raise ParameterError(str(error)) from None
+    if 0.0 < values['visualization_rate'] < MIN_VISUALIZATION_RATE:
+        msg = (f"parameter 'visualization_rate' must be 0 (off) or >= "
+               f"{MIN_VISUALIZATION_RATE:g}, got {values['visualization_rate']!r}")
+        raise ParameterError(msg)
+    return Settings(law, values['control_rate'], values['trigger'], values['input_timeout'],
+                    values['cmd_vel_stamped'], values['base_frame_id'])
+
+
+def plan_limits(values: Dict) -> PlanLimits:
+    """Return the time law's limits for untimed plans from the parameter values."""
+    return PlanLimits(values['path.max_speed'], values['path.max_acceleration'],
+                      values['path.max_lateral_acceleration'], values['path.max_angular_speed'])
+
+
+def values_from(config: ControllerConfig) -> Dict[str, Any]:
+    """
+    Return the parameter values that make the node run ``config`` (settings_from's inverse).
+
+    The gains are given as k1..k4 (``gain_source`` gains); the node's own settings (rate,
+    trigger, topics' QoS, views) are not part of ``config`` and are left to the caller.
+    """
+    c, est = config, config.estimator
+    wheel_limit = c.geometry.max_wheel_speed
+    return {
+        'law': c.law.value, 'gain_source': 'gains',
+        'k1': c.gains.k1, 'k2': c.gains.k2, 'k3': c.gains.k3, 'k4': c.gains.k4,
+        'min_speed': c.min_speed, 'max_linear_speed': c.max_linear_speed,
+        'max_angular_speed': c.max_angular_speed,
+        'max_linear_acceleration': c.max_linear_acceleration,
+        'integral_time': c.integral_time, 'integral_limit': c.integral_limit,
+        'integral_band': c.integral_band, 'saturation': c.saturation,
+        'turn_gain': c.turn_gain, 'direction': c.direction,
+        **{name: getattr(c, name) for name in PEER_GAINS},
+        'wheel_radius': c.geometry.wheel_radius, 'track_width': c.geometry.track_width,
+        'max_wheel_speed': 0.0 if wheel_limit == float('inf') else wheel_limit,
+        'speed_source': est.speed_source, 'pose_source': est.pose_source,
+        'latency_compensation': est.latency_compensation,
+        'actuator_dead_time': est.actuator_dead_time,
+        'actuator_time_constant': est.actuator_time_constant,
+        **{f'estimator.{name}': getattr(est, name) for name in ESTIMATOR_TUNING},
+    }
+
+
+# parameters that are not keys of a scenario's controller section: how the gains are given
+# (the section has gains, poles or lqr maps), the base's geometry (its robot section), and
+# the node's own plumbing
+_NOT_SCENARIO_KEYS = ('law', 'gain_source', 'k1', 'k2', 'k3', 'k4', 'wheel_radius',
+                      'track_width', 'max_wheel_speed')
+# the scenario file's controller keys and the parameter each is: the estimator's keys are
+# flat in a scenario (``scale_drift``), under ``estimator.`` on the node
+SCENARIO_KEYS = {spec.name.split('.', 1)[-1]: spec for spec in SPECS
+                 if spec.name in values_from(ControllerConfig()) and
+                 spec.name not in _NOT_SCENARIO_KEYS}

@@ -1,0 +1,158 @@
+"""
+The nodes' parameter schemas are the one source: what is derived from them agrees with them.
+
+Derived: the parameter files in ``config/`` and the tables of the README and of
+``docs/parameters.md`` (generated: :func:`stale` finds any that differ), the mapping of the
+controller's parameters to the core's configuration both ways (:func:`settings_from`,
+:func:`values_from`), and the scenario file's controller keys with their ranges. The
+nodes' declarations are held to the schema in ``test_parameter_files.py`` (with ROS).
+"""
+
+from dataclasses import fields
+from pathlib import Path
+import shutil
+
+from diff_drive_tracking.boundary.parameter_files import stale, write
+from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
+from diff_drive_tracking.core.estimation import EstimatorConfig
+from diff_drive_tracking.core.laws import ControllerConfig, Gains, Law
+from diff_drive_tracking.core.model import DiffDriveGeometry
+from diff_drive_tracking.core.parameters import ParameterError, SCHEMAS, validated
+from diff_drive_tracking.core.parameters.controller import (plan_limits, SCENARIO_KEYS,
+                                                            settings_from, SPECS,
+                                                            values_from)
+from diff_drive_tracking.core.scenario import scenario_from_dict, ScenarioError
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULTS = {spec.name: spec.default for spec in SPECS}
+# read by the node itself, not part of the core's configuration
+NODE_ONLY = ('odometry_reliability', 'reference_source', 'goal_tolerance', 'path.blend_time',
+             'visualization_rate', 'driven_path_length', 'diagnostics_period')
+
+
+def test_the_parameter_files_and_tables_are_what_the_schemas_give():
+    assert stale(ROOT) == [], 'run `ddt parameters --write` (and commit what it wrote)'
+
+
+def test_a_hand_edit_of_a_parameter_file_is_found_and_undone(tmp_path):
+    shutil.copytree(ROOT / 'config', tmp_path / 'config')
+    (tmp_path / 'docs').mkdir()
+    for document in ('README.md', 'docs/parameters.md'):
+        shutil.copy(ROOT / document, tmp_path / document)
+    path = tmp_path / 'config' / 'controller.yaml'
+    path.write_text(path.read_text().replace('min_speed: 0.05', 'min_speed: 0.1'))
+    assert stale(tmp_path) == [path]
+    readme = tmp_path / 'README.md'
+    readme.write_text(readme.read_text().replace('| `min_speed` | float | `0.05`',
+                                                 '| `min_speed` | float | `0.1`'))
+    assert stale(tmp_path) == [path, readme]
+    assert write(tmp_path) == [path, readme] and stale(tmp_path) == []
+
+
+def test_every_schema_row_is_a_parameter_of_its_file():
+    for node, specs in SCHEMAS.items():
+        text = (ROOT / 'config' / f'{node}.yaml').read_text()
+        written = yaml.safe_load(text)[f'/**/{node}']['ros__parameters']
+        given = set(written) | {spec.name for spec in specs if spec.default == ()}
+        assert given == {spec.name for spec in specs}, node
+        for spec in specs:
+            if spec.name in written:
+                validated(spec, written[spec.name])     # every shipped value is valid
+
+
+CONFIGS = [
+    ControllerConfig(),
+    ControllerConfig(law=Law.FB, gains=Gains(9.0, 6.0, 2.0, 3.0), min_speed=0.2,
+                     saturation='independent', direction='free', turn_gain=0.0,
+                     integral_time=0.0, geometry=DiffDriveGeometry(0.05, 0.3, 20.0)),
+    ControllerConfig(law=Law.KANAYAMA, kanayama_kx=3.0, kanayama_ky=20.0, kanayama_kth=9.0,
+                     estimator=EstimatorConfig(pose_source='localization',
+                                               speed_source='estimate', gate=5.0,
+                                               max_dead_reckoning=0.4, slip_std=0.01)),
+    ControllerConfig(law=Law.PURE_PURSUIT, lookahead_time=0.8, min_lookahead=0.1,
+                     estimator=EstimatorConfig(latency_compensation=True,
+                                               actuator_dead_time=0.05,
+                                               actuator_time_constant=0.1,
+                                               speed_source='commanded')),
+]
+
+
+@pytest.mark.parametrize('config', CONFIGS)
+def test_a_configuration_through_the_parameters_and_back_is_itself(config):
+    assert settings_from({**DEFAULTS, **values_from(config)}).law == config
+
+
+def test_every_shipped_scenario_runs_in_the_node_as_offline():
+    for path in sorted((ROOT / 'config' / 'scenarios').glob('*.yaml')):
+        config = load_scenario(str(path)).controller
+        assert settings_from({**DEFAULTS, **values_from(config)}).law == config, path.name
+
+
+def another_value(spec):
+    """Return a valid value of ``spec`` other than its default."""
+    if spec.choices:
+        return next(choice for choice in spec.choices if choice != spec.default)
+    if isinstance(spec.default, bool):
+        return not spec.default
+    if isinstance(spec.default, str):
+        return spec.default + '_other'
+    if isinstance(spec.default, int):
+        return spec.default + 1
+    value = spec.default * 1.5 if spec.default else 0.5
+    return value if spec.maximum is None else min(value, spec.maximum)
+
+
+def settings_for(values):
+    """Return what the node makes of ``values``: its settings and its plan limits."""
+    return settings_from(values), plan_limits(values)
+
+
+GAIN_SOURCE = {'natural_frequency': 'poles', 'damping': 'poles', 'k': 'gains', 'lqr': 'lqr'}
+
+
+@pytest.mark.parametrize('spec', [spec for spec in SPECS if spec.name not in NODE_ONLY],
+                         ids=lambda spec: spec.name)
+def test_every_controller_parameter_reaches_the_configuration(spec):
+    base = dict(DEFAULTS)
+    for prefix, source in GAIN_SOURCE.items():
+        if spec.name.startswith(prefix) and spec.name[len(prefix):][:1] in '_1234':
+            base['gain_source'] = source     # the gains this parameter gives
+    if spec.name == 'estimator.max_dead_reckoning' or spec.name == 'estimator.gate':
+        base['pose_source'] = 'localization'
+    changed = {**base, spec.name: another_value(spec)}
+    assert settings_for(changed) != settings_for(base)
+
+
+def scenario_keys():
+    """Return the keys a scenario's controller section takes besides the gains' maps."""
+    given = {'law', 'gains', 'estimator', 'geometry'}
+    return ({f.name for f in fields(ControllerConfig)} - given) | \
+        {f.name for f in fields(EstimatorConfig)}
+
+
+def test_every_scenario_controller_key_is_a_parameter_with_its_range():
+    assert set(SCENARIO_KEYS) == scenario_keys()
+    for key, spec in SCENARIO_KEYS.items():
+        assert spec.name in (key, f'estimator.{key}')
+
+
+@pytest.mark.parametrize('key, value, said', [
+    ('max_linear_speed', 25.0, 'must be <= 20'),
+    ('lookahead_time', 0.0, 'must be > 0'),
+    ('actuator_dead_time', 1.5, 'must be <= 1'),
+])
+def test_a_scenario_value_the_node_would_refuse_is_refused_where_it_stands(key, value, said):
+    document = yaml.safe_load(find_scenario('paper_circle').read_text())
+    document['controller'] = {**document.get('controller', {}), key: value}
+    with pytest.raises(ScenarioError, match=f'controller.{key} {said}, got {value}'):
+        scenario_from_dict(document, source='test')
+
+
+def test_validation_is_the_schema_s_and_refuses_by_name():
+    spec = next(spec for spec in SPECS if spec.name == 'max_linear_speed')
+    assert validated(spec, 3) == 3.0 and type(validated(spec, 3)) is float
+    with pytest.raises(ParameterError, match="'max_linear_speed' must be > 0, got 0.0"):
+        validated(spec, 0.0)
+    assert spec.constraints == 'range (0, 20]' and spec.unit == 'm/s'
