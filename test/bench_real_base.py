@@ -66,7 +66,7 @@ def one_run(seconds: float, paper: bool, late: float = 0.0,
     from rclpy.executors import SingleThreadedExecutor
 
     from diff_drive_tracking.studies.bench import stop_processes
-    from diff_drive_tracking.studies.experiment import RunCollector
+    from diff_drive_tracking.studies.harness import RunCollector
 
     rclpy.init()
     collector = RunCollector()

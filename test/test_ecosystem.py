@@ -16,7 +16,7 @@ from diff_drive_tracking.nodes import recorder, simulator, trajectory_publisher
 from diff_drive_tracking.nodes.controller import Controller
 from diff_drive_tracking.nodes.simulator import Simulator
 from diff_drive_tracking.nodes.trajectory_publisher import TrajectoryPublisher
-from diff_drive_tracking.studies.experiment import node_parameters, write_parameter_file
+from diff_drive_tracking.studies.harness import node_parameters, write_parameter_file
 from geometry_msgs.msg import PoseStamped, Twist
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetState

@@ -12,7 +12,8 @@ from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.experiment import (_clear_previous_run, EXPERIMENT_RUNS,
-                                                    run_experiment, run_in_process, run_name)
+                                                    run_experiment, run_name)
+from diff_drive_tracking.studies.harness import run_in_process
 from diff_drive_tracking.studies.table import PAPER_SCENARIOS
 import matplotlib.image
 import pytest

@@ -8,8 +8,9 @@ from diff_drive_tracking.bags import bag
 from diff_drive_tracking.core.scenario import ScenarioError
 from diff_drive_tracking.nodes.parameters import ParameterError
 from diff_drive_tracking.nodes.simulator import Simulator
-from diff_drive_tracking.studies.experiment import run_in_process, STEP_TOPICS
+from diff_drive_tracking.studies.experiment import STEP_TOPICS
 from diff_drive_tracking.studies.fleet import run_fleet
+from diff_drive_tracking.studies.harness import run_in_process
 import pytest
 from rclpy.parameter import Parameter
 from shortened import short_scenario

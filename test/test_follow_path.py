@@ -5,7 +5,7 @@ from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.core.supervision import Status
 from diff_drive_tracking.nodes.controller import Controller
-from diff_drive_tracking.studies import experiment
+from diff_drive_tracking.studies import harness
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from node_harness import Harness, LATCHED
@@ -111,15 +111,15 @@ def test_an_untimed_plan_is_timed_and_the_goal_is_reached_then_quiet(path_rig):
 
 @pytest.mark.parametrize('name', ['line_reverse', 'three_point_turn'])
 def test_lockstep_on_the_published_path_tracks_like_the_stream(name, monkeypatch):
-    node_parameters = experiment.node_parameters
+    node_parameters = harness.node_parameters
 
     def following_the_path(*args, **kwargs):
         values = node_parameters(*args, **kwargs)
         values['controller']['reference_source'] = 'path'
         return values
 
-    monkeypatch.setattr(experiment, 'node_parameters', following_the_path)
-    run = experiment.run_in_process(name, timeout=240.0, events_executor=True)
+    monkeypatch.setattr(harness, 'node_parameters', following_the_path)
+    run = harness.run_in_process(name, timeout=240.0, events_executor=True)
     offline = simulate(load_scenario(name)).metrics
     # the plan is the Path's spline through poses 0.1 s apart, not the analytic curve
     assert run.metrics.rmse_x <= 1.2 * offline.rmse_x + 0.0005

@@ -10,7 +10,7 @@ from diff_drive_tracking.nodes.controller import Controller
 from diff_drive_tracking.nodes.parameters import ParameterError
 from diff_drive_tracking.nodes.simulator import Simulator
 from diff_drive_tracking.nodes.trajectory_publisher import TrajectoryPublisher
-from diff_drive_tracking.studies.experiment import run_in_process
+from diff_drive_tracking.studies.harness import run_in_process
 from nav_msgs.msg import Odometry, Path
 from node_harness import Harness, LATCHED
 import pytest

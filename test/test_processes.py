@@ -10,8 +10,8 @@ from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
 from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
-from diff_drive_tracking.studies.experiment import (node_parameters, RunCollector,
-                                                    write_parameter_file)
+from diff_drive_tracking.studies.harness import (node_parameters, RunCollector,
+                                                 write_parameter_file)
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from process_harness import Processes

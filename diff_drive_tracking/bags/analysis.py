@@ -5,7 +5,7 @@ A run's analysis from its messages, live or read back from a bag: one implementa
 odometry, the two reference halves, commands, tracking error) through the conversion
 module, and computes the core's metrics (eq. 17 and the rest of
 :func:`~diff_drive_tracking.core.metrics.tracking_metrics`): the live
-:class:`~diff_drive_tracking.studies.experiment.RunCollector` feeds it from subscriptions, and
+:class:`~diff_drive_tracking.studies.harness.RunCollector` feeds it from subscriptions, and
 :func:`analyze_bag` feeds it from a bag, so both report the same numbers from the same
 messages.
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import tempfile
 from typing import Callable, List, Sequence, Tuple
 
-from .experiment import run_in_process
+from .harness import run_in_process
 from ..boundary.scenario_file import find_scenario, load_scenario, write_variant
 from ..core.defaults import PAPER
 from ..core.metrics import tracking_metrics, TrackingMetrics

@@ -9,7 +9,7 @@ ping-pong) measured in the same run, their ratio, and the load average:
   experiment's (50 Hz, 7 messages a step; 30 s and 600 s), in messages per second, against
   the ``mcap`` reader iterating the same file; and how the time grows with the bag;
 - **lockstep**: ``paper_circle`` at 100 Hz through the nodes in this process
-  (:func:`~.experiment.run_in_process`), without and with the recorder, in steps per second,
+  (:func:`~.harness.run_in_process`), without and with the recorder, in steps per second,
   against two bare nodes playing ping-pong on the same executor; and at its own 50 Hz with
   each node in a process of its own (as the tests and a user run them);
 - **answers across processes**: a real-time simulator at 1 kHz and the controller in
@@ -22,7 +22,7 @@ ping-pong) measured in the same run, their ratio, and the load average:
   (:func:`~..core.batch.simulate_batch`), in plant robot-steps per second (physics steps
   times runs), the batch beside the scalar runner measured in the same run.
 
-``quick`` shrinks every size (for a smoke test; its figures are not the README's).
+``quick`` shrinks every size (for a smoke test; its figures are not those of docs/performance.md).
 """
 
 from dataclasses import dataclass, replace
@@ -49,7 +49,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 import yaml
 
-from .experiment import node_parameters, run_in_process, RunCollector, write_parameter_file
+from .harness import node_parameters, run_in_process, RunCollector, write_parameter_file
 from ..bags import bag
 from ..bags.analysis import analyze_bag
 from ..boundary import conversions as conv
@@ -410,7 +410,7 @@ def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
     Return the steps per second of a lockstep run with each node in its own process.
 
     The three nodes run from their parameter file as a user starts them
-    (:func:`~.experiment.node_parameters`), a :class:`~.experiment.RunCollector` here
+    (:func:`~.harness.node_parameters`), a :class:`~.harness.RunCollector` here
     hears the run; the rate counts from the first ground truth to the last.
     """
     scenario = load_scenario(scenario_path)

@@ -184,7 +184,7 @@ def run_nodes(scenario: Scenario, law: Law, directory: Path,
 
     :param source: the suite's entry the scenario came from (a name or a file), if not its name
     """
-    from .experiment import run_in_process
+    from .harness import run_in_process
     path = directory / f'{scenario.name}_{law.value}.yaml'
     path.write_text(yaml.safe_dump(scenario_document(scenario, source), sort_keys=False))
     bag_path = directory / f'{scenario.name}_{law.value}_bag'

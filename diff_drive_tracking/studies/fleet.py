@@ -2,7 +2,7 @@
 A fleet in one graph: one robot per scenario, each in its own namespace, under one /clock.
 
 :func:`run_fleet` starts, for robot k (namespace ``robot<k>``), a trajectory publisher, a
-controller and a listener (a :class:`~.experiment.RunCollector`, or a recorder writing the
+controller and a listener (a :class:`~.harness.RunCollector`, or a recorder writing the
 robot's own bag), and one simulator hosting every robot's base (its ``robots`` parameter),
 all in this process, in lockstep: step k goes out to every robot and the clock moves on
 once every controller has answered. Nothing of one robot reaches another: each listens on
@@ -11,22 +11,14 @@ its own namespace only, so each robot's run equals the run it has alone.
 
 from dataclasses import dataclass
 from pathlib import Path
-import time
 from typing import Callable, List, Optional, Sequence, Union
 
-from .experiment import (heard_total, IN_PROCESS_SETTLE, node_parameters, NodeRun,
-                         recorded_steps, recorded_total, RECORDER_CLOCK_SUBSCRIPTIONS,
-                         recorder_parameters, RunCollector, spin_until, wait_until_heard)
-from ..bags.analysis import analyze_bag
+from .harness import (Graph, IN_PROCESS_SETTLE, node_parameters, NodeRun,
+                      RECORDER_CLOCK_SUBSCRIPTIONS)
 from ..bags.bag import BagError
 from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.scenario import ScenarioError
-from ..nodes.controller import Controller
-from ..nodes.node_main import end_context, init_context, make_executor
-from ..nodes.parameters import overrides
-from ..nodes.recorder import Recorder
 from ..nodes.simulator import Simulator
-from ..nodes.trajectory_publisher import TrajectoryPublisher
 
 
 def robot_namespace(k: int) -> str:
@@ -75,28 +67,12 @@ def run_fleet(scenarios: Sequence[Union[str, Path]], *, timeout: float = 600.0,
                 msg = (f'bag {str(Path(bag_directory) / namespace)!r} exists already; '
                        'choose another directory or remove it')
                 raise BagError(msg)
-    context = init_context(log_level, domain_id)
-    nodes, listeners, recorders = [], [], []
-    try:
-        for namespace, path, scenario in zip(namespaces, paths, loaded):
-            parameters = node_parameters(path, scenario, lockstep=True)
-            nodes.append(TrajectoryPublisher(context=context, namespace=namespace,
-                                             parameter_overrides=overrides(
-                                                 parameters['trajectory_publisher'])))
-            nodes.append(Controller(context=context, namespace=namespace,
-                                    parameter_overrides=overrides(parameters['controller'])))
-            if recording:
-                recorder = Recorder(context=context, namespace=namespace,
-                                    parameter_overrides=overrides(recorder_parameters(
-                                        Path(bag_directory) / namespace, path, scenario)))
-                recorders.append(recorder)
-                listeners.append(recorded_steps(recorder))
-                nodes.append(recorder)
-            else:
-                collector = RunCollector(context=context, namespace=namespace)
-                listeners.append(lambda record=collector.record: (len(record.truth),
-                                                                  len(record.references)))
-                nodes.append(collector)
+    with Graph(log_level=log_level, domain_id=domain_id,
+               events_executor=events_executor) as graph:
+        loops = [graph.add_loop(path, scenario, node_parameters(path, scenario, lockstep=True),
+                                collect=not recording, namespace=namespace,
+                                bag_path=Path(bag_directory) / namespace if recording else None)
+                 for namespace, path, scenario in zip(namespaces, paths, loaded)]
         simulator_values = node_parameters(paths[0], loaded[0], lockstep=True,
                                            listeners=1,
                                            clock_listeners=RECORDER_CLOCK_SUBSCRIPTIONS
@@ -107,49 +83,18 @@ def run_fleet(scenarios: Sequence[Union[str, Path]], *, timeout: float = 600.0,
             # every robot's trajectory publisher and controller (and recorder) on /clock
             lockstep_clock_subscribers=len(paths) * simulator_values[
                 'lockstep_clock_subscribers'])
-        simulator = Simulator(context=context,
-                              parameter_overrides=overrides(simulator_values))
-        nodes.append(simulator)
-        executor = make_executor(context, events_executor)
-        for node in nodes:
-            executor.add_node(node)
+        simulator = graph.add(Simulator, simulator_values)
         expected = [int(round(s.duration * s.control_rate)) + 1 for s in loaded]
 
         def done() -> bool:
-            heard = [steps() for steps in listeners]
             return simulator.finished and all(
                 truth >= n and references >= n for (truth, references), n in
-                zip(heard, expected))
+                zip((loop.heard() for loop in loops), expected))
 
         def progress() -> str:
-            return ', '.join(f'{ns} {steps()[0]} of {n}' for ns, steps, n in
-                             zip(namespaces, listeners, expected))
+            return ', '.join(f'{ns} {loop.heard()[0]} of {n}' for ns, loop, n in
+                             zip(namespaces, loops, expected))
 
-        start = time.monotonic()
-        spin_until(executor, nodes[0], done, timeout=timeout, should_stop=should_stop,
-                   what='fleet run', progress=progress)
-        wall = time.monotonic() - start
-        runs = []
-        if recording:
-            wait_until_heard(executor, nodes[0], recorded_total(recorders), nodes, timeout)
-            for scenario, recorder in zip(loaded, recorders):
-                recorder.stop()
-                analysed = analyze_bag(recorder.output)
-                runs.append(NodeRun(scenario, analysed.metrics, len(analysed.record.truth),
-                                    wall, analysed.record.last_error(), recorder.output,
-                                    analysed.counts, analysed.record, analysed))
-        else:
-            collectors = [n for n in nodes if isinstance(n, RunCollector)]
-            wait_until_heard(executor, nodes[0], heard_total([c.record for c in collectors]),
-                             nodes, timeout)
-            for scenario, collector in zip(loaded, collectors):
-                runs.append(NodeRun(scenario, collector.metrics(),
-                                    len(collector.record.truth), wall,
-                                    collector.last_error(), record=collector.record))
-        return FleetRun(namespaces, runs, wall)
-    finally:
-        for recorder in recorders:
-            recorder.stop()
-        for node in nodes:
-            node.destroy_node()
-        end_context(context)
+        wall = graph.run(done, timeout=timeout, should_stop=should_stop, what='fleet run',
+                         progress=progress)
+        return FleetRun(namespaces, [loop.outcome(wall) for loop in loops], wall)
