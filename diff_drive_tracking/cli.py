@@ -343,7 +343,7 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
               as_json: bool, record: Optional[str] = None) -> str:
     """Run a scenario through the three nodes in this process; compare with offline."""
     import tempfile
-    from .studies.experiment import run_in_process
+    from .studies.harness import run_in_process
     from .boundary.scenario_file import write_from_rest
     confine_to_this_machine()
     with tempfile.TemporaryDirectory() as directory:
@@ -430,7 +430,8 @@ def run_experiment_command(output: str, *, jobs: int) -> str:
     """Run the paper's experiment through the nodes; return Table 1 from the bags."""
     from concurrent.futures.process import BrokenProcessPool
     from .bags.bag import BagError
-    from .studies.experiment import run_experiment, RunInterrupted
+    from .studies.experiment import run_experiment
+    from .studies.harness import RunInterrupted
     from .nodes.node_main import stop_on_signals
     confine_to_this_machine()
     stop = stop_on_signals()
@@ -517,7 +518,7 @@ def run_recover(bag_path: str, *, output: Optional[str]) -> str:
     return '\n'.join(lines)
 
 
-def run_record(args: argparse.Namespace, ros_args: List[str]) -> int:
+def run_record(args: argparse.Namespace) -> int:
     """Record until SIGINT or SIGTERM (the recorder node, configured from the flags)."""
     from .nodes.node_main import run
     from .nodes.parameters import overrides
@@ -526,10 +527,10 @@ def run_record(args: argparse.Namespace, ros_args: List[str]) -> int:
               'law': args.law, 'subscribe_last': args.subscribe_last,
               'use_sim_time': True if args.sim_time else None}
     return run('ddt record', lambda: Recorder(parameter_overrides=overrides(values)),
-               ['ddt', '--ros-args', *ros_args], events=True)
+               ['ddt', '--ros-args', *args.ros_args], events=True)
 
 
-def run_replay(args: argparse.Namespace, ros_args: List[str]) -> int:
+def run_replay(args: argparse.Namespace) -> int:
     """Play a bag on the ROS graph with its timing."""
     from .nodes.node_main import run
     from .nodes.parameters import overrides
@@ -542,7 +543,22 @@ def run_replay(args: argparse.Namespace, ros_args: List[str]) -> int:
         print(f'played {count} messages of {node.scheduled}', file=sys.stderr)
 
     return run('ddt replay', lambda: Player(parameter_overrides=overrides(values)),
-               ['ddt', '--ros-args', *ros_args], loop=spin)
+               ['ddt', '--ros-args', *args.ros_args], loop=spin)
+
+
+def run_parameters(args: argparse.Namespace) -> int:
+    """Say (or, with --write, regenerate) the parameter files and tables that differ."""
+    from .boundary.parameter_files import stale, write
+    root = Path(args.root)
+    if not (root / 'config').is_dir():
+        raise CommandError(f'{root} holds no config/ directory: give the source tree with '
+                           '--root')
+    changed = write(root) if args.write else stale(root)
+    for path in changed:
+        print(f'{"wrote" if args.write else "differs from the schema:"} {path}')
+    if not changed:
+        print('the parameter files and tables are what the schemas give')
+    return 0 if args.write or not changed else 1
 
 
 def run_bench_command(*, repeats: int, quick: bool, as_json: bool) -> str:
@@ -567,21 +583,25 @@ def build_parser() -> argparse.ArgumentParser:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest='command', required=True)
     sim = commands.add_parser('simulate', help='run one scenario offline and print metrics [m]')
+    sim.set_defaults(func=lambda a: run_simulate(a.scenario, law=a.law, as_json=a.json))
     sim.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
     sim.add_argument('--law', choices=LAWS,
                      help="override the scenario's law: ff, fb or ff_fb (eq. 12)")
     sim.add_argument('--json', action='store_true',
                      help='print one JSON object (rmse_x, rmse_y, ... in metres, radians)')
     table = commands.add_parser('table', help="print the paper's Table 1 beside ours [m]")
+    table.set_defaults(func=lambda a: run_table(as_json=a.json))
     table.add_argument('--json', action='store_true', help='print the rows as JSON')
     cal = commands.add_parser('calibrate', help='grid-search disturbance magnitudes so that '
                               'FF matches the paper (576 runs as one batch, seconds)')
+    cal.set_defaults(func=lambda a: run_calibrate(a.scenario, top=a.top))
     cal.add_argument('scenario', help='paper_circle or paper_infinity (or a file of that name)')
     cal.add_argument('--top', type=positive_integer, default=5,
                      help='how many candidates to print')
     carlo = commands.add_parser(
         'montecarlo', help='run N varied copies of a scenario at once and print the RMSE '
         'spread per law (mean, p50, p95, max) [mm]; run 0 is the scenario itself')
+    carlo.set_defaults(func=run_montecarlo_command)
     carlo.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
     carlo.add_argument('--runs', type=positive_integer, default=1000,
                        help='runs per law (default %(default)s)')
@@ -610,6 +630,7 @@ def build_parser() -> argparse.ArgumentParser:
         'benchmark', help='race every law (ff, fb, ff_fb, kanayama, pure_pursuit) on a suite '
         'of scenarios with gains tuned beforehand on a training family; RMSE, maximum and '
         'steady error, settling time, effort and saturation per scenario and law')
+    bench_laws.set_defaults(func=run_benchmark_command)
     bench_laws.add_argument('--suite', default='default',
                             help='the suite of config/benchmark.yaml (default %(default)s)')
     bench_laws.add_argument('--file', help='another benchmark file (suites, laws, gains)')
@@ -632,6 +653,7 @@ def build_parser() -> argparse.ArgumentParser:
         'tune', help="search a law's gains (the paper's: poles or LQR weights) that minimize "
         'rmse_position + effort_weight x effort over scenarios within the wheel limits; '
         'print the table and the best gains as controller parameter YAML')
+    tune_parser.set_defaults(func=run_tune_command)
     tune_parser.add_argument('scenarios', nargs='*', metavar='SCENARIO',
                              help='scenario files or names (the cost is their mean)')
     tune_parser.add_argument('--family', type=non_negative_integer, default=0,
@@ -669,6 +691,8 @@ def build_parser() -> argparse.ArgumentParser:
     nodes = commands.add_parser('nodes', help='run a scenario through the trajectory '
                                 'publisher, controller and simulator nodes (one process) '
                                 'and compare with the offline run [m]')
+    nodes.set_defaults(func=lambda a: run_nodes(a.scenario, law=a.law, real_time=a.real_time,
+                                                record=a.record, as_json=a.json))
     nodes.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
     nodes.add_argument('--law', choices=LAWS, help="override the scenario's law")
     nodes.add_argument('--real-time', action='store_true',
@@ -680,6 +704,7 @@ def build_parser() -> argparse.ArgumentParser:
     ablate = commands.add_parser(
         'ablate', help='run realistic bases with each real-base feature of the controller '
         'off in turn; print the RMSE, whole run and steady state [mm]')
+    ablate.set_defaults(func=lambda a: run_ablate(a.scenarios, nodes=a.nodes, as_json=a.json))
     ablate.add_argument('scenarios', nargs='*', metavar='SCENARIO',
                         help='scenario files or names (default: turtlebot_encoders, '
                         'localization_10hz, slipping_base)')
@@ -689,6 +714,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment = commands.add_parser(
         'experiment', help="run the paper's six runs through the nodes in lockstep, record "
         'each to a bag, print Table 1 from the bags and write the figures')
+    experiment.set_defaults(func=lambda a: run_experiment_command(a.output, jobs=a.jobs))
     experiment.add_argument('--output', default='bags',
                             help='directory for the bags and figures/ (default %(default)s); '
                             'bags of an earlier experiment there are replaced')
@@ -698,6 +724,8 @@ def build_parser() -> argparse.ArgumentParser:
     fleet = commands.add_parser(
         'fleet', help='run one robot per scenario in one graph, each in its namespace '
         "(robot1, robot2, ...), in lockstep under one /clock; print each robot's metrics [m]")
+    fleet.set_defaults(func=lambda a: run_fleet_command(a.scenarios, record=a.record,
+                                                        as_json=a.json))
     fleet.add_argument('scenarios', nargs='+', metavar='SCENARIO',
                        help='scenario files or names, one per robot (the same may repeat; '
                        'one control rate)')
@@ -706,6 +734,7 @@ def build_parser() -> argparse.ArgumentParser:
     fleet.add_argument('--json', action='store_true', help='print the robots as JSON')
     record = commands.add_parser('record', help='record topics to a rosbag2 MCAP bag until '
                                  'Ctrl-C (the recorder node; ROS arguments after --ros-args)')
+    record.set_defaults(func=run_record)
     record.add_argument('-o', '--output', help='bag directory to create '
                         '(default bags/rosbag2_<date>-<time>)')
     record.add_argument('--topics', nargs='+', help='topics to record (default: the run '
@@ -719,15 +748,18 @@ def build_parser() -> argparse.ArgumentParser:
                         help='stamp messages with /clock time (use_sim_time)')
     analyze = commands.add_parser('analyze', help='compute the metrics of recorded runs '
                                   '[m, rad]; several bags give a comparison table')
+    analyze.set_defaults(func=lambda a: run_analyze(a.bags, as_json=a.json, plots=a.plots))
     analyze.add_argument('bags', nargs='+', metavar='BAG', help='bag directories')
     analyze.add_argument('--json', action='store_true', help='print the runs as JSON')
     analyze.add_argument('--plots', metavar='DIR', help='write the figures (PNG) here')
     recover = commands.add_parser('recover', help='rebuild a complete bag from one whose '
                                   'recorder was killed (no metadata.yaml, no MCAP footer)')
+    recover.set_defaults(func=lambda a: run_recover(a.bag, output=a.output))
     recover.add_argument('bag', help='the unfinished bag directory')
     recover.add_argument('--output', help='the new bag (default <bag>_recovered)')
     replay = commands.add_parser('replay', help='republish a bag on the ROS graph with its '
                                  'original timing (ROS arguments after --ros-args)')
+    replay.set_defaults(func=run_replay)
     replay.add_argument('bag', help='bag directory')
     replay.add_argument('--rate', type=float, default=1.0,
                         help='speed factor (default 1.0: recorded timing)')
@@ -739,11 +771,19 @@ def build_parser() -> argparse.ArgumentParser:
     bench = commands.add_parser('bench', help='measure the performance figures (analysis, '
                                 'lockstep, control cycle), each beside a floor measured in '
                                 'the same run (a few minutes)')
+    bench.set_defaults(func=lambda a: run_bench_command(repeats=a.repeats, quick=a.quick,
+                                                        as_json=a.json))
     bench.add_argument('--repeats', type=positive_integer, default=3,
                        help='measurements per figure (default %(default)s)')
     bench.add_argument('--quick', action='store_true',
-                       help='small sizes: a smoke test, not the README figures')
+                       help='small sizes: a smoke test, not the figures of docs/performance.md')
     bench.add_argument('--json', action='store_true', help='print the figures as JSON')
+    params = commands.add_parser('parameters', help='check that config/*.yaml and the '
+                                 "parameter tables are what the nodes' schemas give "
+                                 '(exit 1 if not); --write regenerates them')
+    params.add_argument('--write', action='store_true', help='regenerate what differs')
+    params.add_argument('--root', default='.', help='the source tree (default: here)')
+    params.set_defaults(func=run_parameters)
     return parser
 
 
@@ -755,44 +795,15 @@ def main(argv: Optional[List[str]] = None) -> int:
         cut = argv.index('--ros-args')
         argv, ros_args = argv[:cut], argv[cut + 1:]
     args = build_parser().parse_args(argv)
+    args.ros_args = ros_args    # for the commands that run a node (record, replay)
     try:
-        if args.command == 'record':
-            return run_record(args, ros_args)
-        if args.command == 'replay':
-            return run_replay(args, ros_args)
-        if args.command == 'experiment':
-            text = run_experiment_command(args.output, jobs=args.jobs)
-        elif args.command == 'analyze':
-            text = run_analyze(args.bags, as_json=args.json, plots=args.plots)
-        elif args.command == 'recover':
-            text = run_recover(args.bag, output=args.output)
-        elif args.command == 'simulate':
-            text = run_simulate(args.scenario, law=args.law, as_json=args.json)
-        elif args.command == 'nodes':
-            text = run_nodes(args.scenario, law=args.law, real_time=args.real_time,
-                             record=args.record,
-                             as_json=args.json)
-        elif args.command == 'benchmark':
-            text = run_benchmark_command(args)
-        elif args.command == 'tune':
-            text = run_tune_command(args)
-        elif args.command == 'montecarlo':
-            text = run_montecarlo_command(args)
-        elif args.command == 'calibrate':
-            text = run_calibrate(args.scenario, top=args.top)
-        elif args.command == 'bench':
-            text = run_bench_command(repeats=args.repeats, quick=args.quick,
-                                     as_json=args.json)
-        elif args.command == 'fleet':
-            text = run_fleet_command(args.scenarios, record=args.record, as_json=args.json)
-        elif args.command == 'ablate':
-            text = run_ablate(args.scenarios, nodes=args.nodes, as_json=args.json)
-        else:
-            text = run_table(as_json=args.json)
+        result = args.func(args)
     except (ScenarioError, CommandError) as error:
         print(f'ddt: error: {error}', file=sys.stderr)
         return getattr(error, 'status', 2)
-    print(text.rstrip('\n'))
+    if isinstance(result, int):
+        return result           # a node's exit status
+    print(result.rstrip('\n'))
     return 0
 
 
