@@ -1,8 +1,8 @@
 """
 The fault matrix: what each fault a hostile but realistic deployment produces must lead to.
 
-:data:`MATRIX` is the table (category, fault, outcome, the test that holds it); the README's
-"Fault matrix" section is the same table, and :func:`test_the_readme_shows_the_matrix`
+:data:`MATRIX` is the table (category, fault, outcome, the test that holds it);
+``docs/faults.md`` shows the same table, and :func:`test_the_fault_document_shows_the_matrix`
 keeps the two equal. Most rows are tests of this module; rows held by a test elsewhere name
 it, and :func:`test_every_row_is_held_by_a_test_that_exists` checks it is there.
 
@@ -50,7 +50,7 @@ from test_scenario_file import BAD
 pytestmark = pytest.mark.ros   # the module imports the ROS stack
 
 TEST_DIR = Path(__file__).resolve().parent
-README = TEST_DIR.parent / 'README.md'
+FAULTS_DOC = TEST_DIR.parent / 'docs' / 'faults.md'
 BIN = Path(sys.executable).parent
 CIRCLE = Circle(radius=1.0, period=20.0)
 TIMEOUT = 0.5        # [s] the controller's default input timeout
@@ -233,16 +233,16 @@ def test_every_row_is_held_by_a_test_that_exists():
 
 
 def matrix_table():
-    """Return the matrix as the README's Markdown table."""
+    """Return the matrix as docs/faults.md's Markdown table."""
     lines = ['| category | fault | outcome | test |', '|---|---|---|---|']
     for category, fault, outcome, test in MATRIX:
         lines.append(f'| {category} | {fault} | {outcome} | `{test.split("[")[0]}` |')
     return '\n'.join(lines)
 
 
-def test_the_readme_shows_the_matrix():
-    assert matrix_table() in README.read_text(), \
-        'README "Fault matrix" differs from test_faults.MATRIX; print matrix_table()'
+def test_the_fault_document_shows_the_matrix():
+    assert matrix_table() in FAULTS_DOC.read_text(), \
+        'docs/faults.md differs from test_faults.MATRIX; print matrix_table()'
 
 
 # --- exit 2 --------------------------------------------------------------------------------

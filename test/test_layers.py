@@ -1,7 +1,7 @@
 """
 The package's floors hold: each imports only its own floor and the floors below it.
 
-The floors, bottom up (see the README's layout section): ``core`` (numpy and the standard
+The floors, bottom up (see docs/layout.md): ``core`` (numpy and the standard
 library), ``boundary`` (messages and scenario files <-> core values), ``bags`` (rosbag2
 files, analysis, figures), ``nodes`` (the ROS 2 nodes and their plumbing), ``studies``
 (what the ``ddt`` commands run), and ``cli``. The imports are read from the source (every

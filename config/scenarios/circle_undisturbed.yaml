@@ -10,7 +10,7 @@ physics_rate: 200.0
 controller:
   law: ff_fb
   poles: {natural_frequency_x: 2.0, damping_x: 1.0, natural_frequency_y: 2.0, damping_y: 1.0}
-  # the paper's law as written (the defaults are for a real base; see README)
+  # the paper's law as written (the defaults are for a real base; see docs/real_base.md)
   speed_source: odometry
   latency_compensation: false
   integral_time: 0.0

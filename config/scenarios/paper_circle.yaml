@@ -10,7 +10,7 @@ physics_rate: 200.0
 controller:
   law: ff_fb
   poles: {natural_frequency_x: 2.0, damping_x: 1.0, natural_frequency_y: 2.0, damping_y: 1.0}
-  # the paper's law as written (the defaults are for a real base; see README)
+  # the paper's law as written (the defaults are for a real base; see docs/real_base.md)
   speed_source: odometry
   latency_compensation: false
   integral_time: 0.0
@@ -22,7 +22,7 @@ robot:
   track_width: 0.30
   max_wheel_speed: 20.0
 disturbances:
-  # calibrated with `ddt calibrate paper_circle` (rank 1); see README
+  # calibrated with `ddt calibrate paper_circle` (rank 1); see docs/results.md
   # t = 5 s: a push, +0.06 m/s and +0.04 rad/s for 0.5 s
   - {type: velocity, start: 5.0, duration: 0.5, linear: 0.06, angular: 0.04}
   # from t = 20 s the real base is not the model: track 4 % wider than assumed

@@ -20,7 +20,7 @@ REAL_BASE = {
 }
 
 # the closed-loop poles of eq. (13) for a real base, the same on both axes: what the tuning
-# over the randomized scenario family found (README, "Gains that generalize"):
+# over the randomized scenario family found (docs/robustness.md):
 #   ddt tune --family 16 --law ff_fb --optimizer tpe --trials 48
 # (best: natural frequency 3.774 rad/s, damping 1.020; rounded here). Stiffer than the
 # paper's 2 rad/s, so that a kick or a late start is recovered from in about 2 s.

@@ -2,7 +2,7 @@
 Disturbances and model uncertainty as a schedule of timed events (paper, section 4).
 
 The paper pushes the robot at t = 5 s and t = 20 s and lets its model be wrong, without
-giving magnitudes; the scenario files calibrate them (see README). Four kinds of event:
+giving magnitudes; the scenario files calibrate them (docs/results.md). Four kinds of event:
 
 - :class:`VelocityDisturbance`: an additive (v, omega) offset for a duration, e.g. a push
   or a slipping wheel;

@@ -21,13 +21,7 @@ its wait set in Python (two QoS event handlers for every publisher and subscript
 the subscriptions, timers and services), and a lockstep run across processes went about
 twice as fast on the EventsExecutor (``ddt bench``). ``DDT_EXECUTOR=single`` in
 the environment puts every node on the SingleThreadedExecutor (``events`` forces the other),
-should the experimental executor misbehave on an install.
-
-It was the default once before and was taken back after a fresh-clone test run with it
-failed in a cluster. Of those failures the final-zero one was the test's (it counted only
-forward motion as moving), and the recorder tests had their recorder on the EventsExecutor
-before that change too; the one stalled lockstep run was not seen again (README,
-"Performance").
+should the experimental executor misbehave on an install (docs/performance.md).
 """
 
 import io
