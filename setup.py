@@ -27,7 +27,7 @@ setup(
         'console_scripts': [
             'ddt = diff_drive_tracking.cli:main',
             'controller = diff_drive_tracking.nodes.controller:main',
-            'lifecycle_controller = diff_drive_tracking.nodes.controller:lifecycle_main',
+            'lifecycle_controller = diff_drive_tracking.nodes.lifecycle_controller:lifecycle_main',
             'recorder = diff_drive_tracking.nodes.recorder:main',
             'simulator = diff_drive_tracking.nodes.simulator:main',
             'trajectory_publisher = diff_drive_tracking.nodes.trajectory_publisher:main',

@@ -37,7 +37,7 @@ from typing import List, Optional
 
 from .boundary.scenario_file import load_scenario
 from .core.laws import Law, PAPER_LAWS
-from .core.metrics import tracking_metrics, TrackingMetrics
+from .core.metrics import STEADY_FROM, tracking_metrics, TrackingMetrics
 from .core.scenario import ScenarioError
 from .core.simulation import simulate
 from .studies.calibration import calibrate, GRID
@@ -335,7 +335,6 @@ def run_tune_command(args) -> str:
     return '\n'.join(lines)
 
 
-STEADY_FROM = 10.0   # [s] the steady state: after the start-up transient
 MAX_ROWS_SHOWN = 20  # a benchmark suite larger than this prints its summary only
 
 

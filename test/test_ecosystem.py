@@ -14,6 +14,7 @@ from diff_drive_tracking.core.trajectories import Circle
 from diff_drive_tracking.nodes import controller as controller_node
 from diff_drive_tracking.nodes import recorder, simulator, trajectory_publisher
 from diff_drive_tracking.nodes.controller import Controller
+from diff_drive_tracking.nodes.lifecycle_controller import LifecycleController
 from diff_drive_tracking.nodes.simulator import Simulator
 from diff_drive_tracking.nodes.trajectory_publisher import TrajectoryPublisher
 from diff_drive_tracking.studies.harness import node_parameters, write_parameter_file
@@ -293,7 +294,7 @@ def test_the_lifecycle_controller_tracks_only_when_active(processes, ros_context
 def test_callbacks_that_run_after_cleanup_do_nothing(ros_context):
     """An event queued before cleanup: its callback must not end the executor."""
     from rclpy.serialization import serialize_message
-    node = controller_node.LifecycleController(context=ros_context, parameter_overrides=[
+    node = LifecycleController(context=ros_context, parameter_overrides=[
         Parameter('use_sim_time', value=True), Parameter('trigger', value='timer')])
     try:
         before = set(node.subscriptions), set(node.timers)
@@ -318,7 +319,7 @@ def test_callbacks_that_run_after_cleanup_do_nothing(ros_context):
 
 def test_a_destroyed_managed_controller_leaves_no_service_behind(ros_context):
     """Destroyed in a script, it must not go on being found under controller/get_state."""
-    node = controller_node.LifecycleController(context=ros_context)
+    node = LifecycleController(context=ros_context)
     observer = Node('observer', context=ros_context)
 
     def lifecycle_services():

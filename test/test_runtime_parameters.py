@@ -27,6 +27,7 @@ from diff_drive_tracking.core.model import Pose2D
 from diff_drive_tracking.core.supervision import Status
 from diff_drive_tracking.core.trajectories import Circle
 from diff_drive_tracking.nodes import controller as controller_node
+from diff_drive_tracking.nodes.lifecycle_controller import LifecycleController
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Path
 from node_harness import Harness
@@ -103,7 +104,7 @@ class Rig:
         self.fix_pub = self.harness.create_publisher(PoseWithCovarianceStamped,
                                                      'localization', 10)
         self.plan_pub = self.harness.create_publisher(Path, 'plan', 10)
-        cls = controller_node.LifecycleController if managed else controller_node.Controller
+        cls = LifecycleController if managed else controller_node.Controller
         parameters = [Parameter('use_sim_time', value=True)] + [
             Parameter(name, value=value) for name, value in overrides.items()]
         self.controller = self.harness.add(cls(context=context,

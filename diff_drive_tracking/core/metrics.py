@@ -14,6 +14,9 @@ from typing import Dict, NamedTuple, Optional
 import numpy as np
 
 
+STEADY_FROM = 10.0   # [s] the steady state of a run: after the start-up transient
+
+
 class ErrorComponents(NamedTuple):
     """Tracking error of the actual pose against the reference, in metres and radians."""
 

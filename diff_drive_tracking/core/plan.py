@@ -26,13 +26,19 @@ into the reference the law tracks and decides what a new plan means:
 - an empty plan cancels: the robot is brought to rest.
 
 :meth:`PlanFollower.goal_reached` says when the robot has come to rest at the end.
+:class:`PlanPhases` is what the controller does with the plan from cycle to cycle: idle,
+following it (then ramping to rest at its end and saying how near the goal it stopped), or
+stopping after a cancel.
 """
 
 from dataclasses import dataclass
+import enum
 import math
 from typing import List, NamedTuple, Optional, Sequence, Tuple
 
 from .model import Pose2D
+from .supervision import Status
+from .tracker import CycleOutput, Odometry, Tracker
 from .trajectories import ReferenceSample, SampledReference, timed_reference, TimedPoint
 
 
@@ -48,6 +54,7 @@ AT_GOAL = PlanEvent('the robot is at rest at the end of the new plan already: st
 CONTINUED = PlanEvent('a new plan continues the motion from the nearest point of its path')
 REST_SPEED = 0.01        # [m/s] slower than this the robot is at rest
 CONTINUE_DISTANCE = 0.5  # [m] a new untimed plan this near the reference continues from it
+GOAL_SETTLE = 1.0        # [s] a plan is tracked this long past its end, then ramped to rest
 
 
 @dataclass(frozen=True)
@@ -265,3 +272,76 @@ def _from_nearest(points: Sequence[TimedPoint], x: float,
     if not rest or _remaining(points, index, px, py) < 1e-3:
         return []
     return [TimedPoint(None, px, py, points[index].yaw), *rest]
+
+
+class Phase(enum.Enum):
+    """Where the controller is with the plan."""
+
+    IDLE = 'idle'              # nothing to follow: the node commands nothing
+    FOLLOWING = 'following'    # tracking the plan; at its end, ramping to rest
+    STOPPING = 'stopping'      # cancelled: ramping to rest
+
+
+class Said(NamedTuple):
+    """A line for the node's log: its level (debug, info, warn) and text."""
+
+    level: str
+    text: str
+
+
+class PlanPhases:
+    """The controller's cycle on a followed plan, and the phases it goes through."""
+
+    def __init__(self, follower: PlanFollower):
+        self.follower = follower
+        self.phase = Phase.IDLE
+        self._said_at_goal = False   # the plan's end reached already: said once
+
+    def received(self, event: PlanEvent, poses: int) -> Optional[Said]:
+        """Move on for what :meth:`PlanFollower.receive` made of a plan; return what to say."""
+        if event is SAME:
+            return None
+        if event is AT_GOAL:
+            if self._said_at_goal:      # a replanner sends such pieces every second
+                return None
+            self._said_at_goal = True
+            return Said('info', f'{event} ({poses} poses; said once)')
+        self._said_at_goal = False
+        self.phase = Phase.STOPPING if event is CANCELLED else Phase.FOLLOWING
+        # a replanner continues the plan every second or faster: that is no news
+        return Said('debug' if event is CONTINUED else 'info', f'{event} ({poses} poses)')
+
+    def cycle(self, tracker: Tracker, now: float, odometry: Optional[Odometry],
+              dt: Optional[float], tolerance: float) -> Tuple[Optional[CycleOutput],
+                                                              Optional[Said]]:
+        """
+        Run one cycle at ``now`` [s]; return its output (None when idle) and what to say.
+
+        :param tolerance: the goal tolerance [m] for the final word at the end
+        """
+        if self.phase is Phase.IDLE:
+            return None, None
+        if self.phase is Phase.STOPPING:
+            out = tracker.step(now, odometry, [], -math.inf, dt=dt,
+                               reference_fn=self.follower.sample)
+            if out.command == (0.0, 0.0):
+                self.phase = Phase.IDLE
+                return out, Said('info', 'at rest after the cancel')
+            return out, None
+        start, end = self.follower.span
+        out = tracker.step(now, odometry, [], end + GOAL_SETTLE, dt=dt, start_time=start,
+                           reference_fn=self.follower.sample)
+        if out.status is Status.FINISHED and out.command == (0.0, 0.0):
+            return out, self._at_rest(odometry.state.pose, tolerance)
+        return out, None
+
+    def _at_rest(self, pose: Pose2D, tolerance: float) -> Said:
+        """Say where the command came to rest after the plan, and go idle."""
+        error = self.follower.distance_to_goal(pose)
+        self.follower.clear()
+        self.phase = Phase.IDLE
+        if error <= tolerance:
+            return Said('info', f'goal reached: at rest {error:.3f} m from the last pose '
+                                f'(goal_tolerance {tolerance:g} m)')
+        return Said('warn', f'stopped {error:.3f} m from the last pose, beyond '
+                            f'goal_tolerance {tolerance:g} m')

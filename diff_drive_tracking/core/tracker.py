@@ -322,6 +322,18 @@ class Tracker:
         self._remember(now, self.command)
         return CycleOutput(self.command, status, error, at_stamp)
 
+    def reset(self) -> None:
+        """
+        Start afresh after the clock went back (a /clock reset, an NTP step).
+
+        The law's memory, the last odometry stamp and the commands sent belong to a time
+        that is now in the future: they are dropped (the commands are kept in the order of
+        their times, and the prediction walks them so). The state estimate and the running
+        RMSE stay.
+        """
+        self.memory, self.last_stamp = None, None
+        self.commands.clear()
+
     def hold(self, now: float, status: Status) -> CycleOutput:
         """Command zero for a reason found outside the inputs' stamps (``status``)."""
         self.command, self.memory = Twist2D(0.0, 0.0), None

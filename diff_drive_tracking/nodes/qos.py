@@ -17,7 +17,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                 QosReliability, QosTime)
 
-NANOSECONDS = 1_000_000_000
+from ..boundary.conversions import NANOSECONDS
 
 # the reference Path: sent once, kept for subscribers that come later
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,

@@ -17,11 +17,10 @@ from typing import Callable, List, Sequence, Tuple
 from .harness import run_in_process
 from ..boundary.scenario_file import find_scenario, load_scenario, write_variant
 from ..core.defaults import PAPER
-from ..core.metrics import tracking_metrics, TrackingMetrics
+from ..core.metrics import STEADY_FROM, tracking_metrics, TrackingMetrics
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
 
-STEADY_FROM = 10.0   # [s] the steady state: after the start-up transient
 
 # (label, the controller keys that make the variant)
 VARIANTS: Tuple[Tuple[str, dict], ...] = (

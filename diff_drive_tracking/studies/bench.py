@@ -43,7 +43,6 @@ from nav_msgs.msg import Odometry, Path as PathMsg
 import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -57,10 +56,12 @@ from ..boundary.scenario_file import load_scenario, write_variant
 from ..core.batch import simulate_batch
 from ..core.laws import MeasuredState
 from ..core.model import Pose2D, Twist2D
+from ..core.parameters.controller import values_from
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
 from ..core.tracker import Odometry as Measured, Tracker
 from ..core.trajectories import Circle, ReferenceSample
+from ..nodes import qos
 from ..nodes.node_main import end_context, init_context, make_executor
 
 CIRCLE = Circle(radius=1.0, period=20.0)
@@ -71,10 +72,8 @@ TOPICS = {'/clock': 'rosgraph_msgs/msg/Clock', '/reference/odom': 'nav_msgs/msg/
           '/odom': 'nav_msgs/msg/Odometry', '/ground_truth': 'nav_msgs/msg/Odometry',
           '/cmd_vel': 'geometry_msgs/msg/TwistStamped',
           '/tracking_error': 'std_msgs/msg/Float64MultiArray'}
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-PAPER = {'speed_source': 'odometry', 'latency_compensation': False, 'integral_time': 0.0,
-         'saturation': 'independent'}
+# the paper's law as its scenarios set it (the controller of paper_circle, as parameters)
+PAPER_SCENARIO = 'paper_circle'
 
 
 @dataclass(frozen=True)
@@ -227,7 +226,7 @@ class Driver(Node):
         self.odom = self.create_publisher(Odometry, 'odom', 10)
         self.ref_odom = self.create_publisher(Odometry, 'reference/odom', 10)
         self.ref_accel = self.create_publisher(AccelStamped, 'reference/accel', 10)
-        self.path = self.create_publisher(PathMsg, 'reference/path', LATCHED)
+        self.path = self.create_publisher(PathMsg, 'reference/path', qos.LATCHED)
         self.received = 0
         self.create_subscription(TwistStamped, 'cmd_vel', self._on_command, 10)
 
@@ -575,7 +574,8 @@ def run_bench(repeats: int = 3, quick: bool = False,
     try:
         relay = [node_cycle(context, lambda c: Relay(context=c), cycles)[0] * 1e6
                  for _ in range(repeats)]
-        for label, values in (('paper law', PAPER), ('real-base defaults', {})):
+        paper = values_from(load_scenario(PAPER_SCENARIO).controller)
+        for label, values in (('paper law', paper), ('real-base defaults', {})):
             cpu = [node_cycle(context, controller(values), cycles)[0] * 1e6
                    for _ in range(repeats)]
             add(Figure(f'node cycle (CPU), {label}', 'us', tuple(cpu), 'relay', tuple(relay)))

@@ -87,9 +87,8 @@ from .limits import clamp, clamp_batch, limit_scale, limit_scale_batch, SATURATI
 from ..estimation import EstimatorConfig
 from ..model import DiffDriveGeometry, Twist2D
 from ..trajectories import ReferenceSample
+from ..trajectories.reference import MOVING
 
-
-MOVING = 1e-6   # [m/s] a reference slower than this has no direction of travel of its own
 DIRECTIONS = ('free', 'reference')   # the sense of travel: any (eq. 16), the reference's
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 Time = Union[float, np.ndarray]
 
-MOVING = 1e-9   # [m/s] slower than this the reference has no direction of travel
+MOVING = 1e-6   # [m/s] slower than this the reference has no direction of travel
 
 
 class ReferenceSample(NamedTuple):

@@ -80,11 +80,6 @@ class _Piece(NamedTuple):
     directions: np.ndarray             # +1 / -1 per knot interval
 
 
-@dataclass(frozen=True)
-class _Frozen:
-    pieces: Tuple[_Piece, ...]
-
-
 class SampledReference:
     """A C2 reference through time-stamped points (see the module doc)."""
 
@@ -266,11 +261,6 @@ class SampledReference:
         interval = int(np.searchsorted(table_t, t, side='right')) - 1
         rest = float(table_heading[min(max(interval, 0), table_t.size - 1)])
         return ReferenceSample(t, *values, direction, rest)
-
-    @property
-    def start_heading(self) -> float:
-        """Return the heading [rad] the robot should have at the start."""
-        return float(self.sample(self.start).heading)
 
 
 def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration: float,

@@ -1,0 +1,125 @@
+"""
+The controller's latest inputs, and what it decides from them before any law runs.
+
+:class:`Inputs` keeps what the controller node has heard (the latest valid odometry, the
+reference samples, the trajectory's span from its Path, the frame of the pose and of the
+reference) and answers the questions the node asks each cycle, without ROS:
+
+- :meth:`Inputs.answerable`: with the odometry trigger, can the pending odometry be
+  answered now (:func:`.supervision.may_answer`)?
+- :meth:`Inputs.overdue`: with the odometry trigger, has odometry stayed away longer than
+  the input timeout, so that the watchdog must run a cycle?
+- :meth:`Inputs.jumped_back`: did the clock jump back (a /clock reset, an NTP step)? Then
+  every input is void;
+- :meth:`Inputs.frames_differ`: are the pose and the reference in different frames?
+- :meth:`Inputs.take_span`: a Path's first and last stamps; an empty Path cancels.
+"""
+
+from collections import deque
+import math
+from typing import Any, Deque, Optional, Tuple
+
+from .supervision import may_answer
+from .tracker import Odometry
+from .trajectories import ReferenceSample
+
+BACKWARD_JUMP = 1e-3    # [s] the clock going back by more than this clears the inputs
+REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
+CANCELLED_SPAN = (-math.inf, -math.inf)   # an empty Path: every stamp lies past its end
+
+
+def frames_differ(first: str, second: str) -> bool:
+    """Return whether two frame ids are both known ('' is unknown) and not the same."""
+    return bool(first) and bool(second) and first != second
+
+
+class Inputs:
+    """What the controller has heard lately (see the module doc)."""
+
+    def __init__(self, buffer: int = REFERENCE_BUFFER):
+        self.odometry: Optional[Odometry] = None
+        self.odometry_ns: Optional[int] = None      # its stamp, as the message gave it
+        self.references: Deque[ReferenceSample] = deque(maxlen=buffer)
+        self.start_time: Optional[float] = None     # [s] the Path's first stamp
+        self.end_time: Optional[float] = None       # [s] its last; None: no Path yet
+        self.frames = {'pose': '', 'reference': ''}  # frame_id of each, '' if unknown
+        self.pending = False        # odometry trigger: odometry waiting for its answer
+        self.pending_since = 0.0    # [s] since when, on the node clock
+        self.answered: Optional[Tuple[int, Any]] = None   # (odometry stamp ns, answer)
+        self.clock_start: Optional[float] = None    # [s] the first clock reading
+        self._last_now: Optional[float] = None      # [s] the clock at the last cycle
+
+    def take_odometry(self, odometry: Odometry, stamp_ns: int) -> None:
+        """Keep the latest valid odometry (stamped ``stamp_ns``)."""
+        self.odometry, self.odometry_ns = odometry, stamp_ns
+
+    def add_reference(self, sample: ReferenceSample) -> None:
+        """Keep a reference sample; one not newer than the latest is dropped."""
+        if not self.references or sample.t > self.references[-1].t:
+            self.references.append(sample)
+
+    def take_span(self, span: Tuple[Optional[float], Optional[float]]) -> bool:
+        """
+        Take a Path's (first, last) stamps; (None, None), an empty Path, cancels.
+
+        :return: whether the span changed (a new trajectory)
+        """
+        if span == (None, None):
+            span = CANCELLED_SPAN
+        changed = span != (self.start_time, self.end_time)
+        self.start_time, self.end_time = span
+        return changed
+
+    @property
+    def cancelled(self) -> bool:
+        """Return whether the last Path was empty (a cancel)."""
+        return (self.start_time, self.end_time) == CANCELLED_SPAN
+
+    @property
+    def latest_reference(self) -> Optional[float]:
+        """Return the latest reference sample's stamp [s], None if none."""
+        return self.references[-1].t if self.references else None
+
+    def answerable(self, now: float, timeout: float, *, follows_path: bool) -> bool:
+        """
+        Return whether the pending odometry can be answered at ``now`` [s].
+
+        A followed plan is known in full (or not at all): nothing to wait for. A reference
+        stream is tracked only with its Path, so the answer waits for the Path too.
+        """
+        latest = self.latest_reference
+        if follows_path:
+            latest = math.inf
+        elif self.end_time is None:
+            latest = None
+        return may_answer(self.odometry.stamp, latest, now - self.pending_since, timeout,
+                          self.start_time, self.end_time)
+
+    def overdue(self, now: float, timeout: float) -> bool:
+        """
+        Return whether odometry is missing or stale for longer than ``timeout`` [s].
+
+        Missing counts from the first clock reading, so that a zero from the watchdog is
+        never stamped with the lockstep simulator's first step, which it would take for an
+        answer.
+        """
+        last = self.odometry.stamp if self.odometry is not None else self.clock_start
+        return now - last > timeout
+
+    def jumped_back(self, now: float) -> Optional[float]:
+        """
+        Note the clock at a cycle; if it went back, void the inputs and return by how much.
+
+        :return: the jump [s] when the clock went back by more than BACKWARD_JUMP, else None
+        """
+        jump = None
+        if self._last_now is not None and now < self._last_now - BACKWARD_JUMP:
+            jump = self._last_now - now
+            self.odometry, self.odometry_ns, self.answered = None, None, None
+            self.references.clear()
+        self._last_now = now
+        return jump
+
+    def frames_differ(self) -> bool:
+        """Return whether the pose and the reference are in known, different frames."""
+        return frames_differ(self.frames['pose'], self.frames['reference'])
