@@ -65,11 +65,6 @@ def frame_of(msg) -> str:
     return msg.header.frame_id.lstrip('/')
 
 
-def frames_differ(first: str, second: str) -> bool:
-    """Return whether two frames (from :func:`frame_of`) are known and not the same."""
-    return bool(first) and bool(second) and first != second
-
-
 def header_stamp_nanoseconds(msg) -> int:
     """Return the header stamp of any stamped message as integer nanoseconds."""
     return stamp_to_nanoseconds(msg.header.stamp)

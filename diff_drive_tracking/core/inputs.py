@@ -123,3 +123,11 @@ class Inputs:
     def frames_differ(self) -> bool:
         """Return whether the pose and the reference are in known, different frames."""
         return frames_differ(self.frames['pose'], self.frames['reference'])
+
+    def frame_mismatch(self, pose_source: str) -> str:
+        """Return what to say when the frames differ (``pose_source``: where the pose is from)."""
+        pose, reference = self.frames['pose'], self.frames['reference']
+        return (f'the pose ({pose_source}) is in frame {pose!r}, the reference in '
+                f'{reference!r}: refusing to track (give both in one frame: the frame_id '
+                'parameter of the trajectory publisher, a plan in the frame of the odometry, '
+                'or pose_source localization for a map-frame plan)')

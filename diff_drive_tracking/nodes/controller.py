@@ -1,25 +1,15 @@
 """
 controller: the paper's FF+FB tracking law (eqs. 9-16) as a ROS 2 node.
 
-Subscribes to the robot's odometry (``odom``) and the reference (``reference/odom``,
-``reference/accel``, latched ``reference/path``), or, with ``reference_source: path``, to a
-planner's ``plan``; publishes the velocity command on ``cmd_vel`` (geometry_msgs/Twist, or
-TwistStamped when ``cmd_vel_stamped`` is true), and the views and diagnostics of
-:mod:`.views`. All topic names are relative, so namespaces and ``-r`` remapping apply.
-
-The node is only ROS: what it hears goes into :class:`~..core.inputs.Inputs`, each cycle
-is :meth:`~..core.tracker.Tracker.step` (or, on a plan,
-:meth:`~..core.plan.PlanPhases.cycle`), and the parameters are the schema of
-:mod:`..core.parameters.controller`. Two triggers: ``timer`` runs one cycle per control
-period on the node clock with the latest inputs; ``odometry`` runs one cycle per odometry
-message, once a reference at or after its stamp has arrived (lockstep simulation, and
-bases whose odometry sets the pace). Missing, stale or non-finite inputs, odometry before
-the trajectory's start, a stream without its Path and a pose in another frame than the
-reference give zero velocity, the reason logged once. After the end the robot is ramped to
-rest; an empty Path cancels. On shutdown a final zero is sent.
-
-:class:`.lifecycle_controller.LifecycleController` (executable ``lifecycle_controller``) is
-the same controller as a managed node.
+Odometry (``odom``) and the reference (``reference/odom``, ``reference/accel``, latched
+``reference/path``; or a planner's ``plan`` with ``reference_source: path``) in, the command
+on ``cmd_vel`` (Twist, or TwistStamped with ``cmd_vel_stamped``) out, with the views and
+diagnostics of :mod:`.views`; every topic name is relative. The node is only ROS: what it
+hears goes into :class:`~..core.inputs.Inputs`, each cycle is
+:meth:`~..core.tracker.Tracker.step` (on a plan :meth:`~..core.plan.PlanPhases.cycle`), and
+its parameters are the schema of :mod:`..core.parameters.controller`. ``trigger: timer``
+runs a cycle per control period; ``odometry``, one per odometry message once its reference
+is in (lockstep). The managed node is :mod:`.lifecycle_controller`.
 """
 
 import time
@@ -34,10 +24,11 @@ from rclpy.qos import DurabilityPolicy
 
 from . import parameters
 from . import qos
-from .guarded import FailSafe, guard_clock, subscribe_decoded
+from .guarded import (entities, FailSafe, guard_clock, remove_since, subscribe_decoded,
+                      warn_without_clock)
 from .node_main import run
 from .parameters import ParameterError
-from .views import input_ages, Views
+from .views import diagnostic_values, Views
 from ..boundary import conversions as conv
 from ..core.inputs import Inputs
 from ..core.laws import MeasuredState
@@ -81,7 +72,7 @@ class Controller(FailSafe, Node):
 
     def _build(self) -> None:
         """Create the tracking state, the topics and the timers from the settings."""
-        self._before = (set(self.publishers), set(self.subscriptions), set(self.timers))
+        self._before = entities(self)
         settings = self.settings
         period = 1.0 / settings.control_rate
         self.tracker = Tracker(settings.law, period, settings.input_timeout)
@@ -104,9 +95,7 @@ class Controller(FailSafe, Node):
         timer_period = period if settings.trigger == 'timer' else max(
             period, min(WATCHDOG_SHARE * settings.input_timeout, WATCHDOG_PERIOD))
         self.create_timer(timer_period, self.guard(self._on_timer))
-        self._clock_checker = self.create_timer(
-            NO_CLOCK_WARNING, self.guard(self._check_clock), clock=Clock(
-                clock_type=WALL))
+        warn_without_clock(self, NO_CLOCK_WARNING, self.guard)
         self.views = Views(self, self.guard, self._values)
         self.create_timer(self._values['diagnostics_period'],
                           self.guard(self._diagnose))
@@ -152,15 +141,7 @@ class Controller(FailSafe, Node):
 
     def _teardown(self) -> None:
         """Remove what _build created: topics, timers (a managed node's cleanup)."""
-        if self._before is None:
-            return
-        publishers, subscriptions, timers = self._before
-        for publisher in [p for p in self.publishers if p not in publishers]:
-            self.destroy_publisher(publisher)
-        for subscription in [s for s in self.subscriptions if s not in subscriptions]:
-            self.destroy_subscription(subscription)
-        for timer in [t for t in self.timers if t not in timers]:
-            self.destroy_timer(timer)
+        remove_since(self, self._before)
         self._before = None
 
     @property
@@ -326,15 +307,6 @@ class Controller(FailSafe, Node):
             # odometry trigger: a watchdog, since no odometry means no cycles
             self._cycle(dt=self.tracker.period, stamp_ns=now_ns, now=now)
 
-    def _check_clock(self) -> None:
-        """Say once when use_sim_time is on and no /clock has come (no cycle ever runs)."""
-        if self.get_clock().now().nanoseconds == 0:
-            self.get_logger().warn(
-                f'use_sim_time is true and no /clock came in {NO_CLOCK_WARNING:g} s: no '
-                'cycle runs and nothing is commanded until the clock does (a base must stop '
-                'on its own command timeout)')
-        self._clock_checker.cancel()
-
     def _count_overruns(self, now: float) -> None:
         """Log, once a second, the control periods the timer missed (too high a rate)."""
         self.overruns.tick(now)
@@ -349,16 +321,11 @@ class Controller(FailSafe, Node):
         """Return whether pose and reference are in different frames (said once a pair)."""
         if not self.inputs.frames_differ():
             return False
-        pose, reference = self.inputs.frames['pose'], self.inputs.frames['reference']
-        key = f'frames {pose} {reference}'
+        key = f'frames {self.inputs.frames}'
         if key not in self._bad_inputs:
             self._bad_inputs.add(key)
-            source = self.settings.law.estimator.pose_source
-            self.get_logger().error(
-                f'the pose ({source}) is in frame {pose!r}, the reference in {reference!r}: '
-                'refusing to track (give both in one frame: the frame_id parameter of '
-                'the trajectory publisher, a plan in the frame of the odometry, or '
-                'pose_source localization for a map-frame plan)')
+            self.get_logger().error(self.inputs.frame_mismatch(
+                self.settings.law.estimator.pose_source))
         return True
 
     def _cycle(self, *, dt: Optional[float], stamp_ns: int, now: float) -> None:
@@ -418,18 +385,11 @@ class Controller(FailSafe, Node):
 
     def diagnostic_values(self) -> Dict[str, object]:
         """Return what /diagnostics reports: status, reason, RMSE, missed cycles, ages."""
-        status, rmse = self._status, self.tracker.rmse
-        return {
-            'status': status.name if status else 'NO_CYCLE',
-            'reason': status.value if status else 'no control cycle has run yet',
-            'active': self._active, 'law': self.settings.law.law.value,
-            'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'rmse_samples': rmse.samples,
-            'missed_cycles': self.overruns.total_missed,
-            **input_ages(self._now(), self.inputs, plan_followed=self.follows_path and
-                         self.phases.phase is not Phase.IDLE),
-            'pose_frame': self.inputs.frames['pose'],
-            'reference_frame': self.inputs.frames['reference'],
-        }
+        return diagnostic_values(self._now(), self._status, self.tracker.rmse, self.inputs,
+                                 active=self._active, law=self.settings.law.law.value,
+                                 missed=self.overruns.total_missed,
+                                 plan_followed=self.follows_path and
+                                 self.phases.phase is not Phase.IDLE)
 
     def _diagnose(self) -> None:
         severity = self._status.severity if self._status is not None else 'warn'

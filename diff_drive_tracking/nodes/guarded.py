@@ -12,8 +12,9 @@ What keeps a node's faults from moving the robot: guarded callbacks, /clock, bad
 
 from pathlib import Path
 import traceback
-from typing import Callable, Optional
+from typing import Callable, Optional, Tuple
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from ..bags import bag
@@ -122,3 +123,34 @@ def subscribe_decoded(node: Node, msg_type, topic: str, handler: Callable,
         handler(msg)
 
     return node.create_subscription(msg_type, topic, guard(take), qos_profile, raw=True)
+
+
+def entities(node: Node) -> Tuple[set, set, set]:
+    """Return the node's publishers, subscriptions and timers now (for :func:`remove_since`)."""
+    return set(node.publishers), set(node.subscriptions), set(node.timers)
+
+
+def remove_since(node: Node, before: Optional[Tuple[set, set, set]]) -> None:
+    """Destroy the publishers, subscriptions and timers made since ``entities(node)``."""
+    if before is None:
+        return
+    publishers, subscriptions, timers = before
+    for publisher in [p for p in node.publishers if p not in publishers]:
+        node.destroy_publisher(publisher)
+    for subscription in [s for s in node.subscriptions if s not in subscriptions]:
+        node.destroy_subscription(subscription)
+    for timer in [t for t in node.timers if t not in timers]:
+        node.destroy_timer(timer)
+
+
+def warn_without_clock(node: Node, wait: float, guard: Callable) -> None:
+    """Say once, ``wait`` [s, wall] after the start, when use_sim_time is on and no /clock came."""
+    def check() -> None:
+        if node.get_clock().now().nanoseconds == 0:
+            node.get_logger().warn(
+                f'use_sim_time is true and no /clock came in {wait:g} s: no cycle runs and '
+                'nothing is commanded until the clock does (a base must stop on its own '
+                'command timeout)')
+        timer.cancel()
+
+    timer = node.create_timer(wait, guard(check), clock=Clock(clock_type=ClockType.STEADY_TIME))

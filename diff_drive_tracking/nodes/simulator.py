@@ -42,8 +42,7 @@ odometry arrives at the same instant of each step (the same odometry latency; el
 shared clock follows the latest).
 """
 
-from dataclasses import dataclass, replace
-import math
+from dataclasses import replace
 import time
 from typing import Dict, List, Optional
 
@@ -60,89 +59,18 @@ from .node_main import run
 from .parameters import ParameterError
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario
-from ..core.disturbance import DisturbanceSchedule, ModelUncertainty, OdometryNoise
-from ..core.model import DiffDriveGeometry, Pose2D, Twist2D
-from ..core.parameters.simulator import SPECS
-from ..core.plant import Actuators
-from ..core.robot import PoseFix, RobotSpec, SimulatedRobot, VARIANCE_FLOOR
-from ..core.sensors import Localization, OdometrySource
+from ..core.model import Pose2D, Twist2D
+from ..core.parameters import simulator as simulator_parameters
+from ..core.parameters.simulator import Settings, SPECS
+from ..core.robot import PoseFix, SimulatedRobot, VARIANCE_FLOOR
 
 # a listener that falls behind a fast lockstep run (a loaded machine) loses nothing
 QUEUE = 100
 
 
-@dataclass(frozen=True)
-class Settings:
-    """The simulated robot and run, from a scenario or from the parameters."""
-
-    robot: RobotSpec
-    odom_rate: float
-    duration: float
-
-
-def settings_from(values: Dict, scenario: Optional[str] = None) -> Settings:
-    """Build the settings from a scenario (``scenario``, else the parameter) or the parameters."""
-    scenario = scenario or values['scenario']
-    if scenario:
-        s = load_scenario(scenario)
-        return Settings(s.robot_spec(), s.control_rate, s.duration)
-    ratio = values['physics_rate'] / values['odom_rate']
-    if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:
-        msg = (f"parameter 'physics_rate' must be an integer multiple of odom_rate "
-               f'({values["odom_rate"]:g} Hz), got {values["physics_rate"]:g}')
-        raise ParameterError(msg)
-    events = ()
-    if values['wheel_radius_scale'] != 1.0 or values['track_width_scale'] != 1.0:
-        events = (ModelUncertainty(0.0, wheel_radius_scale=values['wheel_radius_scale'],
-                                   track_width_scale=values['track_width_scale']),)
-    try:
-        robot = RobotSpec(
-            geometry=DiffDriveGeometry(values['wheel_radius'], values['track_width'],
-                                       values['max_wheel_speed']),
-            schedule=DisturbanceSchedule(events),
-            noise=OdometryNoise(position_std=values['position_noise_std'],
-                                heading_std=values['heading_noise_std']),
-            period=1.0 / values['odom_rate'],
-            substeps=int(round(ratio)),
-            initial_pose=Pose2D(values['initial_x'], values['initial_y'],
-                                values['initial_theta']),
-            initial_speed=values['initial_speed'], seed=values['seed'],
-            actuators=Actuators(values['actuator_time_constant'],
-                                values['actuator_dead_time'],
-                                values['max_wheel_acceleration'] or math.inf),
-            odometry=OdometrySource(values['odometry_pose'], values['odometry_twist'],
-                                    values['encoder_resolution'],
-                                    latency=values['odometry_latency'],
-                                    clock_offset=values['clock_offset']),
-            localization=Localization(values['localization_rate'],
-                                      values['localization_latency'],
-                                      values['localization_position_std'],
-                                      values['localization_heading_std']))
-    except ValueError as error:
-        raise ParameterError(f'simulator parameters: {error}') from None
-    return Settings(robot, values['odom_rate'], values['duration'])
-
-
 def fleet_settings(values: Dict) -> List[Settings]:
-    """Return the settings of each hosted base: one, or one per entry of ``robots``."""
-    robots, scenarios = values['robots'], values['robot_scenarios']
-    if not robots:
-        if scenarios:
-            raise ParameterError("parameter 'robot_scenarios' needs 'robots'")
-        return [settings_from(values)]
-    if len(set(robots)) != len(robots):
-        raise ParameterError(f"parameter 'robots' names a robot twice: {list(robots)}")
-    if scenarios and len(scenarios) != len(robots):
-        msg = (f"parameter 'robot_scenarios' must give one scenario per robot "
-               f'({len(robots)}), got {len(scenarios)}')
-        raise ParameterError(msg)
-    fleet = [settings_from(values, scenario) for scenario in (scenarios or [''] * len(robots))]
-    rates = sorted({s.odom_rate for s in fleet})
-    if len(rates) > 1:
-        msg = (f'a fleet shares one clock and steps together: every robot needs the same '
-               f'control rate, got {", ".join(f"{r:g}" for r in rates)} Hz')
-        raise ParameterError(msg)
-    return fleet
+    """Return the settings of each hosted base, a scenario's robot where one is named."""
+    return simulator_parameters.fleet_settings(values, load_scenario)
 
 
 class Base:

@@ -26,6 +26,7 @@ from ..boundary import conversions as conv
 from ..core.inputs import Inputs
 from ..core.metrics import RunningRmse
 from ..core.model import Pose2D
+from ..core.supervision import Status
 from ..core.tracker import CycleOutput
 
 
@@ -115,10 +116,20 @@ class Views:
         self._diagnostics_pub.publish(array)
 
 
-def input_ages(now: float, inputs: Inputs, *, plan_followed: bool) -> Dict[str, float]:
-    """Return the odometry's and the reference's age [s] (inf while none came)."""
+def diagnostic_values(now: float, status: Optional[Status], rmse: RunningRmse, inputs: Inputs,
+                      *, active: bool, law: str, missed: int,
+                      plan_followed: bool) -> Dict[str, object]:
+    """Return what /diagnostics reports: status, reason, RMSE, missed cycles, input ages."""
     odometry = inputs.odometry.stamp if inputs.odometry is not None else None
     reference = inputs.latest_reference
-    return {'odometry_age': now - odometry if odometry is not None else math.inf,
-            'reference_age': (0.0 if plan_followed else
-                              now - reference if reference is not None else math.inf)}
+    return {
+        'status': status.name if status else 'NO_CYCLE',
+        'reason': status.value if status else 'no control cycle has run yet',
+        'active': active, 'law': law,
+        'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'rmse_samples': rmse.samples,
+        'missed_cycles': missed,
+        'odometry_age': now - odometry if odometry is not None else math.inf,
+        'reference_age': (0.0 if plan_followed else
+                          now - reference if reference is not None else math.inf),
+        'pose_frame': inputs.frames['pose'], 'reference_frame': inputs.frames['reference'],
+    }

@@ -1,5 +1,5 @@
 """
-The simulator node's parameters (the schema; the node builds its robot from them).
+The simulator node's parameters: the schema, and the robots they describe.
 
 Without a scenario the parameters describe the robot: its geometry, its actuators and its
 odometry and localization sources, each the twin of a scenario file key (the scenario
@@ -7,8 +7,19 @@ schema in docs/). With a scenario, those come from the file and only the run's p
 (lockstep, timeouts, frames, a fleet) is read from here.
 """
 
-from .schema import Spec
-from ..sensors import SOURCES
+from dataclasses import dataclass
+import math
+from typing import Callable, Dict, List, Optional, TYPE_CHECKING
+
+from .schema import ParameterError, Spec
+from ..disturbance import DisturbanceSchedule, ModelUncertainty, OdometryNoise
+from ..model import DiffDriveGeometry, Pose2D
+from ..plant import Actuators
+from ..robot import RobotSpec
+from ..sensors import Localization, OdometrySource, SOURCES
+
+if TYPE_CHECKING:     # the scenario module imports the controller's schema
+    from ..scenario import Scenario
 
 # The robot and the run are read once at start-up (read-only); the timeouts can change.
 SPECS = (
@@ -108,3 +119,83 @@ SPECS = (
          'robot runs scenario. The scenarios must share a control_rate (one clock).',
          read_only=True),
 )
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The simulated robot and run, from a scenario or from the parameters."""
+
+    robot: RobotSpec
+    odom_rate: float
+    duration: float
+
+
+def settings_from(values: Dict, scenario: str = '',
+                  load: Optional[Callable[[str], 'Scenario']] = None) -> Settings:
+    """
+    Build the settings from a scenario (``scenario``, else the parameter) or the parameters.
+
+    :param load: loads a scenario by file or name (the boundary's ``load_scenario``)
+    """
+    scenario = scenario or values['scenario']
+    if scenario:
+        s = load(scenario)
+        return Settings(s.robot_spec(), s.control_rate, s.duration)
+    ratio = values['physics_rate'] / values['odom_rate']
+    if ratio < 1.0 or abs(ratio - round(ratio)) > 1e-9:
+        msg = (f"parameter 'physics_rate' must be an integer multiple of odom_rate "
+               f'({values["odom_rate"]:g} Hz), got {values["physics_rate"]:g}')
+        raise ParameterError(msg)
+    events = ()
+    if values['wheel_radius_scale'] != 1.0 or values['track_width_scale'] != 1.0:
+        events = (ModelUncertainty(0.0, wheel_radius_scale=values['wheel_radius_scale'],
+                                   track_width_scale=values['track_width_scale']),)
+    try:
+        robot = RobotSpec(
+            geometry=DiffDriveGeometry(values['wheel_radius'], values['track_width'],
+                                       values['max_wheel_speed']),
+            schedule=DisturbanceSchedule(events),
+            noise=OdometryNoise(position_std=values['position_noise_std'],
+                                heading_std=values['heading_noise_std']),
+            period=1.0 / values['odom_rate'],
+            substeps=int(round(ratio)),
+            initial_pose=Pose2D(values['initial_x'], values['initial_y'],
+                                values['initial_theta']),
+            initial_speed=values['initial_speed'], seed=values['seed'],
+            actuators=Actuators(values['actuator_time_constant'],
+                                values['actuator_dead_time'],
+                                values['max_wheel_acceleration'] or math.inf),
+            odometry=OdometrySource(values['odometry_pose'], values['odometry_twist'],
+                                    values['encoder_resolution'],
+                                    latency=values['odometry_latency'],
+                                    clock_offset=values['clock_offset']),
+            localization=Localization(values['localization_rate'],
+                                      values['localization_latency'],
+                                      values['localization_position_std'],
+                                      values['localization_heading_std']))
+    except ValueError as error:
+        raise ParameterError(f'simulator parameters: {error}') from None
+    return Settings(robot, values['odom_rate'], values['duration'])
+
+
+def fleet_settings(values: Dict, load: Callable[[str], 'Scenario']) -> List[Settings]:
+    """Return the settings of each hosted base: one, or one per entry of ``robots``."""
+    robots, scenarios = values['robots'], values['robot_scenarios']
+    if not robots:
+        if scenarios:
+            raise ParameterError("parameter 'robot_scenarios' needs 'robots'")
+        return [settings_from(values, load=load)]
+    if len(set(robots)) != len(robots):
+        raise ParameterError(f"parameter 'robots' names a robot twice: {list(robots)}")
+    if scenarios and len(scenarios) != len(robots):
+        msg = (f"parameter 'robot_scenarios' must give one scenario per robot "
+               f'({len(robots)}), got {len(scenarios)}')
+        raise ParameterError(msg)
+    fleet = [settings_from(values, scenario, load) for scenario in
+             (scenarios or [''] * len(robots))]
+    rates = sorted({s.odom_rate for s in fleet})
+    if len(rates) > 1:
+        msg = (f'a fleet shares one clock and steps together: every robot needs the same '
+               f'control rate, got {", ".join(f"{r:g}" for r in rates)} Hz')
+        raise ParameterError(msg)
+    return fleet
