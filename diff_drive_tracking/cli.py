@@ -40,7 +40,7 @@ from .core.laws import Law, PAPER_LAWS
 from .core.metrics import STEADY_FROM, tracking_metrics, TrackingMetrics
 from .core.scenario import ScenarioError
 from .core.simulation import simulate
-from .studies.calibration import calibrate, GRID
+from .studies.calibration import calibrate, format_calibration
 from .studies.family import HELD_OUT_SEED, TRAINING_SEED
 from .studies.table import format_table, PAPER_SCENARIOS, PAPER_TABLE_1
 
@@ -143,13 +143,7 @@ def run_calibrate(scenario_name: str, *, top: int) -> str:
         msg = (f'scenario {scenario.name!r}: calibration needs a paper scenario '
                f'({", ".join(PAPER_SCENARIOS)})')
         raise ScenarioError(msg)
-    lines = [f'{scenario.name}: FF target x {target[0]:.4f} m, y {target[1]:.4f} m',
-             f'{"deviation":>10}  ' + '  '.join(GRID) + '  rmse_x  rmse_y']
-    for candidate in calibrate(scenario, target)[:top]:
-        values = '  '.join(f'{v:>{len(k)}g}' for k, v in zip(GRID, candidate.magnitudes))
-        lines.append(f'{candidate.deviation:>10.3f}  {values}  '
-                     f'{candidate.rmse[0]:.4f}  {candidate.rmse[1]:.4f}')
-    return '\n'.join(lines)
+    return format_calibration(scenario.name, target, calibrate(scenario, target)[:top])
 
 
 def progress_bar(stream=None):
@@ -170,7 +164,7 @@ def progress_bar(stream=None):
 
 def run_montecarlo_command(args) -> str:
     """Run a Monte Carlo study of one scenario; return the summary (text or JSON)."""
-    from .studies.montecarlo import METRICS, run_montecarlo, Variation
+    from .studies.montecarlo import format_study, METRICS, run_montecarlo, Variation
     from .core.laws import LAW_LABELS
     scenario = load_scenario(args.scenario)
     laws = [Law(name) for name in args.law] if args.law else [scenario.controller.law]
@@ -195,25 +189,15 @@ def run_montecarlo_command(args) -> str:
         return json.dumps({'scenario': scenario.name, 'variation': study.describe(),
                            'wall_time': study.wall_time, 'vectorized': study.vectorized,
                            'plot': plot, 'runs': study.rows(), 'summary': summary})
-    way = 'at once' if study.vectorized else 'one by one (not vectorized)'
-    lines = [f'{scenario.name}: {args.runs} runs per law {way} in {study.wall_time:.1f} s',
-             f'varied: {", ".join(f"{k} {v}" for k, v in study.describe().items())}',
-             f'{"law":<7}{"metric":<20}{"mean":>9}{"p50":>9}{"p95":>9}{"max":>9}   [mm]']
-    for law, by_metric in summary.items():
-        for name, stats in by_metric.items():
-            lines.append(f'{law:<7}{name:<20}' + ''.join(
-                f'{1e3 * stats[k]:>9.2f}' for k in ('mean', 'p50', 'p95', 'max')))
-    if plot:
-        lines.append(f'box plot: {plot}')
-    return '\n'.join(lines)
+    return format_study(study, scenario.name, args.runs, plot)
 
 
 def run_benchmark_command(args) -> str:
     """Run the tracking benchmark; return its table (or JSON rows)."""
     import tempfile
     from .core.laws import LAW_LABELS
-    from .studies.benchmark import (BenchmarkError, format_rows, format_summary, load_suite,
-                                    ROW_KEYS, run_benchmark, summary)
+    from .studies.benchmark import (BenchmarkError, format_benchmark, load_suite, ROW_KEYS,
+                                    run_benchmark)
     try:
         suite = load_suite(args.suite, args.file)
     except BenchmarkError as error:
@@ -235,22 +219,8 @@ def run_benchmark_command(args) -> str:
                  for law, run in by_law.items()})
     if args.json:
         return json.dumps([{key: r[key] for key in ROW_KEYS} for r in rows], indent=2)
-    mode = 'through the nodes in lockstep' if args.nodes else 'offline'
-    lines = [f'suite {suite.name}: {len(suite.scenarios)} scenarios x {len(suite.laws)} laws '
-             f'{mode}; gains tuned on {suite.training} (config/benchmark.yaml)']
-    if len(suite.scenarios) <= MAX_ROWS_SHOWN or args.rows:
-        lines.append(format_rows(rows))
-    lines += ['', 'over the scenarios, per law: median (p50) and 90th percentile (p90)',
-              format_summary(summary(rows))]
-    if args.nodes:
-        worst = max(abs(r[axis] / o[axis] - 1.0) for name in result.runs
-                    for law in result.runs[name]
-                    for r, o in [(result.runs[name][law].row, result.offline[name][law].row)]
-                    for axis in ('rmse_x', 'rmse_y') if o[axis] > 1e-4)
-        lines.append(f'largest difference to the offline runs: {100 * worst:.2f} % of an RMSE')
-    if args.plots:
-        lines.append(f'figures in {args.plots}/benchmark_<scenario>.png')
-    return '\n'.join(lines)
+    return format_benchmark(result, rows_shown=MAX_ROWS_SHOWN if not args.rows else None,
+                            plots=args.plots)
 
 
 def progress_lines():
@@ -266,7 +236,7 @@ def progress_lines():
 def run_tune_command(args) -> str:
     """Search the gains of one law over scenarios; return the table and the YAML snippet."""
     from .studies.family import family
-    from .studies.tune import held_out_costs, optimize, parameter_snippet, tune
+    from .studies.tune import format_tuning, held_out_costs, optimize, parameter_snippet, tune
     scenarios = [load_scenario(name) for name in args.scenarios]
     if args.family:
         scenarios += family(args.family, args.family_seed)
@@ -307,32 +277,8 @@ def run_tune_command(args) -> str:
                            'held_out': held_out,
                            'candidates': [c.as_dict(space) for c in tuning.candidates],
                            'snippet': parameter_snippet(tuning, command)}, indent=2)
-    names = [name.replace('natural_frequency', 'wn').replace('damping', 'zeta')
-             .replace('lqr_q_', 'q').replace('kanayama_', '').replace('_time', '')
-             for name in space.names]
-    width = max(10, *(len(n) + 2 for n in names))
-    on = (f'{len(scenarios)} scenarios ({", ".join(s.name for s in scenarios[:3])}, ...)'
-          if len(scenarios) > 4 else ', '.join(s.name for s in scenarios))
-    lines = [f'{len(tuning.candidates)} candidates of law {law.value} on {on}; cost = '
-             f'rmse_position + {args.effort_weight:g} s^2 x effort [m/s^2]',
-             f'{"rank":>4} ' + ''.join(f'{n:>{width}}' for n in names) +
-             f'{"cost mm":>9}{"rmse mm":>9}{"effort":>8}{"over":>6}   gains']
-
-    def row(rank: str, c) -> str:
-        return (f'{rank:>4} ' + ''.join(f'{v:>{width}.3g}' for v in c.parameters) +
-                f'{1e3 * c.cost:>9.3f}{1e3 * c.rmse_position:>9.3f}{c.effort:>8.3f}'
-                f'{100 * c.over_limit:>5.1f}%   ' + ', '.join(f'{k:.3g}' for k in c.gains))
-    for rank, candidate in enumerate(tuning.candidates[:args.top], start=1):
-        lines.append(row(str(rank), candidate))
-    lines.append(row('own', tuning.baseline) + '   (the scenario gains)')
-    if held_out is not None:
-        lines.append(f'held-out family ({args.held_out} scenarios, seed {args.held_out_seed}):'
-                     f' cost {1e3 * held_out["best"]["cost"]:.3f} mm with the best, '
-                     f'{1e3 * held_out["baseline"]["cost"]:.3f} mm with the scenario gains '
-                     f'(training: {1e3 * tuning.best.cost:.3f} and '
-                     f'{1e3 * tuning.baseline.cost:.3f} mm)')
-    lines += ['', parameter_snippet(tuning, command)]
-    return '\n'.join(lines)
+    return format_tuning(tuning, scenarios, effort_weight=args.effort_weight, top=args.top,
+                         held_out=held_out, command=command)
 
 
 MAX_ROWS_SHOWN = 20  # a benchmark suite larger than this prints its summary only

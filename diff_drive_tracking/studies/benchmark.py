@@ -334,3 +334,30 @@ def format_rows(rows: Sequence[Dict[str, object]]) -> str:
                      f'{1e3 * r["steady_rmse"]:>8.2f}{settle:>8}{r["effort_v"]:>8.2f}'
                      f'{r["effort_omega"]:>8.1f}{100 * r["saturated"]:>6.1f}')
     return '\n'.join(lines)
+
+
+def format_benchmark(result: Benchmark, *, rows_shown: Optional[int] = None,
+                     plots: Optional[str] = None) -> str:
+    """
+    Return the benchmark as the text ``ddt benchmark`` prints.
+
+    :param rows_shown: a suite of more scenarios prints its summary only (None: every row)
+    :param plots: where the figures went, to say so
+    """
+    suite, rows = result.suite, result.rows()
+    mode = 'through the nodes in lockstep' if result.nodes else 'offline'
+    lines = [f'suite {suite.name}: {len(suite.scenarios)} scenarios x {len(suite.laws)} laws '
+             f'{mode}; gains tuned on {suite.training} (config/benchmark.yaml)']
+    if rows_shown is None or len(suite.scenarios) <= rows_shown:
+        lines.append(format_rows(rows))
+    lines += ['', 'over the scenarios, per law: median (p50) and 90th percentile (p90)',
+              format_summary(summary(rows))]
+    if result.nodes:
+        worst = max(abs(r[axis] / o[axis] - 1.0) for name in result.runs
+                    for law in result.runs[name]
+                    for r, o in [(result.runs[name][law].row, result.offline[name][law].row)]
+                    for axis in ('rmse_x', 'rmse_y') if o[axis] > 1e-4)
+        lines.append(f'largest difference to the offline runs: {100 * worst:.2f} % of an RMSE')
+    if plots:
+        lines.append(f'figures in {plots}/benchmark_<scenario>.png')
+    return '\n'.join(lines)

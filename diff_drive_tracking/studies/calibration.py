@@ -69,3 +69,16 @@ def calibrate(scenario: Scenario, target: Tuple[float, float], *,
         deviation = max(abs(m.rmse_x / target[0] - 1.0), abs(m.rmse_y / target[1] - 1.0))
         candidates.append(Candidate(deviation, magnitudes, (m.rmse_x, m.rmse_y)))
     return sorted(candidates)
+
+
+def format_calibration(name: str, target: Tuple[float, float],
+                       candidates: Sequence[Candidate]) -> str:
+    """Return the ranked candidates as the table ``ddt calibrate`` prints."""
+    lines = [f'{name}: FF target x {target[0]:.4f} m, y {target[1]:.4f} m',
+             f'{"deviation":>10}  ' + '  '.join(GRID) + '  rmse_x  rmse_y']
+    for candidate in candidates:
+        values = '  '.join(f'{v:>{len(k)}g}' for k, v in zip(GRID, candidate.magnitudes))
+        lines.append(f'{candidate.deviation:>10.3f}  {values}  '
+                     f'{candidate.rmse[0]:.4f}  {candidate.rmse[1]:.4f}')
+    return '\n'.join(lines)
+

@@ -167,3 +167,18 @@ def run_montecarlo(scenario: Scenario, runs: int, variation: Variation,
                                  for m in batch.metrics])
     return MonteCarlo(scenario, variation, scenarios, metrics,
                       time.perf_counter() - began, vectorized)
+
+
+def format_study(study: MonteCarlo, name: str, runs: int, plot: Optional[str] = None) -> str:
+    """Return the study's summary as the text ``ddt montecarlo`` prints [mm]."""
+    way = 'at once' if study.vectorized else 'one by one (not vectorized)'
+    lines = [f'{name}: {runs} runs per law {way} in {study.wall_time:.1f} s',
+             f'varied: {", ".join(f"{k} {v}" for k, v in study.describe().items())}',
+             f'{"law":<7}{"metric":<20}{"mean":>9}{"p50":>9}{"p95":>9}{"max":>9}   [mm]']
+    for law, by_metric in study.summary().items():
+        for metric, stats in by_metric.items():
+            lines.append(f'{law:<7}{metric:<20}' + ''.join(
+                f'{1e3 * stats[k]:>9.2f}' for k in ('mean', 'p50', 'p95', 'max')))
+    if plot:
+        lines.append(f'box plot: {plot}')
+    return '\n'.join(lines)

@@ -419,3 +419,35 @@ def parameter_snippet(tuning: Tuning, command: Optional[str] = None) -> str:
         lines.append(f'    {name}: {value:.6g}' if isinstance(value, float)
                      else f'    {name}: {value}')
     return '\n'.join(lines)
+
+
+def format_tuning(tuning: Tuning, scenarios: Sequence[Scenario], *, effort_weight: float,
+                  top: int, held_out: Optional[Dict] = None, command: str = 'ddt tune') -> str:
+    """Return the tuning as the text ``ddt tune`` prints: ranked candidates, the snippet."""
+    space, law = tuning.space, tuning.law
+    names = [name.replace('natural_frequency', 'wn').replace('damping', 'zeta')
+             .replace('lqr_q_', 'q').replace('kanayama_', '').replace('_time', '')
+             for name in space.names]
+    width = max(10, *(len(n) + 2 for n in names))
+    on = (f'{len(scenarios)} scenarios ({", ".join(s.name for s in scenarios[:3])}, ...)'
+          if len(scenarios) > 4 else ', '.join(s.name for s in scenarios))
+    lines = [f'{len(tuning.candidates)} candidates of law {law.value} on {on}; cost = '
+             f'rmse_position + {effort_weight:g} s^2 x effort [m/s^2]',
+             f'{"rank":>4} ' + ''.join(f'{n:>{width}}' for n in names) +
+             f'{"cost mm":>9}{"rmse mm":>9}{"effort":>8}{"over":>6}   gains']
+
+    def row(rank: str, c) -> str:
+        return (f'{rank:>4} ' + ''.join(f'{v:>{width}.3g}' for v in c.parameters) +
+                f'{1e3 * c.cost:>9.3f}{1e3 * c.rmse_position:>9.3f}{c.effort:>8.3f}'
+                f'{100 * c.over_limit:>5.1f}%   ' + ', '.join(f'{k:.3g}' for k in c.gains))
+    for rank, candidate in enumerate(tuning.candidates[:top], start=1):
+        lines.append(row(str(rank), candidate))
+    lines.append(row('own', tuning.baseline) + '   (the scenario gains)')
+    if held_out is not None:
+        lines.append(f'held-out family ({held_out["scenarios"]} scenarios, seed '
+                     f'{held_out["seed"]}): cost {1e3 * held_out["best"]["cost"]:.3f} mm with '
+                     f'the best, {1e3 * held_out["baseline"]["cost"]:.3f} mm with the scenario '
+                     f'gains (training: {1e3 * tuning.best.cost:.3f} and '
+                     f'{1e3 * tuning.baseline.cost:.3f} mm)')
+    lines += ['', parameter_snippet(tuning, command)]
+    return '\n'.join(lines)
