@@ -81,4 +81,3 @@ def format_calibration(name: str, target: Tuple[float, float],
         lines.append(f'{candidate.deviation:>10.3f}  {values}  '
                      f'{candidate.rmse[0]:.4f}  {candidate.rmse[1]:.4f}')
     return '\n'.join(lines)
-
