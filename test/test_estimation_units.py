@@ -1,0 +1,223 @@
+"""
+Unit tests of the state estimate (core/estimation.py): the EKF step, its start, the gate,
+the latency prediction, and the configuration's bounds.
+
+The EKF's covariance is held to a finite-difference linearization of its own motion step,
+and the prediction to the closed form of a first-order lag, so that a wrong entry of the
+Jacobian or a wrong constant shows as a number, not only as a slower convergence.
+"""
+
+import math
+
+from diff_drive_tracking.core.estimation import (CommandRecord, EstimatorConfig, predict,
+                                                 SpeedScaleFilter)
+from diff_drive_tracking.core.model import Pose2D, Twist2D
+import numpy as np
+import pytest
+
+QUIET = EstimatorConfig(speed_source='estimate', scale_drift=0.0, slip_std=0.0)
+
+
+def motion(state, twist, dt):
+    """Return the filter's motion step of ``state`` (no covariance)."""
+    new, _ = SpeedScaleFilter(QUIET)._predict(np.asarray(state, dtype=float),
+                                              np.zeros((5, 5)), twist, np.zeros(2), dt)
+    return new
+
+
+def jacobian(state, twist, dt, h=1e-7):
+    """Return d motion / d state by central differences."""
+    columns = []
+    for k in range(5):
+        step = np.zeros(5)
+        step[k] = h
+        columns.append((motion(state + step, twist, dt) - motion(state - step, twist, dt)) /
+                       (2 * h))
+    return np.array(columns).T
+
+
+STATE = np.array([0.3, -0.2, 0.7, 1.15, 0.9])
+TWIST = Twist2D(0.5, 0.4)
+DT = 0.05
+
+
+def test_the_covariance_moves_with_the_jacobian_of_the_motion_step():
+    rng = np.random.default_rng(3)
+    root = rng.normal(size=(5, 5))
+    cov = root @ root.T + 0.1 * np.eye(5)
+    _, moved = SpeedScaleFilter(QUIET)._predict(STATE, cov, TWIST, np.zeros(2), DT)
+    j = jacobian(STATE, TWIST, DT)
+    expected = j @ cov @ j.T
+    # the filter linearizes about the step's mid heading: exact to O((omega dt)^2)
+    assert np.max(np.abs(moved - expected)) < 1e-4 * np.max(np.abs(expected))
+
+
+def test_the_twist_noise_enters_the_pose_as_the_motion_step_says():
+    twist_var = np.array([4e-2, 9e-2])
+    _, q = SpeedScaleFilter(QUIET)._predict(STATE, np.zeros((5, 5)), TWIST, twist_var, DT)
+    h = 1e-7
+    by_twist = []
+    for k in range(2):
+        up, down = list(TWIST), list(TWIST)
+        up[k] += h
+        down[k] -= h
+        by_twist.append((motion(STATE, Twist2D(*up), DT) -
+                         motion(STATE, Twist2D(*down), DT)) / (2 * h))
+    g = np.array(by_twist).T
+    expected = g @ np.diag(twist_var) @ g.T
+    assert np.allclose(q[3:, :], 0.0) and np.allclose(q[:, 3:], 0.0)   # no twist noise
+    # the filter leaves out how yaw-rate noise moves x and y within one step (second order
+    # in dt): 1.1 % of the largest entry here
+    assert np.max(np.abs(q - expected)) < 2.5e-2 * np.max(np.abs(expected))
+
+
+def test_the_scales_drift_and_the_pose_wanders_by_their_configured_rates():
+    config = EstimatorConfig(speed_source='estimate', scale_drift=0.03, slip_std=0.004)
+    _, q = SpeedScaleFilter(config)._predict(STATE, np.zeros((5, 5)), TWIST, np.zeros(2),
+                                             0.5)
+    assert q[3, 3] == pytest.approx(0.03 ** 2 * 0.5) and q[4, 4] == pytest.approx(q[3, 3])
+    assert q[0, 0] == pytest.approx(0.004 ** 2 * 0.5) and q[1, 1] == pytest.approx(q[0, 0])
+    assert q[2, 2] == 0.0
+
+
+def test_the_filter_starts_at_the_first_pose_with_unit_scales_and_their_prior():
+    config = EstimatorConfig(speed_source='estimate', initial_scale_std=0.3, pose_std=0.02,
+                             heading_std=0.05)
+    for start in ('odometry', 'fix'):
+        f = SpeedScaleFilter(config)
+        if start == 'odometry':
+            f.add_odometry(1.0, Pose2D(0.1, 0.2, 0.3), Twist2D(0.5, 0.1))
+        else:
+            f.add_pose(1.0, Pose2D(0.1, 0.2, 0.3))
+        e = f.estimate
+        assert (e.t, tuple(e.pose), e.scale_v, e.scale_omega) == (1.0, (0.1, 0.2, 0.3), 1.0,
+                                                                  1.0)
+        cov = f._history[-1].cov
+        assert np.allclose(np.diag(cov), [0.02 ** 2, 0.02 ** 2, 0.05 ** 2, 0.09, 0.09])
+
+
+def test_a_message_variance_is_used_only_when_every_one_is_a_positive_number():
+    config = EstimatorConfig(pose_source='localization', pose_std=0.02, heading_std=0.05)
+    configured = [0.02 ** 2, 0.02 ** 2, 0.05 ** 2]
+    for given, expected in (((1e-4, 2e-4, 3e-4), [1e-4, 2e-4, 3e-4]),
+                            ((1, 2, 3), [1.0, 2.0, 3.0]),
+                            ((0.0, 2e-4, 3e-4), configured),
+                            ((1e-4, math.nan, 3e-4), configured),
+                            ((1e-4, 2e-4, -1.0), configured), (None, configured)):
+        f = SpeedScaleFilter(config)
+        f.add_pose(1.0, Pose2D(0.0, 0.0, 0.0), given)
+        cov = f._history[-1].cov
+        assert cov.dtype == float and np.allclose(np.diag(cov)[:3], expected), given
+
+
+def test_a_pose_after_the_only_state_is_predicted_to_with_that_state_s_twist():
+    f = SpeedScaleFilter(EstimatorConfig(pose_source='localization', speed_source='estimate'))
+    f.add_pose(0.0, Pose2D(0.0, 0.0, 0.0))
+    f.add_pose(1.0, Pose2D(0.0, 0.0, 0.0))      # a pose at rest: it was at rest
+    assert tuple(f.estimate.pose) == (0.0, 0.0, 0.0)
+    g = SpeedScaleFilter(EstimatorConfig(speed_source='estimate'))
+    g.add_odometry(1.0, Pose2D(0.0, 0.0, 0.0), Twist2D(0.5, 0.0))
+    g.add_pose(1.1, Pose2D(0.05, 0.0, 0.0))     # where the first twist took it
+    assert g.estimate.t == 1.1 and g.estimate.pose.x == pytest.approx(0.05, abs=1e-12)
+
+
+def test_odometry_at_the_latest_stamp_again_changes_nothing():
+    f = SpeedScaleFilter(EstimatorConfig(speed_source='estimate'))
+    f.add_odometry(1.0, Pose2D(0.0, 0.0, 0.0), Twist2D(0.5, 0.0))
+    f.add_odometry(1.1, Pose2D(0.06, 0.0, 0.0), Twist2D(0.5, 0.0))
+    before = (f.estimate, len(f._history))
+    f.add_odometry(1.1, Pose2D(0.3, 0.1, 0.2), Twist2D(0.9, 0.3))
+    assert (f.estimate, len(f._history)) == before
+
+
+@pytest.mark.parametrize('sigmas, resets', [(6.0, 0), (10.0, 1)])
+def test_the_gate_resets_a_pose_beyond_it_and_keeps_the_scales_uncertainty(sigmas, resets):
+    config = EstimatorConfig(pose_source='localization', speed_source='estimate',
+                             pose_std=0.01, heading_std=0.01, initial_scale_std=0.2)
+    f = SpeedScaleFilter(config)
+    f.add_pose(0.0, Pose2D(0.0, 0.0, 0.0), (1e-8, 1e-8, 1e-8))
+    scales_before = f._history[-1].cov[3:, 3:].copy()
+    # the innovation's spread is sqrt(1e-8 + 1e-4) in x: a jump of ``sigmas`` of it
+    jump = sigmas * math.sqrt(1e-8 + 1e-4)
+    f.add_pose(0.0 + 1e-9, Pose2D(jump, 0.0, 0.0))
+    assert f.resets == resets
+    if resets:
+        assert f.estimate.pose.x == jump
+        cov = f._history[-1].cov
+        assert np.allclose(cov[:3, :3], np.diag([1e-4, 1e-4, 1e-4]))
+        assert np.allclose(cov[3:, 3:], scales_before) and np.allclose(cov[:3, 3:], 0.0)
+        f.add_pose(2e-9, Pose2D(2 * jump + 1.0, 0.0, 0.0))
+        assert f.resets == 2
+
+
+# --- the latency prediction ------------------------------------------------------------
+
+def lagged(tau, dead=0.0):
+    """Return a base with a first-order speed lag ``tau`` and dead time ``dead`` [s]."""
+    return EstimatorConfig(latency_compensation=True, actuator_time_constant=tau,
+                           actuator_dead_time=dead)
+
+
+@pytest.mark.parametrize('tau', [0.05, 0.3, 2.0])
+def test_the_prediction_follows_the_closed_form_of_the_first_order_lag(tau):
+    w0, g, horizon = 0.5, 0.2, 0.4
+    sent = [CommandRecord(0.0, Twist2D(g, 0.0))]       # acts from t_from on (no dead time)
+    pose, wheels = predict(Pose2D(0.0, 0.0, 0.0), Twist2D(w0, 0.0), -1e-9, horizon - 1e-9,
+                           sent, lagged(tau))
+    distance = g * horizon + (w0 - g) * tau * (1.0 - math.exp(-horizon / tau))
+    assert pose.x == pytest.approx(distance, rel=1e-6) and pose.y == 0.0
+    assert wheels.v == pytest.approx(g + (w0 - g) * math.exp(-horizon / tau), rel=1e-6)
+
+
+def test_a_command_sent_a_dead_time_before_the_measurement_is_in_it_already():
+    dead = 0.1
+    sent = [CommandRecord(0.9, Twist2D(0.0, 0.0)), CommandRecord(1.0, Twist2D(0.2, 0.0))]
+    # measured at 1.0 + dead: the first command acts from 1.0, the second from 1.1
+    pose, wheels = predict(Pose2D(0.0, 0.0, 0.0), Twist2D(0.5, 0.0), 1.0, 1.2, sent,
+                           lagged(0.0, dead))
+    assert wheels.v == 0.2 and pose.x == pytest.approx(0.5 * 0.1 + 0.2 * 0.1)
+    pose, wheels = predict(Pose2D(0.0, 0.0, 0.0), Twist2D(0.5, 0.0), 1.1, 1.2, sent,
+                           lagged(0.0, dead))
+    assert wheels.v == 0.5 and pose.x == pytest.approx(0.05)   # both seen: nothing new
+
+
+def test_the_prediction_scales_the_speed_by_the_estimate():
+    pose, _ = predict(Pose2D(0.0, 0.0, 0.0), Twist2D(0.5, 1.0), 0.0, 0.2, [], lagged(0.0),
+                      (1.2, 0.5))
+    theta = 0.5 * 1.0 * 0.2
+    radius = 1.2 * 0.5 / 0.5
+    assert pose.theta == pytest.approx(theta)
+    assert pose.x == pytest.approx(radius * math.sin(theta))
+
+
+# --- the configuration ---------------------------------------------------------------------
+
+BOUNDED = [('actuator_dead_time', 5.0), ('actuator_time_constant', 5.0),
+           ('scale_drift', 10.0), ('initial_scale_std', 10.0), ('pose_std', 100.0),
+           ('heading_std', 10.0), ('twist_std', 100.0), ('slip_std', 10.0)]
+
+
+@pytest.mark.parametrize('name, high', BOUNDED)
+def test_each_noise_and_time_is_taken_within_its_bounds_and_refused_beyond(name, high):
+    for value in (0.0, high):
+        assert getattr(EstimatorConfig(**{name: value}), name) == value
+    for value in (-1e-9, math.nextafter(high, math.inf), math.nan):
+        with pytest.raises(ValueError, match=f'^{name} must be in \\[0, {high:g}\\], got'):
+            EstimatorConfig(**{name: value})
+
+
+def test_the_gate_the_dead_reckoning_and_the_sources_are_refused_by_name():
+    assert EstimatorConfig(gate=1.0).gate == 1.0 and EstimatorConfig(gate=1e3).gate == 1e3
+    for gate in (math.nextafter(1.0, 0.0), 1000.5, math.nan):
+        with pytest.raises(ValueError, match=r'^gate must be in \[1, 1000\] standard'):
+            EstimatorConfig(gate=gate)
+    assert EstimatorConfig(max_dead_reckoning=math.inf).max_dead_reckoning == math.inf
+    for bound in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match='^max_dead_reckoning must be > 0 m'):
+            EstimatorConfig(max_dead_reckoning=bound)
+    with pytest.raises(ValueError, match="^speed_source must be one of odometry, estimate, "
+                                         "commanded, got 'wheels'"):
+        EstimatorConfig(speed_source='wheels')
+    with pytest.raises(ValueError, match="^pose_source must be one of odometry, "
+                                         "localization, got 'gps'"):
+        EstimatorConfig(pose_source='gps')
