@@ -1,6 +1,5 @@
 """
-Unit tests of the state estimate (core/estimation.py): the EKF step, its start, the gate,
-the latency prediction, and the configuration's bounds.
+Unit tests of the state estimate (core/estimation.py): the EKF, the prediction, the bounds.
 
 The EKF's covariance is held to a finite-difference linearization of its own motion step,
 and the prediction to the closed form of a first-order lag, so that a wrong entry of the
@@ -215,9 +214,9 @@ def test_the_gate_the_dead_reckoning_and_the_sources_are_refused_by_name():
     for bound in (0.0, -1.0, math.nan):
         with pytest.raises(ValueError, match='^max_dead_reckoning must be > 0 m'):
             EstimatorConfig(max_dead_reckoning=bound)
-    with pytest.raises(ValueError, match="^speed_source must be one of odometry, estimate, "
+    with pytest.raises(ValueError, match='^speed_source must be one of odometry, estimate, '
                                          "commanded, got 'wheels'"):
         EstimatorConfig(speed_source='wheels')
-    with pytest.raises(ValueError, match="^pose_source must be one of odometry, "
+    with pytest.raises(ValueError, match='^pose_source must be one of odometry, '
                                          "localization, got 'gps'"):
         EstimatorConfig(pose_source='gps')

@@ -51,24 +51,59 @@ __all__ = ['Controller', 'main', 'NO_CLOCK_WARNING', 'SPECS']
 
 
 class Controller(FailSafe, Node):
-    """The tracking controller node."""
+    """
+    The tracking controller node, configured and activated as it starts.
 
-    managed = False   # a LifecycleController builds itself on configure
+    It goes through the same lifecycle as the managed node
+    (:class:`.lifecycle_controller.LifecycleController`): :meth:`configure` (validate the
+    parameters, create the topics and timers), :meth:`activate` (track), :meth:`deactivate`
+    (one zero, then quiet) and :meth:`cleanup`; this node runs the first two at once.
+    """
 
     def __init__(self, **kwargs):
         super().__init__('controller', **kwargs)
-        # a managed node declares what it is given and refuses bad values on configure
-        self._values = parameters.declare(self, SPECS, check=not self.managed)
+        self._declare(check=True)
+        self.configure()
+        self.activate()
+
+    def _declare(self, *, check: bool) -> None:
+        """
+        Declare the parameters and their callbacks; nothing is configured yet.
+
+        :param check: refuse a bad value now (False: a managed node says it on configure)
+        """
+        self._values = parameters.declare(self, SPECS, check=check)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(lambda parameters: guard_clock(self))
         guard_clock(self)
         self.settings: Optional[Settings] = None
         self._failure: Optional[str] = None   # what a callback raised (see fail)
-        self._active = not self.managed   # commands go out (a managed node: once active)
+        self._active = False      # commands go out only while active
         self._before: Optional[Tuple[set, set, set]] = None   # entities before _build
-        if not self.managed:
-            self.settings = settings_from(self._values)
-            self._build()
+
+    def configure(self) -> None:
+        """Validate the parameters and build the controller; ParameterError if refused."""
+        self._values = parameters.read(self, SPECS, self._values)
+        self.settings = settings_from(self._values)
+        self._failure = None     # configured again after a fault: a fresh start
+        self._build()
+
+    def activate(self) -> None:
+        """Start tracking from a fresh law state."""
+        self.tracker = Tracker(self.settings.law, self.tracker.period,
+                               self.settings.input_timeout)
+        self.inputs.answered, self._status, self._rested = None, None, False
+        self._active = True
+
+    def deactivate(self) -> None:
+        """Send one zero and go quiet (the inputs are still heard)."""
+        self._send_zero()
+        self._active = False
+
+    def cleanup(self) -> None:
+        """Remove the topics and timers; the parameters stay."""
+        self._teardown()
+        self.settings = None
 
     def _build(self) -> None:
         """Create the tracking state, the topics and the timers from the settings."""

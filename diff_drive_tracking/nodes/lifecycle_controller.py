@@ -1,5 +1,5 @@
 """
-lifecycle_controller: the controller as a managed node (ROS 2 node lifecycle, REP 2002-like).
+lifecycle_controller: the controller as a managed node (the ROS 2 node lifecycle).
 
 The same controller as :class:`.controller.Controller`, brought up the way Nav2 brings up
 its servers: configure reads and validates the parameters and creates the topics, activate
@@ -9,12 +9,9 @@ shutdown does both.
 
 from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 
-from . import parameters
 from .controller import Controller
 from .node_main import run
 from .parameters import ParameterError
-from ..core.parameters.controller import settings_from, SPECS
-from ..core.tracker import Tracker
 
 
 class LifecycleController(Controller, LifecycleNode):
@@ -29,49 +26,41 @@ class LifecycleController(Controller, LifecycleNode):
     - shutdown: a zero if active, then as cleanup.
     """
 
-    managed = True
+    def __init__(self, **kwargs):
+        LifecycleNode.__init__(self, 'controller', **kwargs)   # configured on configure
+        self._declare(check=False)
 
     def on_configure(self, state: State) -> TransitionCallbackReturn:
         """Read and validate the parameters; build the controller."""
         try:
-            self._values = parameters.read(self, SPECS, self._values)
-            self.settings = settings_from(self._values)
+            self.configure()
         except ParameterError as error:
             self.get_logger().error(f'configure refused: {error}')
             return TransitionCallbackReturn.FAILURE
-        self._failure = None     # configured again after a fault: a fresh start
-        self._build()
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: State) -> TransitionCallbackReturn:
         """Start tracking from a fresh law state."""
-        self.tracker = Tracker(self.settings.law, self.tracker.period,
-                               self.settings.input_timeout)
-        self.inputs.answered, self._status, self._rested = None, None, False
-        self._active = True
+        self.activate()
         self.get_logger().info('active: tracking')
         return super().on_activate(state)
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
         """Send one zero and go quiet."""
-        self._send_zero()
-        self._active = False
+        self.deactivate()
         self.get_logger().info('inactive: one zero sent, commanding nothing')
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: State) -> TransitionCallbackReturn:
         """Remove the topics and timers; the parameters stay."""
-        self._teardown()
-        self.settings = None
+        self.cleanup()
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state: State) -> TransitionCallbackReturn:
         """Send a zero if active; then remove everything."""
         if self._active:
-            self._send_zero()
-            self._active = False
-        self._teardown()
-        self.settings = None
+            self.deactivate()
+        self.cleanup()
         return TransitionCallbackReturn.SUCCESS
 
     def on_error(self, state: State) -> TransitionCallbackReturn:
