@@ -284,3 +284,84 @@ def test_a_new_path_continues_from_its_point_nearest_the_reference():
     # on the start itself: the path as it is, no lead-in
     assert [(p.x, p.y) for p in _from_nearest(L_PATH, 0.0, 0.0)] == \
         [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0)]
+
+
+# --- PlanPhases: the controller's cycle on a plan -------------------------------------------
+
+def phases_on(points, now=9.0):
+    """Return the phases with ``points`` received at ``now``, and what was said."""
+    from diff_drive_tracking.core.plan import PlanPhases
+    follower = PlanFollower()
+    phases = PlanPhases(follower)
+    said = phases.received(follower.receive(points, now, 0.0), len(points))
+    return phases, said
+
+
+def odometry_at(stamp, x, y=0.0, v=0.0):
+    """Return odometry of the core: at ``stamp``, the robot at (x, y) heading along +x."""
+    from diff_drive_tracking.core.laws import MeasuredState
+    from diff_drive_tracking.core.tracker import Odometry
+    return Odometry(stamp, MeasuredState(Pose2D(x, y, 0.0), v), 0.0)
+
+
+def test_the_phases_follow_a_plan_say_so_and_are_idle_before_and_after():
+    from diff_drive_tracking.core.laws import ControllerConfig
+    from diff_drive_tracking.core.plan import Phase, PlanPhases, Said
+    from diff_drive_tracking.core.supervision import Status
+    from diff_drive_tracking.core.tracker import Tracker
+    tracker = Tracker(ControllerConfig(), 0.02, 0.5)
+    idle = PlanPhases(PlanFollower())
+    assert idle.cycle(tracker, 9.0, odometry_at(9.0, 0.0), 0.02, 0.05) == (None, None)
+    phases, said = phases_on(STAMPED)
+    assert phases.phase is Phase.FOLLOWING and said == Said('info', f'{NEW} (3 poses)')
+    out, said = phases.cycle(tracker, 12.0, odometry_at(12.0, 0.4), 0.02, 0.05)
+    assert out.status is Status.TRACKING and said is None
+    assert out.reference.t == 12.0 and float(out.reference.x) == pytest.approx(
+        float(phases.follower.sample(12.0).x))
+    # past the end plus the settling time: ramped to rest, then the final word
+    far = odometry_at(22.0, 2.0, 0.5)
+    tracker.command = type(tracker.command)(0.0, 0.0)
+    out, said = phases.cycle(tracker, 22.0, far, 0.02, 0.05)
+    assert out.status is Status.FINISHED and out.command == (0.0, 0.0)
+    assert said.level == 'info' and said.text.startswith('goal reached: at rest 0.000 m')
+    assert phases.phase is Phase.IDLE and not phases.follower.active
+
+
+def test_stopping_short_of_the_goal_is_a_warning_with_the_distance():
+    from diff_drive_tracking.core.laws import ControllerConfig
+    from diff_drive_tracking.core.tracker import Tracker
+    tracker = Tracker(ControllerConfig(), 0.02, 0.5)
+    phases, _ = phases_on(STAMPED)
+    out, said = phases.cycle(tracker, 22.0, odometry_at(22.0, 2.0, 0.2), 0.02, 0.05)
+    assert said.level == 'warn'
+    assert said.text == 'stopped 0.300 m from the last pose, beyond goal_tolerance 0.05 m'
+
+
+def test_a_cancel_ramps_to_rest_then_goes_idle():
+    from diff_drive_tracking.core.laws import ControllerConfig
+    from diff_drive_tracking.core.model import Twist2D
+    from diff_drive_tracking.core.plan import Phase, Said
+    from diff_drive_tracking.core.supervision import Status
+    from diff_drive_tracking.core.tracker import Tracker
+    tracker = Tracker(ControllerConfig(max_linear_acceleration=1.0), 0.02, 0.5)
+    phases, _ = phases_on(STAMPED)
+    said = phases.received(phases.follower.receive([], 12.0, 0.2), 0)
+    assert said == Said('info', f'{CANCELLED} (0 poses)') and phases.phase is Phase.STOPPING
+    tracker.command = Twist2D(0.03, 0.1)
+    out, said = phases.cycle(tracker, 12.0, odometry_at(12.0, 0.4, v=0.03), 0.02, 0.05)
+    assert out.status is Status.FINISHED and out.command == (pytest.approx(0.01), 0.0)
+    assert said is None and phases.phase is Phase.STOPPING
+    out, said = phases.cycle(tracker, 12.02, odometry_at(12.02, 0.4, v=0.01), 0.02, 0.05)
+    assert out.command == (0.0, 0.0) and said == Said('info', 'at rest after the cancel')
+    assert phases.phase is Phase.IDLE
+
+
+def test_a_repeat_says_nothing_and_at_the_goal_is_said_once():
+    from diff_drive_tracking.core.plan import AT_GOAL, CONTINUED, Phase, PlanPhases, Said
+    phases = PlanPhases(PlanFollower())
+    assert phases.received(SAME, 3) is None and phases.phase is Phase.IDLE
+    assert phases.received(AT_GOAL, 2) == Said('info', f'{AT_GOAL} (2 poses; said once)')
+    assert phases.received(AT_GOAL, 2) is None
+    assert phases.received(CONTINUED, 5) == Said('debug', f'{CONTINUED} (5 poses)')
+    assert phases.phase is Phase.FOLLOWING
+    assert phases.received(AT_GOAL, 2) is not None     # said again after a new plan

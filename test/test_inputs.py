@@ -1,0 +1,77 @@
+"""Unit tests of core/inputs.py: what the controller decides from its inputs alone."""
+
+import math
+
+from diff_drive_tracking.core.inputs import BACKWARD_JUMP, frames_differ, Inputs
+from diff_drive_tracking.core.laws import MeasuredState
+from diff_drive_tracking.core.model import Pose2D
+from diff_drive_tracking.core.tracker import Odometry
+from diff_drive_tracking.core.trajectories import Circle
+import pytest
+
+
+def odometry(stamp):
+    """Return odometry of the core at ``stamp``."""
+    return Odometry(stamp, MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.1), 0.0)
+
+
+def test_a_reference_sample_not_newer_than_the_latest_is_dropped():
+    inputs = Inputs(buffer=3)
+    for t in (1.0, 1.1, 1.1, 1.05, 1.2, 1.3):
+        inputs.add_reference(Circle().sample(t))
+    assert [float(s.t) for s in inputs.references] == [1.1, 1.2, 1.3]
+    assert inputs.latest_reference == 1.3
+
+
+def test_an_empty_path_cancels_and_a_new_span_is_news():
+    inputs = Inputs()
+    assert not inputs.cancelled and inputs.take_span((0.0, 10.0))
+    assert not inputs.take_span((0.0, 10.0))                    # the same Path again
+    assert inputs.take_span((None, None)) and inputs.cancelled
+    assert (inputs.start_time, inputs.end_time) == (-math.inf, -math.inf)
+    assert not inputs.take_span((None, None))
+
+
+def test_pending_odometry_waits_for_its_reference_and_the_path():
+    inputs = Inputs()
+    inputs.take_odometry(odometry(2.0), 2_000_000_000)
+    inputs.pending_since = 2.0
+    assert not inputs.answerable(2.0, 0.5, follows_path=False)   # no Path, no reference
+    assert inputs.answerable(2.0, 0.5, follows_path=True)        # a plan is there in full
+    inputs.take_span((0.0, 10.0))
+    inputs.add_reference(Circle().sample(1.98))
+    assert not inputs.answerable(2.0, 0.5, follows_path=False)   # older than the odometry
+    assert inputs.answerable(2.51, 0.5, follows_path=False)      # waited past the timeout
+    inputs.add_reference(Circle().sample(2.0))
+    assert inputs.answerable(2.0, 0.5, follows_path=False)
+
+
+def test_odometry_is_overdue_after_the_timeout_counted_from_the_first_clock():
+    inputs = Inputs()
+    inputs.clock_start = 1.0
+    assert not inputs.overdue(1.5, 0.5) and inputs.overdue(1.51, 0.5)
+    inputs.take_odometry(odometry(3.0), 3_000_000_000)
+    assert not inputs.overdue(3.5, 0.5) and inputs.overdue(3.5001, 0.5)
+
+
+def test_a_clock_jump_back_voids_the_inputs():
+    inputs = Inputs()
+    inputs.take_odometry(odometry(5.0), 5_000_000_000)
+    inputs.add_reference(Circle().sample(5.0))
+    inputs.answered = (5_000_000_000, 'answer')
+    assert inputs.jumped_back(5.0) is None
+    assert inputs.jumped_back(5.0 - BACKWARD_JUMP) is None         # within the tolerance
+    assert inputs.odometry is not None
+    assert inputs.jumped_back(2.0) == pytest.approx(3.0 - BACKWARD_JUMP)
+    assert (inputs.odometry, inputs.odometry_ns, inputs.answered) == (None, None, None)
+    assert not inputs.references
+
+
+def test_frames_differ_only_when_both_are_known():
+    assert not frames_differ('', 'map') and not frames_differ('odom', '')
+    assert not frames_differ('odom', 'odom') and frames_differ('odom', 'map')
+    inputs = Inputs()
+    inputs.frames.update(pose='odom', reference='map')
+    assert inputs.frames_differ()
+    said = inputs.frame_mismatch('odometry')
+    assert said.startswith("the pose (odometry) is in frame 'odom', the reference in 'map'")
