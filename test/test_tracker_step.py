@@ -301,3 +301,16 @@ def test_a_retuned_config_keeps_the_law_and_the_memory(recording):
     t.reconfigure(replace(t.config, max_linear_speed=0.5))
     step(t, 1.02)
     assert recording.calls[-1][2] == ('stepped', 1)
+
+
+def test_a_reset_forgets_the_law_the_last_stamp_and_the_commands_but_not_the_rmse(recording):
+    t = tracker()
+    step(t, 1.0)
+    step(t, 1.02)
+    samples_before = t.rmse.samples
+    assert t.memory is not None and t.last_stamp == 1.02 and len(t.commands) == 2
+    t.reset()
+    assert (t.memory, t.last_stamp, list(t.commands)) == (None, None, [])
+    assert t.rmse.samples == samples_before == 2
+    step(t, 0.5)      # the clock went back: the law starts afresh, dt is the period
+    assert recording.calls[-1][2] == ('started', 0.19) and recording.calls[-1][3] == PERIOD
