@@ -75,3 +75,69 @@ def test_frames_differ_only_when_both_are_known():
     assert inputs.frames_differ()
     said = inputs.frame_mismatch('odometry')
     assert said.startswith("the pose (odometry) is in frame 'odom', the reference in 'map'")
+
+
+# --- controller_cycle: hold, plan or stream ------------------------------------------------
+
+def cycle_parts():
+    """Return a tracker, inputs with a 10 s trajectory's Path, and idle plan phases."""
+    from diff_drive_tracking.core.laws import ControllerConfig
+    from diff_drive_tracking.core.plan import PlanFollower, PlanPhases
+    from diff_drive_tracking.core.tracker import Tracker
+    inputs = Inputs()
+    inputs.take_span((0.0, 10.0))
+    return Tracker(ControllerConfig(), 0.02, 0.5), inputs, PlanPhases(PlanFollower())
+
+
+def test_a_cycle_after_the_end_sends_the_zero_once_then_nothing():
+    from diff_drive_tracking.core.cycle import controller_cycle
+    from diff_drive_tracking.core.supervision import Status
+    tracker, inputs, phases = cycle_parts()
+    inputs.take_odometry(odometry(10.5), 10_500_000_000)
+    inputs.add_reference(Circle().sample(10.0))
+    kwargs = {'follows_path': False, 'frames_differ': lambda: False, 'tolerance': 0.05}
+    out, said = controller_cycle(tracker, inputs, phases, 10.5, 0.02, once_at_rest=True,
+                                 **kwargs)
+    assert out.status is Status.FINISHED and out.command == (0.0, 0.0) and said == []
+    assert controller_cycle(tracker, inputs, phases, 10.52, 0.02, once_at_rest=True,
+                            **kwargs) == (None, [])
+    out, _ = controller_cycle(tracker, inputs, phases, 10.54, 0.02, once_at_rest=False,
+                              **kwargs)
+    assert out.status is Status.FINISHED     # odometry trigger: every message answered
+    inputs.take_span((0.0, 20.0))            # a new trajectory: commands again
+    assert not inputs.rested
+
+
+def test_a_cycle_holds_on_differing_frames_and_an_idle_plan_sends_nothing():
+    from diff_drive_tracking.core.cycle import controller_cycle
+    from diff_drive_tracking.core.supervision import Status
+    tracker, inputs, phases = cycle_parts()
+    asked = []
+
+    def differ():
+        asked.append(True)
+        return True
+    out, _ = controller_cycle(tracker, inputs, phases, 1.0, 0.02, follows_path=False,
+                              frames_differ=differ, tolerance=0.05, once_at_rest=True)
+    assert out.status is Status.FRAME_MISMATCH and out.command == (0.0, 0.0)
+    asked.clear()
+    assert controller_cycle(tracker, inputs, phases, 1.02, 0.02, follows_path=True,
+                            frames_differ=differ, tolerance=0.05,
+                            once_at_rest=True) == (None, [])
+    assert asked == []                       # idle: nothing to hold
+
+
+def test_a_cycle_after_the_clock_jumped_back_starts_afresh_and_says_so():
+    from diff_drive_tracking.core.cycle import controller_cycle
+    from diff_drive_tracking.core.plan import Said
+    tracker, inputs, phases = cycle_parts()
+    inputs.take_odometry(odometry(5.0), 5_000_000_000)
+    kwargs = {'follows_path': False, 'frames_differ': lambda: False, 'tolerance': 0.05,
+              'once_at_rest': True}
+    controller_cycle(tracker, inputs, phases, 5.0, 0.02, **kwargs)
+    tracker.memory, tracker.last_stamp = 'old', 5.0
+    out, said = controller_cycle(tracker, inputs, phases, 1.0, 0.02, **kwargs)
+    assert said == [Said('warn', 'the clock jumped back by 4.000 s: dropping odometry and '
+                                 'reference, commanding zero')]
+    assert tracker.memory is None and tracker.last_stamp is None and inputs.odometry is None
+    assert out.command == (0.0, 0.0)

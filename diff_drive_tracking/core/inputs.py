@@ -46,6 +46,7 @@ class Inputs:
         self.pending = False        # odometry trigger: odometry waiting for its answer
         self.pending_since = 0.0    # [s] since when, on the node clock
         self.answered: Optional[Tuple[int, Any]] = None   # (odometry stamp ns, answer)
+        self.rested = False         # stream: at rest after the end, the final zero sent
         self.clock_start: Optional[float] = None    # [s] the first clock reading
         self._last_now: Optional[float] = None      # [s] the clock at the last cycle
 
@@ -68,6 +69,8 @@ class Inputs:
             span = CANCELLED_SPAN
         changed = span != (self.start_time, self.end_time)
         self.start_time, self.end_time = span
+        if changed:
+            self.rested = False     # a new trajectory: commands again
         return changed
 
     @property

@@ -30,6 +30,7 @@ from .node_main import run
 from .parameters import ParameterError
 from .views import diagnostic_values, Views
 from ..boundary import conversions as conv
+from ..core.cycle import controller_cycle
 from ..core.inputs import Inputs
 from ..core.laws import MeasuredState
 from ..core.model import Twist2D
@@ -92,7 +93,7 @@ class Controller(FailSafe, Node):
         """Start tracking from a fresh law state."""
         self.tracker = Tracker(self.settings.law, self.tracker.period,
                                self.settings.input_timeout)
-        self.inputs.answered, self._status, self._rested = None, None, False
+        self.inputs.answered, self.inputs.rested, self._status = None, False, None
         self._active = True
 
     def deactivate(self) -> None:
@@ -115,7 +116,6 @@ class Controller(FailSafe, Node):
         self._assembler = conv.ReferenceAssembler(UNPAIRED_LIMIT)
         self._status: Optional[Status] = None
         self._bad_inputs = set()
-        self._rested = False     # stream: at rest after the end, the final zero sent
         self._cmd_type = TwistStamped if settings.cmd_vel_stamped else Twist
         self._cmd_pub = self.create_publisher(self._cmd_type, 'cmd_vel', 10)
         self._command_msg = self._cmd_type()   # filled anew each cycle (publish copies it)
@@ -276,7 +276,6 @@ class Controller(FailSafe, Node):
         if span != (None, None) and not self.follows_path:
             self.inputs.frames['reference'] = conv.frame_of(msg)
         if self.inputs.take_span(span):
-            self._rested = False     # a new trajectory: commands again
             if self.inputs.cancelled and not was_cancelled:
                 self.get_logger().info('an empty Path: the trajectory is cancelled, '
                                        'ramping to rest')
@@ -368,36 +367,22 @@ class Controller(FailSafe, Node):
         if not self._active:
             return   # a managed node, not active: quiet
         inputs = self.inputs
-        jump = inputs.jumped_back(now)
-        if jump is not None:
-            self.get_logger().warn(f'the clock jumped back by {jump:.3f} s: dropping '
-                                   'odometry and reference, commanding zero')
-            self.tracker.reset()
-        idle = self.follows_path and self.phases.phase is Phase.IDLE
-        if not idle and self._frames_differ():
-            out = self.tracker.hold(now, Status.FRAME_MISMATCH)
-        elif self.follows_path:
-            out, said = self.phases.cycle(self.tracker, now, inputs.odometry, dt,
-                                          self._values['goal_tolerance'])
-            self._say(said)
-            if out is None:
-                if self.settings.trigger == 'odometry' and inputs.odometry_ns is not None:
-                    # a lockstep simulator waits for an answer to every odometry message
-                    inputs.answered = (inputs.odometry_ns, self._publish_command(
-                        Twist2D(0.0, 0.0), stamp_ns))
-                return  # idle: one zero was sent when it stopped; nothing more
-        else:
-            out = self.tracker.step(now, inputs.odometry, inputs.references,
-                                    inputs.end_time, dt=dt, start_time=inputs.start_time,
-                                    trajectory_known=inputs.end_time is not None)
-            at_rest = out.status is Status.FINISHED and out.command == (0.0, 0.0)
-            if at_rest and self.settings.trigger == 'timer':
-                if self._rested:
-                    return   # after the end, at rest: one zero was sent, nothing more
-                self._rested = True
+        out, said = controller_cycle(self.tracker, inputs, self.phases, now, dt,
+                                     follows_path=self.follows_path,
+                                     frames_differ=self._frames_differ,
+                                     tolerance=self._values['goal_tolerance'],
+                                     once_at_rest=self.settings.trigger == 'timer')
+        for line in said:
+            self._say(line)
+        answers = self.settings.trigger == 'odometry' and inputs.odometry_ns is not None
+        if out is None:
+            if answers:   # a lockstep simulator waits for an answer to every odometry message
+                inputs.answered = (inputs.odometry_ns,
+                                   self._publish_command(Twist2D(0.0, 0.0), stamp_ns))
+            return
         self._report(out.status)
         msg = self._publish_command(out.command, stamp_ns)
-        if self.settings.trigger == 'odometry' and inputs.odometry_ns is not None:
+        if answers:
             inputs.answered = (inputs.odometry_ns, msg)
         if out.error is not None:
             self.views.tracked(out, inputs, self.tracker.rmse)
