@@ -288,7 +288,7 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
               as_json: bool, record: Optional[str] = None) -> str:
     """Run a scenario through the three nodes in this process; compare with offline."""
     import tempfile
-    from .studies.harness import run_in_process
+    from .studies.harness import format_comparison, run_in_process
     from .boundary.scenario_file import write_from_rest
     confine_to_this_machine()
     with tempfile.TemporaryDirectory() as directory:
@@ -312,26 +312,15 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
                            'offline': offline.as_dict(), 'steady_from': steady_from,
                            'nodes_steady': node_steady.as_dict(),
                            'offline_steady': offline_steady.as_dict()})
-    lines = [f'scenario {scenario.name}, law {chosen.value}, {mode}'
-             + (' (robot starting from rest)' if real_time else '') + ':',
-             f'  {scenario.duration:g} s of robot time in {node.wall_time:.1f} s wall '
-             f'({scenario.duration / node.wall_time:.1f}x real time), '
-             f'{node.metrics.samples} samples',
-             f'{"":>16}{"nodes":>10}{"offline":>10}{"difference":>12}']
-    for title, ours_m, theirs_m in (('', node.metrics, offline),
-                                    (f'steady (after {steady_from:g} s) ', node_steady,
-                                     offline_steady)):
-        for axis in ('rmse_x', 'rmse_y'):
-            ours, theirs = getattr(ours_m, axis), getattr(theirs_m, axis)
-            lines.append(f'  {title + axis + " [m]":<14}{ours:>10.5f}{theirs:>10.5f}'
-                         f'{100.0 * (ours / theirs - 1.0):>+11.1f}%')
-    return '\n'.join(lines)
+    return format_comparison(f'scenario {scenario.name}, law {chosen.value}, {mode}'
+                             + (' (robot starting from rest)' if real_time else ''), node,
+                             offline, node_steady, offline_steady, steady_from)
 
 
 def run_fleet_command(scenarios: List[str], *, record: Optional[str], as_json: bool) -> str:
     """Run one robot per scenario in one graph (namespaces robot1, robot2, ...)."""
     from .bags.bag import BagError
-    from .studies.fleet import run_fleet
+    from .studies.fleet import format_fleet, run_fleet
     confine_to_this_machine()
     durations = [load_scenario(name).duration for name in scenarios]
     try:
@@ -346,14 +335,7 @@ def run_fleet_command(scenarios: List[str], *, record: Optional[str], as_json: b
             for namespace, run in zip(fleet.namespaces, fleet.runs)]
     if as_json:
         return json.dumps({'wall_time': fleet.wall_time, 'robots': rows}, indent=2)
-    lines = [f'{len(rows)} robots in lockstep under one /clock, {fleet.wall_time:.1f} s',
-             f'{"robot":<8}{"scenario":<20}{"law":<7}{"steps":>6}{"rmse x [m]":>12}'
-             f'{"rmse y [m]":>12}  bag']
-    for row in rows:
-        lines.append(f'{row["robot"]:<8}{row["scenario"]:<20}{row["law"]:<7}'
-                     f'{row["steps"]:>6}{row["rmse_x"]:>12.5f}{row["rmse_y"]:>12.5f}  '
-                     f'{row["bag"] or "-"}')
-    return '\n'.join(lines)
+    return format_fleet(rows, fleet.wall_time)
 
 
 def run_ablate(scenarios: List[str], *, nodes: bool, as_json: bool) -> str:
@@ -402,7 +384,7 @@ def run_experiment_command(output: str, *, jobs: int) -> str:
 
 def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
     """Analyse bags; return one run's metrics, or the comparison table of several."""
-    from .bags.analysis import analyze_bag
+    from .bags.analysis import analyze_bag, format_runs
     from .bags.bag import BagError
     try:
         runs = [analyze_bag(path) for path in bags]
@@ -432,14 +414,7 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
         lines.insert(0, format_table({(run.scenario, run.law): run.metrics
                                       for run in runs}).rstrip('\n'))
     else:
-        table = [f'{"run":<28}{"rmse x":>9}{"rmse y":>9}{"position":>10}{"max":>9}'
-                 f'{"heading":>9}']
-        for run in runs:
-            m = run.metrics
-            table.append(f'{run.label:<28}{m.rmse_x:>9.4f}{m.rmse_y:>9.4f}'
-                         f'{m.rmse_position:>10.4f}{m.max_position_error:>9.4f}'
-                         f'{m.rmse_heading:>9.4f}')
-        lines.insert(0, '\n'.join(table) + '\n(metres, radians; eq. 17 per axis)')
+        lines.insert(0, format_runs(runs))
     refused = sum(run.record.refused for run in runs)
     if refused:
         lines.append(f'{refused} messages held NaN or Inf and were left out')
@@ -453,14 +428,7 @@ def run_recover(bag_path: str, *, output: Optional[str]) -> str:
         recovery = recover_bag(bag_path, output)
     except BagError as error:
         raise CommandError(str(error))
-    lines = [f'recovered {recovery.messages} messages on {len(recovery.counts)} topics '
-             f'into {recovery.output}'
-             + ('' if recovery.complete else ' (the source is cut off or damaged; what '
-                'follows its last good record is lost)')]
-    lines += [f'  {topic:<24}{count:>8}' for topic, count in recovery.counts.items()]
-    if recovery.skipped:
-        lines.append('not recovered (type unknown): ' + ', '.join(recovery.skipped))
-    return '\n'.join(lines)
+    return recovery.describe()
 
 
 def run_record(args: argparse.Namespace) -> int:

@@ -17,7 +17,7 @@ reference sample, the trajectory's own clock, as in the scenario files.
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import yaml
@@ -266,3 +266,15 @@ def analyze_bag(path) -> BagRun:
                   scenario.disturbances.event_times if scenario else (), record, metrics,
                   {name: topic.count for name, topic in info.topics.items()},
                   scenario.robot if scenario else None)
+
+
+def format_runs(runs: Sequence[BagRun]) -> str:
+    """Return analysed runs as one table: RMSE per axis (eq. 17), position, max, heading."""
+    table = [f'{"run":<28}{"rmse x":>9}{"rmse y":>9}{"position":>10}{"max":>9}'
+             f'{"heading":>9}']
+    for run in runs:
+        m = run.metrics
+        table.append(f'{run.label:<28}{m.rmse_x:>9.4f}{m.rmse_y:>9.4f}'
+                     f'{m.rmse_position:>10.4f}{m.max_position_error:>9.4f}'
+                     f'{m.rmse_heading:>9.4f}')
+    return '\n'.join(table) + '\n(metres, radians; eq. 17 per axis)'

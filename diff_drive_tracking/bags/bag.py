@@ -310,6 +310,16 @@ class Recovery:
         """Return the number of recovered messages."""
         return sum(self.counts.values())
 
+    def describe(self) -> str:
+        """Return what was recovered, as ``ddt recover`` prints it."""
+        lines = [f'recovered {self.messages} messages on {len(self.counts)} topics into '
+                 f'{self.output}' + ('' if self.complete else ' (the source is cut off or '
+                                     'damaged; what follows its last good record is lost)')]
+        lines += [f'  {topic:<24}{count:>8}' for topic, count in self.counts.items()]
+        if self.skipped:
+            lines.append('not recovered (type unknown): ' + ', '.join(self.skipped))
+        return '\n'.join(lines)
+
 
 def recover_bag(path: PathLike, output: Optional[PathLike] = None) -> Recovery:
     """

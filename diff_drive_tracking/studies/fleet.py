@@ -11,7 +11,7 @@ its own namespace only, so each robot's run equals the run it has alone.
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, List, Optional, Sequence, Union
+from typing import Callable, Dict, List, Optional, Sequence, Union
 
 from .harness import (Graph, IN_PROCESS_SETTLE, node_parameters, NodeRun,
                       RECORDER_CLOCK_SUBSCRIPTIONS)
@@ -98,3 +98,15 @@ def run_fleet(scenarios: Sequence[Union[str, Path]], *, timeout: float = 600.0,
         wall = graph.run(done, timeout=timeout, should_stop=should_stop, what='fleet run',
                          progress=progress)
         return FleetRun(namespaces, [loop.outcome(wall) for loop in loops], wall)
+
+
+def format_fleet(rows: Sequence[Dict[str, object]], wall_time: float) -> str:
+    """Return the fleet's rows (robot, scenario, law, steps, RMSE, bag) as ``ddt fleet`` prints."""
+    lines = [f'{len(rows)} robots in lockstep under one /clock, {wall_time:.1f} s',
+             f'{"robot":<8}{"scenario":<20}{"law":<7}{"steps":>6}{"rmse x [m]":>12}'
+             f'{"rmse y [m]":>12}  bag']
+    for row in rows:
+        lines.append(f'{row["robot"]:<8}{row["scenario"]:<20}{row["law"]:<7}'
+                     f'{row["steps"]:>6}{row["rmse_x"]:>12.5f}{row["rmse_y"]:>12.5f}  '
+                     f'{row["bag"] or "-"}')
+    return '\n'.join(lines)

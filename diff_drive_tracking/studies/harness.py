@@ -463,3 +463,22 @@ def run_in_process(scenario_name: Union[str, Path], *, law: Optional[Law] = None
                          what=f'run of {scenario.name!r}', lockstep=lockstep,
                          progress=lambda: f'{loop.heard()[0]} of {expected} steps')
         return loop.outcome(wall)
+
+
+def format_comparison(title: str, run: NodeRun, offline: TrackingMetrics,
+                      run_steady: TrackingMetrics, offline_steady: TrackingMetrics,
+                      steady_from: float) -> str:
+    """Return a run through the nodes beside the offline run (``ddt nodes`` prints it)."""
+    duration = run.scenario.duration
+    lines = [f'{title}:',
+             f'  {duration:g} s of robot time in {run.wall_time:.1f} s wall '
+             f'({duration / run.wall_time:.1f}x real time), {run.metrics.samples} samples',
+             f'{"":>16}{"nodes":>10}{"offline":>10}{"difference":>12}']
+    for label, ours_m, theirs_m in (('', run.metrics, offline),
+                                    (f'steady (after {steady_from:g} s) ', run_steady,
+                                     offline_steady)):
+        for axis in ('rmse_x', 'rmse_y'):
+            ours, theirs = getattr(ours_m, axis), getattr(theirs_m, axis)
+            lines.append(f'  {label + axis + " [m]":<14}{ours:>10.5f}{theirs:>10.5f}'
+                         f'{100.0 * (ours / theirs - 1.0):>+11.1f}%')
+    return '\n'.join(lines)
