@@ -40,15 +40,23 @@ TWIST = Twist2D(0.5, 0.4)
 DT = 0.05
 
 
-def test_the_covariance_moves_with_the_jacobian_of_the_motion_step():
-    rng = np.random.default_rng(3)
-    root = rng.normal(size=(5, 5))
-    cov = root @ root.T + 0.1 * np.eye(5)
+@pytest.mark.parametrize('spread, bound', [
+    # measured: 4.2e-7 of the largest entry for a random covariance, and 2.7e-5 of the
+    # largest x-y entry when the heading and the scales are what is uncertain (the filter
+    # linearizes about the step's mid heading, exact to O((omega dt)^2))
+    ('random', 1e-6), ('heading and scales', 6e-5)])
+def test_the_covariance_moves_with_the_jacobian_of_the_motion_step(spread, bound):
+    if spread == 'random':
+        root = np.random.default_rng(3).normal(size=(5, 5))
+        cov = root @ root.T + 0.1 * np.eye(5)
+    else:
+        cov = np.diag([1e-6, 1e-6, 0.5, 0.3, 0.3])
     _, moved = SpeedScaleFilter(QUIET)._predict(STATE, cov, TWIST, np.zeros(2), DT)
     j = jacobian(STATE, TWIST, DT)
     expected = j @ cov @ j.T
-    # the filter linearizes about the step's mid heading: exact to O((omega dt)^2)
-    assert np.max(np.abs(moved - expected)) < 1e-4 * np.max(np.abs(expected))
+    error = np.abs(moved - expected)
+    assert np.max(error[:2, :2]) < bound * np.max(np.abs(expected[:2, :2]))
+    assert np.max(error) < bound * np.max(np.abs(expected))
 
 
 def test_the_twist_noise_enters_the_pose_as_the_motion_step_says():
@@ -164,8 +172,9 @@ def test_the_prediction_follows_the_closed_form_of_the_first_order_lag(tau):
     pose, wheels = predict(Pose2D(0.0, 0.0, 0.0), Twist2D(w0, 0.0), -1e-9, horizon - 1e-9,
                            sent, lagged(tau))
     distance = g * horizon + (w0 - g) * tau * (1.0 - math.exp(-horizon / tau))
-    assert pose.x == pytest.approx(distance, rel=1e-6) and pose.y == 0.0
-    assert wheels.v == pytest.approx(g + (w0 - g) * math.exp(-horizon / tau), rel=1e-6)
+    # the measurement 1 ns before the command acts: 3.2e-9 of the distance at most, measured
+    assert pose.x == pytest.approx(distance, rel=6e-9) and pose.y == 0.0
+    assert wheels.v == pytest.approx(g + (w0 - g) * math.exp(-horizon / tau), rel=2e-9)
 
 
 def test_a_command_sent_a_dead_time_before_the_measurement_is_in_it_already():
