@@ -365,3 +365,30 @@ def test_a_repeat_says_nothing_and_at_the_goal_is_said_once():
     assert phases.received(CONTINUED, 5) == Said('debug', f'{CONTINUED} (5 poses)')
     assert phases.phase is Phase.FOLLOWING
     assert phases.received(AT_GOAL, 2) is not None     # said again after a new plan
+
+
+OFFSET = (0.3, -0.7)    # the polyline away from the origin: x and y terms both count
+CORNER = [TimedPoint(0.0, OFFSET[0] + x, OFFSET[1] + y)
+          for x, y in ((0.0, 0.0), (1.0, 0.0), (1.0, 2.0), (3.0, 2.0))]
+
+
+@pytest.mark.parametrize('index, x, y, expected', [
+    (0, 0.25, 0.0, 0.75 + 2.0 + 2.0), (1, 1.0, 0.5, 1.5 + 2.0), (2, 2.0, 2.0, 1.0),
+    (3, 3.0, 2.0, 0.0)])
+def test_the_path_left_from_a_point_of_a_segment_to_the_end(index, x, y, expected):
+    from diff_drive_tracking.core.plan import _remaining
+    remaining = _remaining(CORNER, index, OFFSET[0] + x, OFFSET[1] + y)
+    assert remaining == pytest.approx(expected, abs=1e-12)
+
+
+@pytest.mark.parametrize('x, y, expected', [
+    (0.5, -0.4, (0.4, 0, 0.5, 0.0)),      # beside the first segment
+    (1.6, 1.0, (0.6, 1, 1.0, 1.0)),       # beside the second
+    (-1.0, 0.0, (1.0, 0, 0.0, 0.0)),      # before the start: the first point
+    (3.5, 2.4, (math.hypot(0.5, 0.4), 2, 3.0, 2.0))])   # beyond the end: the last point
+def test_the_nearest_point_of_a_polyline_away_from_the_origin(x, y, expected):
+    from diff_drive_tracking.core.plan import _nearest
+    distance, index, px, py = _nearest(CORNER, OFFSET[0] + x, OFFSET[1] + y)
+    assert (index, px - OFFSET[0], py - OFFSET[1]) == (expected[1], pytest.approx(
+        expected[2], abs=1e-12), pytest.approx(expected[3], abs=1e-12))
+    assert distance == pytest.approx(expected[0], abs=1e-12)
