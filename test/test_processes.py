@@ -63,7 +63,11 @@ def spin_until(executor, condition, timeout, what, processes=()):
             assert process.poll() is None, f'{process.args[0]} exited:\n' + \
                 Processes.log(process)[-2000:]
         if time.monotonic() - start > timeout:
-            raise AssertionError(f'timed out waiting for {what() if callable(what) else what}')
+            # the processes' own words, so that a stalled run says where it stalled
+            logs = ''.join(f'\n--- {process.args[0]}:\n' + Processes.log(process)[-1500:]
+                           for process in processes)
+            raise AssertionError(f'timed out waiting for '
+                                 f'{what() if callable(what) else what}{logs}')
         executor.spin_once(timeout_sec=0.05)
 
 
