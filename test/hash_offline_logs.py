@@ -1,0 +1,38 @@
+"""
+Print one hash of every offline log, to show that a refactoring changed no number.
+
+The logs: the shipped scenarios and ten robust-suite members under each of the five laws
+(140 runs).
+
+    .venv/bin/python test/hash_offline_logs.py     # in the tree to compare; same hash, same logs
+"""
+
+import hashlib
+from pathlib import Path
+
+from diff_drive_tracking.boundary.scenario_file import load_scenario
+from diff_drive_tracking.core.laws import Law
+from diff_drive_tracking.core.simulation import simulate
+from diff_drive_tracking.studies.benchmark import load_suite, suite_scenario
+import numpy as np
+
+ROBUST_MEMBERS = 10
+
+
+def main() -> None:
+    """Print the number of runs and the SHA-256 of all their log arrays."""
+    digest, runs = hashlib.sha256(), 0
+    scenarios = [load_scenario(str(path)) for path in
+                 sorted(Path('config/scenarios').glob('*.yaml')) if 'training' not in path.name]
+    scenarios += [suite_scenario(name)
+                  for name in list(load_suite('robust').scenarios)[:ROBUST_MEMBERS]]
+    for scenario in scenarios:
+        for law in Law:
+            for field in simulate(scenario.with_law(law)).log:
+                digest.update(np.ascontiguousarray(np.asarray(field, dtype=float)).tobytes())
+            runs += 1
+    print(runs, digest.hexdigest())
+
+
+if __name__ == '__main__':
+    main()
