@@ -229,3 +229,35 @@ def test_the_gate_the_dead_reckoning_and_the_sources_are_refused_by_name():
     with pytest.raises(ValueError, match='^pose_source must be one of odometry, '
                                          "localization, got 'gps'"):
         EstimatorConfig(pose_source='gps')
+
+
+def test_the_history_keeps_the_last_states_and_a_pose_older_than_all_of_them_is_dropped():
+    from diff_drive_tracking.core.estimation import HISTORY
+    f = SpeedScaleFilter(EstimatorConfig(speed_source='estimate'))
+    for k in range(HISTORY + 50):
+        f.add_odometry(0.02 * k, Pose2D(0.01 * k, 0.0, 0.0), Twist2D(0.5, 0.0))
+    assert len(f._history) == HISTORY and f._history[0].t == pytest.approx(0.02 * 50)
+    before = f.estimate
+    f.add_pose(0.02 * 10, Pose2D(5.0, 5.0, 0.0))     # older than every state kept
+    assert f.estimate == before
+
+
+def test_the_first_odometry_and_the_first_pose_start_with_their_own_variances():
+    config = EstimatorConfig(speed_source='estimate', pose_source='odometry')
+    f = SpeedScaleFilter(config)
+    f.add_odometry(1.0, Pose2D(0.0, 0.0, 0.0), Twist2D(0.5, 0.0), (1e-6, 2e-6, 3e-6),
+                   (4e-6, 5e-6))
+    first = f._history[0]
+    assert np.allclose(np.diag(first.cov)[:3], [1e-6, 2e-6, 3e-6])
+    assert np.allclose(first.twist_var, [4e-6, 5e-6]) and first.twist == Twist2D(0.5, 0.0)
+    f.add_odometry(1.1, Pose2D(0.05, 0.0, 0.0), Twist2D(0.5, 0.0), (1e-6, 2e-6, 3e-6))
+    g = SpeedScaleFilter(config)
+    g.add_odometry(1.0, Pose2D(0.0, 0.0, 0.0), Twist2D(0.5, 0.0), (1e-6, 2e-6, 3e-6),
+                   (4e-6, 5e-6))
+    g.add_odometry(1.1, Pose2D(0.05, 0.0, 0.0), Twist2D(0.5, 0.0))
+    # the second pose's own variance against the configured one: another correction
+    assert not np.allclose(f._history[-1].cov, g._history[-1].cov)
+    fix = SpeedScaleFilter(EstimatorConfig(pose_source='localization'))
+    fix.add_pose(1.0, Pose2D(0.0, 0.0, 0.0))
+    assert fix._history[0].twist == Twist2D(0.0, 0.0)
+    assert np.array_equal(fix._history[0].twist_var, [0.0, 0.0])
