@@ -105,8 +105,10 @@ def test_three_processes_in_lockstep_are_the_offline_run_step_for_step(
     short = short_scenario(tmp_path, 'paper_infinity', 8.0)
     scenario, started = lockstep_run(processes, tmp_path, short, Law.FF_FB)
     expected = int(round(scenario.duration * scenario.control_rate)) + 1
-    spin_until(executor, lambda: (collector.last_error() or {}).get('samples', 0) >= expected,
-               RUN_TIMEOUT, 'the last tracking error', started)
+    # every true pose, which the simulator sends this listener once it is matched (it
+    # counts its odometry subscription), not tracking_error, which the controller sends
+    # only to the listeners it has discovered: a loaded run had ended, all 400 steps, before
+    # the controller saw this one's tracking_error subscription
     spin_until(executor, lambda: len(collector.record.truth) >= expected, RUN_TIMEOUT,
                'the last ground truth', started)
     offline = simulate(scenario)
