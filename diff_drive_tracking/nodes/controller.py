@@ -131,7 +131,7 @@ class Controller(FailSafe, Node):
             period, min(WATCHDOG_SHARE * settings.input_timeout, WATCHDOG_PERIOD))
         self.create_timer(timer_period, self.guard(self._on_timer))
         warn_without_clock(self, NO_CLOCK_WARNING, self.guard)
-        self.views = Views(self, self.guard, self._values)
+        self.views = Views(self, self.guard, self._values, self.inputs)
         self.create_timer(self._values['diagnostics_period'],
                           self.guard(self._diagnose))
         self.get_logger().info(

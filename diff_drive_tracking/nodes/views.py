@@ -33,11 +33,12 @@ from ..core.tracker import CycleOutput
 class Views:
     """The controller's views and diagnostics, on ``node``'s publishers and timers."""
 
-    def __init__(self, node: Node, guard: Callable, values: Dict):
+    def __init__(self, node: Node, guard: Callable, values: Dict, inputs: Inputs):
         """
         Create the publishers and timers.
 
-        :param guard: wraps each timer callback (the node's ``_while_configured``)
+        :param guard: wraps each timer callback (the node's :meth:`~.guarded.FailSafe.guard`)
+        :param inputs: the node's inputs, whose frames the views are drawn in
         :param values: the node's parameter values (visualization_rate,
             driven_path_length, diagnostics_period)
         """
@@ -50,7 +51,7 @@ class Views:
         self._shown: Optional[int] = None                # stamp of the last one shown
         self._driven: Deque[PoseStamped] = deque(maxlen=values['driven_path_length'])
         self._driven_pub = self._markers_pub = None
-        self._frames: Dict[str, str] = {'pose': '', 'reference': ''}
+        self._frames = inputs.frames     # the node's, kept up to date by its callbacks
         if values['visualization_rate'] > 0.0:
             self._driven_pub = node.create_publisher(Path, 'driven_path', 1)
             self._markers_pub = node.create_publisher(MarkerArray, 'tracking_markers', 1)
@@ -62,7 +63,6 @@ class Views:
     def tracked(self, out: CycleOutput, inputs: Inputs, rmse: RunningRmse) -> None:
         """Publish a tracking cycle's error (for a listener) and keep it for the views."""
         e, odometry = out.error, inputs.odometry
-        self._frames = dict(inputs.frames)
         if self._error_pub.get_subscription_count():
             conv.fill_tracking_error(self._error_msg, self._error_dimension, {
                 'stamp': odometry.stamp, 'error_x': e.x, 'error_y': e.y,
