@@ -12,7 +12,7 @@ give, and :func:`write` makes them agree (``ddt parameters --write``).
 
 from pathlib import Path
 import textwrap
-from typing import Any, Dict, List, Mapping, Sequence, Tuple
+from typing import Any, Dict, List, Tuple
 
 import yaml
 
@@ -71,11 +71,9 @@ def _said(spec: Spec) -> str:
     return '; '.join(parts)
 
 
-def parameter_file(node: str, specs: Sequence[Spec] = None,
-                   shipped: Mapping[str, Tuple[Any, str]] = None) -> str:
+def parameter_file(node: str) -> str:
     """Return the text of ``config/<node>.yaml``."""
-    specs = SCHEMAS[node] if specs is None else specs
-    shipped = SHIPPED.get(node, {}) if shipped is None else shipped
+    shipped = SHIPPED.get(node, {})
     lines = [f'# {HEADERS[node]}',
              f'#   ros2 run diff_drive_tracking {node} --ros-args --params-file '
              f'config/{node}.yaml',
@@ -85,7 +83,7 @@ def parameter_file(node: str, specs: Sequence[Spec] = None,
              f'/**/{node}:   # any namespace (-r __ns:=/robot1); a bare name applies only '
              'at the root',
              '  ros__parameters:']
-    for spec in specs:
+    for spec in SCHEMAS[node]:
         about = spec.description
         if _said(spec):
             about += f' ({_said(spec)})'
@@ -139,16 +137,20 @@ def generated(root: Path) -> Dict[Path, str]:
     return files
 
 
+def _differing(root: Path) -> Dict[Path, str]:
+    """Return the generated files under ``root`` that differ, with the text they should have."""
+    return {path: text for path, text in generated(root).items()
+            if not path.exists() or path.read_text() != text}
+
+
 def stale(root: Path) -> List[Path]:
     """Return the generated files under ``root`` that differ from what the schemas give."""
-    return [path for path, text in generated(root).items()
-            if not path.exists() or path.read_text() != text]
+    return list(_differing(root))
 
 
 def write(root: Path) -> List[Path]:
     """Write the generated files that differ; return them."""
-    changed = stale(root)
-    files = generated(root)
-    for path in changed:
-        path.write_text(files[path])
-    return changed
+    changed = _differing(root)
+    for path, text in changed.items():
+        path.write_text(text)
+    return list(changed)
