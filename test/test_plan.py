@@ -392,3 +392,120 @@ def test_the_nearest_point_of_a_polyline_away_from_the_origin(x, y, expected):
     assert (index, px - OFFSET[0], py - OFFSET[1]) == (expected[1], pytest.approx(
         expected[2], abs=1e-12), pytest.approx(expected[3], abs=1e-12))
     assert distance == pytest.approx(expected[0], abs=1e-12)
+
+
+# --- the follower's own choices, one at a time ---------------------------------------------
+
+def test_the_blend_lasts_blend_time_and_mixes_by_the_smoothstep_of_its_share():
+    from diff_drive_tracking.core.plan import blend
+    moved = [TimedPoint(p.t, p.x, p.y + 0.3, p.yaw) for p in STAMPED]
+    for blend_time, at in ((None, 12.6), (0.5, 12.3)):
+        follower = PlanFollower() if blend_time is None else PlanFollower(blend_time=blend_time)
+        follower.receive(STAMPED, 9.0, 0.0)
+        old = follower.reference
+        follower.receive(moved, 12.0, 0.0)
+        duration = 1.0 if blend_time is None else blend_time     # the default: 1 s
+        expected = blend(old.sample(at), follower.reference.sample(at),
+                         smoothstep((at - 12.0) / duration), duration)
+        assert follower.sample(at) == expected
+        done = 12.0 + duration
+        assert follower.sample(done) == follower.reference.sample(done)
+        assert follower.sample(done - 0.01) != follower.reference.sample(done - 0.01)
+
+
+def test_without_a_tolerance_a_plan_is_never_taken_as_reached():
+    from diff_drive_tracking.core.plan import AT_GOAL
+    follower = PlanFollower()
+    near_end = Pose2D(1.0, 1.0 - 1e-3, 0.0)
+    assert follower.receive(UNTIMED, 0.0, 0.0, pose=near_end) is NEW
+    assert PlanFollower().receive(UNTIMED, 0.0, 0.0, pose=near_end, tolerance=0.01) is AT_GOAL
+
+
+def test_an_untimed_plan_keeps_its_yaws_and_drives_in_reverse_where_they_face_away():
+    follower = PlanFollower()
+    follower.receive([TimedPoint(None, 0.0, 0.0, 0.0), TimedPoint(None, -1.0, 0.0, 0.0),
+                      TimedPoint(None, -2.0, 0.0, 0.0)], 0.0, 0.0)
+    # along -x facing +x: in reverse
+    assert float(follower.sample(3.0).direction) == -1.0
+    assert float(follower.sample(3.0).speed) < -0.1
+
+
+def test_an_untimed_plan_far_from_the_reference_replaces_it_and_one_at_its_end_continues():
+    from diff_drive_tracking.core.plan import CONTINUED
+    follower = PlanFollower()
+    follower.receive(UNTIMED, 0.0, 0.0)
+    far = [TimedPoint(None, 5.0, 5.0), TimedPoint(None, 6.0, 5.0)]
+    assert follower.receive(far, 1.0, 0.1) is REPLACED
+    follower = PlanFollower()
+    follower.receive(UNTIMED, 0.0, 0.0)
+    end = follower.span[1]
+    last_piece = [TimedPoint(None, 0.5, 1.0), TimedPoint(None, 1.0, 1.0)]
+    assert follower.receive(last_piece, end, 0.0) is CONTINUED
+    assert follower.receive(last_piece, end, 0.0) is SAME
+
+
+@pytest.mark.parametrize('x, y, expected', [
+    (0.0, -1.0, (2.0, 0, 0.0, 1.0)),                 # below the start, which is nearest
+    (-1.0, 3.0, (math.hypot(1.0, 2.0), 0, 0.0, 1.0)),
+])
+def test_the_start_is_nearest_to_a_point_behind_it(x, y, expected):
+    from diff_drive_tracking.core.plan import _nearest
+    steep = [TimedPoint(None, 0.0, 1.0), TimedPoint(None, 1.0, 3.0), TimedPoint(None, 1.0, 3.0),
+             TimedPoint(None, 3.0, 3.0)]
+    if y == 3.0:
+        steep = [TimedPoint(None, 0.0, 1.0), TimedPoint(None, 0.0, 0.0)]
+        expected = (math.hypot(1.0, 2.0), 0, 0.0, 1.0)
+    assert _nearest(steep, x, y) == pytest.approx(expected, abs=1e-12)
+
+
+def test_the_nearest_point_lies_beyond_a_repeated_point_too():
+    from diff_drive_tracking.core.plan import _nearest
+    points = [TimedPoint(None, 0.0, 1.0), TimedPoint(None, 1.0, 1.0), TimedPoint(None, 1.0, 1.0),
+              TimedPoint(None, 1.0, 2.0)]
+    assert _nearest(points, 1.2, 1.6) == pytest.approx((0.2, 2, 1.0, 1.6), abs=1e-12)
+
+
+def test_the_continuation_from_a_vertex_drops_only_that_vertex():
+    from diff_drive_tracking.core.plan import _from_nearest
+    path = [TimedPoint(None, 0.0, 1.0, 0.0), TimedPoint(None, 1.0, 1.0, 0.5),
+            TimedPoint(None, 1.0, 2.0), TimedPoint(None, 2.0, 2.0)]
+    on = _from_nearest(path, 1.0, 1.0)
+    assert [(p.x, p.y, p.yaw) for p in on] == [(1.0, 1.0, 0.0), (1.0, 2.0, None),
+                                               (2.0, 2.0, None)]
+    # half a metre left is not the end
+    assert len(_from_nearest(path, 1.5, 2.0)) == 2
+    # a path whose start lies ahead, off the x axis: led into from (x, y)
+    ahead = _from_nearest(path, -0.2, 1.1)
+    assert [(p.x, p.y) for p in ahead] == [(-0.2, 1.1)] + [(p.x, p.y) for p in path]
+
+
+def test_a_cycle_on_a_plan_is_the_trackers_step_on_its_reference_span_and_step():
+    # before the start, on the way, within the settling time, after it: the same output
+    # as the tracker's own step, with a dt other than the period or the odometry spacing
+    from diff_drive_tracking.core.laws import ControllerConfig
+    from diff_drive_tracking.core.plan import GOAL_SETTLE, Phase
+    from diff_drive_tracking.core.supervision import Status
+    from diff_drive_tracking.core.tracker import Tracker
+    phases, _ = phases_on(STAMPED)
+    tracker, twin = (Tracker(ControllerConfig(), 0.02, 0.5) for _ in range(2))
+    seen = []
+    for now, x in ((9.5, 0.0), (10.5, 0.05), (10.53, 0.06), (19.5, 1.9), (20.5, 2.0)):
+        odometry = odometry_at(now, x, 0.0 if now < 19.0 else 0.5)
+        out, said = phases.cycle(tracker, now, odometry, 0.025, 0.05)
+        assert out == twin.step(now, odometry, [], 20.0 + GOAL_SETTLE, dt=0.025,
+                                start_time=10.0, reference_fn=phases.follower.sample)
+        assert said is None and phases.phase is Phase.FOLLOWING
+        seen.append(out.status)
+    assert seen == [Status.NOT_STARTED] + [Status.TRACKING] * 4
+
+
+def test_a_cancel_ramps_down_by_the_given_step():
+    from diff_drive_tracking.core.laws import ControllerConfig
+    from diff_drive_tracking.core.model import Twist2D
+    from diff_drive_tracking.core.tracker import Tracker
+    tracker = Tracker(ControllerConfig(max_linear_acceleration=1.0), 0.02, 0.5)
+    phases, _ = phases_on(STAMPED)
+    phases.received(phases.follower.receive([], 12.0, 0.2), 0)
+    tracker.command = Twist2D(0.03, 0.1)
+    out, _ = phases.cycle(tracker, 12.0, odometry_at(12.0, 0.4, v=0.03), 0.01, 0.05)
+    assert out.command == (pytest.approx(0.02, abs=1e-15), 0.0)

@@ -111,7 +111,6 @@ class PlanFollower:
         self.limits = limits
         self.blend_time = blend_time
         self.reference: Optional[SampledReference] = None
-        self._points: Optional[Tuple[TimedPoint, ...]] = None
         self._blend: Optional[_Blend] = None
         self._identity: Optional[Tuple] = None   # (frame, poses) of the plan followed
         self._finished: Optional[Tuple] = None   # and of the last one finished or refused
@@ -135,8 +134,7 @@ class PlanFollower:
         """
         points = tuple(TimedPoint(*p) for p in points)
         if not points:
-            self.reference, self._points, self._blend = None, None, None
-            self._identity = None
+            self.reference, self._blend, self._identity = None, None, None
             return CANCELLED
         identity = (frame, points)
         if identity in (self._identity, self._finished):
@@ -172,7 +170,7 @@ class PlanFollower:
             reference = SampledReference(points)
         event = NEW if old is None else REPLACED if continued is None else CONTINUED
         self._blend = _Blend(old, now, self.blend_time) if blend else None
-        self.reference, self._points, self._identity = reference, points, identity
+        self.reference, self._identity = reference, identity
         return event
 
     def sample(self, t: float) -> ReferenceSample:
@@ -209,8 +207,7 @@ class PlanFollower:
     def clear(self) -> None:
         """Forget the plan (the goal was reached); the same plan again changes nothing."""
         self._finished = self._identity
-        self.reference, self._points, self._blend = None, None, None
-        self._identity = None
+        self.reference, self._blend, self._identity = None, None, None
 
 
 def _nearest(points: Sequence[TimedPoint], x: float,
@@ -226,8 +223,9 @@ def _nearest(points: Sequence[TimedPoint], x: float,
         a, b = points[i], points[i + 1]
         dx, dy = b.x - a.x, b.y - a.y
         length2 = dx * dx + dy * dy
-        u = 0.0 if length2 == 0.0 else min(max(((x - a.x) * dx + (y - a.y) * dy) / length2,
-                                               0.0), 1.0)
+        if length2 == 0.0:
+            continue            # a repeated point: the segment before ended there
+        u = min(max(((x - a.x) * dx + (y - a.y) * dy) / length2, 0.0), 1.0)
         px, py = a.x + u * dx, a.y + u * dy
         distance = math.hypot(x - px, y - py)
         if distance < best[0] - 1e-12:
@@ -267,7 +265,7 @@ def _from_nearest(points: Sequence[TimedPoint], x: float,
     if index == 0 and (px, py) == (points[0].x, points[0].y) and distance > 1e-9:
         # the new path starts ahead of (x, y) (the planner's nearest pose is ahead of the
         # reference): lead into it from (x, y), not jump to its start
-        return [TimedPoint(None, x, y, None), *points]
+        return [TimedPoint(None, x, y), *points]
     rest = [p for p in points[index + 1:] if math.hypot(p.x - px, p.y - py) > 1e-9]
     if not rest or _remaining(points, index, px, py) < 1e-3:
         return []
@@ -322,8 +320,7 @@ class PlanPhases:
         if self.phase is Phase.IDLE:
             return None, None
         if self.phase is Phase.STOPPING:
-            out = tracker.step(now, odometry, [], -math.inf, dt=dt,
-                               reference_fn=self.follower.sample)
+            out = tracker.step(now, odometry, [], -math.inf, dt=dt)   # finished: no reference
             if out.command == (0.0, 0.0):
                 self.phase = Phase.IDLE
                 return out, Said('info', 'at rest after the cancel')

@@ -72,12 +72,14 @@ def _check_points(points: Sequence[TimedPoint], timed: bool) -> None:
 
 
 class _Piece(NamedTuple):
+    """A spline between two stops, or a dwell (no spline: standing at ``point``)."""
+
     t0: float
     t1: float
-    spline: Optional[CubicSpline]      # None: a dwell at `point`
-    point: Tuple[float, float]
-    knots: np.ndarray                  # the piece's stamps
-    directions: np.ndarray             # +1 / -1 per knot interval
+    spline: Optional[CubicSpline] = None
+    point: Optional[Tuple[float, float]] = None     # a dwell's place
+    knots: Optional[np.ndarray] = None              # a spline's stamps
+    direction: float = 1.0                          # a spline's sense: +1 or -1
 
 
 class SampledReference:
@@ -117,17 +119,16 @@ class SampledReference:
         pieces: List[_Piece] = []
         run = [points[0]]
 
-        def close(end_at_rest: bool) -> None:
+        def close() -> None:
             if len(run) > 1:
                 first = start_velocity if not pieces else (0.0, 0.0)
-                pieces.append(self._piece(run, first, end_at_rest))
+                pieces.append(self._piece(run, first))
 
         for i, p in enumerate(points[1:], start=1):
             last = run[-1]
             if math.hypot(p.x - last.x, p.y - last.y) <= SAME_PLACE:
-                close(True)
-                pieces.append(_Piece(last.t, p.t, None, (last.x, last.y),
-                                     np.array([last.t, p.t]), np.ones(1)))
+                close()
+                pieces.append(_Piece(last.t, p.t, point=(last.x, last.y)))
                 run[:] = [p]
                 continue
             run.append(p)
@@ -136,21 +137,21 @@ class SampledReference:
                 step = (p.x - last.x, p.y - last.y)
                 following = (after.x - p.x, after.y - p.y)
                 if step[0] * following[0] + step[1] * following[1] < 0.0:
-                    close(True)       # a cusp at p
+                    close()       # a cusp at p
                     run[:] = [p]
-        close(True)
+        close()
         return tuple(pieces)
 
     @staticmethod
-    def _piece(run: List[TimedPoint], start_velocity, end_at_rest: bool) -> _Piece:
+    def _piece(run: List[TimedPoint], start_velocity) -> _Piece:
+        """Return the spline through a run, at rest at its end (a stop, a cusp or the last)."""
         t = np.array([p.t for p in run])
         xy = np.array([[p.x, p.y] for p in run])
         if start_velocity is None:
             start = 'not-a-knot' if len(run) > 3 else (1, np.zeros(2))
         else:
             start = (1, np.asarray(start_velocity, dtype=float))
-        end = (1, np.zeros(2)) if end_at_rest else 'not-a-knot'
-        spline = CubicSpline(t, xy, bc_type=(start, end))
+        spline = CubicSpline(t, xy, bc_type=(start, (1, np.zeros(2))))
         # which way the robot faces: forward unless the yaws say it faces away
         votes = 0.0
         for i in range(len(run) - 1):
@@ -162,8 +163,7 @@ class SampledReference:
                                     sum(math.cos(a) for a in yaws))
                 votes += _vote(math.cos(facing - travel))
         direction = -1.0 if votes < 0.0 else 1.0
-        return _Piece(t[0], t[-1], spline, (run[0].x, run[0].y), t,
-                      np.full(len(run) - 1, direction))
+        return _Piece(t[0], t[-1], spline, knots=t, direction=direction)
 
     def _heading_table(self) -> Tuple[np.ndarray, np.ndarray]:
         """
@@ -178,7 +178,7 @@ class SampledReference:
                 continue
             xy = piece.spline(piece.knots)
             for i in range(len(piece.knots) - 1):
-                dx, dy = (xy[i + 1] - xy[i]) * piece.directions[i]
+                dx, dy = (xy[i + 1] - xy[i]) * piece.direction
                 starts.append(piece.knots[i])
                 headings.append(math.atan2(dy, dx))
         if not starts:
@@ -204,9 +204,7 @@ class SampledReference:
             for order in range(4):
                 values = piece.spline(ti, order)
                 out[2 * order, inside], out[2 * order + 1, inside] = values[:, 0], values[:, 1]
-            index = np.clip(np.searchsorted(piece.knots, ti, side='right') - 1, 0,
-                            len(piece.directions) - 1)
-            direction[inside] = piece.directions[index]
+            direction[inside] = piece.direction
         return (*out, direction)
 
     def sample(self, t: Time) -> ReferenceSample:
@@ -215,8 +213,7 @@ class SampledReference:
 
         Before the start and after the end it stands at the first and the last point.
         """
-        scalar = np.ndim(t) == 0
-        if scalar:
+        if np.ndim(t) == 0:
             return self._sample_one(float(t))
         times = np.atleast_1d(np.asarray(t, dtype=float))
         x, y, vx, vy, ax, ay, jx, jy, direction = self._evaluate(times)
@@ -224,13 +221,9 @@ class SampledReference:
         for array in (vx, vy, ax, ay, jx, jy):
             array[beyond] = 0.0
         table_t, table_heading = self._headings
-        interval = np.clip(np.searchsorted(table_t, times, side='right') - 1, 0,
-                           table_t.size - 1)
+        interval = np.maximum(np.searchsorted(table_t, times, side='right') - 1, 0)
         rest = table_heading[interval]
-        fields = (times, x, y, vx, vy, ax, ay, jx, jy, direction, rest)
-        if scalar:
-            fields = tuple(float(f[0]) for f in fields)
-        return ReferenceSample(*fields)
+        return ReferenceSample(times, x, y, vx, vy, ax, ay, jx, jy, direction, rest)
 
     def _sample_one(self, t: float) -> ReferenceSample:
         """
@@ -253,13 +246,12 @@ class SampledReference:
             for order in range(4):
                 value = piece.spline(clipped, order)
                 values[2 * order], values[2 * order + 1] = float(value[0]), float(value[1])
-            index = int(np.searchsorted(piece.knots, clipped, side='right')) - 1
-            direction = float(piece.directions[min(max(index, 0), len(piece.directions) - 1)])
+            direction = piece.direction
         if t < self.start or t > self.end:
             values[2:] = [0.0] * 6
         table_t, table_heading = self._headings
         interval = int(np.searchsorted(table_t, t, side='right')) - 1
-        rest = float(table_heading[min(max(interval, 0), table_t.size - 1)])
+        rest = float(table_heading[max(interval, 0)])
         return ReferenceSample(t, *values, direction, rest)
 
 
@@ -306,8 +298,8 @@ def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration
     timed: List[TimedPoint] = []
     t = start_time
     speed0 = min(abs(start_speed), max_speed)
-    for k, (stretch, direction) in enumerate(stretches):
-        xs, ys, kappa = _resample(stretch, spacing, direction)
+    for stretch, reverse in stretches:
+        xs, ys, kappa = _resample(stretch, spacing, reverse)
         ds = np.hypot(np.diff(xs), np.diff(ys))
         limit = np.full(xs.size, max_speed)
         curved = np.abs(kappa) > 1e-12
@@ -315,13 +307,13 @@ def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration
             np.sqrt(max_lateral_acceleration / np.abs(kappa[curved])),
             max_angular_speed / np.abs(kappa[curved])))
         v = limit.copy()
-        v[0] = min(speed0 if k == 0 else 0.0, limit[0])
+        v[0] = min(speed0, limit[0])
         for i in range(1, v.size):           # forward: accelerate within a_max
             v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2.0 * max_acceleration * ds[i - 1]))
         v[-1] = 0.0                          # rest at the end of every stretch
-        for i in range(v.size - 2, -1, -1):  # backward: brake within a_max
+        for i in reversed(range(v.size - 1)):  # backward: brake within a_max
             v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2.0 * max_acceleration * ds[i]))
-        yaw_offset = 0.0 if direction > 0 else math.pi
+        yaw_offset = math.pi if reverse else 0.0
         for i in range(xs.size):
             if i or not timed:
                 heading = math.atan2(ys[min(i + 1, xs.size - 1)] - ys[max(i - 1, 0)],
@@ -330,8 +322,10 @@ def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration
                 timed.append(TimedPoint(t, float(xs[i]), float(ys[i]), yaw))
             if i < xs.size - 1:
                 mean = 0.5 * (v[i] + v[i + 1])
-                t += ds[i] / mean if mean > 0.0 else ds[i] / 1e-6
-        speed0 = 0.0
+                # at rest at both ends (a stretch shorter than the spacing): accelerate
+                # over its first half and brake over the second
+                t += ds[i] / mean if mean > 0.0 else 2.0 * math.sqrt(ds[i] / max_acceleration)
+        speed0 = 0.0                         # every later stretch starts at a cusp
     return timed
 
 
@@ -349,25 +343,30 @@ def _vote(alignment: float) -> float:
     return 1.0 if alignment > REVERSE_ALIGNMENT else 0.0
 
 
-def _direction_stretches(points: List[TimedPoint]) -> List[Tuple[List[TimedPoint], float]]:
-    """Split poses where the yaw turns from facing the travel direction to facing away."""
-    directions = []
+def _direction_stretches(points: List[TimedPoint]) -> List[Tuple[List[TimedPoint], bool]]:
+    """
+    Split poses where the yaw turns from facing the travel direction to facing away.
+
+    :return: each stretch's poses (the pose between two stretches ends one and starts the
+        next) and whether it is driven in reverse
+    """
+    reverse = []
     for i in range(len(points) - 1):
         a, b = points[i], points[i + 1]
         travel = math.atan2(b.y - a.y, b.x - a.x)
         yaws = [p.yaw for p in (a, b) if p.yaw is not None]
         facing = travel if not yaws else math.atan2(sum(math.sin(y) for y in yaws),
                                                     sum(math.cos(y) for y in yaws))
-        directions.append(-1.0 if _vote(math.cos(facing - travel)) < 0.0 else 1.0)
+        reverse.append(_vote(math.cos(facing - travel)) < 0.0)
     stretches, start = [], 0
-    for i in range(1, len(directions) + 1):
-        if i == len(directions) or directions[i] != directions[start]:
-            stretches.append((points[start:i + 1], directions[start]))
+    for i in range(1, len(reverse) + 1):
+        if i == len(reverse) or reverse[i] != reverse[i - 1]:
+            stretches.append((points[start:i + 1], reverse[i - 1]))
             start = i
     return stretches
 
 
-def _resample(points: List[TimedPoint], spacing: float, direction: float):
+def _resample(points: List[TimedPoint], spacing: float, reverse: bool):
     """
     Return x, y and the curvature every ``spacing`` along a smooth curve through points.
 
@@ -378,9 +377,9 @@ def _resample(points: List[TimedPoint], spacing: float, direction: float):
     xy = np.array([[p.x, p.y] for p in points])
     chord = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
     ends = []
-    for p, neighbour, sign in ((points[0], points[1], 1.0), (points[-1], points[-2], -1.0)):
-        lead = math.atan2(sign * (neighbour.y - p.y), sign * (neighbour.x - p.x))
-        tangent = None if p.yaw is None else p.yaw + (0.0 if direction > 0 else math.pi)
+    for p, (a, b) in ((points[0], points[:2]), (points[-1], points[-2:])):
+        lead = math.atan2(b.y - a.y, b.x - a.x)      # the chord at that end, along the path
+        tangent = None if p.yaw is None else p.yaw + (math.pi if reverse else 0.0)
         if tangent is None or math.cos(tangent - lead) < REVERSE_ALIGNMENT:
             # natural: no bending at a free end, nor where the yaw is far from the path
             # (an identity orientation a planner did not fill)
@@ -453,8 +452,7 @@ class Waypoints:
                 reference = SampledReference(points)
             else:
                 reference = timed_reference(
-                    [TimedPoint(0.0, p.x, p.y, p.yaw) for p in points],
-                    max_speed=self.max_speed, max_acceleration=self.max_acceleration,
+                    points, max_speed=self.max_speed, max_acceleration=self.max_acceleration,
                     max_lateral_acceleration=self.max_lateral_acceleration,
                     max_angular_speed=self.max_angular_speed, start_speed=self.start_speed)
         except SampleError as error:
