@@ -10,9 +10,10 @@ all. Exit status 1 when a module is below its goal (90 % for the laws and the tr
     .venv/bin/python test/mutation_scores.py [--survivors] [--document PATH]
 
 ``--document`` writes every survivor with its change and a kind (:func:`kind_of`): the
-changes that can only differ in a warning, at an exact float equality, in a dtype that the
-arithmetic after it makes float anyway, in falsiness or in a message's text, and the rest,
-which no unit test tells apart from the code (the gaps).
+changes that can only differ in a warning, at an exact float equality, at an exact zero
+divisor of a sign test, in a dtype that the arithmetic after it makes float anyway, in
+falsiness or in a message's text; those shown equivalent by reading (``EQUIVALENT``, each
+with its reason); and the rest, which no unit test tells apart from the code (the gaps).
 """
 
 import argparse
@@ -51,12 +52,67 @@ KINDS = {
     'path': 'a type test that sends plain floats the numpy way: the same values, under '
             'numpy error state (equivalent)',
     'text': "an error message's text",
+    'sign': 'a sign test of a product made one of a quotient: the same sign unless the '
+            'divisor is exactly 0.0',
+    'equivalent': 'shown equivalent by reading: the reason is in the row',
     'gap': 'not shown equivalent: no unit test tells it apart (a gap)',
 }
 
 
-def kind_of(removed: str, added: str) -> str:
+# Survivors shown equivalent by reading: (module, line removed, line added, why). The
+# texts survive an edit elsewhere in the function (which renumbers its mutants); a row
+# that no longer survives is reported by --document.
+EQUIVALENT_ROWS = (
+    ('core.trajectories.sampled',
+     'dx, dy = (xy[i + 1] - xy[i]) * piece.direction',
+     'dx, dy = (xy[i + 1] - xy[i]) / piece.direction',
+     'the direction is +1.0 or -1.0, and x / d is x * d exactly for those'),
+    ('core.trajectories.sampled',
+     'yaw = math.remainder(heading + yaw_offset, 2.0 * math.pi)',
+     'yaw = math.remainder(heading - yaw_offset, 2.0 * math.pi)',
+     'the offset is 0 or pi: heading + pi and heading - pi are one angle, and the '
+     'remainder maps both to it (to the rounding of the sum, below 1e-15 rad)'),
+    ('core.trajectories.sampled',
+     'tangent = None if p.yaw is None else p.yaw + (math.pi if reverse else 0.0)',
+     'tangent = None if p.yaw is None else p.yaw - (math.pi if reverse else 0.0)',
+     'the tangent enters only cos and sin, for which yaw + pi and yaw - pi are one '
+     'angle (to the rounding of the sum)'),
+    ('core.plan',
+     'self._blend: Optional[_Blend] = None',
+     'self._blend: Optional[_Blend] = ""',
+     'the blend is read only by sample(), which is called while a plan is followed, '
+     'and receive() sets it (to None or a blend) before that'),
+    ('core.plan',
+     'self._identity: Optional[Tuple] = None   # (frame, poses) of the plan followed',
+     'self._identity: Optional[Tuple] = ""   # (frame, poses) of the plan followed',
+     'the identity is only compared with a (frame, poses) tuple, which "" is not equal '
+     'to any more than None is'),
+    ('core.plan',
+     'self._finished: Optional[Tuple] = None   # and of the last one finished or refused',
+     'self._finished: Optional[Tuple] = ""   # and of the last one finished or refused',
+     'the same: only compared with a (frame, poses) tuple'),
+    ('core.plan',
+     'out = tracker.step(now, odometry, [], -math.inf, dt=dt)   # finished: no reference',
+     'out = tracker.step(now, odometry, None, -math.inf, dt=dt)   # finished: no reference',
+     'the references are only tested for emptiness there, and an end at -inf finishes '
+     'the cycle before any is read'),
+    ('core.plan',
+     'out = tracker.step(now, odometry, [], end + GOAL_SETTLE, dt=dt, start_time=start,',
+     'out = tracker.step(now, odometry, None, end + GOAL_SETTLE, dt=dt, start_time=start,',
+     'with a reference function given, the tracker never reads the references'),
+    ('core.estimation',
+     'index = next((i for i in range(len(entries) - 1, -1, -1) if entries[i].t <= t), None)',
+     'index = next((i for i in range(len(entries) - 1, -2, -1) if entries[i].t <= t), None)',
+     'the extra i = -1 is the newest entry, reached only when every entry is later '
+     'than t, and then it is later too'),
+)
+EQUIVALENT = {(m, removed, added): why for m, removed, added, why in EQUIVALENT_ROWS}
+
+
+def kind_of(removed: str, added: str, module: str = '') -> str:
     """Return the kind of a one-line mutation (a key of KINDS)."""
+    if (module, removed, added) in EQUIVALENT:
+        return 'equivalent'
     if 'errstate' in removed:
         return 'warning'
     if 'type(None) is float' in added:
@@ -69,6 +125,10 @@ def kind_of(removed: str, added: str) -> str:
         return 'falsy'
     if 'XX' in added or ("'" in removed and removed.lower() == added.lower()):
         return 'text'
+    if '< 0.0' in removed and any(removed[:i] + ' / ' + removed[i + 3:] == added
+                                  for i in range(len(removed))
+                                  if removed.startswith(' * ', i)):
+        return 'sign'
     return 'gap'
 
 
@@ -86,23 +146,29 @@ def change_of(name: str) -> Tuple[str, str]:
 def document(names: List[str], path: str) -> None:
     """Write every survivor, its change and its kind, as markdown, to ``path``."""
     rows = defaultdict(list)
+    met = set()
     for name in names:
         removed, added = change_of(name)
-        rows[module_of(name)].append((name.rsplit('.', 1)[-1], removed, added,
-                                      kind_of(removed, added)))
+        module = module_of(name).removeprefix('diff_drive_tracking.')
+        kind = kind_of(removed, added, module)
+        met.add((module, removed, added))
+        rows[module].append((name.rsplit('.', 1)[-1], removed, added, kind,
+                             EQUIVALENT.get((module, removed, added), '')))
+    for key in set(EQUIVALENT) - met:
+        print(f'EQUIVALENT names a mutant that did not survive: {key}', file=sys.stderr)
     lines = ['# The surviving mutants', '',
              'Generated by `.venv/bin/python test/mutation_scores.py --document '
              'docs/mutation_survivors.md` after `make mutants`; docs/mutation.md has the '
              'scores and what the kinds mean.', '']
     for module in sorted(rows):
-        tally = Counter(kind for *_, kind in rows[module])
-        lines += [f'## {module.removeprefix("diff_drive_tracking.")}', '',
+        tally = Counter(kind for *_, kind, _ in rows[module])
+        lines += [f'## {module}', '',
                   ', '.join(f'{k}: {n}' for k, n in sorted(tally.items())), '',
-                  '| mutant | was | became | kind |', '|---|---|---|---|']
-        for mutant, removed, added, kind in rows[module]:
+                  '| mutant | was | became | kind | why |', '|---|---|---|---|---|']
+        for mutant, removed, added, kind, why in rows[module]:
             cells = [mutant.replace('ǁ', '.'), removed, added]
             lines.append('| ' + ' | '.join(f'`{c.replace("|", "/")}`' for c in cells) +
-                         f' | {kind} |')
+                         f' | {kind} | {why} |')
         lines.append('')
     with open(path, 'w', encoding='utf-8') as stream:
         stream.write('\n'.join(lines))

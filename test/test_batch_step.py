@@ -51,6 +51,9 @@ REFERENCES = {
     'along y': ReferenceSample(1.0, 0.1, -0.1, 0.0, -0.3, 0.0, 0.05, 0.0, 0.0),
     # driven in reverse: a negative signed speed
     'reverse': ReferenceSample(1.0, 0.0, 0.1, -0.2, 0.1, 0.0, 0.0, 0.0, 0.0, direction=-1.0),
+    # standing still where it was driven in reverse: no velocity to be opposed to
+    'reverse at rest': ReferenceSample(1.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                       direction=-1.0),
 }
 
 

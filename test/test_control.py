@@ -244,3 +244,42 @@ def test_a_period_that_is_not_positive_is_refused(dt):
     ref = Circle().sample(1.0)
     with pytest.raises(ValueError, match=re.escape(f'dt must be > 0 s, got {dt!r}')):
         control_step(ControllerConfig(), on_reference(ref), ref, ref.speed, dt)
+
+
+def test_at_rest_on_a_reference_at_rest_the_reference_direction_commands_nothing():
+    ref = Circle().sample(0.0)._replace(vx=0.0, vy=0.0, ax=0.0, ay=0.0, jx=0.0, jy=0.0)
+    here = MeasuredState(Pose2D(ref.x, ref.y, ref.rest_heading), 0.0)
+    for direction in ('free', 'reference'):
+        out = control_step(ControllerConfig(direction=direction), here, ref, 0.0, DT)
+        assert out.command == (0.0, 0.0) and not out.saturated
+
+
+def test_backing_off_a_reference_at_rest_is_no_driving_it_backwards():
+    # moving backwards, the reference standing still: no sense of the reference to oppose
+    ref = Circle().sample(0.0)._replace(vx=0.0, vy=0.0, ax=0.0, ay=0.0, jx=0.0, jy=0.0)
+    here = MeasuredState(Pose2D(ref.x, ref.y, ref.rest_heading), -0.1)
+    free = control_step(ControllerConfig(), here, ref, -0.1, DT)
+    assert control_step(ControllerConfig(direction='reference'), here, ref, -0.1, DT) == free
+
+
+def test_a_turn_on_the_spot_cut_by_the_curvature_saturation_is_saturated():
+    # at rest on a reference that leaves sideways (along +y, the robot facing +x): no
+    # speed to integrate, a yaw rate beyond the limit, scaled to it
+    from diff_drive_tracking.core.trajectories import ReferenceSample
+    ref = ReferenceSample(1.0, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0)
+    here = MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0)
+    config = ControllerConfig(saturation='curvature', max_angular_speed=0.1)
+    out = control_step(config, here, ref, 0.0, DT)
+    assert out.command.v == 0.0 and out.command.omega == pytest.approx(0.1, rel=1e-12)
+    assert out.saturated
+
+
+def test_within_every_limit_the_rate_is_the_one_integrated_to_the_bit():
+    ref = Circle().sample(1.0)
+    here = MeasuredState(Pose2D(ref.x + 0.013, ref.y - 0.007, ref.heading + 0.01),
+                         ref.speed - 0.003)
+    out = control_step(ControllerConfig(), here, ref, ref.speed - 0.003, DT)
+    assert not out.saturated
+    assert out.command.v == (ref.speed - 0.003) + out.vdot * DT
+    assert out.vdot == out.u[0] * math.cos(ref.heading + 0.01) + \
+        out.u[1] * math.sin(ref.heading + 0.01)

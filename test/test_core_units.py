@@ -318,3 +318,31 @@ def test_a_new_pose_source_drops_the_estimate_and_its_dead_reckoning():
 def test_the_law_state_is_the_odometry_as_it_is_only_for_the_paper(estimator, as_measured):
     from diff_drive_tracking.core.tracker import Ready
     assert Ready.of(ControllerConfig(estimator=estimator)).as_measured is as_measured
+
+
+def test_missed_periods_add_up_over_several_gaps():
+    o = Overruns(0.02)
+    for now in (1.0, 1.06, 1.12):                 # two gaps of three periods
+        o.tick(now)
+    assert (o.missed, o.total_missed, o.cycles) == (4, 4, 3)
+
+
+# --- limits --------------------------------------------------------------------------------
+
+def test_a_command_within_every_limit_passes_to_the_bit():
+    from diff_drive_tracking.core.laws.limits import limit_command
+    from diff_drive_tracking.core.model import DiffDriveGeometry
+    # 0.3 + ((v - 0.3) / 0.02) * 0.02 is not v in floats: the command must not be rebuilt
+    v = 0.123456789
+    for saturation in ('independent', 'curvature'):
+        command, cut = limit_command(v, 0.21, 0.3, 0.02, 1.0, 2.0, 100.0, saturation,
+                                     DiffDriveGeometry())
+        assert command == (v, 0.21) and not cut
+
+
+def test_the_array_scale_is_a_float_per_run_when_nothing_binds():
+    from diff_drive_tracking.core.laws.limits import limit_scale_batch
+    from diff_drive_tracking.core.model import DiffDriveGeometry
+    scale = limit_scale_batch(np.array([0.1, -0.2]), np.array([0.1, 0.3]), 1.0, 2.0,
+                              DiffDriveGeometry())
+    assert scale.dtype == np.float64 and scale.tolist() == [1.0, 1.0]

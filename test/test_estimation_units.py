@@ -261,3 +261,29 @@ def test_the_first_odometry_and_the_first_pose_start_with_their_own_variances():
     fix.add_pose(1.0, Pose2D(0.0, 0.0, 0.0))
     assert fix._history[0].twist == Twist2D(0.0, 0.0)
     assert np.array_equal(fix._history[0].twist_var, [0.0, 0.0])
+
+
+def test_a_late_pose_rebuilds_the_states_after_it_with_their_own_twists():
+    # odometry every 0.1 s at changing twists; a pose arrives for 0.55 s after the 1.0 s
+    # state: the states from 0.6 s on are predicted again, each with the twist it had
+    f = SpeedScaleFilter(EstimatorConfig(speed_source='estimate'))
+    for k in range(11):
+        f.add_odometry(0.1 * k, Pose2D(0.03 * k, 0.0, 0.0), Twist2D(0.2 + 0.05 * k, 0.1 * k),
+                       twist_var=(1e-4 * (k + 1), 2e-4 * (k + 1)))
+    before = list(f._history)
+    base, after = before[5], before[6]
+    pose = Pose2D(0.17, 0.01, 0.02)
+    f.add_pose(0.55, pose)
+    stamps = [e.t for e in f._history]
+    assert stamps == [e.t for e in before[:6]] + [0.55] + [e.t for e in before[6:]]
+    # from the state before it to the pose: the twist that moved the filter on from there
+    state, cov = f._predict(base.state, base.cov, after.twist, after.twist_var, 0.55 - base.t)
+    state, cov = f._correct(state, cov, pose, np.array([f.config.pose_std ** 2] * 2 +
+                                                       [f.config.heading_std ** 2]))
+    assert np.array_equal(f._history[6].state, state)
+    for old, new in zip(before[6:], list(f._history)[7:]):
+        assert new.twist == old.twist and np.array_equal(new.twist_var, old.twist_var)
+    # a second late pose replays the rebuilt states again, with the same twists
+    f.add_pose(0.62, Pose2D(0.19, 0.01, 0.02))
+    assert [e.t for e in f._history][-5:] == [0.62] + [e.t for e in before[7:]]
+    assert np.isfinite(f.estimate.pose.x)

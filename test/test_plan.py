@@ -445,17 +445,13 @@ def test_an_untimed_plan_far_from_the_reference_replaces_it_and_one_at_its_end_c
 
 
 @pytest.mark.parametrize('x, y, expected', [
-    (0.0, -1.0, (2.0, 0, 0.0, 1.0)),                 # below the start, which is nearest
-    (-1.0, 3.0, (math.hypot(1.0, 2.0), 0, 0.0, 1.0)),
+    (0.0, -1.0, (2.0, 0, 0.0, 1.0)),             # below the start, which is nearest
+    (0.0, 3.0, (math.hypot(0.8, 0.4), 0, 0.8, 2.6)),   # level with the end, above the start
 ])
-def test_the_start_is_nearest_to_a_point_behind_it(x, y, expected):
+def test_the_nearest_point_of_a_slanted_segment(x, y, expected):
     from diff_drive_tracking.core.plan import _nearest
-    steep = [TimedPoint(None, 0.0, 1.0), TimedPoint(None, 1.0, 3.0), TimedPoint(None, 1.0, 3.0),
-             TimedPoint(None, 3.0, 3.0)]
-    if y == 3.0:
-        steep = [TimedPoint(None, 0.0, 1.0), TimedPoint(None, 0.0, 0.0)]
-        expected = (math.hypot(1.0, 2.0), 0, 0.0, 1.0)
-    assert _nearest(steep, x, y) == pytest.approx(expected, abs=1e-12)
+    slanted = [TimedPoint(None, 0.0, 1.0), TimedPoint(None, 1.0, 3.0)]
+    assert _nearest(slanted, x, y) == pytest.approx(expected, abs=1e-12)
 
 
 def test_the_nearest_point_lies_beyond_a_repeated_point_too():
