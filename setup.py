@@ -23,6 +23,8 @@ setup(
     description='Feedforward-feedback trajectory tracking for differential-drive robots.',
     license='Apache-2.0',
     tests_require=['pytest'],
+    # sweeps on a Dask cluster (ddt montecarlo/tune/benchmark --workers, --scheduler)
+    extras_require={'dask': ['dask[distributed]==2026.8.0']},
     entry_points={
         'console_scripts': [
             'ddt = diff_drive_tracking.cli:main',

@@ -28,6 +28,7 @@ All distances are in metres, angles in radians, times in seconds.
 """
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -176,7 +177,8 @@ def run_montecarlo_command(args) -> str:
                               heading_offset=args.heading_offset)
     except ValueError as error:
         raise CommandError(str(error))
-    study = run_montecarlo(scenario, args.runs, variation, laws, progress_bar())
+    with sweep_pool(args) as pool:
+        study = run_montecarlo(scenario, args.runs, variation, laws, progress_bar(), pool)
     plot = None
     if not args.no_plot:
         from .studies.plots import write_spread_figure
@@ -203,11 +205,13 @@ def run_benchmark_command(args) -> str:
     except BenchmarkError as error:
         raise CommandError(str(error))
     if args.nodes:
+        if args.workers is not None or args.scheduler is not None:
+            raise CommandError('--nodes runs the nodes on this machine; --workers and '
+                               '--scheduler spread the offline runs')
         confine_to_this_machine()
-    with tempfile.TemporaryDirectory() as directory:
+    with tempfile.TemporaryDirectory() as directory, sweep_pool(args) as pool:
         result = run_benchmark(suite, nodes=args.nodes, directory=Path(directory),
-                               progress=None if args.json else progress_lines(),
-                               jobs=args.jobs)
+                               progress=None if args.json else progress_lines(), pool=pool)
     rows = result.rows()
     if args.plots:
         from .studies.plots import write_overlay_figure
@@ -221,6 +225,33 @@ def run_benchmark_command(args) -> str:
         return json.dumps([{key: r[key] for key in ROW_KEYS} for r in rows], indent=2)
     return format_benchmark(result, rows_shown=MAX_ROWS_SHOWN if not args.rows else None,
                             plots=args.plots)
+
+
+@contextlib.contextmanager
+def sweep_pool(args):
+    """Open the pool a sweep runs on: --jobs, --workers or --scheduler (else this process)."""
+    from .studies.pool import Pool, PoolError
+    try:
+        pool = Pool(jobs=getattr(args, 'jobs', 1), workers=args.workers,
+                    scheduler=args.scheduler)
+    except ValueError as error:
+        raise CommandError(str(error))
+    try:
+        with pool:
+            spread = pool.jobs > 1 or args.workers is not None or args.scheduler is not None
+            yield pool if spread else None
+    except PoolError as error:
+        raise CommandError(str(error))
+
+
+def add_pool_arguments(parser) -> None:
+    """Add --workers and --scheduler: the same numbers to the bit wherever the runs go."""
+    parser.add_argument('--workers', type=positive_integer, metavar='N',
+                        help='run the batches on a local Dask cluster of N worker processes '
+                        '(needs dask.distributed)')
+    parser.add_argument('--scheduler', metavar='ADDRESS',
+                        help='run the batches on the workers of a running Dask scheduler, '
+                        'e.g. tcp://10.0.0.5:8786 (docs/sweeps.md)')
 
 
 def progress_lines():
@@ -245,22 +276,24 @@ def run_tune_command(args) -> str:
     law = Law(args.law)
     if not args.effort_weight >= 0.0:
         raise CommandError(f'--effort-weight must be >= 0 s^2, got {args.effort_weight}')
-    try:
-        if args.optimizer == 'tpe':
-            tuning = optimize(scenarios, law, args.space, trials=args.trials,
-                              effort_weight=args.effort_weight, jobs=args.jobs)
-        else:
-            tuning = tune(scenarios, law, args.space, effort_weight=args.effort_weight,
-                          jobs=args.jobs)
-    except ValueError as error:
-        raise CommandError(str(error))
+    with sweep_pool(args) as pool:
+        try:
+            if args.optimizer == 'tpe':
+                tuning = optimize(scenarios, law, args.space, trials=args.trials,
+                                  effort_weight=args.effort_weight, pool=pool)
+            else:
+                tuning = tune(scenarios, law, args.space, effort_weight=args.effort_weight,
+                              pool=pool)
+        except ValueError as error:
+            raise CommandError(str(error))
+        held_out = None
+        if args.held_out:
+            best, own = held_out_costs(tuning, family(args.held_out, args.held_out_seed),
+                                       effort_weight=args.effort_weight, pool=pool)
+            held_out = {'scenarios': args.held_out, 'seed': args.held_out_seed,
+                        'best': best.as_dict(tuning.space),
+                        'baseline': own.as_dict(tuning.space)}
     space = tuning.space
-    held_out = None
-    if args.held_out:
-        best, own = held_out_costs(tuning, family(args.held_out, args.held_out_seed),
-                                   effort_weight=args.effort_weight, jobs=args.jobs)
-        held_out = {'scenarios': args.held_out, 'seed': args.held_out_seed,
-                    'best': best.as_dict(space), 'baseline': own.as_dict(space)}
     command = ' '.join(['ddt tune', *args.scenarios, '--law', law.value, '--space',
                         space.name] +
                        ([f'--family {args.family}', f'--family-seed {args.family_seed}']
@@ -539,6 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
     carlo.add_argument('--json', action='store_true',
                        help='print {"runs": [{"seed", "law", "rmse_x", "rmse_y", ...}], '
                        '"summary": {law: {metric: {mean, p50, p95, max}}}, ...}')
+    add_pool_arguments(carlo)
     bench_laws = commands.add_parser(
         'benchmark', help='race every law (ff, fb, ff_fb, kanayama, pure_pursuit) on a suite '
         'of scenarios with gains tuned beforehand on a training family; RMSE, maximum and '
@@ -562,6 +596,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench_laws.add_argument('--nodes', action='store_true',
                             help='run the suite through the nodes in lockstep, recorded, and '
                             'measure from the bags (minutes)')
+    add_pool_arguments(bench_laws)
     tune_parser = commands.add_parser(
         'tune', help="search a law's gains (the paper's: poles or LQR weights) that minimize "
         'rmse_position + effort_weight x effort over scenarios within the wheel limits; '
@@ -590,6 +625,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune_parser.add_argument('--jobs', type=positive_integer, default=1,
                              help='processes that run the scenarios side by side (the same '
                              'numbers; default %(default)s)')
+    add_pool_arguments(tune_parser)
     tune_parser.add_argument('--law', choices=LAWS, required=True,
                              help='the law whose gains are tuned (every law but ff)')
     tune_parser.add_argument('--space', choices=('poles', 'lqr', 'kanayama', 'lookahead'),

@@ -132,8 +132,10 @@ def test_scenarios_run_side_by_side_give_the_same_costs(short_scenarios):
     from diff_drive_tracking.studies.tune import evaluate, SPACES
     points = [(2.0, 1.0, 2.0, 1.0), (3.0, 0.8, 3.0, 0.8)]
     runs = [s.with_law(Law.FF_FB) for s in short_scenarios]
+    from diff_drive_tracking.studies.pool import Pool
     alone = evaluate(runs, SPACES['poles'], points)
-    side_by_side = evaluate(runs, SPACES['poles'], points, jobs=2)
+    with Pool(jobs=2) as pool:
+        side_by_side = evaluate(runs, SPACES['poles'], points, pool=pool)
     assert [c.cost for c in alone] == [c.cost for c in side_by_side]
 
 

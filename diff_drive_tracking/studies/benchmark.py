@@ -26,7 +26,6 @@ position RMSE, the steady RMSE and the largest error: what a suite of many rando
 scenarios is read by.
 """
 
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -35,6 +34,7 @@ import numpy as np
 import yaml
 
 from .family import document, member, member_name, parse_name
+from .pool import Pool
 from .tune import space_for, SPACES
 from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.laws import Law
@@ -235,36 +235,32 @@ class Benchmark:
 
 
 def run_benchmark(suite: Suite, *, nodes: bool = False, directory: Optional[Path] = None,
-                  progress=None, jobs: int = 1) -> Benchmark:
+                  progress=None, pool: Optional[Pool] = None) -> Benchmark:
     """
     Run every law of ``suite`` on every scenario, offline or (``nodes``) through the nodes.
 
     :param directory: where the node runs keep their scenario files and bags (nodes only)
     :param progress: called with one line per finished run
-    :param jobs: processes that run the scenarios offline side by side (the same numbers)
+    :param pool: where the offline runs go, a scenario per job (:class:`.pool.Pool`; the
+        same numbers wherever they run)
     """
     runs: Dict[str, Dict[Law, Run]] = {}
     offline: Dict[str, Dict[Law, Run]] = {}
     references = {}
-    if nodes or jobs == 1:
-        done = map(_offline_runs, ((name, suite) for name in suite.scenarios))
-        pool = None
+    jobs = [(name, suite) for name in suite.scenarios]
+    if nodes or pool is None:
+        done = map(_offline_runs, jobs)
     else:
-        pool = ProcessPoolExecutor(max_workers=jobs)
-        done = pool.map(_offline_runs, ((name, suite) for name in suite.scenarios))
-    try:
-        for entry, (name, by_law, reference) in zip(suite.scenarios, done):
-            references[name], offline[name], runs[name] = reference, by_law, dict(by_law)
-            for law in suite.laws:
-                if nodes:
-                    # the suite's entry (a name or a file), which the scenario's name may not be
-                    trial = with_gains(suite_scenario(entry), law, suite.parameters[law])
-                    runs[name][law] = run_nodes(trial, law, Path(directory), source=entry)
-                if progress is not None:
-                    progress(f'{name} {law.value}')
-    finally:
-        if pool is not None:
-            pool.shutdown()
+        done = pool.run(_offline_runs, jobs)
+    for entry, (name, by_law, reference) in zip(suite.scenarios, done):
+        references[name], offline[name], runs[name] = reference, by_law, dict(by_law)
+        for law in suite.laws:
+            if nodes:
+                # the suite's entry (a name or a file), which the scenario's name may not be
+                trial = with_gains(suite_scenario(entry), law, suite.parameters[law])
+                runs[name][law] = run_nodes(trial, law, Path(directory), source=entry)
+            if progress is not None:
+                progress(f'{name} {law.value}')
     return Benchmark(suite, runs, references, offline, nodes)
 
 

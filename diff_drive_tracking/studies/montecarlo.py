@@ -15,7 +15,9 @@ seeded with the scenario's seed (so a study reproduces exactly):
 - the start: the initial position moved by a point uniform in a disc of radius r
   (``initial_offset``), the heading by an angle uniform in [-a, a] (``heading_offset``).
 
-The runs go through :func:`..core.batch.simulate_batch`, all of them at once, once per law.
+The runs go through :func:`..core.batch.simulate_batch`, all of them at once, once per law;
+given a :class:`.pool.Pool` of several workers (local processes or Dask), one batch per
+worker, which gives the same numbers to the bit.
 :func:`summary` gives mean, median, 95th percentile and maximum of each RMSE per law.
 """
 
@@ -26,6 +28,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from .pool import chunks, Pool
 from ..core.batch import simulate_batch
 from ..core.disturbance import (DisturbanceSchedule, ModelUncertainty, PoseKick,
                                 VelocityDisturbance)
@@ -148,25 +151,43 @@ class MonteCarlo:
 
 def run_montecarlo(scenario: Scenario, runs: int, variation: Variation,
                    laws: Sequence[Law],
-                   progress: Optional[Callable[[float], None]] = None) -> MonteCarlo:
+                   progress: Optional[Callable[[float], None]] = None,
+                   pool: Optional[Pool] = None) -> MonteCarlo:
     """
     Run the variants of ``scenario`` with every law of ``laws``, each law as one batch.
 
     :param progress: called with the share of the whole study done, in [0, 1]
+    :param pool: an open :class:`.pool.Pool`: each law's runs go to it in one batch per
+        worker (the same numbers as one batch here)
     """
     began = time.perf_counter()
     scenarios = variants(scenario, runs, variation)
     metrics, vectorized = {}, True
+    if pool is not None:
+        jobs = [(law, part) for law in laws for part in chunks(scenarios, pool.width)]
+        done = pool.run(_batch_metrics, jobs, progress)
+        for law in laws:
+            mine = [out for (job_law, _), out in zip(jobs, done) if job_law is law]
+            metrics[law] = np.concatenate([values for values, _ in mine])
+            vectorized = vectorized and all(flag for _, flag in mine)
+        return MonteCarlo(scenario, variation, scenarios, metrics,
+                          time.perf_counter() - began, vectorized)
     for index, law in enumerate(laws):
         def report(done: float, index=index) -> None:
             if progress is not None:
                 progress((index + done) / len(laws))
-        batch = simulate_batch([s.with_law(law) for s in scenarios], report)
-        vectorized = vectorized and batch.vectorized
-        metrics[law] = np.array([[getattr(m, name) for name in METRICS]
-                                 for m in batch.metrics])
+        metrics[law], flag = _batch_metrics((law, scenarios), report)
+        vectorized = vectorized and flag
     return MonteCarlo(scenario, variation, scenarios, metrics,
                       time.perf_counter() - began, vectorized)
+
+
+def _batch_metrics(job, progress: Optional[Callable[[float], None]] = None):
+    """Run one law on some runs as one batch; return their METRICS rows and if vectorized."""
+    law, scenarios = job
+    batch = simulate_batch([s.with_law(law) for s in scenarios], progress)
+    return (np.array([[getattr(m, name) for name in METRICS] for m in batch.metrics]),
+            batch.vectorized)
 
 
 def format_study(study: MonteCarlo, name: str, runs: int, plot: Optional[str] = None) -> str:

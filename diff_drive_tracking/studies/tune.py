@@ -39,13 +39,13 @@ candidates within a tenth of a percent); tuned on a family of randomized scenari
 ``--held-out`` reports their cost on a family drawn with another seed.
 """
 
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 import math
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .pool import chunks, Pool
 from ..core.batch import BatchResult, simulate_batch
 from ..core.laws import ControllerConfig, Gains, Law
 from ..core.scenario import Scenario
@@ -225,21 +225,24 @@ def _scores(job) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def evaluate(scenarios: Sequence[Scenario], space: Space, points: Sequence[Point], *,
-             effort_weight: float = EFFORT_WEIGHT, jobs: int = 1) -> List[Candidate]:
+             effort_weight: float = EFFORT_WEIGHT,
+             pool: Optional[Pool] = None) -> List[Candidate]:
     """
     Run every point on every scenario (a batch per scenario) and score it.
 
-    :param jobs: processes that run the scenarios side by side (the same numbers)
+    :param pool: where the batches run (:class:`.pool.Pool`); with several workers each
+        scenario's points are split into one batch per worker (the same numbers)
     """
     rmse = np.zeros((len(scenarios), len(points)))
     effort, share = np.zeros_like(rmse), np.zeros_like(rmse)
     finite = np.ones(len(points), dtype=bool)
-    work = [(scenario, space.name, list(points)) for scenario in scenarios]
-    if jobs > 1 and len(scenarios) > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            scores = list(pool.map(_scores, work))
-    else:
-        scores = [_scores(job) for job in work]
+    parts = 1 if pool is None else -(-pool.width // len(scenarios))
+    pieces = chunks(list(points), parts)
+    work = [(scenario, space.name, piece) for scenario in scenarios for piece in pieces]
+    done = [_scores(job) for job in work] if pool is None else pool.run(_scores, work)
+    scores = [tuple(np.concatenate(column) for column in
+                    zip(*done[k * len(pieces):(k + 1) * len(pieces)]))
+              for k in range(len(scenarios))]
     for i, (r, e, sh) in enumerate(scores):
         rmse[i], effort[i], share[i] = r, e, sh
         finite &= np.isfinite(rmse[i]) & np.isfinite(effort[i])
@@ -272,7 +275,7 @@ class Tuning:
 
 
 def tune(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *,
-         effort_weight: float = EFFORT_WEIGHT, jobs: int = 1) -> Tuning:
+         effort_weight: float = EFFORT_WEIGHT, pool: Optional[Pool] = None) -> Tuning:
     """
     Search the gains of ``law`` that minimize J over ``scenarios`` (see the module doc).
 
@@ -285,7 +288,7 @@ def tune(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *
         msg = 'tuning needs at least one scenario'
         raise ValueError(msg)
     runs = [s.with_law(law) for s in scenarios]
-    found = _grid(runs, chosen, list(chosen.first), list(chosen.second), effort_weight, jobs)
+    found = _grid(runs, chosen, list(chosen.first), list(chosen.second), effort_weight, pool)
     best = min(found, key=lambda c: c.cost)
     if not best.admissible:
         msg = ('no candidate of the search stays within the wheel limits on every '
@@ -303,19 +306,19 @@ def tune(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *
                     seen.add(point)
         if not around:
             break
-        found += evaluate(runs, chosen, around, effort_weight=effort_weight, jobs=jobs)
+        found += evaluate(runs, chosen, around, effort_weight=effort_weight, pool=pool)
         previous, best = best, min(found, key=lambda c: c.cost)
         if best is previous:
             break
     baseline = evaluate(runs, chosen, [chosen.own(runs[0].controller)],
-                        effort_weight=effort_weight, jobs=jobs)[0]
+                        effort_weight=effort_weight, pool=pool)[0]
     ranked = tuple(sorted(found, key=lambda c: (c.cost, c.parameters)))
     return Tuning(chosen, law, ranked, baseline)
 
 
 def optimize(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = None, *,
              trials: int = TRIALS, batch: int = TRIAL_BATCH, seed: int = 0,
-             effort_weight: float = EFFORT_WEIGHT, jobs: int = 1) -> Tuning:
+             effort_weight: float = EFFORT_WEIGHT, pool: Optional[Pool] = None) -> Tuning:
     """
     Search the gains of ``law`` with Optuna's TPE sampler, ``trials`` points in all.
 
@@ -345,7 +348,7 @@ def optimize(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = Non
         asked = [study.ask() for _ in range(min(batch, trials - len(found)))]
         points = [chosen.from_box(*(t.suggest_float(name, low, high, log=True)
                                     for name, low, high in chosen.box)) for t in asked]
-        scored = evaluate(runs, chosen, points, effort_weight=effort_weight, jobs=jobs)
+        scored = evaluate(runs, chosen, points, effort_weight=effort_weight, pool=pool)
         for trial, candidate in zip(asked, scored):
             study.tell(trial, candidate.cost if candidate.admissible else INADMISSIBLE)
         found += scored
@@ -354,24 +357,24 @@ def optimize(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = Non
                'scenario; lower the reference speed or raise the limits')
         raise ValueError(msg)
     baseline = evaluate(runs, chosen, [chosen.own(runs[0].controller)],
-                        effort_weight=effort_weight, jobs=jobs)[0]
+                        effort_weight=effort_weight, pool=pool)[0]
     ranked = tuple(sorted(found, key=lambda c: (c.cost, c.parameters)))
     return Tuning(chosen, law, ranked, baseline)
 
 
 def held_out_costs(tuning: Tuning, scenarios: Sequence[Scenario], *,
                    effort_weight: float = EFFORT_WEIGHT,
-                   jobs: int = 1) -> Tuple[Candidate, Candidate]:
+                   pool: Optional[Pool] = None) -> Tuple[Candidate, Candidate]:
     """Return the best and the baseline candidate of ``tuning`` scored on other scenarios."""
     runs = [s.with_law(tuning.law) for s in scenarios]
     best, baseline = evaluate(runs, tuning.space,
                               [tuning.best.parameters, tuning.baseline.parameters],
-                              effort_weight=effort_weight, jobs=jobs)
+                              effort_weight=effort_weight, pool=pool)
     return best, baseline
 
 
 def _grid(runs: Sequence[Scenario], space: Space, first: List[float], second: List,
-          effort_weight: float, jobs: int = 1) -> List[Candidate]:
+          effort_weight: float, pool: Optional[Pool] = None) -> List[Candidate]:
     """
     Evaluate the grid of the space's two parameters, grown where its best lies on an edge.
 
@@ -388,7 +391,7 @@ def _grid(runs: Sequence[Scenario], space: Space, first: List[float], second: Li
             break
         points = [space.point(a, b) for a, b in pairs]
         pair_of.update(zip(points, pairs))
-        found += evaluate(runs, space, points, effort_weight=effort_weight, jobs=jobs)
+        found += evaluate(runs, space, points, effort_weight=effort_weight, pool=pool)
         best = min(found, key=lambda c: c.cost)
         if not best.admissible:
             break
