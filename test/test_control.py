@@ -7,7 +7,7 @@ from diff_drive_tracking.core.laws import (control_input, control_step, Controll
                                            Gains, Law, measured_state_vector, MeasuredState,
                                            PAPER_LAWS)
 from diff_drive_tracking.core.model import Pose2D
-from diff_drive_tracking.core.trajectories import Circle, FigureEight
+from diff_drive_tracking.core.trajectories import Circle, FigureEight, ReferenceSample
 import numpy as np
 import pytest
 
@@ -246,8 +246,12 @@ def test_a_period_that_is_not_positive_is_refused(dt):
         control_step(ControllerConfig(), on_reference(ref), ref, ref.speed, dt)
 
 
+# a reference standing at (1, 0) facing +x, in plain floats (a Path's sample, as a node has)
+AT_REST = ReferenceSample(0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 def test_at_rest_on_a_reference_at_rest_the_reference_direction_commands_nothing():
-    ref = Circle().sample(0.0)._replace(vx=0.0, vy=0.0, ax=0.0, ay=0.0, jx=0.0, jy=0.0)
+    ref = AT_REST
     here = MeasuredState(Pose2D(ref.x, ref.y, ref.rest_heading), 0.0)
     for direction in ('free', 'reference'):
         out = control_step(ControllerConfig(direction=direction), here, ref, 0.0, DT)
@@ -256,7 +260,7 @@ def test_at_rest_on_a_reference_at_rest_the_reference_direction_commands_nothing
 
 def test_backing_off_a_reference_at_rest_is_no_driving_it_backwards():
     # moving backwards, the reference standing still: no sense of the reference to oppose
-    ref = Circle().sample(0.0)._replace(vx=0.0, vy=0.0, ax=0.0, ay=0.0, jx=0.0, jy=0.0)
+    ref = AT_REST
     here = MeasuredState(Pose2D(ref.x, ref.y, ref.rest_heading), -0.1)
     free = control_step(ControllerConfig(), here, ref, -0.1, DT)
     assert control_step(ControllerConfig(direction='reference'), here, ref, -0.1, DT) == free
@@ -265,7 +269,6 @@ def test_backing_off_a_reference_at_rest_is_no_driving_it_backwards():
 def test_a_turn_on_the_spot_cut_by_the_curvature_saturation_is_saturated():
     # at rest on a reference that leaves sideways (along +y, the robot facing +x): no
     # speed to integrate, a yaw rate beyond the limit, scaled to it
-    from diff_drive_tracking.core.trajectories import ReferenceSample
     ref = ReferenceSample(1.0, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0)
     here = MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0)
     config = ControllerConfig(saturation='curvature', max_angular_speed=0.1)
@@ -283,3 +286,12 @@ def test_within_every_limit_the_rate_is_the_one_integrated_to_the_bit():
     assert out.command.v == (ref.speed - 0.003) + out.vdot * DT
     assert out.vdot == out.u[0] * math.cos(ref.heading + 0.01) + \
         out.u[1] * math.sin(ref.heading + 0.01)
+
+
+def test_backing_while_the_reference_moves_square_to_the_heading_is_no_opposing_it():
+    # the reference leaves along +y, the robot faces +x backing at 0.1 m/s: the reference's
+    # sense along the heading is zero, so nothing is driven against it
+    ref = ReferenceSample(1.0, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0)
+    here = MeasuredState(Pose2D(0.0, 0.0, 0.0), -0.1)
+    free = control_step(ControllerConfig(), here, ref, -0.1, DT)
+    assert control_step(ControllerConfig(direction='reference'), here, ref, -0.1, DT) == free

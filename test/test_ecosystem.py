@@ -232,18 +232,42 @@ class LifecycleClient(Node):
         while time.monotonic() < deadline:
             self.executor_.spin_once(timeout_sec=0.05)
 
+    # A loaded machine can lose a service's response: the server answers before its
+    # response writer has matched the client's reader (rmw_fastrtps#842, open on Jazzy;
+    # seen here once as no get_state answer in 30 s). So a call waits ANSWER_WITHIN, a
+    # get_state is asked again, and a transition without an answer is judged by the state.
+    ANSWER_WITHIN = 8.0    # [s]
+    TARGET = {Transition.TRANSITION_CONFIGURE: State.PRIMARY_STATE_INACTIVE,
+              Transition.TRANSITION_ACTIVATE: State.PRIMARY_STATE_ACTIVE,
+              Transition.TRANSITION_DEACTIVATE: State.PRIMARY_STATE_INACTIVE,
+              Transition.TRANSITION_CLEANUP: State.PRIMARY_STATE_UNCONFIGURED,
+              Transition.TRANSITION_UNCONFIGURED_SHUTDOWN: State.PRIMARY_STATE_FINALIZED}
+
     def call(self, client, request):
+        """Return the answer, or None when none came within ANSWER_WITHIN."""
         assert client.wait_for_service(timeout_sec=30.0), f'no {client.srv_name}'
         future = client.call_async(request)
-        self.spin_until(future.done, f'the answer of {client.srv_name}')
+        deadline = time.monotonic() + self.ANSWER_WITHIN
+        while not future.done() and time.monotonic() < deadline:
+            self.executor_.spin_once(timeout_sec=0.05)
+        if not future.done():
+            client.remove_pending_request(future)
+            return None
         return future.result()
 
     def transition(self, transition_id) -> bool:
-        return self.call(self.change, ChangeState.Request(
-            transition=Transition(id=transition_id))).success
+        answer = self.call(self.change, ChangeState.Request(
+            transition=Transition(id=transition_id)))
+        if answer is None:      # lost: did it take place?
+            return self.state() == self.TARGET[transition_id]
+        return answer.success
 
     def state(self) -> int:
-        return self.call(self.get, GetState.Request()).current_state.id
+        for _ in range(4):      # asking again changes nothing
+            answer = self.call(self.get, GetState.Request())
+            if answer is not None:
+                return answer.current_state.id
+        raise AssertionError('no get_state answer in 4 tries')
 
 
 @pytest.fixture

@@ -470,9 +470,10 @@ def test_the_continuation_from_a_vertex_drops_only_that_vertex():
                                                (2.0, 2.0, None)]
     # half a metre left is not the end
     assert len(_from_nearest(path, 1.5, 2.0)) == 2
-    # a path whose start lies ahead, off the x axis: led into from (x, y)
-    ahead = _from_nearest(path, -0.2, 1.1)
-    assert [(p.x, p.y) for p in ahead] == [(-0.2, 1.1)] + [(p.x, p.y) for p in path]
+    # a path whose start lies ahead, rising off the x axis: led into from (x, y)
+    rising = [TimedPoint(None, 0.0, 1.0), TimedPoint(None, 1.0, 2.0), TimedPoint(None, 2.0, 2.0)]
+    ahead = _from_nearest(rising, -0.2, 0.9)
+    assert [(p.x, p.y) for p in ahead] == [(-0.2, 0.9)] + [(p.x, p.y) for p in rising]
 
 
 def test_a_cycle_on_a_plan_is_the_trackers_step_on_its_reference_span_and_step():
