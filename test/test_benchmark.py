@@ -94,9 +94,11 @@ def test_through_the_nodes_the_numbers_are_the_offline_ones(capsys, tmp_path):
     assert [r['law'] for r in nodes] == ['ff_fb', 'kanayama']
     for ours, theirs in zip(nodes, offline):
         for key in ('rmse_x', 'rmse_y', 'max_error', 'steady_rmse', 'effort_v',
-                    'effort_omega', 'saturated'):
+                    'effort_omega', 'saturated', 'cross_track_rmse', 'cross_track_max',
+                    'lag_end'):
             # the same arithmetic (measured: within 1e-14)
             assert ours[key] == pytest.approx(theirs[key], abs=1e-9), key
+        assert ours['completion_time'] == pytest.approx(theirs['completion_time'], abs=1e-9)
 
 
 def test_an_unknown_suite_is_one_line(capsys):

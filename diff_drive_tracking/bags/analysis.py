@@ -176,6 +176,14 @@ class RunRecord:
                                    np.array([r.y for r in refs]),
                                    np.array([r.heading for r in refs]))
 
+    def positions_over_time(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return trajectory times [s], the actual (x, y) and the reference (x, y) at each."""
+        references = self.reference_samples()
+        if not references:
+            return np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))
+        t, poses, refs = aligned(*self.actual(), references)
+        return t, poses[:, :2], np.array([[r.x, r.y] for r in refs], dtype=float).reshape(-1, 2)
+
     def commands_over_time(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return trajectory times [s], v [m/s] and omega [rad/s] of the commands."""
         references = self.reference_samples()

@@ -19,11 +19,14 @@ commands:
 - ``effort_v``, ``effort_omega``: the integrals of |dv/dt| and |domega/dt| of the command,
   the sums of its changes [m/s, rad/s];
 - ``saturated``: the share of control periods whose command sits at a limit (speed, yaw
-  rate, a wheel's speed, or the acceleration).
+  rate, a wheel's speed, or the acceleration);
+- ``cross_track_rmse``, ``cross_track_max``, ``lag_end``, ``completion_time``: how the run
+  followed the reference's path, whatever its timing (:mod:`..core.path_metrics`), so that
+  a law that follows the path but not the clock reads fairly.
 
 :func:`summary` gives per law the median and the 90th percentile over the scenarios of the
-position RMSE, the steady RMSE and the largest error: what a suite of many randomized
-scenarios is read by.
+position RMSE, the steady RMSE, the largest error and the distance to the path: what a
+suite of many randomized scenarios is read by.
 """
 
 from dataclasses import dataclass, replace
@@ -39,6 +42,7 @@ from .tune import space_for, SPACES
 from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.laws import Law
 from ..core.model import Twist2D
+from ..core.path_metrics import path_metrics, PathMetrics
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
 
@@ -46,7 +50,8 @@ SETTLED = 0.01        # [m] within this the robot has settled
 STEADY_AFTER = 5.0    # [s] the steady state starts this long after the last transient
 LIMIT_SLACK = 1e-9    # a command within this relative distance of a limit sits at it
 ROW_KEYS = ('scenario', 'law', 'rmse_x', 'rmse_y', 'max_error', 'steady_rmse',
-            'settling_time', 'effort_v', 'effort_omega', 'saturated')
+            'settling_time', 'effort_v', 'effort_omega', 'saturated', 'cross_track_rmse',
+            'cross_track_max', 'lag_end', 'completion_time')
 
 
 class BenchmarkError(ValueError):
@@ -125,8 +130,14 @@ def _last_transient(scenario: Scenario) -> float:
 
 
 def row(scenario: Scenario, law: Law, t: np.ndarray, error_x: np.ndarray,
-        error_y: np.ndarray, v: np.ndarray, omega: np.ndarray) -> Dict[str, object]:
-    """Return the benchmark row of one run from its error and command series (module doc)."""
+        error_y: np.ndarray, v: np.ndarray, omega: np.ndarray,
+        path: Optional[PathMetrics] = None) -> Dict[str, object]:
+    """
+    Return the benchmark row of one run from its error and command series (module doc).
+
+    :param path: the run's path metrics (:func:`..core.path_metrics.path_metrics`); without
+        them their four keys are None
+    """
     distance = np.hypot(error_x, error_y)
     last = _last_transient(scenario)
     steady_from = min(last + STEADY_AFTER, t[-1] - 0.2 * (t[-1] - t[0]))
@@ -155,7 +166,8 @@ def row(scenario: Scenario, law: Law, t: np.ndarray, error_x: np.ndarray,
             'settling_time': settling,
             'effort_v': float(np.sum(np.abs(np.diff(v)))),
             'effort_omega': float(np.sum(np.abs(np.diff(omega)))),
-            'saturated': float(at_limit.mean())}
+            'saturated': float(at_limit.mean()),
+            **(path._asdict() if path is not None else dict.fromkeys(PathMetrics._fields))}
 
 
 @dataclass(frozen=True)
@@ -173,8 +185,9 @@ def run_offline(scenario: Scenario, law: Law) -> Tuple[Run, Tuple[np.ndarray, np
     """Run one (scenario, law) offline; return it and the reference path."""
     log = simulate(scenario).log
     ex, ey = log.x - log.x_ref, log.y - log.y_ref
-    return (Run(row(scenario, law, log.t, ex, ey, log.v_cmd, log.omega_cmd), log.x, log.y,
-                log.t, np.hypot(ex, ey)), (log.x_ref, log.y_ref))
+    path = path_metrics(log.t, log.x, log.y, log.x_ref, log.y_ref)
+    return (Run(row(scenario, law, log.t, ex, ey, log.v_cmd, log.omega_cmd, path), log.x,
+                log.y, log.t, np.hypot(ex, ey)), (log.x_ref, log.y_ref))
 
 
 def run_nodes(scenario: Scenario, law: Law, directory: Path,
@@ -190,11 +203,14 @@ def run_nodes(scenario: Scenario, law: Law, directory: Path,
     bag_path = directory / f'{scenario.name}_{law.value}_bag'
     node = run_in_process(path, law=law, log_level='error', bag_path=bag_path,
                           timeout=10.0 * scenario.duration + 60.0)
-    t, errors = node.analysis.record.errors_over_time()
-    t_cmd, v, omega = node.analysis.record.commands_over_time()
+    record = node.analysis.record
+    t, errors = record.errors_over_time()
+    t_cmd, v, omega = record.commands_over_time()
     keep = t_cmd <= scenario.duration + 1e-9
-    stamps, poses = node.analysis.record.actual()
-    return Run(row(scenario, law, t, errors.x, errors.y, v[keep], omega[keep]),
+    stamps, poses = record.actual()
+    _, robot, reference = record.positions_over_time()
+    path = path_metrics(t, robot[:, 0], robot[:, 1], reference[:, 0], reference[:, 1])
+    return Run(row(scenario, law, t, errors.x, errors.y, v[keep], omega[keep], path),
                poses[:, 0], poses[:, 1], t, np.hypot(errors.x, errors.y))
 
 
@@ -275,14 +291,16 @@ def _offline_runs(job) -> Tuple[str, Dict[Law, Run], Tuple[np.ndarray, np.ndarra
     return scenario.name, by_law, reference
 
 
-SUMMARY_METRICS = ('rmse', 'steady_rmse', 'max_error')
+SUMMARY_METRICS = ('rmse', 'steady_rmse', 'max_error', 'cross_track_rmse')
 
 
 def summary(rows: Sequence[Dict[str, object]]) -> Dict[str, Dict[str, Dict[str, float]]]:
     """
     Return per law and metric the median and the 90th percentile over the scenarios [m].
 
-    ``rmse`` is the position RMSE of eq. (17) on both axes, sqrt(rmse_x^2 + rmse_y^2).
+    ``rmse`` is the position RMSE of eq. (17) on both axes, sqrt(rmse_x^2 + rmse_y^2);
+    ``cross_track_rmse`` the distance to the path, whatever the timing (rows without path
+    metrics leave it out).
     """
     by_law: Dict[str, List[Dict[str, object]]] = {}
     for r in rows:
@@ -292,18 +310,23 @@ def summary(rows: Sequence[Dict[str, object]]) -> Dict[str, Dict[str, Dict[str, 
         values = {'rmse': [float(np.hypot(r['rmse_x'], r['rmse_y'])) for r in mine],
                   'steady_rmse': [float(r['steady_rmse']) for r in mine],
                   'max_error': [float(r['max_error']) for r in mine]}
-        out[law] = {name: {'p50': float(np.percentile(values[name], 50)),
-                           'p90': float(np.percentile(values[name], 90))}
-                    for name in SUMMARY_METRICS}
+        if all(r.get('cross_track_rmse') is not None for r in mine):
+            values['cross_track_rmse'] = [float(r['cross_track_rmse']) for r in mine]
+        out[law] = {name: {'p50': float(np.percentile(column, 50)),
+                           'p90': float(np.percentile(column, 90))}
+                    for name, column in values.items()}
     return out
 
 
 def format_summary(table: Dict[str, Dict[str, Dict[str, float]]],
                    reference: str = 'kanayama') -> str:
     """Return the per-law summary table [mm], with each law's medians over ``reference``'s."""
-    lines = [f'{"law":<14}{"rmse p50":>10}{"p90":>8}{"steady p50":>12}{"p90":>8}'
-             f'{"max p50":>10}{"p90":>8}   median / {reference}: rmse, steady',
-             f'{"":<14}{"[mm]":>10}{"[mm]":>8}{"[mm]":>12}{"[mm]":>8}{"[mm]":>10}{"[mm]":>8}']
+    shown = [m for m in SUMMARY_METRICS if all(m in metrics for metrics in table.values())]
+    titles = {'rmse': 'rmse', 'steady_rmse': 'steady', 'max_error': 'max',
+              'cross_track_rmse': 'path'}
+    lines = [f'{"law":<14}' + ''.join(f'{titles[m] + " p50":>12}{"p90":>8}' for m in shown) +
+             f'   median / {reference}: rmse, steady',
+             f'{"":<14}' + f'{"[mm]":>12}{"[mm]":>8}' * len(shown)]
     base = table.get(reference)
     for law, metrics in table.items():
         ratio = ''
@@ -312,23 +335,29 @@ def format_summary(table: Dict[str, Dict[str, Dict[str, float]]],
                 f'{metrics[m]["p50"] / base[m]["p50"]:.2f}x' if base[m]['p50'] > 0 else '-'
                 for m in ('rmse', 'steady_rmse'))
         lines.append(f'{law:<14}' + ''.join(
-            f'{1e3 * metrics[m]["p50"]:>{10 if m != "steady_rmse" else 12}.2f}'
-            f'{1e3 * metrics[m]["p90"]:>8.2f}' for m in SUMMARY_METRICS) + ratio)
+            f'{1e3 * metrics[m]["p50"]:>12.2f}{1e3 * metrics[m]["p90"]:>8.2f}'
+            for m in shown) + ratio)
     return '\n'.join(lines)
 
 
 def format_rows(rows: Sequence[Dict[str, object]]) -> str:
     """Return the benchmark table (mm, s, m/s, rad/s, %)."""
     head = (f'{"scenario":<20}{"law":<14}{"rmse_x":>8}{"rmse_y":>8}{"max":>8}{"steady":>8}'
-            f'{"settle":>8}{"eff_v":>8}{"eff_w":>8}{"sat":>6}')
+            f'{"settle":>8}{"eff_v":>8}{"eff_w":>8}{"sat":>6}{"path":>8}{"pmax":>8}'
+            f'{"lag":>7}{"done":>7}')
     lines = [head, f'{"":<34}{"[mm]":>8}{"[mm]":>8}{"[mm]":>8}{"[mm]":>8}{"[s]":>8}'
-             f'{"[m/s]":>8}{"[rad/s]":>8}{"[%]":>6}']
+             f'{"[m/s]":>8}{"[rad/s]":>8}{"[%]":>6}{"[mm]":>8}{"[mm]":>8}{"[s]":>7}{"[s]":>7}']
     for r in rows:
         settle = '-' if r['settling_time'] is None else f'{r["settling_time"]:.2f}'
+        path = ''
+        if r.get('cross_track_rmse') is not None:
+            done = '-' if r['completion_time'] is None else f'{r["completion_time"]:.1f}'
+            path = (f'{1e3 * r["cross_track_rmse"]:>8.2f}{1e3 * r["cross_track_max"]:>8.1f}'
+                    f'{r["lag_end"]:>7.2f}{done:>7}')
         lines.append(f'{r["scenario"]:<20}{r["law"]:<14}{1e3 * r["rmse_x"]:>8.2f}'
                      f'{1e3 * r["rmse_y"]:>8.2f}{1e3 * r["max_error"]:>8.1f}'
                      f'{1e3 * r["steady_rmse"]:>8.2f}{settle:>8}{r["effort_v"]:>8.2f}'
-                     f'{r["effort_omega"]:>8.1f}{100 * r["saturated"]:>6.1f}')
+                     f'{r["effort_omega"]:>8.1f}{100 * r["saturated"]:>6.1f}' + path)
     return '\n'.join(lines)
 
 
