@@ -152,9 +152,10 @@ def test_the_module_import_graph_has_no_cycle():
 
 
 # package.xml key of an import that is not named as it is imported; pip: requirements.txt
+# (distributed: the optional [dask] extra, imported only for --workers and --scheduler)
 DEPENDENCY_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
                    'matplotlib': 'python3-matplotlib', 'rosbags': 'pip', 'mcap': 'pip',
-                   'optuna': 'pip'}
+                   'optuna': 'pip', 'distributed': 'pip'}
 
 
 def test_every_outside_import_is_declared_in_package_xml():
