@@ -127,3 +127,10 @@ def test_ddt_refuses_two_places_to_run_by_name(capsys):
 def test_the_benchmark_through_the_nodes_stays_on_this_machine(capsys):
     assert cli.main(['benchmark', '--suite', 'quick', '--nodes', '--workers', '2']) != 0
     assert '--nodes runs the nodes on this machine' in capsys.readouterr().err
+
+
+def test_the_benchmark_on_dask_has_the_rows_of_one_process(cluster):
+    from diff_drive_tracking.studies.benchmark import load_suite, run_benchmark
+    suite = load_suite('quick')
+    here = run_benchmark(suite).rows()
+    assert run_benchmark(suite, pool=cluster).rows() == here
