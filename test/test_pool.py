@@ -130,7 +130,10 @@ def test_the_benchmark_through_the_nodes_stays_on_this_machine(capsys):
 
 
 def test_the_benchmark_on_dask_has_the_rows_of_one_process(cluster):
+    from dataclasses import replace
     from diff_drive_tracking.studies.benchmark import load_suite, run_benchmark
-    suite = load_suite('quick')
+    quick = load_suite('quick')      # its reversing line (18 s) under two laws: a job on a worker
+    suite = replace(quick, scenarios=quick.scenarios[1:],
+                    laws=(Law.FF_FB, Law.PURE_PURSUIT))
     here = run_benchmark(suite).rows()
     assert run_benchmark(suite, pool=cluster).rows() == here
