@@ -137,3 +137,12 @@ def test_the_benchmark_on_dask_has_the_rows_of_one_process(cluster):
                     laws=(Law.FF_FB, Law.PURE_PURSUIT))
     here = run_benchmark(suite).rows()
     assert run_benchmark(suite, pool=cluster).rows() == here
+
+
+def test_a_scheduler_without_workers_is_a_clear_error_not_a_wait(monkeypatch):
+    distributed = pytest.importorskip('distributed')
+    monkeypatch.setattr(pools, 'CONNECT_TIMEOUT', 1.0)
+    with distributed.LocalCluster(n_workers=0, dashboard_address=None) as empty:
+        with pytest.raises(PoolError, match='workers arrived'):
+            with Pool(scheduler=empty.scheduler_address):
+                pass

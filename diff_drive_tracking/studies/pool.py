@@ -80,6 +80,8 @@ class Pool:
                     self._client = Client(self._cluster)
                 else:
                     self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
+                    # a scheduler without workers would hold the jobs for ever
+                    self._client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
             except (OSError, RuntimeError) as error:    # unreachable; workers that die
                 self.close()
                 msg = f'cannot start {self.where}: {error}'
