@@ -71,3 +71,16 @@ def test_through_a_cusp_the_progress_goes_on_and_a_late_arrival_is_timed():
 def test_series_that_make_no_path_are_refused(series, message):
     with pytest.raises(ValueError, match=message):
         path_metrics(*series)
+
+
+def test_just_short_of_an_end_where_the_reference_rests_is_hardly_behind():
+    # the reference brakes to rest at 0.8 m at 4 s and stands there to 10 s; the robot
+    # stops 2 mm short: behind by the reference's last 2 mm (0.09 s braking at 0.5 m/s^2),
+    # not by the 6 s it has stood there
+    t = np.arange(0.0, 10.0 + DT / 2, DT)
+    braking = np.clip(4.0 - t, 0.0, 4.0)
+    x_ref = 0.8 - 0.05 * braking ** 2          # from 0 at rest... to 0.8 m at rest
+    robot = np.minimum(x_ref, 0.798)
+    zeros = np.zeros_like(t)
+    m = path_metrics(t, robot, zeros, x_ref, zeros)
+    assert m.lag_end == pytest.approx(math.sqrt(0.002 / 0.05), abs=DT)

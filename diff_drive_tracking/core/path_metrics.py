@@ -8,26 +8,30 @@ metrics read such a run fairly:
 
 - ``cross_track_rmse``, ``cross_track_max``: the distance from the robot to the nearest
   point of the path (the polyline through the reference's positions), RMS and largest [m];
-- ``lag_end``: at the end of the run, how long before it the reference was where the
-  robot is along the path (0 when level or ahead) [s];
+- ``lag_end``: at the end of the run, how much earlier the reference reached where the
+  robot is along the path than where the reference itself is (0 when level or ahead; a
+  reference that came to rest at its end counts from its arrival, so that a robot just
+  short of the end is not behind by the whole rest) [s];
 - ``completion_time``: the first time the robot is within ARRIVED of the path's end,
   having gone along it to there [s]; None if it never is within the run.
 
 The nearest point is looked for within a window of the path around the reference's own
 position at the same time (LOOK_BACK behind, LOOK_AHEAD ahead): a path that passes the same
 place twice (a second lap, a cusp, the crossing of a figure eight) is then matched where the
-robot is on it, not where it passes again. Of points equally near (within 1 mm), the one
-nearest in time to the reference is taken.
+robot is on it, not where it passes again. Of points equally near (within 1 um: a path
+that goes out and back over one line), the one nearest in time to the reference is taken.
 """
 
 from typing import NamedTuple, Optional
 
 import numpy as np
 
+from .metrics import rmse
+
 ARRIVED = 0.05      # [m] within this of the path's end (along it too): the path is done
 LOOK_BACK = 10.0    # [s] of the path behind the reference searched for the nearest point
 LOOK_AHEAD = 2.0    # [s] and ahead of it
-TIE = 1e-3          # [m] points this much farther than the nearest count as equally near
+TIE = 1e-6          # [m] points this much farther than the nearest count as equally near
 CHUNK = 256         # samples whose nearest points are found at once (bounds the memory)
 
 
@@ -69,16 +73,15 @@ def path_metrics(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_ref: np.ndarray,
     for start in range(0, n, CHUNK):
         rows = np.arange(start, min(start + CHUNK, n))
         nearest[rows], progress[rows] = path.nearest(rows, x[rows], y[rows], offsets)
-    # the lag at the end: since when the reference has been as far along as the robot is
+    # the lag at the end: between the reference reaching the robot's place and its own
     lag = 0.0
     if progress[-1] < path.arc[-1]:
-        lag = max(0.0, float(t[-1] - path.time_at(progress[-1], t)))
+        lag = path.time_at(path.arc[-1], t) - path.time_at(progress[-1], t)
     done = (np.hypot(x - x_ref[-1], y - y_ref[-1]) <= ARRIVED) & \
         (progress >= path.arc[-1] - ARRIVED)
     reached = np.nonzero(done)[0]
     completion = float(t[reached[0]] - t[0]) if reached.size else None
-    return PathMetrics(float(np.sqrt(np.mean(nearest ** 2))), float(nearest.max()), lag,
-                       completion)
+    return PathMetrics(rmse(nearest, np.zeros(n)), float(nearest.max()), lag, completion)
 
 
 class _Path:
