@@ -238,8 +238,7 @@ def sweep_pool(args):
         raise CommandError(str(error))
     try:
         with pool:
-            spread = pool.jobs > 1 or args.workers is not None or args.scheduler is not None
-            yield pool if spread else None
+            yield pool if pool.elsewhere else None
     except PoolError as error:
         raise CommandError(str(error))
 

@@ -170,14 +170,13 @@ def run_montecarlo(scenario: Scenario, runs: int, variation: Variation,
             mine = [out for (job_law, _), out in zip(jobs, done) if job_law is law]
             metrics[law] = np.concatenate([values for values, _ in mine])
             vectorized = vectorized and all(flag for _, flag in mine)
-        return MonteCarlo(scenario, variation, scenarios, metrics,
-                          time.perf_counter() - began, vectorized)
-    for index, law in enumerate(laws):
-        def report(done: float, index=index) -> None:
-            if progress is not None:
-                progress((index + done) / len(laws))
-        metrics[law], flag = _batch_metrics((law, scenarios), report)
-        vectorized = vectorized and flag
+    else:
+        for index, law in enumerate(laws):
+            def report(done: float, index=index) -> None:
+                if progress is not None:
+                    progress((index + done) / len(laws))
+            metrics[law], flag = _batch_metrics((law, scenarios), report)
+            vectorized = vectorized and flag
     return MonteCarlo(scenario, variation, scenarios, metrics,
                       time.perf_counter() - began, vectorized)
 

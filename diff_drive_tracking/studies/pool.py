@@ -58,6 +58,11 @@ class Pool:
         return self.workers or self.jobs
 
     @property
+    def elsewhere(self) -> bool:
+        """Return whether the jobs leave this process (local processes or Dask)."""
+        return self.jobs > 1 or self.workers is not None or self.scheduler is not None
+
+    @property
     def where(self) -> str:
         """Return where the jobs run, for a report."""
         if self.scheduler is not None:
