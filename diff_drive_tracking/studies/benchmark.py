@@ -204,14 +204,14 @@ def run_nodes(scenario: Scenario, law: Law, directory: Path,
     node = run_in_process(path, law=law, log_level='error', bag_path=bag_path,
                           timeout=10.0 * scenario.duration + 60.0)
     record = node.analysis.record
-    t, errors = record.errors_over_time()
+    t, robot, reference = record.positions_over_time()
+    ex, ey = robot[:, 0] - reference[:, 0], robot[:, 1] - reference[:, 1]
     t_cmd, v, omega = record.commands_over_time()
     keep = t_cmd <= scenario.duration + 1e-9
-    stamps, poses = record.actual()
-    _, robot, reference = record.positions_over_time()
+    _, poses = record.actual()
     path = path_metrics(t, robot[:, 0], robot[:, 1], reference[:, 0], reference[:, 1])
-    return Run(row(scenario, law, t, errors.x, errors.y, v[keep], omega[keep], path),
-               poses[:, 0], poses[:, 1], t, np.hypot(errors.x, errors.y))
+    return Run(row(scenario, law, t, ex, ey, v[keep], omega[keep], path),
+               poses[:, 0], poses[:, 1], t, np.hypot(ex, ey))
 
 
 def scenario_document(scenario: Scenario, entry: Optional[str] = None) -> Dict[str, object]:
