@@ -28,6 +28,7 @@ the reason, and :func:`simulate_batch` then runs the scenarios one by one throug
 """
 
 from dataclasses import dataclass, fields, replace
+import functools
 import math
 from typing import Any, Callable, List, NamedTuple, Optional, Sequence, Tuple
 
@@ -35,7 +36,7 @@ import numpy as np
 
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
-from .laws import ControllerConfig, Gains, kanayama, Law, pure_pursuit
+from .laws import ControllerConfig, Gains, kanayama, Law, looped, Preview, pure_pursuit
 from .laws import feedforward_feedback as paper
 from .metrics import tracking_metrics, TrackingMetrics
 from .model import SMALL_TURN, Twist2D, wrap_angle
@@ -102,7 +103,18 @@ _BATCH_LAWS = {
     Law.PURE_PURSUIT: (kanayama.start_peer_batch, pure_pursuit.step_batch,
                        lambda c: (c.lookahead_time,)),
 }
-_GAIN_FIELDS = ('kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time')
+# the laws whose batch form is their scalar step run by run (:mod:`.laws.looped`), with the
+# fields that may differ between the runs of a batch
+LOOPED_GAINS = {
+    Law.MPC: ('mpc_position_weight', 'mpc_heading_weight', 'mpc_yaw_rate_weight'),
+    Law.RPP: ('rpp_desired_linear_vel', 'rpp_lookahead_time', 'rpp_min_lookahead_dist'),
+}
+for _law, _names in LOOPED_GAINS.items():
+    _BATCH_LAWS[_law] = (looped.start_batch,
+                         functools.partial(looped.step_batch, names=_names),
+                         lambda c, names=_names: tuple(getattr(c, name) for name in names))
+_GAIN_FIELDS = ('kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
+                *(name for names in LOOPED_GAINS.values() for name in names))
 _DEFAULTS = ControllerConfig()
 
 
@@ -395,6 +407,9 @@ def simulate_batch(scenarios: Sequence[Scenario],
     reference = s.trajectory.sample(t)
     n = len(scenarios)
     start_batch, step_batch, gains_of = _BATCH_LAWS[c.law]
+    # what a law that looks ahead sees, as in simulate: the trajectory over the run
+    ahead = {'preview': Preview(s.trajectory.sample, 0.0, float(t[-1]))} \
+        if c.law in LOOPED_GAINS else {}
     gains = tuple(np.array(column, dtype=float)
                   for column in zip(*(gains_of(run.controller) for run in scenarios)))
     noise = np.stack([np.random.default_rng(run.seed).standard_normal((steps + 1, 5))
@@ -457,8 +472,10 @@ def simulate_batch(scenarios: Sequence[Scenario],
                 *(np.where(fresh, begun, kept) for begun, kept in zip(start, memory)))
         sample = reference_sample(reference, k)
         with np.errstate(all='ignore'):
-            v_new, omega_new, stepped = step_batch(c, gains, *law_pose, speed, sample, memory,
-                                                   dt)
+            v_new, omega_new, stepped = step_batch(c, gains=gains, x=law_pose[0],
+                                                   y=law_pose[1], theta=law_pose[2], v=speed,
+                                                   reference=sample, memory=memory, dt=dt,
+                                                   **ahead)
         # a run whose law fails stops and starts afresh next period (Status.LAW_FAILED)
         failed = ~(np.isfinite(v_new) & np.isfinite(omega_new))
         failed |= ~np.isfinite(np.stack([*law_pose, speed, memory[0]])).all(axis=0)

@@ -15,24 +15,25 @@ metrics read such a run fairly:
 - ``completion_time``: the first time the robot is within ARRIVED of the path's end,
   having gone along it to there [s]; None if it never is within the run.
 
-The nearest point is looked for within a window of the path around the reference's own
-position at the same time (LOOK_BACK behind, LOOK_AHEAD ahead): a path that passes the same
-place twice (a second lap, a cusp, the crossing of a figure eight) is then matched where the
-robot is on it, not where it passes again. Of points equally near (within 1 um: a path
-that goes out and back over one line), the one nearest in time to the reference is taken.
+The nearest point is looked for on the stretch of the path about where the robot was found
+the sample before (BEHIND metres behind, AHEAD ahead, along the path), starting from the
+path's start: a path that passes the same place twice (a second lap, a cusp, the crossing of
+a figure eight) is then matched where the robot is on it, not where it passes again, and a
+robot ahead of the reference's clock (a law that keeps its own speed) or behind it is
+matched as well as one on time. Of points equally near (within 1 um: a path that goes out
+and back over one line), the first from the last match on is taken.
 """
 
-from typing import NamedTuple, Optional
+from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
 from .metrics import rmse
 
 ARRIVED = 0.05      # [m] within this of the path's end (along it too): the path is done
-LOOK_BACK = 10.0    # [s] of the path behind the reference searched for the nearest point
-LOOK_AHEAD = 2.0    # [s] and ahead of it
+BEHIND = 0.5        # [m] of path behind the last match searched for the nearest point
+AHEAD = 0.5         # [m] and ahead of it (a robot moves far less in one sample)
 TIE = 1e-6          # [m] points this much farther than the nearest count as equally near
-CHUNK = 256         # samples whose nearest points are found at once (bounds the memory)
 
 
 class PathMetrics(NamedTuple):
@@ -49,8 +50,7 @@ def path_metrics(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_ref: np.ndarray,
     """
     Return the path metrics of a run from its true and reference positions.
 
-    :param t: the sample times [s], increasing, shape (n,), n >= 2; the window is counted
-        in samples of their median step
+    :param t: the sample times [s], increasing, shape (n,), n >= 2
     :param x: the robot's x at those times [m], and y
     :param x_ref: the reference's x at those times [m] (its path), and y_ref
     :raises ValueError: on series of unequal length, fewer than 2 samples, or times that do
@@ -66,13 +66,12 @@ def path_metrics(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_ref: np.ndarray,
     if not (dt > 0.0).all():
         msg = 'path_metrics needs increasing sample times'
         raise ValueError(msg)
-    step = float(np.median(dt))
     path = _Path(x_ref, y_ref)
-    offsets = np.arange(-int(round(LOOK_BACK / step)), int(round(LOOK_AHEAD / step)) + 1)
     nearest, progress = np.empty(n), np.empty(n)
-    for start in range(0, n, CHUNK):
-        rows = np.arange(start, min(start + CHUNK, n))
-        nearest[rows], progress[rows] = path.nearest(rows, x[rows], y[rows], offsets)
+    last = 0.0
+    for i in range(n):
+        nearest[i], progress[i] = last_match = path.nearest(x[i], y[i], last)
+        last = last_match[1]
     # the lag at the end: between the reference reaching the robot's place and its own
     lag = 0.0
     if progress[-1] < path.arc[-1]:
@@ -93,25 +92,24 @@ class _Path:
         self.length = np.hypot(self.dx, self.dy)
         self.arc = np.concatenate(([0.0], np.cumsum(self.length)))   # [m] at each sample
 
-    def nearest(self, rows: np.ndarray, x: np.ndarray, y: np.ndarray, offsets: np.ndarray):
-        """Return the distance to the path and the arc length there, of the robot at rows."""
-        last = self.dx.size - 1
-        k = np.clip(rows[:, None] + offsets[None, :], 0, last)      # the segments searched
+    def nearest(self, x: float, y: float, around: float) -> Tuple[float, float]:
+        """Return the distance to the path and the arc length there, near ``around`` [m]."""
+        first = max(int(np.searchsorted(self.arc, around - BEHIND, side='right')) - 1, 0)
+        end = min(int(np.searchsorted(self.arc, around + AHEAD, side='right')), self.dx.size)
+        k = np.arange(first, max(end, first + 1))          # the segments searched
         dx, dy = self.dx[k], self.dy[k]
         length2 = dx * dx + dy * dy
         with np.errstate(divide='ignore', invalid='ignore'):
-            u = ((x[:, None] - self.ax[k]) * dx + (y[:, None] - self.ay[k]) * dy) / length2
+            u = ((x - self.ax[k]) * dx + (y - self.ay[k]) * dy) / length2
         u = np.where(length2 > 0.0, np.clip(u, 0.0, 1.0), 0.0)
-        distance = np.hypot(x[:, None] - (self.ax[k] + u * dx),
-                            y[:, None] - (self.ay[k] + u * dy))
-        nearest = distance.min(axis=1)
-        # of the equally near, the one nearest in time to the reference's own position
-        apart = np.abs(k - np.minimum(rows, last)[:, None])
-        pick = np.argmin(np.where(distance <= nearest[:, None] + TIE, apart, k.shape[1] * 4),
-                         axis=1)
-        chosen = k[np.arange(rows.size), pick]
-        progress = self.arc[chosen] + u[np.arange(rows.size), pick] * self.length[chosen]
-        return nearest, progress
+        distance = np.hypot(x - (self.ax[k] + u * dx), y - (self.ay[k] + u * dy))
+        nearest = float(distance.min())
+        along = self.arc[k] + u * self.length[k]
+        # of the equally near, the first from the last match on (a robot on a line the path
+        # goes out and back over has come on to the way back), else the last before it
+        ahead = np.where(along >= around, along - around, 2.0 * BEHIND + around - along)
+        pick = int(np.argmin(np.where(distance <= nearest + TIE, ahead, np.inf)))
+        return nearest, float(along[pick])
 
     def time_at(self, s: float, t: np.ndarray) -> float:
         """Return the first time [s] the reference had come ``s`` [m] along its path."""

@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .laws import Law, MeasuredState
+from .laws import Law, MeasuredState, Preview
 from .metrics import tracking_metrics, TrackingMetrics
 from .robot import OdometryReading, SimulatedRobot
 from .scenario import Scenario
@@ -72,6 +72,8 @@ def simulate(scenario: Scenario) -> RunResult:
     robot = SimulatedRobot(scenario.robot_spec())
     rows = np.empty((steps + 1, 5))
     tracker = Tracker(scenario.controller, dt, timeout=INPUT_TIMEOUT)
+    # what a law that looks ahead sees: the trajectory itself, over the run
+    preview = Preview(scenario.trajectory.sample, 0.0, float(t[-1]))
     for k in range(steps + 1):
         robot.advance_to(t[k])
         # the odometry of t_k arrives after its delivery delay: the controller answers then
@@ -86,7 +88,7 @@ def simulate(scenario: Scenario) -> RunResult:
         # the trajectory starts at 0: odometry stamped before it (a base clock that is
         # behind) is answered with zero, as the controller node does
         out = tracker.step(odometry.delivery, measured, samples[k:k + 1], None, dt=dt,
-                           start_time=0.0)
+                           start_time=0.0, preview=lambda: preview)
         robot.command(odometry.delivery, out.command)
         rows[k] = (*odometry.truth.pose, *out.command)
     log = RunLog(t=t, x=rows[:, 0], y=rows[:, 1], theta=rows[:, 2],

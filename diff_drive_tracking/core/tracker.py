@@ -28,7 +28,7 @@ from typing import Any, Callable, Deque, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from .estimation import CommandRecord, predict, SpeedScaleFilter
-from .laws import ControllerConfig, make_law, MeasuredState, TrackingLaw
+from .laws import ControllerConfig, make_law, MeasuredState, Preview, TrackingLaw
 from .metrics import error_components, ErrorComponents, RunningRmse
 from .model import Pose2D, Twist2D
 from .supervision import input_status, ramp_to_rest, reference_at, Status
@@ -229,7 +229,8 @@ class Tracker:
              references: Sequence[ReferenceSample], end_time: Optional[float], *,
              dt: Optional[float] = None, start_time: Optional[float] = None,
              reference_fn: Optional[Callable[[float], ReferenceSample]] = None,
-             trajectory_known: bool = True) -> CycleOutput:
+             trajectory_known: bool = True,
+             preview: Optional[Callable[[], Optional[Preview]]] = None) -> CycleOutput:
         """
         Run one cycle and return the command to publish.
 
@@ -243,6 +244,9 @@ class Tracker:
         :param reference_fn: the whole reference as a function of time (a followed plan);
             when given, ``references`` is not used and the reference is never stale
         :param trajectory_known: False holds zero (a reference stream without its Path)
+        :param preview: gives the reference over the trajectory, asked only for a law that
+            looks ahead (:attr:`.laws.TrackingLaw.previews`); None, or None from it, gives
+            that law the present reference extrapolated (:meth:`.laws.Preview.of_sample`)
         :return: the command, the status and, when tracking, the error at the stamp
         """
         ready = self._prepared()
@@ -284,7 +288,12 @@ class Tracker:
                 if self.memory is None:
                     # the law starts from the measured state (the paper's: its speed)
                     self.memory = law.start(measured)
-                if type(reference.x) is float and type(measured.pose.x) is float:
+                if law.previews:
+                    ahead = preview() if preview is not None else None
+                    with np.errstate(over='ignore', invalid='ignore'):
+                        out = law.step(measured, reference, self.memory, dt,
+                                       ahead or Preview.of_sample(reference))
+                elif type(reference.x) is float and type(measured.pose.x) is float:
                     out = law.step(measured, reference, self.memory, dt)   # plain floats
                 else:
                     # numpy scalars warn where floats overflow quietly; the check below

@@ -6,6 +6,8 @@ The tracking laws, each one a :class:`~.base.TrackingLaw`.
   ``ff``, ``fb`` and ``ff_fb`` (:class:`Law`);
 - :mod:`.kanayama`: Kanayama et al. 1990, the classic stable tracking law (``kanayama``);
 - :mod:`.pure_pursuit`: pure pursuit on the timed reference (``pure_pursuit``);
+- :mod:`.mpc`: linear time-varying MPC about the reference, solved by OSQP (``mpc``);
+- :mod:`.rpp`: Nav2's Regulated Pure Pursuit on the reference's path (``rpp``);
 - :mod:`.limits`: the limits every law's command goes through.
 
 :func:`make_law` builds the law a :class:`ControllerConfig` selects. A new law gets a
@@ -15,12 +17,15 @@ tracker and the nodes then run it unchanged.
 
 from typing import Callable, Dict
 
-from .base import Law, LAW_LABELS, LawStep, MeasuredState, PAPER_LAWS, TrackingLaw
+from .base import (Law, LAW_LABELS, LawStep, MeasuredState, PAPER_LAWS, Preview,
+                   TrackingLaw)
 from .feedforward_feedback import (control_input, control_step, ControllerConfig,
                                    ControlOutput, FeedforwardFeedback, Gains,
                                    measured_state_vector)
 from .kanayama import Kanayama
+from .mpc import Mpc
 from .pure_pursuit import PurePursuit
+from .rpp import RegulatedPurePursuit
 
 _FACTORIES: Dict[Law, Callable[[ControllerConfig], TrackingLaw]] = {
     Law.FF: FeedforwardFeedback,
@@ -28,6 +33,8 @@ _FACTORIES: Dict[Law, Callable[[ControllerConfig], TrackingLaw]] = {
     Law.FF_FB: FeedforwardFeedback,
     Law.KANAYAMA: Kanayama,
     Law.PURE_PURSUIT: PurePursuit,
+    Law.MPC: Mpc,
+    Law.RPP: RegulatedPurePursuit,
 }
 
 
@@ -38,5 +45,5 @@ def make_law(config: ControllerConfig) -> TrackingLaw:
 
 __all__ = ['control_input', 'control_step', 'ControllerConfig', 'ControlOutput',
            'FeedforwardFeedback', 'Gains', 'Kanayama', 'Law', 'LAW_LABELS', 'LawStep',
-           'make_law', 'measured_state_vector', 'MeasuredState', 'PAPER_LAWS',
-           'PurePursuit', 'TrackingLaw']
+           'make_law', 'measured_state_vector', 'MeasuredState', 'Mpc', 'PAPER_LAWS',
+           'Preview', 'PurePursuit', 'RegulatedPurePursuit', 'TrackingLaw']

@@ -12,11 +12,20 @@ holds only its configuration and a step is a pure function:
 after any pause (a stale input, the end of a trajectory). Everything around the law (which
 inputs are fresh, the reference at the odometry stamp, ramping to rest at the end) is the
 supervision's (:mod:`..supervision`, :mod:`..tracker`), written once for every law.
+
+A law that looks ahead (a predictive law over a horizon, a path follower that needs the
+whole path) says so with :attr:`TrackingLaw.previews`, and its step is then also given a
+:class:`Preview`: the reference as a function of time over the trajectory's span. Offline
+it is the trajectory itself; in the controller node the reference built from the Path it
+receives, or the plan it follows. Without one (a caller that has only the present sample)
+:meth:`Preview.of_sample` extrapolates the sample, exact to the jerk.
 """
 
 import abc
 import enum
-from typing import Any, NamedTuple
+from typing import Any, Callable, NamedTuple, Optional
+
+import numpy as np
 
 from ..model import Pose2D, Twist2D
 from ..trajectories import ReferenceSample
@@ -30,6 +39,8 @@ class Law(str, enum.Enum):
     FF_FB = 'ff_fb'   # U = K (X_d - X) + u_inv: the paper's combined law
     KANAYAMA = 'kanayama'           # Kanayama et al. 1990 (:mod:`.kanayama`)
     PURE_PURSUIT = 'pure_pursuit'   # pure pursuit on the timed reference (:mod:`.pure_pursuit`)
+    MPC = 'mpc'                     # linear time-varying MPC about the reference (:mod:`.mpc`)
+    RPP = 'rpp'                     # Nav2's Regulated Pure Pursuit on the path (:mod:`.rpp`)
 
     @property
     def uses_feedforward(self) -> bool:
@@ -53,7 +64,24 @@ _FEEDBACK = frozenset((Law.FB, Law.FF_FB))
 
 # how tables, figures and bag labels name each law
 LAW_LABELS = {Law.FF: 'FF', Law.FB: 'FB', Law.FF_FB: 'FF+FB', Law.KANAYAMA: 'Kanayama',
-              Law.PURE_PURSUIT: 'PP'}
+              Law.PURE_PURSUIT: 'PP', Law.MPC: 'MPC', Law.RPP: 'RPP'}
+
+PREVIEW_SPAN = 5.0   # [s] how far :meth:`Preview.of_sample` extrapolates one sample
+
+
+class Preview(NamedTuple):
+    """The reference ahead (and behind): ``sample`` of times within [start, end] [s]."""
+
+    sample: Callable[[np.ndarray], ReferenceSample]   # array of times -> array fields
+    start: float    # [s] the trajectory's first instant
+    end: float      # [s] its last (the reference stands still after it)
+
+    @classmethod
+    def of_sample(cls, reference: ReferenceSample, span: float = PREVIEW_SPAN) -> 'Preview':
+        """Return the preview of one sample: it moved along by its own derivatives."""
+        t0 = float(reference.t)
+        return cls(lambda times: reference.shifted(np.asarray(times, dtype=float) - t0),
+                   t0, t0 + span)
 
 
 class MeasuredState(NamedTuple):
@@ -73,13 +101,15 @@ class LawStep(NamedTuple):
 class TrackingLaw(abc.ABC):
     """A tracking law: (measured state, reference, memory, dt) -> (command, memory)."""
 
+    previews = False    # the step needs a Preview of the reference ahead
+
     @abc.abstractmethod
     def start(self, measured: MeasuredState) -> Any:
         """Return the memory with which tracking (re)starts from the measured state."""
 
     @abc.abstractmethod
     def step(self, measured: MeasuredState, reference: ReferenceSample, memory: Any,
-             dt: float) -> LawStep:
+             dt: float, preview: Optional[Preview] = None) -> LawStep:
         """
         Run one control period.
 
@@ -87,6 +117,8 @@ class TrackingLaw(abc.ABC):
         :param reference: the reference at the same instant (scalar sample)
         :param memory: what the previous step (or :meth:`start`) returned
         :param dt: the control period [s], > 0
+        :param preview: the reference over the trajectory (laws with :attr:`previews`;
+            None: extrapolated from ``reference``)
         :return: the command and the new memory
         :raises ValueError: on a non-finite input or a non-positive dt
         """

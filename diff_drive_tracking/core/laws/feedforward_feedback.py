@@ -78,11 +78,11 @@ Corner cases handled here, not by the caller:
 
 from dataclasses import dataclass
 import math
-from typing import NamedTuple, Tuple
+from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from .base import Law, LawStep, MeasuredState, TrackingLaw
+from .base import Law, LawStep, MeasuredState, Preview, TrackingLaw
 from .limits import clamp, clamp_batch, limit_scale, limit_scale_batch, SATURATIONS
 from ..estimation import EstimatorConfig
 from ..model import DiffDriveGeometry, Twist2D
@@ -171,6 +171,20 @@ class Gains:
                          [0.0, 0.0, self.k3, self.k4]])
 
 
+# the peer laws' parameters that must be > 0, and those that may be 0 (weights, speeds)
+POSITIVE_PEER_PARAMETERS = (
+    'mpc_horizon', 'mpc_step', 'mpc_position_weight', 'mpc_speed_weight',
+    'mpc_yaw_rate_weight', 'rpp_desired_linear_vel', 'rpp_lookahead_dist',
+    'rpp_min_lookahead_dist', 'rpp_max_lookahead_dist', 'rpp_lookahead_time',
+    'rpp_rotate_to_heading_angular_vel', 'rpp_max_angular_accel',
+    'rpp_regulated_linear_scaling_min_radius', 'rpp_goal_tolerance',
+    'rpp_yaw_goal_tolerance')
+NON_NEGATIVE_PEER_PARAMETERS = (
+    'mpc_heading_weight', 'rpp_rotate_to_heading_min_angle',
+    'rpp_regulated_linear_scaling_min_speed', 'rpp_approach_velocity_scaling_dist',
+    'rpp_min_approach_linear_velocity')
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     """Everything the law needs besides the state: variant, gains, guard and limits."""
@@ -193,6 +207,32 @@ class ControllerConfig:
     kanayama_kth: float = 16.0                 # [1/m] heading error (2 sqrt(ky): critical)
     lookahead_time: float = 0.5                # [s] pure pursuit: point this far ahead
     min_lookahead: float = 0.05                # [m] pure pursuit: distance floor
+    # the LTV-MPC (:mod:`.mpc`): horizon, step and the weights of its cost
+    mpc_horizon: float = 1.5                   # [s]
+    mpc_step: float = 0.1                      # [s]
+    mpc_position_weight: float = 100.0         # [1/m^2] on e_x and e_y
+    mpc_heading_weight: float = 10.0           # [1/rad^2] on e_th
+    mpc_speed_weight: float = 1.0              # [s^2/m^2] on v - v_r
+    mpc_yaw_rate_weight: float = 1.0           # [s^2/rad^2] on omega - omega_r
+    # Regulated Pure Pursuit (:mod:`.rpp`), Nav2's parameter names and defaults
+    rpp_desired_linear_vel: float = 0.5        # [m/s]
+    rpp_lookahead_dist: float = 0.6            # [m] without velocity scaling
+    rpp_min_lookahead_dist: float = 0.3        # [m]
+    rpp_max_lookahead_dist: float = 0.9        # [m]
+    rpp_lookahead_time: float = 1.5            # [s] lookahead = |v| times this
+    rpp_use_velocity_scaled_lookahead_dist: bool = True
+    rpp_rotate_to_heading_angular_vel: float = 1.8   # [rad/s]
+    rpp_use_rotate_to_heading: bool = True
+    rpp_rotate_to_heading_min_angle: float = 0.785   # [rad]
+    rpp_max_angular_accel: float = 3.2         # [rad/s^2]
+    rpp_use_regulated_linear_velocity_scaling: bool = True
+    rpp_regulated_linear_scaling_min_radius: float = 0.9    # [m]
+    rpp_regulated_linear_scaling_min_speed: float = 0.25    # [m/s]
+    rpp_approach_velocity_scaling_dist: float = 0.6         # [m]
+    rpp_min_approach_linear_velocity: float = 0.05          # [m/s]
+    rpp_allow_reversing: bool = False
+    rpp_goal_tolerance: float = 0.05           # [m] the goal checker's xy tolerance
+    rpp_yaw_goal_tolerance: float = 0.25       # [rad] and its yaw tolerance
     geometry: DiffDriveGeometry = DiffDriveGeometry()   # the base's wheels and limit
     estimator: EstimatorConfig = EstimatorConfig()      # where the law's state comes from
 
@@ -201,11 +241,29 @@ class ControllerConfig:
         for name in ('min_speed', 'max_linear_speed', 'max_angular_speed',
                      'max_linear_acceleration', 'integral_limit', 'integral_band',
                      'kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
-                     'min_lookahead'):
+                     'min_lookahead', *POSITIVE_PEER_PARAMETERS):
             value = getattr(self, name)
             if not value > 0.0 or math.isnan(value):
                 msg = f'{name} must be > 0, got {value!r}'
                 raise ValueError(msg)
+        for name in NON_NEGATIVE_PEER_PARAMETERS:
+            value = getattr(self, name)
+            if not 0.0 <= value < math.inf:
+                msg = f'{name} must be >= 0 and finite, got {value!r}'
+                raise ValueError(msg)
+        if self.mpc_step > self.mpc_horizon:
+            msg = (f'mpc_step ({self.mpc_step!r} s) must not exceed mpc_horizon '
+                   f'({self.mpc_horizon!r} s)')
+            raise ValueError(msg)
+        if self.rpp_min_lookahead_dist > self.rpp_max_lookahead_dist:
+            msg = (f'rpp_min_lookahead_dist ({self.rpp_min_lookahead_dist!r} m) must not '
+                   f'exceed rpp_max_lookahead_dist ({self.rpp_max_lookahead_dist!r} m)')
+            raise ValueError(msg)
+        if self.rpp_allow_reversing and self.rpp_use_rotate_to_heading:
+            msg = ('rpp_allow_reversing and rpp_use_rotate_to_heading cannot both be true '
+                   '(as in Nav2): a carrot behind the robot is either driven to backwards or '
+                   'turned to')
+            raise ValueError(msg)
         if self.saturation not in SATURATIONS:
             msg = f'saturation must be one of {", ".join(SATURATIONS)}, got {self.saturation!r}'
             raise ValueError(msg)
@@ -389,7 +447,7 @@ class FeedforwardFeedback(TrackingLaw):
         return Memory(v_integrated=measured.v, heading=measured.pose.theta)
 
     def step(self, measured: MeasuredState, reference: ReferenceSample, memory: Memory,
-             dt: float) -> LawStep:
+             dt: float, preview: Optional[Preview] = None) -> LawStep:
         """Run :func:`control_step` with the integrator and integral action of ``memory``."""
         c = self.config
         if not self._integral:

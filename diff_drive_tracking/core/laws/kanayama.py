@@ -29,11 +29,11 @@ The command goes through the limits every law shares (:func:`.limits.limit_comma
 import abc
 from dataclasses import dataclass
 import math
-from typing import NamedTuple, Tuple
+from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
-from .base import LawStep, MeasuredState, TrackingLaw
+from .base import LawStep, MeasuredState, Preview, TrackingLaw
 from .feedforward_feedback import ControllerConfig
 from .limits import limit_command, limit_command_batch
 from ..model import wrap_angle
@@ -66,7 +66,7 @@ class TwistLaw(TrackingLaw):
         return PeerMemory(measured.v)
 
     def step(self, measured: MeasuredState, reference: ReferenceSample, memory: PeerMemory,
-             dt: float) -> LawStep:
+             dt: float, preview: Optional[Preview] = None) -> LawStep:
         """Return the command of one period and the speed it sends."""
         v, omega = self.twist(measured, reference)
         c = self.config

@@ -1,0 +1,252 @@
+"""
+Linear time-varying model predictive control about the reference, solved by OSQP.
+
+The posture error is taken in the robot's frame, as Kanayama's law takes it
+(:func:`.kanayama.robot_frame_error`):
+
+    e = (e_x, e_y, e_th),   e_x, e_y: the reference's position seen from the robot,
+                            e_th = theta_r - theta (wrapped)
+
+With the command written as its deviation from the reference's twist,
+u = (v - v_r, omega - omega_r), the unicycle (eq. 1) gives
+
+    de_x/dt  =  omega e_y - v + v_r cos(e_th)
+    de_y/dt  = -omega e_x + v_r sin(e_th)
+    de_th/dt =  omega_r - omega
+
+and about e = 0, u = 0 (the robot on the reference, driving its twist) this is linear and
+time-varying, since the reference's twist changes along the trajectory:
+
+    de/dt = A(t) e + B u,   A = [[0, omega_r, 0], [-omega_r, 0, v_r], [0, 0, 0]],
+                            B = [[-1, 0], [0, 0], [0, -1]]
+
+(the classic linearization of Kanayama et al. 1990 and of Kuehne, Lages and da Silva 2004).
+Over a horizon of N steps of h seconds, with A_k the matrix of the reference at t + k h
+(from the law's :class:`~.base.Preview`) and Euler steps e_{k+1} = (I + h A_k) e_k + h B u_k,
+the law minimizes
+
+    sum_{k=1..N} e_k' Q e_k + sum_{k=0..N-1} u_k' R u_k,   Q = diag(q_p, q_p, q_th),
+                                                           R = diag(r_v, r_omega)
+
+subject to the limits on the commands themselves, v_k = v_r,k + u_v,k and
+omega_k = omega_r,k + u_omega,k:
+
+- |v_k| <= max_linear_speed, |omega_k| <= max_angular_speed;
+- each wheel, |v_k +- omega_k b / 2| <= r w_max (when the base has a wheel limit);
+- |v_0 - v_sent| <= a_max dt (the first command acts for one control period dt), and
+  |v_k - v_{k-1}| <= a_max h after it.
+
+The errors are eliminated (the condensed form: E = Phi e_0 + Gamma U), which leaves a QP in
+the 2N inputs whose Hessian changes with the reference and whose constraint matrix does not.
+OSQP solves it each cycle, warm-started from the last solution shifted by one step. The
+first input is sent, through the limits every law shares (:func:`.limits.limit_command`),
+which it meets already to the solver's tolerance. Where the QP has no solution (a speed
+sent above a limit that the acceleration bound cannot bring back within one step), the law
+sends the reference's twist through those limits instead.
+
+One OSQP workspace per law object is set up once and updated each cycle. The law neither
+adapts OSQP's step size nor rescales the data between solves (rho fixed, no Ruiz
+scaling), so that a solve depends only on its data and the warm start in the memory, to
+the bit: a step is a function of its inputs, as for every law, and a run of the batch core
+equals its scalar run.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Any, Dict, NamedTuple, Optional, Tuple
+
+import numpy as np
+
+from .base import LawStep, MeasuredState, Preview, TrackingLaw
+from .feedforward_feedback import ControllerConfig
+from .kanayama import robot_frame_error
+from .limits import limit_command
+from ..trajectories import ReferenceSample
+
+SOLVED = ('solved', 'solved inaccurate', 'maximum iterations reached')
+EPSILON = 1e-6      # OSQP's absolute and relative tolerance
+MAX_ITER = 4000
+RHO = 0.1           # OSQP's fixed ADMM step size
+
+
+class MpcMemory(NamedTuple):
+    """What the MPC keeps between periods."""
+
+    v: float                        # [m/s] the last commanded speed
+    saturated: bool = False         # a limit cut the last command, or the QP had none
+    solution: Optional[np.ndarray] = None   # the last inputs U, for the warm start
+    dual: Optional[np.ndarray] = None       # and the constraints' multipliers
+
+
+def steps_of(config: ControllerConfig) -> int:
+    """Return N, the number of steps of the horizon (at least 1)."""
+    return max(1, int(round(config.mpc_horizon / config.mpc_step)))
+
+
+def prediction(v_r: np.ndarray, omega_r: np.ndarray, h: float) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return Phi (3N x 3) and Gamma (3N x 2N) of E = Phi e_0 + Gamma U.
+
+    :param v_r: the reference's speed at each of the N steps [m/s]
+    :param omega_r: its yaw rate [rad/s]
+    :param h: the step [s]
+    """
+    n = len(v_r)
+    phi = np.zeros((3 * n, 3))
+    gamma = np.zeros((3 * n, 2 * n))
+    g = np.array([[-h, 0.0], [0.0, 0.0], [0.0, -h]])
+    last_phi, last_gamma = np.eye(3), np.zeros((3, 2 * n))
+    for k in range(n):
+        m = np.array([[1.0, h * omega_r[k], 0.0],
+                      [-h * omega_r[k], 1.0, h * v_r[k]],
+                      [0.0, 0.0, 1.0]])
+        last_phi = m @ last_phi
+        last_gamma = m @ last_gamma
+        last_gamma[:, 2 * k:2 * k + 2] = g
+        phi[3 * k:3 * k + 3] = last_phi
+        gamma[3 * k:3 * k + 3] = last_gamma
+    return phi, gamma
+
+
+def constraint_rows(n: int, half_track: float, wheels: bool) -> np.ndarray:
+    """
+    Return the constraint matrix on U.
+
+    Per step: the speed, the yaw rate (and with ``wheels`` both wheels); then the speed
+    changes, v_0 (from the speed sent) and v_k - v_{k-1}.
+    """
+    per_step = [(1.0, 0.0), (0.0, 1.0)]
+    if wheels:
+        per_step += [(1.0, half_track), (1.0, -half_track)]
+    rows = np.zeros((n * len(per_step) + n, 2 * n))
+    for k in range(n):
+        for i, (cv, cw) in enumerate(per_step):
+            rows[k * len(per_step) + i, 2 * k:2 * k + 2] = (cv, cw)
+    base = n * len(per_step)
+    for k in range(n):
+        rows[base + k, 2 * k] = 1.0
+        if k:
+            rows[base + k, 2 * (k - 1)] = -1.0
+    return rows
+
+
+def bounds(config: ControllerConfig, v_r: np.ndarray, omega_r: np.ndarray, v_sent: float,
+           dt: float) -> Tuple[np.ndarray, np.ndarray]:
+    """Return the lower and upper bounds of :func:`constraint_rows` for this cycle."""
+    c = config
+    n = len(v_r)
+    wheels = math.isfinite(c.geometry.max_wheel_speed)
+    half = c.geometry.track_width / 2.0
+    limits = [(v_r, c.max_linear_speed), (omega_r, c.max_angular_speed)]
+    if wheels:
+        wheel = c.geometry.wheel_radius * c.geometry.max_wheel_speed
+        limits += [(v_r + half * omega_r, wheel), (v_r - half * omega_r, wheel)]
+    per_step = np.stack([np.stack((-limit - offset, limit - offset), axis=-1)
+                         for offset, limit in limits], axis=1).reshape(n * len(limits), 2)
+    previous = np.concatenate(([v_sent], v_r[:-1]))
+    change = c.max_linear_acceleration * np.concatenate(([dt], np.full(n - 1, c.mpc_step)))
+    speed_change = np.stack((-change - (v_r - previous), change - (v_r - previous)), axis=-1)
+    both = np.concatenate((per_step, speed_change))
+    return both[:, 0], both[:, 1]
+
+
+def _triangle(n: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the rows, columns and column pointers of a dense upper triangle, by column."""
+    rows = np.concatenate([np.arange(j + 1) for j in range(n)])
+    cols = np.concatenate([np.full(j + 1, j) for j in range(n)])
+    pointers = np.concatenate(([0], np.cumsum(np.arange(1, n + 1))))
+    return rows, cols, pointers
+
+
+@dataclass(frozen=True)
+class Mpc(TrackingLaw):
+    """The LTV-MPC as a :class:`~.base.TrackingLaw` (horizon and weights in ``config``)."""
+
+    config: ControllerConfig
+    _solver: Dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    previews = True
+
+    def start(self, measured: MeasuredState) -> MpcMemory:
+        """Start from the measured speed, without a warm start."""
+        return MpcMemory(measured.v)
+
+    def _workspace(self) -> Dict[str, Any]:
+        """Return the OSQP workspace (made at the first step; the matrix shapes are fixed)."""
+        if not self._solver:
+            import osqp
+            import scipy.sparse as sparse
+            c = self.config
+            n = steps_of(c)
+            wheels = math.isfinite(c.geometry.max_wheel_speed)
+            rows = constraint_rows(n, c.geometry.track_width / 2.0, wheels)
+            r, col, pointers = _triangle(2 * n)
+            hessian = sparse.csc_matrix((np.ones(len(r)), r, pointers), shape=(2 * n, 2 * n))
+            solver = osqp.OSQP()
+            lower, upper = np.full(len(rows), -np.inf), np.full(len(rows), np.inf)
+            solver.setup(hessian, np.zeros(2 * n), sparse.csc_matrix(rows), lower, upper,
+                         verbose=False, warm_starting=True, polishing=False,
+                         adaptive_rho=False, rho=RHO, scaling=0, eps_abs=EPSILON, eps_rel=EPSILON,
+                         max_iter=MAX_ITER)
+            weights = np.tile((c.mpc_position_weight, c.mpc_position_weight,
+                               c.mpc_heading_weight), n)
+            inputs = np.tile((c.mpc_speed_weight, c.mpc_yaw_rate_weight), n)
+            self._solver.update(solver=solver, n=n, rows=r, cols=col, weights=weights,
+                                inputs=np.diag(inputs), constraints=len(rows))
+        return self._solver
+
+    def plan(self, measured: MeasuredState, reference: ReferenceSample, memory: MpcMemory,
+             dt: float, preview: Preview) -> Tuple[Optional[np.ndarray], Any, np.ndarray]:
+        """
+        Solve this cycle's QP.
+
+        :return: the inputs U (None when the QP has no solution), the multipliers, and the
+            reference's (v_r, omega_r) over the horizon, shape (2, N)
+        """
+        c = self.config
+        w = self._workspace()
+        n, h = w['n'], c.mpc_step
+        t = float(reference.t) + h * np.arange(n)
+        ahead = preview.sample(t)
+        v_r = np.broadcast_to(np.asarray(ahead.speed, dtype=float), t.shape).copy()
+        omega_r = np.broadcast_to(np.asarray(ahead.angular_rate, dtype=float), t.shape).copy()
+        # the present from the reference itself (the preview may be a fit of it)
+        v_r[0], omega_r[0] = float(reference.speed), float(reference.angular_rate)
+        e0 = np.array(robot_frame_error(*measured.pose, reference))
+        phi, gamma = prediction(v_r, omega_r, h)
+        weighted = gamma * w['weights'][:, None]
+        hessian = 2.0 * (gamma.T @ weighted + w['inputs'])
+        gradient = 2.0 * (weighted.T @ (phi @ e0))
+        lower, upper = bounds(c, v_r, omega_r, memory.v, dt)
+        solver = w['solver']
+        solver.update(Px=hessian[w['rows'], w['cols']], q=gradient, l=lower, u=upper)
+        if memory.solution is not None:
+            shifted = np.concatenate((memory.solution[2:], memory.solution[-2:]))
+            solver.warm_start(x=shifted, y=memory.dual)
+        else:
+            solver.warm_start(x=np.zeros(2 * n), y=np.zeros(w['constraints']))
+        result = solver.solve()
+        solved = result.info.status in SOLVED and np.all(np.isfinite(result.x))
+        return (result.x if solved else None), result.y, np.stack((v_r, omega_r))
+
+    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: MpcMemory,
+             dt: float, preview: Optional[Preview] = None) -> LawStep:
+        """Return the first input of the horizon's optimum, within the shared limits."""
+        if not (all(map(math.isfinite, measured.pose)) and math.isfinite(measured.v) and
+                all(map(math.isfinite, reference)) and math.isfinite(memory.v)):
+            msg = 'the MPC got a non-finite value in the state, reference or memory'
+            raise ValueError(msg)
+        if not dt > 0.0:
+            msg = f'dt must be > 0 s, got {dt!r}'
+            raise ValueError(msg)
+        solution, dual, twist = self.plan(measured, reference, memory, dt,
+                                          preview or Preview.of_sample(reference))
+        v, omega = twist[0, 0], twist[1, 0]
+        if solution is not None:
+            v, omega = v + solution[0], omega + solution[1]
+        c = self.config
+        command, cut = limit_command(float(v), float(omega), memory.v, dt, c.max_linear_speed,
+                                     c.max_angular_speed, c.max_linear_acceleration,
+                                     c.saturation, c.geometry)
+        return LawStep(command, MpcMemory(command.v, cut or solution is None, solution,
+                                          dual if solution is not None else None))

@@ -1,0 +1,271 @@
+"""
+Nav2's Regulated Pure Pursuit: follow the reference's path, not its clock.
+
+S. Macenski, S. Singh, F. Martin, J. Gines, "Regulated Pure Pursuit for Robot Path
+Tracking", Autonomous Robots 47 (2023), and its implementation in Nav2
+(``nav2_regulated_pure_pursuit_controller``). The law sees the trajectory as a path: the
+reference's positions over its whole span (:class:`~.base.Preview`), resampled every
+PATH_SPACING metres, as a planner would publish it. Each cycle:
+
+1. the path is pruned to the pose nearest the robot, searched for no further along the path
+   than SEARCH_DISTANCE from the last one (progress is never lost to a crossing), and cut
+   at the first pose more than LOCAL_EXTENT from the robot (Nav2's local costmap);
+2. the lookahead distance is |v| ``rpp_lookahead_time``, clamped to
+   [``rpp_min_lookahead_dist``, ``rpp_max_lookahead_dist``] (velocity-scaled), or
+   ``rpp_lookahead_dist`` when velocity scaling is off;
+3. the carrot is where the path first leaves the circle of that radius about the robot
+   (interpolated on the segment that crosses it), or the path's last pose;
+4. kappa = 2 y_c / (x_c^2 + y_c^2), with the carrot (x_c, y_c) in the robot's frame;
+5. rotate to heading: with the carrot (the goal) within the goal tolerance, the robot turns
+   on the spot to the goal's yaw, and once it got there it keeps doing so (Nav2's stateful
+   default); with the carrot more than ``rpp_rotate_to_heading_min_angle`` off the robot's
+   heading it turns on the spot towards it. Turning on the spot is at
+   ``rpp_rotate_to_heading_angular_vel``, its change bounded by ``rpp_max_angular_accel``,
+   and slowed so as to stop at the angle, sqrt(2 alpha |angle|);
+6. otherwise the speed is ``rpp_desired_linear_vel`` regulated: by curvature below the
+   radius ``rpp_regulated_linear_scaling_min_radius`` (v (1 - |R - R_min| / R_min)), never
+   below ``rpp_regulated_linear_scaling_min_speed``; then on approach, where less than
+   ``rpp_approach_velocity_scaling_dist`` of path is left, by the distance to its last pose
+   over that distance, never below ``rpp_min_approach_linear_velocity``; omega = v kappa.
+
+The goal checker that ends a Nav2 run (its SimpleGoalChecker) is part of the law here: at
+rest within ``rpp_goal_tolerance`` of the last pose and ``rpp_yaw_goal_tolerance`` of its
+yaw, the law commands zero for good.
+
+The parameters default to Nav2's (Jazzy) values, with two exceptions said here once: the
+lookahead is velocity-scaled (Nav2's switch is off by default; velocity scaling is the
+adaptive lookahead its paper describes), and the goal tolerance is this package's 5 cm
+(Nav2's goal checker takes 25 cm), so that a run is judged at its end as every law's is.
+Nav2's proximity regulation (slowing near obstacles by the costmap's cost) and its
+collision check have no costmap to read here and are left out; its reversing
+(``allow_reversing``, off by default) is taken as it is, with rotate to heading off.
+
+The command goes through the limits every law shares (:func:`.limits.limit_command`);
+Nav2 leaves the acceleration to a velocity smoother, and the shared limit is that.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import NamedTuple, Optional, Tuple
+
+import numpy as np
+
+from .base import LawStep, MeasuredState, Preview, TrackingLaw
+from .feedforward_feedback import ControllerConfig
+from .limits import limit_command
+from ..model import wrap_angle
+from ..trajectories import ReferenceSample
+
+PATH_SPACING = 0.05     # [m] between the poses of the path (a planner's 5 cm grid)
+FINE_STEP = 0.01        # [s] the reference is sampled this finely before resampling
+MAX_FINE = 200_000      # samples at most (a long run is sampled more coarsely)
+SEARCH_DISTANCE = 1.5   # [m] Nav2's max_robot_pose_search_dist (half its 3 m local costmap)
+LOCAL_EXTENT = 1.5      # [m] the path is cut where it first leaves this far from the robot
+MIN_CARROT = 0.001      # [m^2] a carrot nearer than sqrt of this gives no curvature
+REST = 0.01             # [m/s] slower than this the robot is at rest (goal check)
+
+
+class RppPath(NamedTuple):
+    """The path a preview makes: poses every PATH_SPACING metres and the goal's yaw."""
+
+    x: np.ndarray           # [m]
+    y: np.ndarray           # [m]
+    length: np.ndarray      # [m] the path's length up to each pose
+    goal_yaw: float         # [rad]
+
+
+class RppMemory(NamedTuple):
+    """What the law keeps between periods."""
+
+    v: float                    # [m/s] the last commanded speed
+    omega: float = 0.0          # [rad/s] the last commanded yaw rate
+    saturated: bool = False     # a limit cut the last command
+    source: Optional[Preview] = None    # the preview the path was made of
+    path: Optional[RppPath] = None
+    index: int = 0              # the pose nearest the robot (the path before it is pruned)
+    at_goal: bool = False       # the carrot came within the goal tolerance (stateful)
+    done: bool = False          # the goal checker said the goal is reached
+
+
+def path_of(preview: Preview) -> RppPath:
+    """Return the path of ``preview``'s positions over its span, resampled by length."""
+    count = int(min(MAX_FINE, max(2, math.ceil((preview.end - preview.start) / FINE_STEP) + 1)))
+    times = np.linspace(preview.start, preview.end, count)
+    sampled = preview.sample(times)
+    x = np.broadcast_to(np.asarray(sampled.x, dtype=float), times.shape)
+    y = np.broadcast_to(np.asarray(sampled.y, dtype=float), times.shape)
+    step = np.hypot(np.diff(x), np.diff(y))
+    keep = np.concatenate(([True], step > 0.0))
+    x, y = x[keep], y[keep]
+    length = np.concatenate(([0.0], np.cumsum(step[step > 0.0])))
+    goal_yaw = float(np.asarray(preview.sample(np.array([preview.end])).heading).ravel()[-1])
+    if length[-1] == 0.0:
+        return RppPath(x[:1], y[:1], length[:1], goal_yaw)
+    at = np.append(np.arange(0.0, length[-1], PATH_SPACING), length[-1])
+    return RppPath(np.interp(at, length, x), np.interp(at, length, y), at, goal_yaw)
+
+
+def prune(path: RppPath, index: int, x: float, y: float) -> int:
+    """Return the pose nearest (x, y) from ``index`` on, within SEARCH_DISTANCE of path."""
+    upper = int(np.searchsorted(path.length, path.length[index] + SEARCH_DISTANCE,
+                                side='right'))
+    upper = max(upper, index + 1)
+    near = np.hypot(path.x[index:upper] - x, path.y[index:upper] - y)
+    return index + int(np.argmin(near))
+
+
+def local_path(path: RppPath, index: int, x: float, y: float, theta: float
+               ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return the path from ``index`` in the robot's frame, cut where it leaves LOCAL_EXTENT.
+
+    :return: x and y of the poses in the robot's frame [m], and their path length [m]
+    """
+    nearest = math.hypot(path.x[index] - x, path.y[index] - y)
+    upper = int(np.searchsorted(path.length, path.length[index] + LOCAL_EXTENT + nearest +
+                                2.0 * PATH_SPACING, side='right'))
+    dx, dy = path.x[index:upper] - x, path.y[index:upper] - y
+    c, s = math.cos(theta), math.sin(theta)
+    local_x, local_y = c * dx + s * dy, -s * dx + c * dy
+    outside = np.flatnonzero(np.hypot(local_x, local_y) > LOCAL_EXTENT)
+    end = int(outside[0]) if len(outside) else len(local_x)
+    end = max(end, 1)
+    return local_x[:end], local_y[:end], path.length[index:index + end]
+
+
+def circle_crossing(x1: float, y1: float, x2: float, y2: float,
+                    radius: float) -> Tuple[float, float]:
+    """Return where the segment from inside the circle (x1, y1) to outside it crosses it."""
+    dx, dy = x2 - x1, y2 - y1
+    a = dx * dx + dy * dy
+    b = 2.0 * (x1 * dx + y1 * dy)
+    c = x1 * x1 + y1 * y1 - radius * radius
+    tau = (-b + math.sqrt(max(b * b - 4.0 * a * c, 0.0))) / (2.0 * a)
+    return x1 + tau * dx, y1 + tau * dy
+
+
+def carrot(local_x: np.ndarray, local_y: np.ndarray, lookahead: float) -> Tuple[float, float]:
+    """Return the lookahead point in the robot's frame (the last pose if none is as far)."""
+    beyond = np.flatnonzero(np.hypot(local_x, local_y) >= lookahead)
+    if not len(beyond):
+        return float(local_x[-1]), float(local_y[-1])
+    i = int(beyond[0])
+    if i == 0:
+        return float(local_x[0]), float(local_y[0])
+    return circle_crossing(float(local_x[i - 1]), float(local_y[i - 1]), float(local_x[i]),
+                           float(local_y[i]), lookahead)
+
+
+def curvature(x: float, y: float) -> float:
+    """Return kappa = 2 y / (x^2 + y^2) of the arc to the carrot [1/m] (0 on the robot)."""
+    distance2 = x * x + y * y
+    return 2.0 * y / distance2 if distance2 > MIN_CARROT else 0.0
+
+
+def rotate_to(angle: float, omega_now: float, config: ControllerConfig, dt: float) -> float:
+    """Return the yaw rate that turns on the spot by ``angle`` [rad] (Nav2's rotateToHeading)."""
+    c = config
+    sign = 1.0 if angle > 0.0 else -1.0
+    omega = sign * c.rpp_rotate_to_heading_angular_vel
+    step = c.rpp_max_angular_accel * dt
+    omega = min(max(omega, omega_now - step), omega_now + step)
+    stop = math.sqrt(2.0 * c.rpp_max_angular_accel * abs(angle))
+    return sign * stop if abs(omega) > stop else omega
+
+
+def regulated_speed(config: ControllerConfig, kappa: float, remaining: float,
+                    goal_distance: float) -> float:
+    """Return the speed after the curvature and approach regulation (Nav2's applyConstraints)."""
+    c = config
+    v = c.rpp_desired_linear_vel
+    if c.rpp_use_regulated_linear_velocity_scaling and kappa != 0.0:
+        radius = abs(1.0 / kappa)
+        if radius < c.rpp_regulated_linear_scaling_min_radius:
+            minimum = c.rpp_regulated_linear_scaling_min_radius
+            v *= 1.0 - abs(radius - minimum) / minimum
+    v = max(v, c.rpp_regulated_linear_scaling_min_speed)
+    if remaining < c.rpp_approach_velocity_scaling_dist:
+        approach = v * goal_distance / c.rpp_approach_velocity_scaling_dist
+        v = min(v, max(approach, c.rpp_min_approach_linear_velocity))
+    return min(abs(v), c.rpp_desired_linear_vel)
+
+
+@dataclass(frozen=True)
+class RegulatedPurePursuit(TrackingLaw):
+    """Regulated Pure Pursuit as a :class:`~.base.TrackingLaw` (parameters in ``config``)."""
+
+    config: ControllerConfig
+
+    previews = True
+
+    def start(self, measured: MeasuredState) -> RppMemory:
+        """Start from the measured speed, at the path's start."""
+        return RppMemory(measured.v)
+
+    def lookahead(self, speed: float) -> float:
+        """Return the lookahead distance at the measured speed [m]."""
+        c = self.config
+        if not c.rpp_use_velocity_scaled_lookahead_dist:
+            return c.rpp_lookahead_dist
+        return min(max(abs(speed) * c.rpp_lookahead_time, c.rpp_min_lookahead_dist),
+                   c.rpp_max_lookahead_dist)
+
+    def twist(self, measured: MeasuredState, path: RppPath, memory: RppMemory,
+              dt: float) -> Tuple[float, float, int, bool, bool]:
+        """Return (v, omega) before the limits, the pruned index and the goal flags."""
+        c = self.config
+        x, y, theta = measured.pose
+        index = prune(path, memory.index, x, y)
+        local_x, local_y, length = local_path(path, index, x, y, theta)
+        goal_x, goal_y = carrot(local_x, local_y, self.lookahead(measured.v))
+        kappa = curvature(goal_x, goal_y)
+        sign = 1.0
+        if c.rpp_allow_reversing and goal_x < 0.0:
+            sign = -1.0
+        at_goal = memory.at_goal
+        if c.rpp_use_rotate_to_heading and math.hypot(goal_x, goal_y) < c.rpp_goal_tolerance:
+            at_goal = True
+        last = index + len(local_x) - 1 == len(path.x) - 1
+        if at_goal and c.rpp_use_rotate_to_heading:
+            angle = wrap_angle(path.goal_yaw - theta)
+            done = last and abs(angle) <= c.rpp_yaw_goal_tolerance and \
+                abs(measured.v) <= REST
+            if done:
+                return 0.0, 0.0, index, at_goal, True
+            return 0.0, rotate_to(angle, memory.omega, c, dt), index, at_goal, False
+        angle = math.atan2(goal_y, goal_x)
+        if sign < 0.0:
+            angle = wrap_angle(angle + math.pi)
+        if c.rpp_use_rotate_to_heading and abs(angle) > c.rpp_rotate_to_heading_min_angle:
+            return 0.0, rotate_to(angle, memory.omega, c, dt), index, at_goal, False
+        remaining = float(length[-1] - length[0]) if last else math.inf
+        v = sign * regulated_speed(c, kappa, remaining, math.hypot(local_x[-1], local_y[-1]))
+        done = not c.rpp_use_rotate_to_heading and last and \
+            math.hypot(local_x[-1], local_y[-1]) < c.rpp_goal_tolerance
+        return v, v * kappa, index, at_goal, done
+
+    def step(self, measured: MeasuredState, reference: ReferenceSample, memory: RppMemory,
+             dt: float, preview: Optional[Preview] = None) -> LawStep:
+        """Return the regulated pursuit of the path's carrot, within the shared limits."""
+        if not (all(map(math.isfinite, measured.pose)) and math.isfinite(measured.v) and
+                math.isfinite(memory.v) and math.isfinite(memory.omega)):
+            msg = 'Regulated Pure Pursuit got a non-finite value in the state or memory'
+            raise ValueError(msg)
+        if not dt > 0.0:
+            msg = f'dt must be > 0 s, got {dt!r}'
+            raise ValueError(msg)
+        preview = preview or Preview.of_sample(reference)
+        if memory.source is not preview:
+            # a new path (another trajectory, a new plan): from its start, goal not reached
+            memory = RppMemory(memory.v, memory.omega, source=preview, path=path_of(preview))
+        if memory.done:
+            v, omega, index, at_goal, done = 0.0, 0.0, memory.index, True, True
+        else:
+            v, omega, index, at_goal, done = self.twist(measured, memory.path, memory, dt)
+        c = self.config
+        command, cut = limit_command(v, omega, memory.v, dt, c.max_linear_speed,
+                                     c.max_angular_speed, c.max_linear_acceleration,
+                                     c.saturation, c.geometry)
+        return LawStep(command, memory._replace(v=command.v, omega=command.omega,
+                                                saturated=cut, index=index,
+                                                at_goal=at_goal, done=done))
