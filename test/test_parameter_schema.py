@@ -121,6 +121,8 @@ def test_every_controller_parameter_reaches_the_configuration(spec):
             base['gain_source'] = source     # the gains this parameter gives
     if spec.name == 'estimator.max_dead_reckoning' or spec.name == 'estimator.gate':
         base['pose_source'] = 'localization'
+    if spec.name == 'rpp_allow_reversing':
+        base['rpp_use_rotate_to_heading'] = False   # both cannot be on (Nav2's rule)
     changed = {**base, spec.name: another_value(spec)}
     assert settings_for(changed) != settings_for(base)
 

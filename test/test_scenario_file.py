@@ -108,7 +108,7 @@ BAD = [
      "waypoints, path_file, got 'spiral'"),
     ('unknown law', MINIMAL + 'controller: {law: pid}\n',
      "scenario 'case.yaml': controller.law must be one of ff, fb, ff_fb, kanayama, "
-     "pure_pursuit, got 'pid'"),
+     "pure_pursuit, mpc, rpp, got 'pid'"),
     ('gains and poles', MINIMAL + ('controller: {gains: {k1: 1, k2: 1, k3: 1, k4: 1}, '
                                    'poles: {natural_frequency_x: 1}}\n'),
      "scenario 'case.yaml': controller gives more than one of gains, poles and lqr; give "

@@ -47,7 +47,7 @@ def controller_cycle(tracker: Tracker, inputs: Inputs, phases: PlanPhases, now: 
         return out, said    # None when idle: one zero was sent when it stopped
     out = tracker.step(now, inputs.odometry, inputs.references, inputs.end_time, dt=dt,
                        start_time=inputs.start_time,
-                       trajectory_known=inputs.end_time is not None)
+                       trajectory_known=inputs.end_time is not None, preview=inputs.preview)
     if once_at_rest and out.status is Status.FINISHED and out.command == (0.0, 0.0):
         if inputs.rested:
             return None, said   # after the end, at rest: one zero was sent, nothing more

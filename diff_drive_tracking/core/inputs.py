@@ -12,16 +12,19 @@ reference) and answers the questions the node asks each cycle, without ROS:
 - :meth:`Inputs.jumped_back`: did the clock jump back (a /clock reset, an NTP step)? Then
   every input is void;
 - :meth:`Inputs.frames_differ`: are the pose and the reference in different frames?
-- :meth:`Inputs.take_span`: a Path's first and last stamps; an empty Path cancels.
+- :meth:`Inputs.take_span`: a Path's first and last stamps; an empty Path cancels;
+- :meth:`Inputs.preview`: the trajectory of the Path's stamped poses, for a law that looks
+  ahead (made when first asked for, once per Path).
 """
 
 from collections import deque
 import math
-from typing import Any, Deque, Optional, Tuple
+from typing import Any, Deque, Optional, Sequence, Tuple
 
+from .laws import Preview
 from .supervision import may_answer
 from .tracker import Odometry
-from .trajectories import ReferenceSample
+from .trajectories import ReferenceSample, SampledReference, TimedPoint
 
 BACKWARD_JUMP = 1e-3    # [s] the clock going back by more than this clears the inputs
 REFERENCE_BUFFER = 64   # reference samples kept for reference_at (about 1 s at 50 Hz)
@@ -49,6 +52,8 @@ class Inputs:
         self.rested = False         # stream: at rest after the end, the final zero sent
         self.clock_start: Optional[float] = None    # [s] the first clock reading
         self._last_now: Optional[float] = None      # [s] the clock at the last cycle
+        self._path: Tuple[TimedPoint, ...] = ()     # the Path's poses, for the preview
+        self._preview: Optional[Preview] = None     # made of them when first asked for
 
     def take_odometry(self, odometry: Odometry, stamp_ns: int) -> None:
         """Keep the latest valid odometry (stamped ``stamp_ns``)."""
@@ -72,6 +77,28 @@ class Inputs:
         if changed:
             self.rested = False     # a new trajectory: commands again
         return changed
+
+    def take_path(self, points: Sequence[TimedPoint]) -> None:
+        """Keep a Path's stamped poses for :meth:`preview` (the same poses: no change)."""
+        points = tuple(points)
+        if points != self._path:
+            self._path, self._preview = points, None
+
+    def preview(self) -> Optional[Preview]:
+        """
+        Return the trajectory through the Path's stamped poses (None without a usable Path).
+
+        A Path whose poses make no trajectory (too few, stamps that do not increase) gives
+        None, and the law looks ahead from the reference stream's latest sample instead.
+        """
+        if self._preview is None and len(self._path) >= 2:
+            try:
+                reference = SampledReference(self._path)
+            except (ValueError, ArithmeticError):
+                self._path = ()
+                return None
+            self._preview = Preview(reference.sample, reference.start, reference.end)
+        return self._preview
 
     @property
     def cancelled(self) -> bool:

@@ -36,10 +36,14 @@ import enum
 import math
 from typing import List, NamedTuple, Optional, Sequence, Tuple
 
+import numpy as np
+
+from .laws import Preview
 from .model import Pose2D
 from .supervision import Status
 from .tracker import CycleOutput, Odometry, Tracker
 from .trajectories import ReferenceSample, SampledReference, timed_reference, TimedPoint
+from .trajectories.reference import stacked
 
 
 class PlanEvent(str):
@@ -114,6 +118,7 @@ class PlanFollower:
         self._blend: Optional[_Blend] = None
         self._identity: Optional[Tuple] = None   # (frame, poses) of the plan followed
         self._finished: Optional[Tuple] = None   # and of the last one finished or refused
+        self._preview: Optional[Tuple[SampledReference, Preview]] = None   # of the plan
 
     @property
     def active(self) -> bool:
@@ -181,6 +186,26 @@ class PlanFollower:
             return new
         return blend(b.old.sample(t), new, smoothstep((t - b.start) / b.duration),
                      b.duration)
+
+    def preview(self) -> Optional[Preview]:
+        """
+        Return the plan as a law that looks ahead sees it (None without a plan).
+
+        One value per plan followed (made again when the plan changes), so that a law may
+        keep what it worked out from it. During a blend the blended reference is sampled
+        time by time.
+        """
+        if self.reference is None:
+            return None
+        if self._preview is None or self._preview[0] is not self.reference:
+            start, end = self.span
+            if self._blend is None:
+                sample = self.reference.sample
+            else:
+                def sample(times):
+                    return stacked([self.sample(float(t)) for t in np.atleast_1d(times)])
+            self._preview = (self.reference, Preview(sample, start, end))
+        return self._preview[1]
 
     @property
     def span(self) -> Tuple[Optional[float], Optional[float]]:
@@ -327,7 +352,7 @@ class PlanPhases:
             return out, None
         start, end = self.follower.span
         out = tracker.step(now, odometry, [], end + GOAL_SETTLE, dt=dt, start_time=start,
-                           reference_fn=self.follower.sample)
+                           reference_fn=self.follower.sample, preview=self.follower.preview)
         if out.status is Status.FINISHED and out.command == (0.0, 0.0):
             return out, self._at_rest(odometry.state.pose, tolerance)
         return out, None

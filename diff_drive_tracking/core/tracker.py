@@ -69,6 +69,7 @@ class Ready(NamedTuple):
     filtered: bool              # the law's state comes from the filter
     as_measured: bool           # the law's state is the odometry as it is (the paper's)
     max_dead_reckoning: float   # [m]
+    previews: bool = False      # the law looks ahead (it is given a Preview)
 
     @classmethod
     def of(cls, config: ControllerConfig) -> 'Ready':
@@ -76,8 +77,9 @@ class Ready(NamedTuple):
         est = config.estimator
         as_measured = not (est.filtered or est.latency_compensation or
                            est.speed_source == 'commanded')
-        return cls(config, make_law(config), est.filtered, as_measured,
-                   est.max_dead_reckoning)
+        law = make_law(config)
+        return cls(config, law, est.filtered, as_measured, est.max_dead_reckoning,
+                   getattr(law, 'previews', False))
 
 
 @dataclass
@@ -288,7 +290,7 @@ class Tracker:
                 if self.memory is None:
                     # the law starts from the measured state (the paper's: its speed)
                     self.memory = law.start(measured)
-                if law.previews:
+                if ready.previews:
                     ahead = preview() if preview is not None else None
                     with np.errstate(over='ignore', invalid='ignore'):
                         out = law.step(measured, reference, self.memory, dt,

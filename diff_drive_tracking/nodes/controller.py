@@ -275,6 +275,13 @@ class Controller(FailSafe, Node):
         was_cancelled = self.inputs.cancelled or self.inputs.end_time is None
         if span != (None, None) and not self.follows_path:
             self.inputs.frames['reference'] = conv.frame_of(msg)
+            try:
+                self.inputs.take_path(conv.points_from_path(msg))   # what mpc, rpp look at
+            except conv.MessageError as error:
+                self._refuse_input('the poses of reference/path', error)
+                self.inputs.take_path(())
+        elif not self.follows_path:
+            self.inputs.take_path(())   # a cancel
         if self.inputs.take_span(span):
             if self.inputs.cancelled and not was_cancelled:
                 self.get_logger().info('an empty Path: the trajectory is cancelled, '

@@ -171,6 +171,7 @@ class Gains:
                          [0.0, 0.0, self.k3, self.k4]])
 
 
+MAX_MPC_STEPS = 100     # steps of the MPC's horizon at most (its QP grows as their square)
 # the peer laws' parameters that must be > 0, and those that may be 0 (weights, speeds)
 POSITIVE_PEER_PARAMETERS = (
     'mpc_horizon', 'mpc_step', 'mpc_position_weight', 'mpc_speed_weight',
@@ -251,9 +252,9 @@ class ControllerConfig:
             if not 0.0 <= value < math.inf:
                 msg = f'{name} must be >= 0 and finite, got {value!r}'
                 raise ValueError(msg)
-        if self.mpc_step > self.mpc_horizon:
-            msg = (f'mpc_step ({self.mpc_step!r} s) must not exceed mpc_horizon '
-                   f'({self.mpc_horizon!r} s)')
+        if not 1 <= round(self.mpc_horizon / self.mpc_step) <= MAX_MPC_STEPS:
+            msg = (f'mpc_horizon / mpc_step must make 1 to {MAX_MPC_STEPS} steps, got '
+                   f'{self.mpc_horizon!r} s / {self.mpc_step!r} s')
             raise ValueError(msg)
         if self.rpp_min_lookahead_dist > self.rpp_max_lookahead_dist:
             msg = (f'rpp_min_lookahead_dist ({self.rpp_min_lookahead_dist!r} m) must not '

@@ -225,7 +225,7 @@ class Mpc(TrackingLaw):
             solver.warm_start(x=shifted, y=memory.dual)
         else:
             solver.warm_start(x=np.zeros(2 * n), y=np.zeros(w['constraints']))
-        result = solver.solve()
+        result = solver.solve(raise_error=False)   # a QP without solution is handled below
         solved = result.info.status in SOLVED and np.all(np.isfinite(result.x))
         return (result.x if solved else None), result.y, np.stack((v_r, omega_r))
 

@@ -24,14 +24,27 @@ from ..plan import PlanLimits
 MIN_VISUALIZATION_RATE = 0.1   # [Hz] below it (but 0, off) rclpy's timer cannot be made
 RELIABILITIES = ('best_effort', 'reliable')   # QoS reliability of the odometry readers
 LAWS = tuple(law.value for law in Law)
+MPC_PARAMETERS = ('mpc_horizon', 'mpc_step', 'mpc_position_weight', 'mpc_heading_weight',
+                  'mpc_speed_weight', 'mpc_yaw_rate_weight')
+RPP_PARAMETERS = (
+    'rpp_desired_linear_vel', 'rpp_lookahead_dist', 'rpp_min_lookahead_dist',
+    'rpp_max_lookahead_dist', 'rpp_lookahead_time', 'rpp_use_velocity_scaled_lookahead_dist',
+    'rpp_rotate_to_heading_angular_vel', 'rpp_use_rotate_to_heading',
+    'rpp_rotate_to_heading_min_angle', 'rpp_max_angular_accel',
+    'rpp_use_regulated_linear_velocity_scaling', 'rpp_regulated_linear_scaling_min_radius',
+    'rpp_regulated_linear_scaling_min_speed', 'rpp_approach_velocity_scaling_dist',
+    'rpp_min_approach_linear_velocity', 'rpp_allow_reversing', 'rpp_goal_tolerance',
+    'rpp_yaw_goal_tolerance')
 PEER_GAINS = ('kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
-              'min_lookahead')
+              'min_lookahead', *MPC_PARAMETERS, *RPP_PARAMETERS)
 LQR_WEIGHTS = ('q_position_x', 'q_velocity_x', 'r_x', 'q_position_y', 'q_velocity_y', 'r_y')
 
 SPECS = (
     Spec('law', 'ff_fb', 'Which terms of eq. (12): ff (feedforward only), fb (feedback '
          'only) or ff_fb (both), or a peer law: kanayama (Kanayama et al. 1990), '
-         'pure_pursuit. ff cannot correct any disturbance.', choices=LAWS),
+         'pure_pursuit, mpc (linear time-varying MPC, OSQP), rpp (Nav2 Regulated Pure '
+         'Pursuit, follows the path and not the clock). ff cannot correct any '
+         'disturbance.', choices=LAWS),
     Spec('gain_source', 'poles', 'Take K (eq. 13) from the poles (natural_frequency_*, '
          'damping_*), from k1..k4 directly, or from the continuous LQR of each axis '
          '(lqr_*).', choices=('poles', 'gains', 'lqr')),
@@ -77,6 +90,60 @@ SPECS = (
          exclusive_minimum=True, unit='s'),
     Spec('min_lookahead', 0.05, 'law pure_pursuit: floor of the goal distance [m]; bounds '
          'the turn when the goal is on the robot.', 0.0, 10.0, exclusive_minimum=True, unit='m'),
+    Spec('mpc_horizon', 1.5, 'law mpc: the prediction horizon [s]; longer sees the limits '
+         'and the curves sooner and costs more per cycle.', 0.05, 5.0, unit='s'),
+    Spec('mpc_step', 0.1, 'law mpc: the step of the prediction [s]; horizon / step steps '
+         '(at most 100).', 0.01, 1.0, unit='s'),
+    Spec('mpc_position_weight', 100.0, 'law mpc: weight of the position error (along and '
+         'across) [1/m^2]; higher corrects faster.', 0.0, 1e8, exclusive_minimum=True,
+         unit='1/m^2'),
+    Spec('mpc_heading_weight', 10.0, 'law mpc: weight of the heading error [1/rad^2].', 0.0,
+         1e8, unit='1/rad^2'),
+    Spec('mpc_speed_weight', 1.0, 'law mpc: weight of the speed away from the '
+         "reference's [s^2/m^2]; higher is gentler.", 0.0, 1e8, exclusive_minimum=True,
+         unit='s^2/m^2'),
+    Spec('mpc_yaw_rate_weight', 1.0, 'law mpc: weight of the yaw rate away from the '
+         "reference's [s^2/rad^2].", 0.0, 1e8, exclusive_minimum=True, unit='s^2/rad^2'),
+    Spec('rpp_desired_linear_vel', 0.5, 'law rpp: the speed it drives the path at [m/s] '
+         '(Nav2 desired_linear_vel); it does not keep the clock.', 0.0, 20.0,
+         exclusive_minimum=True, unit='m/s'),
+    Spec('rpp_lookahead_dist', 0.6, 'law rpp: lookahead distance without velocity scaling '
+         '[m].', 0.0, 10.0, exclusive_minimum=True, unit='m'),
+    Spec('rpp_min_lookahead_dist', 0.3, 'law rpp: floor of the velocity-scaled lookahead '
+         '[m].', 0.0, 10.0, exclusive_minimum=True, unit='m'),
+    Spec('rpp_max_lookahead_dist', 0.9, 'law rpp: ceiling of the velocity-scaled lookahead '
+         '[m].', 0.0, 10.0, exclusive_minimum=True, unit='m'),
+    Spec('rpp_lookahead_time', 1.5, 'law rpp: the lookahead is the speed times this [s].',
+         0.0, 10.0, exclusive_minimum=True, unit='s'),
+    Spec('rpp_use_velocity_scaled_lookahead_dist', True, 'law rpp: scale the lookahead '
+         "with the speed (Nav2's default is off; on is the adaptive lookahead of its "
+         'paper).'),
+    Spec('rpp_rotate_to_heading_angular_vel', 1.8, 'law rpp: yaw rate of a turn on the '
+         'spot [rad/s].', 0.0, 50.0, exclusive_minimum=True, unit='rad/s'),
+    Spec('rpp_use_rotate_to_heading', True, 'law rpp: turn on the spot towards a path far '
+         'off the heading, and to the goal yaw at the goal.'),
+    Spec('rpp_rotate_to_heading_min_angle', 0.785, 'law rpp: a carrot further off the '
+         'heading than this [rad] is turned to on the spot.', 0.0, 3.1416, unit='rad'),
+    Spec('rpp_max_angular_accel', 3.2, 'law rpp: bound of the yaw acceleration of a turn on '
+         'the spot [rad/s^2].', 0.0, 100.0, exclusive_minimum=True, unit='rad/s^2'),
+    Spec('rpp_use_regulated_linear_velocity_scaling', True, 'law rpp: slow down on tight '
+         'curves.'),
+    Spec('rpp_regulated_linear_scaling_min_radius', 0.9, 'law rpp: curves tighter than this '
+         'radius [m] are taken slower.', 0.0, 100.0, exclusive_minimum=True, unit='m'),
+    Spec('rpp_regulated_linear_scaling_min_speed', 0.25, 'law rpp: the curvature regulation '
+         'slows down to no less than this [m/s].', 0.0, 20.0, unit='m/s'),
+    Spec('rpp_approach_velocity_scaling_dist', 0.6, 'law rpp: with less path left than this '
+         '[m] the speed scales with the distance to the goal.', 0.0, 100.0, unit='m'),
+    Spec('rpp_min_approach_linear_velocity', 0.05, 'law rpp: floor of the approach speed '
+         '[m/s].', 0.0, 20.0, unit='m/s'),
+    Spec('rpp_allow_reversing', False, 'law rpp: drive backwards to a carrot behind the '
+         'robot (needs rpp_use_rotate_to_heading false).'),
+    Spec('rpp_goal_tolerance', 0.05, "law rpp: the goal checker's distance [m] (Nav2's "
+         'xy_goal_tolerance is 0.25); within it the robot turns to the goal yaw.', 0.0,
+         100.0, exclusive_minimum=True, unit='m'),
+    Spec('rpp_yaw_goal_tolerance', 0.25, "law rpp: the goal checker's yaw tolerance "
+         '[rad]; then the law stops for good.', 0.0, 3.1416, exclusive_minimum=True,
+         unit='rad'),
     Spec('min_speed', 0.05, 'Zero-speed guard of eq. (16) [m/s]: the divisor of omega is '
          'never smaller; too small gives violent turns at standstill.', 0.0, 10.0,
          exclusive_minimum=True, unit='m/s'),

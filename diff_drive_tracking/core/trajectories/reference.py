@@ -11,7 +11,7 @@ arrays (one entry per time).
 """
 
 import math
-from typing import NamedTuple, Union
+from typing import NamedTuple, Sequence, Union
 
 import numpy as np
 
@@ -134,3 +134,8 @@ def sample_times(duration: float, spacing: float) -> np.ndarray:
     count = int(math.floor(duration / spacing + 1e-9)) + 1
     times = np.arange(count) * spacing
     return times if times[-1] >= duration else np.append(times, duration)
+
+
+def stacked(samples: Sequence[ReferenceSample]) -> ReferenceSample:
+    """Return scalar samples as one sample whose fields are arrays, in their order."""
+    return ReferenceSample(*(np.array(values, dtype=float) for values in zip(*samples)))
