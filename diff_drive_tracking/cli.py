@@ -627,9 +627,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_pool_arguments(tune_parser)
     tune_parser.add_argument('--law', choices=LAWS, required=True,
                              help='the law whose gains are tuned (every law but ff)')
-    tune_parser.add_argument('--space', choices=('poles', 'lqr', 'kanayama', 'lookahead'),
+    tune_parser.add_argument('--space',
+                             choices=('poles', 'lqr', 'kanayama', 'lookahead', 'mpc', 'rpp'),
                              help="the paper's law: poles (default) or lqr; the peers are "
-                             'tuned in their own gains (kanayama, lookahead)')
+                             'tuned in their own gains (kanayama, lookahead, mpc, rpp)')
     tune_parser.add_argument('--effort-weight', type=float, default=1e-3, metavar='W',
                              help='[s^2] weight of the RMS wheel acceleration [m/s^2] in the '
                              'cost (default %(default)g: 1 m/s^2 costs 1 mm)')

@@ -112,3 +112,22 @@ def test_turned_round_the_batch_brakes_and_turns_as_the_scalar_law_does():
             assert_same_run(batch, index, scalar)
         if turn_gain == 0.0:
             assert any(braked)     # without the turn gain, the 3 rad turn takes the brake
+
+
+@pytest.mark.parametrize('law, changed', [
+    (Law.MPC, {'mpc_position_weight': 300.0, 'mpc_heading_weight': 3.0}),
+    (Law.RPP, {'rpp_desired_linear_vel': 0.3, 'rpp_lookahead_time': 2.0}),
+])
+def test_the_laws_run_step_by_step_equal_their_scalar_runs_to_the_bit(law, changed):
+    # their batch form is their scalar step run by run (core/laws/looped.py); the MPC's
+    # solves depend only on their data, so runs that share a configuration share nothing
+    base = replace(load_scenario('kicked_line').with_law(law), duration=10.0)  # kick at 8 s
+    variants = [base, replace(base, seed=5),
+                replace(base, controller=replace(base.controller, **changed))]
+    batch = simulate_batch(variants)
+    assert batch.vectorized
+    assert len({batch.metrics[i].rmse_y for i in range(3)}) == 3
+    for index, run in enumerate(variants):
+        scalar = simulate(run)
+        for name in ('x', 'y', 'theta', 'v_cmd', 'omega_cmd'):
+            assert np.array_equal(getattr(batch.log, name)[index], getattr(scalar.log, name))

@@ -6,7 +6,8 @@ from diff_drive_tracking.core.inputs import BACKWARD_JUMP, frames_differ, Inputs
 from diff_drive_tracking.core.laws import MeasuredState
 from diff_drive_tracking.core.model import Pose2D
 from diff_drive_tracking.core.tracker import Odometry
-from diff_drive_tracking.core.trajectories import Circle
+from diff_drive_tracking.core.trajectories import Circle, TimedPoint
+import numpy as np
 import pytest
 
 
@@ -30,6 +31,37 @@ def test_an_empty_path_cancels_and_a_new_span_is_news():
     assert inputs.take_span((None, None)) and inputs.cancelled
     assert (inputs.start_time, inputs.end_time) == (-math.inf, -math.inf)
     assert not inputs.take_span((None, None))
+
+
+def test_the_preview_is_the_trajectory_of_the_paths_stamped_poses_made_once():
+    inputs = Inputs()
+    assert inputs.preview() is None                     # no Path yet
+    circle = Circle()
+    times = np.arange(0.0, 10.01, 0.1)
+    poses = [TimedPoint(float(t), float(s.x), float(s.y), float(s.heading))
+             for t, s in zip(times, (circle.sample(t) for t in times))]
+    inputs.take_path(poses)
+    preview = inputs.preview()
+    assert inputs.preview() is preview and (preview.start, preview.end) == (0.0, 10.0)
+    between = preview.sample(np.array([3.05, 6.71]))
+    truth = circle.sample(np.array([3.05, 6.71]))
+    np.testing.assert_allclose(between.x, truth.x, atol=1e-5)
+    np.testing.assert_allclose(between.y, truth.y, atol=1e-5)
+    inputs.take_path(list(poses))
+    assert inputs.preview() is preview                  # the same poses: the same preview
+    inputs.take_path(poses[:50])
+    assert inputs.preview() is not preview and inputs.preview().end == pytest.approx(4.9)
+
+
+@pytest.mark.parametrize('poses', [
+    [],
+    [TimedPoint(1.0, 0.0, 0.0, 0.0)],
+    [TimedPoint(1.0, 0.0, 0.0, 0.0), TimedPoint(1.0, 1.0, 0.0, 0.0)],   # no time between
+])
+def test_poses_that_make_no_trajectory_give_no_preview(poses):
+    inputs = Inputs()
+    inputs.take_path(poses)
+    assert inputs.preview() is None
 
 
 def test_pending_odometry_waits_for_its_reference_and_the_path():

@@ -141,7 +141,7 @@ def test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_
 
 @pytest.mark.parametrize('name, value, message', [
     ('law', 'pid', "parameter 'law' must be one of ff, fb, ff_fb, kanayama, pure_pursuit, "
-                   "got 'pid'"),
+                   "mpc, rpp, got 'pid'"),
     ('k2', -3.0, "parameter 'k2' must be > 0, got -3.0"),
     ('input_timeout', 'soon', "parameter 'input_timeout' must be of type float"),
 ])
@@ -262,6 +262,27 @@ def test_lockstep_pure_pursuit_is_the_offline_run_but_for_the_reference_jerk(tmp
     for axis in ('rmse_x', 'rmse_y'):
         ours, theirs = getattr(node.metrics, axis), getattr(offline, axis)
         assert ours != theirs and ours == pytest.approx(theirs, rel=0.024), axis
+
+
+@pytest.mark.parametrize('law, bound', [(Law.MPC, 2e-4), (Law.RPP, 1e-5)])
+def test_lockstep_the_laws_that_look_ahead_see_the_path_the_node_received(law, bound,
+                                                                         tmp_path):
+    """
+    Through the nodes, the MPC and RPP look ahead on the trajectory of the received Path.
+
+    Offline they are given the trajectory itself; the controller node has the Path's poses
+    every 0.1 s and the spline through them. Measured over these 8 s, rmse_x and rmse_y
+    against the offline run's: the MPC 0.008 and 0.071 mm apart (of 2.09 and 0.44 mm;
+    bound 0.2 mm), RPP 0.0002 and 0.0004 mm (of 435 and 196 mm, it does not keep time;
+    bound 0.01 mm).
+    """
+    path = short_scenario(tmp_path, 'paper_circle', 8.0)
+    node = run_in_process(path, law=law, timeout=240.0)
+    offline = simulate(load_scenario(path).with_law(law)).metrics
+    assert node.metrics.samples == offline.samples
+    for axis in ('rmse_x', 'rmse_y'):
+        ours, theirs = getattr(node.metrics, axis), getattr(offline, axis)
+        assert ours != theirs and abs(ours - theirs) < bound, axis
 
 
 @pytest.mark.parametrize('name', ['localization_10hz', 'turtlebot_encoders'])

@@ -25,6 +25,21 @@ def test_on_the_path_but_late_is_no_path_error_and_the_lag_is_the_delay():
     assert m.completion_time is None          # a second behind, 0.31 m from the end
 
 
+def test_ahead_of_the_clock_is_no_path_error_and_no_lag():
+    # a law that keeps its own speed: the robot 1.5 times as fast as the reference on its
+    # circle (0.31 m/s), at the end of the path at 8 s, waiting there for it (the window
+    # follows the robot, not the clock)
+    t = np.arange(0.0, 12.0 + DT / 2, DT)
+    ref = Circle().sample(t)
+    robot = Circle().sample(np.minimum(1.5 * t, 12.0))
+    m = path_metrics(t, robot.x, robot.y, ref.x, ref.y)
+    # between the polyline's vertices now: off it by the chord's sagitta, l^2 / 8 R = 5 um
+    assert m.cross_track_max < 1e-5
+    assert m.lag_end == 0.0
+    speed = 1.5 * 2.0 * math.pi / 20.0
+    assert m.completion_time == pytest.approx(8.0 - ARRIVED / speed, abs=DT)
+
+
 def test_a_second_lap_is_matched_on_the_lap_the_robot_is_on():
     # the circle's period is 20 s: at 30 s the robot half a second late is on its second
     # lap, where the first lap passed the same places 20 s before

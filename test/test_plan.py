@@ -58,6 +58,23 @@ def test_a_new_plan_mid_run_blends_in_without_a_jump():
     assert dy == pytest.approx(float(follower.sample(t).vy), abs=1e-6)
 
 
+def test_the_preview_is_one_per_plan_and_samples_the_blend_as_the_follower_does():
+    follower = PlanFollower(blend_time=1.0)
+    assert follower.preview() is None
+    follower.receive(STAMPED, 9.0, 0.0)
+    first = follower.preview()
+    assert follower.preview() is first and (first.start, first.end) == (10.0, 20.0)
+    times = np.array([11.0, 14.0])
+    np.testing.assert_array_equal(first.sample(times).x, follower.reference.sample(times).x)
+    moved = [TimedPoint(p.t, p.x, p.y + 0.3, p.yaw) for p in STAMPED]
+    follower.receive(moved, 12.0, float(follower.sample(12.0).speed))
+    blended = follower.preview()
+    assert blended is not first and blended.start == 10.0
+    during = blended.sample(np.array([12.5, 14.0]))
+    for k, t in enumerate((12.5, 14.0)):
+        assert during.y[k] == pytest.approx(float(follower.sample(t).y), abs=1e-12)
+
+
 def test_smoothstep_goes_from_zero_to_one_at_rest_at_both_ends():
     assert smoothstep(0.0) == (0.0, 0.0, 0.0, 0.0) and smoothstep(1.0)[0] == 1.0
     tau = np.linspace(0.01, 0.99, 50)

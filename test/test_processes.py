@@ -187,7 +187,7 @@ def test_invalid_parameter_exits_with_one_line_and_no_traceback(processes):
     assert process.wait(timeout=30) == 2
     log = Processes.log(process).strip().splitlines()
     assert log == ["controller: error: parameter 'law' must be one of ff, fb, ff_fb, "
-                   "kanayama, pure_pursuit, got 'pid'"]
+                   "kanayama, pure_pursuit, mpc, rpp, got 'pid'"]
 
 
 def test_an_unknown_executor_choice_exits_with_one_line(processes):

@@ -12,7 +12,7 @@ import warnings
 
 from diff_drive_tracking.core import tracker as tracker_module
 from diff_drive_tracking.core.estimation import EstimatorConfig, predict, SpeedScaleFilter
-from diff_drive_tracking.core.laws import ControllerConfig, LawStep, MeasuredState
+from diff_drive_tracking.core.laws import ControllerConfig, LawStep, MeasuredState, Preview
 from diff_drive_tracking.core.metrics import error_components
 from diff_drive_tracking.core.model import Pose2D, Twist2D
 from diff_drive_tracking.core.supervision import reference_at, Status
@@ -157,6 +157,45 @@ def test_a_followed_plan_is_tracked_on_its_function_without_samples(recording):
     assert reference == line(1.0) and out.reference == line(1.0)
     assert memory == ('started', 0.19) and dt == PERIOD
     assert out.error == error_components(0.2, 0.01, 0.02, 0.2, 0.0, 0.0)
+
+
+class LookingAhead(Recording):
+    """A recording law that looks ahead: it is given the preview too."""
+
+    previews = True
+
+    def step(self, measured, reference, memory, dt, preview=None):
+        """Record the preview as well."""
+        self.calls.append((measured, reference, memory, dt, preview))
+        return LawStep(self.command, ('stepped', len(self.calls)))
+
+
+def test_a_law_that_looks_ahead_is_given_the_preview_and_only_it_asks_for_one(monkeypatch,
+                                                                             recording):
+    asked = []
+    given = Preview(lambda times: line(times), 0.0, 50.0)
+
+    def provider():
+        asked.append(True)
+        return given
+    step(tracker(), 1.0, preview=provider)
+    assert asked == [] and len(recording.calls[0]) == 4     # the paper's law: not asked
+    ahead = LookingAhead()
+    monkeypatch.setattr(tracker_module, 'make_law', lambda config: ahead)
+    step(tracker(), 1.0, preview=provider)
+    assert asked == [True] and ahead.calls[0][4] is given
+
+
+@pytest.mark.parametrize('provider', [None, lambda: None])
+def test_without_a_preview_a_law_that_looks_ahead_extrapolates_the_present(monkeypatch,
+                                                                          provider):
+    ahead = LookingAhead()
+    monkeypatch.setattr(tracker_module, 'make_law', lambda config: ahead)
+    step(tracker(), 1.0, preview=provider)
+    (_, reference, _, _, preview), = ahead.calls
+    assert preview.start == reference.t == 1.0
+    later = preview.sample(np.array([1.0, 2.5]))
+    np.testing.assert_allclose(later.x, [0.2, 0.5])     # the line's own motion
 
 
 def test_odometry_before_the_start_waits_and_a_stream_without_its_path_is_held(recording):

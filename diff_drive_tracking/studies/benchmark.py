@@ -42,6 +42,7 @@ from .tune import space_for, SPACES
 from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.laws import Law
 from ..core.model import Twist2D
+from ..core.parameters.controller import PEER_GAINS
 from ..core.path_metrics import path_metrics, PathMetrics
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
@@ -228,8 +229,7 @@ def scenario_document(scenario: Scenario, entry: Optional[str] = None) -> Dict[s
     for key in ('gains', 'poles', 'lqr'):
         controller.pop(key, None)
     c = scenario.controller
-    controller.update(law=c.law.value, kanayama_kx=c.kanayama_kx, kanayama_ky=c.kanayama_ky,
-                      kanayama_kth=c.kanayama_kth, lookahead_time=c.lookahead_time,
+    controller.update(law=c.law.value, **{name: getattr(c, name) for name in PEER_GAINS},
                       gains={'k1': c.gains.k1, 'k2': c.gains.k2, 'k3': c.gains.k3,
                              'k4': c.gains.k4})
     return {**source, 'controller': controller}

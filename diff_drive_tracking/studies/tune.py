@@ -9,7 +9,12 @@ Every law is tuned by the same procedure, in the space of its own gains (:data:`
   r = 1: only the ratios of the weights matter): position and velocity weight;
 - ``kanayama``: K_x and K_y of :mod:`..core.laws.kanayama`, with K_th a factor times the
   critically damped 2 sqrt(K_y);
-- ``lookahead``: the lookahead time of :mod:`..core.laws.pure_pursuit`.
+- ``lookahead``: the lookahead time of :mod:`..core.laws.pure_pursuit`;
+- ``mpc``: the weights of the position error, the heading error and the yaw rate in the
+  cost of :mod:`..core.laws.mpc` (the speed's weight 1 sets the scale);
+- ``rpp``: the speed, the lookahead time and the least lookahead of
+  :mod:`..core.laws.rpp` (Nav2's desired_linear_vel, lookahead_time, min_lookahead_dist;
+  everything else at Nav2's defaults).
 
 All candidates of one scenario run as one batch (:func:`..core.batch.simulate_batch`). The
 cost of a candidate, averaged over the scenarios, is
@@ -46,7 +51,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .pool import chunks, Pool
-from ..core.batch import BatchResult, simulate_batch
+from ..core.batch import BatchResult, LOOPED_GAINS, simulate_batch
 from ..core.laws import ControllerConfig, Gains, Law
 from ..core.scenario import Scenario
 
@@ -60,6 +65,8 @@ TRIAL_BATCH = 12           # points it proposes at a time (one batch per scenari
 INADMISSIBLE = 1e3         # [m] the cost told to the optimizer of a point beyond a limit
 
 Point = Tuple[float, ...]
+MPC_TUNED = LOOPED_GAINS[Law.MPC]   # its cost's weights (the speed weight 1 sets the scale)
+RPP_TUNED = LOOPED_GAINS[Law.RPP]   # its speed and lookahead (the rest Nav2's defaults)
 # the paper's law: both axes alike, the position gains together, the damping (or velocity
 # weight) together. The x and y of the odom frame say nothing of the direction of travel:
 # gains that differ between them fit the training trajectory's orientation (tuned apart
@@ -141,6 +148,18 @@ SPACES: Dict[str, Space] = {
         lambda a, b: (a,), lambda c, p: replace(c, lookahead_time=p[0]),
         lambda c: (c.lookahead_time,), ((0,),), (),
         (('lookahead_time', 0.05, 3.0),), lambda a: (a,)),
+    'mpc': Space(
+        'mpc', MPC_TUNED, _geometric(1.0, 1e4, 9), _geometric(0.1, 1000.0, 7),
+        lambda a, b: (a, b, 1.0), lambda c, p: replace(c, **dict(zip(MPC_TUNED, p))),
+        lambda c: tuple(getattr(c, name) for name in MPC_TUNED), ((0,), (1,), (2,)), (),
+        (('position_weight', 1.0, 1e4), ('heading_weight', 0.1, 1000.0),
+         ('yaw_rate_weight', 0.01, 100.0)), lambda q, h, r: (q, h, r)),
+    'rpp': Space(
+        'rpp', RPP_TUNED, _geometric(0.05, 1.0, 9), _geometric(0.3, 3.0, 7),
+        lambda a, b: (a, b, 0.3), lambda c, p: replace(c, **dict(zip(RPP_TUNED, p))),
+        lambda c: tuple(getattr(c, name) for name in RPP_TUNED), ((0,), (1,), (2,)), (),
+        (('desired_linear_vel', 0.05, 1.0), ('lookahead_time', 0.2, 4.0),
+         ('min_lookahead_dist', 0.05, 0.9)), lambda v, t, d: (v, t, d)),
 }
 
 
@@ -150,7 +169,8 @@ def space_for(law: Law, requested: Optional[str] = None) -> Space:
 
     :raises ValueError: for a law without gains, or a space that is not the law's
     """
-    own = {Law.KANAYAMA: 'kanayama', Law.PURE_PURSUIT: 'lookahead'}.get(law)
+    own = {Law.KANAYAMA: 'kanayama', Law.PURE_PURSUIT: 'lookahead', Law.MPC: 'mpc',
+           Law.RPP: 'rpp'}.get(law)
     if not law.has_gains:
         msg = f'law {law.value} has no gains to tune (K of eq. 13 is feedback)'
         raise ValueError(msg)
@@ -182,6 +202,8 @@ class Candidate:
             return (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth)
         if c.law is Law.PURE_PURSUIT:
             return (c.lookahead_time,)
+        if c.law in LOOPED_GAINS:
+            return tuple(getattr(c, name) for name in LOOPED_GAINS[c.law])
         return (c.gains.k1, c.gains.k2, c.gains.k3, c.gains.k4)
 
     def as_dict(self, space: Space) -> Dict[str, object]:

@@ -36,7 +36,10 @@ omega_k = omega_r,k + u_omega,k:
 - |v_0 - v_sent| <= a_max dt (the first command acts for one control period dt), and
   |v_k - v_{k-1}| <= a_max h after it.
 
-The errors are eliminated (the condensed form: E = Phi e_0 + Gamma U), which leaves a QP in
+A reference twist beyond the speed or yaw-rate limit (the yaw rate v x a / v^2 of a
+reference that all but stops while still accelerating sideways) is taken at the limit, so
+that the law linearizes about a twist the base can drive. The errors are eliminated (the
+condensed form: E = Phi e_0 + Gamma U), which leaves a QP in
 the 2N inputs whose Hessian changes with the reference and whose constraint matrix does not.
 OSQP solves it each cycle, warm-started from the last solution shifted by one step. The
 first input is sent, through the limits every law shares (:func:`.limits.limit_command`),
@@ -44,11 +47,13 @@ which it meets already to the solver's tolerance. Where the QP has no solution (
 sent above a limit that the acceleration bound cannot bring back within one step), the law
 sends the reference's twist through those limits instead.
 
-One OSQP workspace per law object is set up once and updated each cycle. The law neither
-adapts OSQP's step size nor rescales the data between solves (rho fixed, no Ruiz
-scaling), so that a solve depends only on its data and the warm start in the memory, to
-the bit: a step is a function of its inputs, as for every law, and a run of the batch core
-equals its scalar run.
+One OSQP workspace per law object is set up once and updated each cycle. Every solve
+starts from the same ADMM step size (rho, adapted within the solve every RHO_INTERVAL
+iterations, a count rather than OSQP's timed default), and OSQP does not rescale the data
+(its Ruiz scaling would carry rounding from one cycle's data into the next): a solve
+depends only on its data and the warm start in the memory, to the bit. A step is then a
+function of its inputs, as for every law, and a run of the batch core equals its scalar
+run.
 """
 
 from dataclasses import dataclass, field
@@ -66,7 +71,8 @@ from ..trajectories import ReferenceSample
 SOLVED = ('solved', 'solved inaccurate', 'maximum iterations reached')
 EPSILON = 1e-6      # OSQP's absolute and relative tolerance
 MAX_ITER = 4000
-RHO = 0.1           # OSQP's fixed ADMM step size
+RHO = 0.1           # OSQP's ADMM step size at the start of every solve
+RHO_INTERVAL = 25   # iterations between its adaptations (fixed: OSQP's own choice is timed)
 
 
 class MpcMemory(NamedTuple):
@@ -186,8 +192,8 @@ class Mpc(TrackingLaw):
             lower, upper = np.full(len(rows), -np.inf), np.full(len(rows), np.inf)
             solver.setup(hessian, np.zeros(2 * n), sparse.csc_matrix(rows), lower, upper,
                          verbose=False, warm_starting=True, polishing=False,
-                         adaptive_rho=False, rho=RHO, scaling=0, eps_abs=EPSILON, eps_rel=EPSILON,
-                         max_iter=MAX_ITER)
+                         rho=RHO, adaptive_rho=True, adaptive_rho_interval=RHO_INTERVAL,
+                         scaling=0, eps_abs=EPSILON, eps_rel=EPSILON, max_iter=MAX_ITER)
             weights = np.tile((c.mpc_position_weight, c.mpc_position_weight,
                                c.mpc_heading_weight), n)
             inputs = np.tile((c.mpc_speed_weight, c.mpc_yaw_rate_weight), n)
@@ -212,6 +218,10 @@ class Mpc(TrackingLaw):
         omega_r = np.broadcast_to(np.asarray(ahead.angular_rate, dtype=float), t.shape).copy()
         # the present from the reference itself (the preview may be a fit of it)
         v_r[0], omega_r[0] = float(reference.speed), float(reference.angular_rate)
+        # about a twist the base can drive: a reference beyond the limits (the yaw rate of
+        # one that all but stops with some acceleration left, v x a / v^2) is taken at them
+        v_r = np.clip(np.nan_to_num(v_r), -c.max_linear_speed, c.max_linear_speed)
+        omega_r = np.clip(np.nan_to_num(omega_r), -c.max_angular_speed, c.max_angular_speed)
         e0 = np.array(robot_frame_error(*measured.pose, reference))
         phi, gamma = prediction(v_r, omega_r, h)
         weighted = gamma * w['weights'][:, None]
@@ -220,6 +230,7 @@ class Mpc(TrackingLaw):
         lower, upper = bounds(c, v_r, omega_r, memory.v, dt)
         solver = w['solver']
         solver.update(Px=hessian[w['rows'], w['cols']], q=gradient, l=lower, u=upper)
+        solver.update_settings(rho=RHO)     # each solve adapts its step from the same start
         if memory.solution is not None:
             shifted = np.concatenate((memory.solution[2:], memory.solution[-2:]))
             solver.warm_start(x=shifted, y=memory.dual)

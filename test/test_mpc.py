@@ -1,0 +1,211 @@
+"""The LTV-MPC (core/laws/mpc.py): its prediction, its constraints, its QP and its loop."""
+
+from dataclasses import replace
+import math
+
+from diff_drive_tracking.boundary.scenario_file import load_scenario
+from diff_drive_tracking.core.laws import ControllerConfig, Law, MeasuredState, Mpc, Preview
+from diff_drive_tracking.core.laws.kanayama import robot_frame_error
+from diff_drive_tracking.core.laws.mpc import (bounds, constraint_rows, MpcMemory, prediction,
+                                               steps_of)
+from diff_drive_tracking.core.model import DiffDriveGeometry, Pose2D, Twist2D, unicycle_step
+from diff_drive_tracking.core.simulation import simulate
+from diff_drive_tracking.core.trajectories import Circle, ReferenceSample
+import numpy as np
+import pytest
+
+DT = 0.02
+WHEELS = DiffDriveGeometry(0.033, 0.16, 6.0)   # 0.198 m/s per wheel at most
+CONFIG = ControllerConfig(law=Law.MPC, max_linear_speed=0.5, max_angular_speed=2.0,
+                          max_linear_acceleration=1.0, geometry=WHEELS)
+
+
+def scalar(sample):
+    """Return a sample of arrays (one entry) as plain floats."""
+    return ReferenceSample(*(float(np.asarray(v).ravel()[0]) for v in sample))
+
+
+def circle_at(t):
+    """Return the circle's preview and its sample at t, as the tracker gives them."""
+    circle = Circle(radius=1.0, period=40.0)   # 0.157 m/s
+    return Preview(circle.sample, 0.0, 100.0), scalar(circle.sample(t))
+
+
+def test_the_prediction_is_the_euler_recursion_of_the_error():
+    rng = np.random.default_rng(3)
+    v_r, omega_r = rng.uniform(-0.3, 0.3, 6), rng.uniform(-1.0, 1.0, 6)
+    h = 0.1
+    phi, gamma = prediction(v_r, omega_r, h)
+    e0, u = rng.normal(size=3), rng.normal(size=12)
+    e, predicted = e0, phi @ e0 + gamma @ u
+    for k in range(6):
+        a = np.array([[0.0, omega_r[k], 0.0], [-omega_r[k], 0.0, v_r[k]], [0.0, 0.0, 0.0]])
+        b = np.array([[-1.0, 0.0], [0.0, 0.0], [0.0, -1.0]])
+        e = e + h * (a @ e + b @ u[2 * k:2 * k + 2])
+        np.testing.assert_allclose(predicted[3 * k:3 * k + 3], e, rtol=0, atol=1e-12)
+
+
+def test_the_linear_error_model_is_the_unicycle_to_second_order():
+    # one step of the true unicycle from near the reference, its robot-frame error after
+    # it, against the linear model's; the difference shrinks with the square of the size
+    reference = ReferenceSample(0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.2, 0.0, 0.0)
+    v_r, omega_r = reference.speed, reference.angular_rate
+    h, misses = 1e-3, []
+    for size in (1e-2, 5e-3):
+        e0 = np.array([0.5, -1.0, 0.7]) * size
+        u = np.array([0.8, -0.6]) * size
+        # the robot where the reference sees it with error e0 (reference at the origin)
+        theta = -e0[2]
+        c, s = math.cos(theta), math.sin(theta)
+        x, y = -(c * e0[0] - s * e0[1]), -(s * e0[0] + c * e0[1])
+        robot = unicycle_step(Pose2D(x, y, theta), Twist2D(v_r + u[0], omega_r + u[1]), h)
+        later = reference.shifted(h)
+        e1 = np.array(robot_frame_error(*robot, scalar(later)))
+        phi, gamma = prediction(np.array([v_r]), np.array([omega_r]), h)
+        miss = np.abs(phi @ e0 + gamma @ u - e1).max()
+        assert miss < 0.02 * np.abs(e1 - e0).max()    # the change itself is predicted
+        misses.append(miss)
+    # what is left is of second order in the error: half the error, a quarter of the miss
+    assert misses[1] < misses[0] / 3.0
+
+
+def test_the_constraints_hold_exactly_when_the_commands_are_within_every_limit():
+    n = steps_of(replace(CONFIG, mpc_horizon=0.5))
+    rng = np.random.default_rng(5)
+    v_r, omega_r = rng.uniform(-0.2, 0.2, n), rng.uniform(-1.0, 1.0, n)
+    rows = constraint_rows(n, WHEELS.track_width / 2.0, True)
+    lower, upper = bounds(CONFIG, v_r, omega_r, 0.05, DT)
+    wheel = WHEELS.wheel_radius * WHEELS.max_wheel_speed
+    inside = outside = 0
+    for _ in range(400):
+        u = rng.uniform(-0.3, 0.3, 2 * n)
+        v, omega = v_r + u[0::2], omega_r + u[1::2]
+        change = np.diff(np.concatenate(([0.05], v)))
+        direct = (np.all(np.abs(v) <= CONFIG.max_linear_speed) and
+                  np.all(np.abs(omega) <= CONFIG.max_angular_speed) and
+                  np.all(np.abs(v + 0.08 * omega) <= wheel) and
+                  np.all(np.abs(v - 0.08 * omega) <= wheel) and
+                  abs(change[0]) <= CONFIG.max_linear_acceleration * DT and
+                  np.all(np.abs(change[1:]) <= CONFIG.max_linear_acceleration * 0.1))
+        value = rows @ u
+        assert bool(np.all((lower <= value) & (value <= upper))) == direct
+        inside, outside = inside + direct, outside + (not direct)
+    # the random commands fall on both sides
+    assert inside == 0 or outside > 0
+
+
+def test_without_a_wheel_limit_there_are_no_wheel_rows():
+    free = replace(CONFIG, geometry=DiffDriveGeometry())
+    n = steps_of(free)
+    lower, _ = bounds(free, np.zeros(n), np.zeros(n), 0.0, DT)
+    assert constraint_rows(n, 0.08, False).shape == (3 * n, 2 * n) == (len(lower), 2 * n)
+    assert constraint_rows(n, 0.08, True).shape == (5 * n, 2 * n)
+
+
+def test_on_the_reference_it_drives_the_reference_twist():
+    preview, reference = circle_at(4.0)
+    law = Mpc(CONFIG)
+    here = MeasuredState(Pose2D(reference.x, reference.y, reference.heading),
+                         reference.speed)
+    out = law.step(here, reference, MpcMemory(reference.speed), DT, preview)
+    assert out.command.v == pytest.approx(reference.speed, abs=1e-4)
+    assert out.command.omega == pytest.approx(reference.angular_rate, abs=1e-4)
+    assert not out.memory.saturated and out.memory.solution.shape == (2 * 15,)
+
+
+def test_far_off_the_command_is_within_every_limit_and_turns_towards_the_reference():
+    preview, reference = circle_at(4.0)
+    law = Mpc(CONFIG)
+    # 0.4 m to the reference's left, same heading: the robot must turn right
+    c, s = math.cos(reference.heading), math.sin(reference.heading)
+    pose = Pose2D(reference.x - 0.4 * s, reference.y + 0.4 * c, reference.heading)
+    memory = MpcMemory(0.1)
+    for _ in range(3):
+        out = law.step(MeasuredState(pose, memory.v), reference, memory, DT, preview)
+        v, omega = out.command
+        left, right = WHEELS.wheel_speeds(out.command)
+        assert abs(v - memory.v) <= CONFIG.max_linear_acceleration * DT + 1e-12
+        assert max(abs(left), abs(right)) <= WHEELS.max_wheel_speed + 1e-9
+        assert abs(omega) <= CONFIG.max_angular_speed
+        memory = out.memory
+    assert omega < reference.angular_rate - 0.1
+
+
+def test_a_warm_start_gives_the_solution_without_it():
+    preview, reference = circle_at(4.0)
+    law = Mpc(CONFIG)
+    pose = Pose2D(reference.x + 0.05, reference.y - 0.03, reference.heading + 0.1)
+    first = law.step(MeasuredState(pose, 0.12), reference, MpcMemory(0.12), DT, preview)
+    warm = law.step(MeasuredState(pose, 0.12), reference, first.memory._replace(v=0.12), DT,
+                    preview)
+    cold = law.step(MeasuredState(pose, 0.12), reference, MpcMemory(0.12), DT, preview)
+    assert tuple(warm.command) == pytest.approx(tuple(cold.command), abs=1e-4)
+    assert cold.command == first.command    # the same data and start: the same bits
+
+
+def test_a_step_depends_only_on_its_inputs_not_on_what_the_workspace_solved_before():
+    preview, reference = circle_at(4.0)
+    pose = Pose2D(reference.x + 0.05, reference.y - 0.03, reference.heading + 0.1)
+    fresh, used = Mpc(CONFIG), Mpc(CONFIG)
+    used.step(MeasuredState(Pose2D(0.0, 0.0, 2.0), 0.0), reference, MpcMemory(0.0), DT,
+              preview)
+    args = (MeasuredState(pose, 0.1), reference, MpcMemory(0.1), DT, preview)
+    assert fresh.step(*args).command == used.step(*args).command
+
+
+def test_a_qp_without_solution_sends_the_reference_twist_within_the_limits():
+    # the speed sent is far above the limit: no step of a_max dt brings it back within
+    preview, reference = circle_at(4.0)
+    law = Mpc(CONFIG)
+    here = MeasuredState(Pose2D(reference.x, reference.y, reference.heading), 0.9)
+    out = law.step(here, reference, MpcMemory(0.9), DT, preview)
+    assert out.memory.saturated and out.memory.solution is None
+    # the reference's twist through the shared limits: the speed limit before the rate
+    assert out.command.v == CONFIG.max_linear_speed
+    assert out.command.omega == pytest.approx(reference.angular_rate)
+
+
+def test_without_a_preview_it_looks_ahead_along_the_present_sample():
+    preview, reference = circle_at(4.0)
+    law = Mpc(CONFIG)
+    pose = Pose2D(reference.x + 0.02, reference.y, reference.heading)
+    given = law.step(MeasuredState(pose, 0.15), reference, MpcMemory(0.15), DT, preview)
+    alone = law.step(MeasuredState(pose, 0.15), reference, MpcMemory(0.15), DT)
+    assert tuple(alone.command) == pytest.approx(tuple(given.command), abs=2e-3)
+    assert alone.command != given.command
+
+
+@pytest.mark.parametrize('bad', [
+    lambda r, m: (MeasuredState(Pose2D(math.nan, 0.0, 0.0), 0.0), r, m, DT),
+    lambda r, m: (MeasuredState(Pose2D(0.0, 0.0, 0.0), math.inf), r, m, DT),
+    lambda r, m: (MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0), r._replace(vx=math.nan), m, DT),
+    lambda r, m: (MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0), r, m, 0.0),
+])
+def test_non_finite_inputs_and_no_time_step_are_refused(bad):
+    preview, reference = circle_at(1.0)
+    with pytest.raises(ValueError):
+        Mpc(CONFIG).step(*bad(reference, MpcMemory(0.0)), preview)
+
+
+@pytest.mark.parametrize('change, said', [
+    ({'mpc_horizon': 2.0, 'mpc_step': 0.01}, '1 to 100 steps'),
+    ({'mpc_horizon': 0.1, 'mpc_step': 0.5}, '1 to 100 steps'),
+    ({'mpc_yaw_rate_weight': 0.0}, 'mpc_yaw_rate_weight must be > 0'),
+    ({'mpc_heading_weight': -1.0}, 'mpc_heading_weight must be >= 0'),
+])
+def test_a_configuration_that_makes_no_qp_is_refused(change, said):
+    with pytest.raises(ValueError, match=said):
+        ControllerConfig(law=Law.MPC, **change)
+
+
+def test_it_recovers_from_a_kick_within_the_limits():
+    # kicked 0.2 m sideways at 8 s of a 5 m line (the transients suite)
+    result = simulate(load_scenario('kicked_line').with_law(Law.MPC))
+    log = result.log
+    error = np.hypot(log.x - log.x_ref, log.y - log.y_ref)
+    assert error[log.t < 7.9].max() < 5e-3
+    assert error[log.t > 8.0].max() == pytest.approx(0.2, abs=2e-3)
+    assert error[log.t > 20.0].max() < 5e-3
+    c = result.scenario.controller
+    assert np.abs(log.v_cmd).max() <= c.max_linear_speed
+    assert np.abs(log.omega_cmd).max() <= c.max_angular_speed

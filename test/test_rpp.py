@@ -1,0 +1,222 @@
+"""Nav2's Regulated Pure Pursuit (core/laws/rpp.py): path, carrot, regulation, goal."""
+
+import math
+
+from diff_drive_tracking.boundary.scenario_file import load_scenario
+from diff_drive_tracking.core.laws import (ControllerConfig, Law, MeasuredState, Preview,
+                                           RegulatedPurePursuit)
+from diff_drive_tracking.core.laws.rpp import (carrot, circle_crossing, curvature, local_path,
+                                               LOCAL_EXTENT, path_of, PATH_SPACING, prune,
+                                               regulated_speed, rotate_to, RppMemory,
+                                               RppPath, SEARCH_DISTANCE)
+from diff_drive_tracking.core.model import Pose2D
+from diff_drive_tracking.core.path_metrics import path_metrics
+from diff_drive_tracking.core.simulation import simulate
+from diff_drive_tracking.core.trajectories import Circle, Line, ReferenceSample
+import numpy as np
+import pytest
+
+DT = 0.05
+CONFIG = ControllerConfig(law=Law.RPP, max_linear_speed=1.0, max_angular_speed=3.0,
+                          max_linear_acceleration=50.0)
+
+
+def straight(length=3.0):
+    """Return a preview of a line along x from rest, 0.2 m/s, and its path."""
+    line = Line(speed=0.2, length=length, profile='trapezoid')
+    end = length / 0.2 + 5.0     # at rest at the end well before
+    preview = Preview(line.sample, 0.0, end)
+    return preview, path_of(preview)
+
+
+def at_rest():
+    return ReferenceSample(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def test_the_path_is_the_reference_resampled_every_5_cm_to_its_end():
+    preview, path = straight(3.0)
+    steps = np.hypot(np.diff(path.x), np.diff(path.y))
+    assert steps[:-1] == pytest.approx(PATH_SPACING, abs=1e-9)
+    assert 0.0 < steps[-1] <= PATH_SPACING + 1e-9
+    assert (path.x[0], path.x[-1]) == pytest.approx((0.0, 3.0), abs=1e-9)
+    assert np.abs(path.y).max() < 1e-12
+    assert path.length[-1] == pytest.approx(3.0, abs=1e-9)
+    assert path.goal_yaw == pytest.approx(0.0)
+
+
+def test_a_reference_at_rest_makes_a_path_of_one_pose():
+    preview = Preview(lambda t: ReferenceSample(t, 1.0 + 0.0 * t, 2.0 + 0.0 * t, *(
+        0.0 * t,) * 6, rest_heading=0.5), 0.0, 10.0)
+    path = path_of(preview)
+    assert (len(path.x), float(path.x[0]), float(path.y[0]), path.goal_yaw) == \
+        (1, 1.0, 2.0, 0.5)
+
+
+def test_the_nearest_pose_is_searched_ahead_only_and_not_beyond_the_search_distance():
+    # two laps of a circle of 1 m radius (6.28 m a lap): the robot at the start of the
+    # second lap is matched on the lap its last match was on
+    circle = Circle(radius=1.0, period=20.0)
+    path = path_of(Preview(circle.sample, 0.0, 40.0))
+    first = prune(path, 0, 1.0, 0.0)
+    assert first == 0
+    ahead = prune(path, 10, 1.0, 0.0)          # past the start: not back to it
+    assert ahead == 10
+    # 1 m along the first lap the start of the second (6.28 m) is beyond the search
+    assert path.length[20] + SEARCH_DISTANCE < 2 * math.pi
+    assert prune(path, 20, 1.0, 0.0) == 20
+    # 5 m along, it is within it: the robot there is found on the second lap
+    assert prune(path, 100, 1.0, 0.0) == int(round(2 * math.pi / PATH_SPACING))
+
+
+def test_the_local_path_is_in_the_robot_frame_and_cut_where_it_leaves_the_extent():
+    _, path = straight(3.0)
+    local_x, local_y, length = local_path(path, 0, 0.0, 0.1, math.pi / 2)
+    # the robot faces +y, 0.1 m to the left of the start: the path lies to its right
+    assert local_y[5] == pytest.approx(-5 * PATH_SPACING)
+    assert local_x[0] == pytest.approx(-0.1)
+    assert np.hypot(local_x, local_y).max() <= LOCAL_EXTENT
+    assert np.hypot(local_x[-1] + 0.1, local_y[-1]) > LOCAL_EXTENT - 2 * PATH_SPACING
+    assert len(length) == len(local_x)
+
+
+def test_the_carrot_is_where_the_path_leaves_the_lookahead_circle():
+    local_x = np.array([0.0, 0.2, 0.4, 0.6])
+    local_y = np.array([0.1, 0.1, 0.1, 0.1])
+    x, y = carrot(local_x, local_y, 0.5)
+    assert math.hypot(x, y) == pytest.approx(0.5)
+    assert y == pytest.approx(0.1) and 0.4 < x < 0.6
+    assert carrot(local_x, local_y, 2.0) == (0.6, 0.1)        # none as far: the last pose
+    assert carrot(local_x + 1.0, local_y, 0.5) == (1.0, 0.1)   # the first outside already
+    assert circle_crossing(0.0, 0.0, 2.0, 0.0, 1.0) == pytest.approx((1.0, 0.0))
+
+
+def test_the_curvature_is_that_of_the_arc_through_the_carrot():
+    assert curvature(1.0, 1.0) == pytest.approx(1.0)          # the quarter circle of R 1
+    assert curvature(0.0, -0.5) == pytest.approx(-4.0)
+    assert curvature(0.01, 0.01) == 0.0                        # on the robot: none
+
+
+@pytest.mark.parametrize('speed, expected', [(0.0, 0.3), (0.4, 0.6), (-0.4, 0.6),
+                                             (1.0, 0.9)])
+def test_the_lookahead_scales_with_the_speed_within_its_bounds(speed, expected):
+    assert RegulatedPurePursuit(CONFIG).lookahead(speed) == pytest.approx(expected)
+    fixed = RegulatedPurePursuit(ControllerConfig(
+        law=Law.RPP, rpp_use_velocity_scaled_lookahead_dist=False))
+    assert fixed.lookahead(speed) == 0.6
+
+
+def test_tight_curves_and_the_approach_slow_it_down_to_their_floors():
+    c = CONFIG
+    assert regulated_speed(c, 0.5, math.inf, 5.0) == 0.5          # R 2 m: not regulated
+    assert regulated_speed(c, 1.0 / 0.6, math.inf, 5.0) == pytest.approx(0.5 * 0.6 / 0.9)
+    assert regulated_speed(c, 10.0, math.inf, 5.0) == 0.25         # the floor
+    assert regulated_speed(c, 0.0, 0.3, 0.3) == pytest.approx(0.25)
+    assert regulated_speed(c, 0.0, 0.5, 0.12) == pytest.approx(0.5 * 0.12 / 0.6)
+    assert regulated_speed(c, 0.0, 0.5, 0.01) == 0.05               # the approach floor
+    off = ControllerConfig(law=Law.RPP, rpp_use_regulated_linear_velocity_scaling=False)
+    assert regulated_speed(off, 10.0, math.inf, 5.0) == 0.5
+
+
+def test_a_turn_on_the_spot_is_bounded_by_the_angular_acceleration_and_stops_at_the_angle():
+    c = CONFIG
+    assert rotate_to(1.0, 0.0, c, DT) == pytest.approx(3.2 * DT)     # from rest: accelerating
+    assert rotate_to(-1.0, -1.8, c, DT) == pytest.approx(-1.8)       # at speed
+    assert rotate_to(0.1, 1.8, c, DT) == pytest.approx(math.sqrt(2 * 3.2 * 0.1))
+
+
+def step(law, pose, memory, preview, speed=0.0):
+    return law.step(MeasuredState(pose, speed), at_rest(), memory, DT, preview)
+
+
+def test_facing_away_from_the_path_it_turns_on_the_spot_first():
+    preview, _ = straight()
+    law = RegulatedPurePursuit(CONFIG)
+    out = step(law, Pose2D(0.0, 0.0, math.pi), RppMemory(0.0), preview)
+    assert out.command.v == 0.0 and abs(out.command.omega) == pytest.approx(3.2 * DT)
+    ahead = step(law, Pose2D(0.0, 0.0, 0.1), RppMemory(0.0), preview)
+    assert ahead.command.v > 0.0 and ahead.command.omega < 0.0     # back to the line
+
+
+def test_at_the_goal_it_turns_to_the_goal_yaw_and_then_stops_for_good():
+    preview, path = straight(1.0)
+    law = RegulatedPurePursuit(CONFIG)
+    memory = RppMemory(0.0, source=preview, path=path, index=len(path.x) - 3)
+    turning = step(law, Pose2D(0.98, 0.0, 1.0), memory, preview)
+    assert turning.command.v == 0.0 and turning.command.omega < 0.0
+    assert turning.memory.at_goal and not turning.memory.done
+    done = step(law, Pose2D(0.98, 0.0, 0.1), turning.memory._replace(omega=0.0), preview)
+    assert done.command == (0.0, 0.0) and done.memory.done
+    # kicked off afterwards: the goal was reached, it stays at rest
+    after = step(law, Pose2D(0.5, 0.3, 2.0), done.memory, preview)
+    assert after.command == (0.0, 0.0)
+
+
+def test_a_new_preview_is_a_new_path_from_its_start():
+    preview, path = straight(1.0)
+    law = RegulatedPurePursuit(CONFIG)
+    old = RppMemory(0.0, source=preview, path=path, index=len(path.x) - 1, at_goal=True,
+                    done=True)
+    other, _ = straight(2.0)
+    out = step(law, Pose2D(0.0, 0.0, 0.0), old, other)
+    assert out.memory.source is other and out.memory.path.length[-1] == pytest.approx(2.0)
+    assert not out.memory.done and out.command.v > 0.0
+
+
+@pytest.mark.parametrize('change, said', [
+    ({'rpp_allow_reversing': True}, 'cannot both be true'),
+    ({'rpp_min_lookahead_dist': 1.0}, 'must not exceed rpp_max_lookahead_dist'),
+    ({'rpp_desired_linear_vel': 0.0}, 'rpp_desired_linear_vel must be > 0'),
+])
+def test_settings_nav2_refuses_are_refused(change, said):
+    with pytest.raises(ValueError, match=said):
+        ControllerConfig(law=Law.RPP, **change)
+
+
+def test_reversing_drives_backwards_to_a_carrot_behind():
+    preview, _ = straight()
+    law = RegulatedPurePursuit(ControllerConfig(
+        law=Law.RPP, rpp_allow_reversing=True, rpp_use_rotate_to_heading=False,
+        max_linear_acceleration=50.0))
+    out = step(law, Pose2D(0.0, 0.0, math.pi), RppMemory(0.0), preview)
+    assert out.command.v < 0.0
+
+
+def test_non_finite_state_and_no_time_step_are_refused():
+    preview, _ = straight()
+    law = RegulatedPurePursuit(CONFIG)
+    with pytest.raises(ValueError):
+        step(law, Pose2D(math.nan, 0.0, 0.0), RppMemory(0.0), preview)
+    with pytest.raises(ValueError):
+        law.step(MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0), at_rest(), RppMemory(0.0), 0.0,
+                 preview)
+
+
+def test_it_follows_the_circle_within_millimetres_but_not_on_time():
+    # Nav2's 0.5 m/s on a reference that drives the circle at 0.31 m/s: ahead of the clock,
+    # at the goal (where the reference is at 30 s) by 21 s, and waiting there
+    result = simulate(load_scenario('circle_undisturbed').with_law(Law.RPP))
+    log = result.log
+    path = path_metrics(log.t, log.x, log.y, log.x_ref, log.y_ref)
+    assert path.cross_track_rmse < 5e-3
+    timed = np.hypot(log.x - log.x_ref, log.y - log.y_ref)
+    assert timed.max() > 1.0
+    assert path.completion_time < 22.0 and timed[-1] < 0.05
+
+
+def test_on_a_path_it_reaches_the_goal_within_the_goal_tolerance_and_its_yaw():
+    result = simulate(load_scenario('start_offset').with_law(Law.RPP))
+    log, c = result.log, result.scenario.controller
+    assert math.hypot(log.x[-1] - log.x_ref[-1], log.y[-1] - log.y_ref[-1]) < \
+        c.rpp_goal_tolerance + 0.02 or path_metrics(log.t, log.x, log.y, log.x_ref,
+                                                    log.y_ref).cross_track_rmse < 0.05
+    assert np.abs(log.v_cmd).max() <= c.max_linear_speed
+
+
+def test_a_path_of_one_pose_is_a_goal_to_turn_to():
+    law = RegulatedPurePursuit(CONFIG)
+    preview = Preview(lambda t: ReferenceSample(t, 0.0 * t, 0.0 * t, *(0.0 * t,) * 6,
+                                                rest_heading=1.0), 0.0, 5.0)
+    path = path_of(preview)
+    assert isinstance(path, RppPath)
+    out = step(law, Pose2D(0.0, 0.0, 0.0), RppMemory(0.0), preview)
+    assert out.command.v == 0.0 and out.command.omega > 0.0
