@@ -8,10 +8,14 @@ controller run with the shipped config files (the default 1 m circle at 0.16 m/s
 trigger, real-base defaults), each in its own process. A listener in this process computes
 the RMSE of eq. (17) of the ground truth against the reference after a 10 s transient.
 
-    .venv/bin/python test/bench_real_base.py [--runs N] [--paper] [--late SECONDS]
-        [--steady-from SECONDS] [--at X Y THETA]
+    .venv/bin/python test/bench_real_base.py [--runs N] [--paper] [--law LAW]
+        [--late SECONDS] [--steady-from SECONDS] [--at X Y THETA]
 
-``--paper`` runs the controller with the paper's plain law instead, for comparison.
+``--paper`` runs the controller with the paper's plain law instead, for comparison;
+``--law`` runs another law (``mpc``, ``rpp``, ...) with its default parameters. Each run
+also reports how long the controller's cycles took to compute, from its /diagnostics (the
+median over the run of its 10 s windows' median and 99th percentile), and the control
+periods its 50 Hz timer missed.
 ``--late`` starts the base only once the reference has run that long (a late start: slow
 discovery, a late driver), so the controller first hears odometry at least that late.
 Prints one line per run and the median; real-time runs on a shared machine vary from run
@@ -19,6 +23,7 @@ to run.
 """
 
 import argparse
+import math
 import os
 from pathlib import Path
 import statistics
@@ -45,23 +50,39 @@ def start(executable, config, extra):
     return subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def controller_hears_odometry(node):
+def controller_diagnostics(node):
     """
-    Subscribe ``node`` to /diagnostics; return a test of the controller hearing odometry.
+    Subscribe ``node`` to /diagnostics; return the controller's reports (dicts) as they come.
 
-    The controller's own word (its odometry age), since discovery here can take 3 s: a
-    reference that starts before would start with the robot behind it.
+    Its own word on hearing odometry (its odometry age), since discovery here can take 3 s:
+    a reference that starts before would start with the robot behind it; and on how long
+    its cycles take.
     """
     from diagnostic_msgs.msg import DiagnosticArray
-    ages = []
-    node.create_subscription(DiagnosticArray, '/diagnostics', lambda msg: ages.extend(
-        float(kv.value) for status in msg.status if status.hardware_id == 'controller'
-        for kv in status.values if kv.key == 'odometry_age'), 10)
-    return lambda: any(age < 1.0 for age in ages)
+    reports = []
+    node.create_subscription(DiagnosticArray, '/diagnostics', lambda msg: reports.extend(
+        {kv.key: kv.value for kv in status.values} for status in msg.status
+        if status.hardware_id == 'controller'), 10)
+    return reports
+
+
+def hears_odometry(reports) -> bool:
+    """Return whether the controller has said it hears odometry."""
+    return any(float(r['odometry_age']) < 1.0 for r in reports)
+
+
+def cycle_times(reports) -> tuple:
+    """Return the medians of the p50 and p99 cycle times while tracking [ms], and missed."""
+    tracking = [r for r in reports if r['status'] == 'TRACKING']
+    if not tracking:
+        return math.nan, math.nan, 0
+    return (statistics.median(float(r['cycle_time_p50_ms']) for r in tracking),
+            statistics.median(float(r['cycle_time_p99_ms']) for r in tracking),
+            int(reports[-1]['missed_cycles']))
 
 
 def one_run(seconds: float, paper: bool, late: float = 0.0,
-            steady_from: float = STEADY_FROM, at=None) -> tuple:
+            steady_from: float = STEADY_FROM, at=None, law: str = '') -> tuple:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -72,8 +93,9 @@ def one_run(seconds: float, paper: bool, late: float = 0.0,
     collector = RunCollector()
     executor = SingleThreadedExecutor()
     executor.add_node(collector)
-    heard = controller_hears_odometry(collector)
-    processes = [start('controller', 'controller.yaml', PAPER if paper else [])]
+    reports = controller_diagnostics(collector)
+    extra = (PAPER if paper else []) + (['-p', f'law:={law}'] if law else [])
+    processes = [start('controller', 'controller.yaml', extra)]
     try:
         if late > 0.0:
             # the reference first; the base once the reference has run ``late`` seconds
@@ -91,7 +113,7 @@ def one_run(seconds: float, paper: bool, late: float = 0.0,
             '-p', f'initial_theta:={at[2]}']
         processes.append(start('simulator', 'simulator.yaml', BASE + placed))
         waited = time.monotonic()
-        while not heard():
+        while not hears_odometry(reports):
             if time.monotonic() - waited > 30.0:
                 raise RuntimeError('the controller did not hear the simulator within 30 s')
             executor.spin_once(timeout_sec=0.1)
@@ -112,7 +134,7 @@ def one_run(seconds: float, paper: bool, late: float = 0.0,
         # how long the reference had run at the first pose of the base [s]
         first_reference = min(r.t for r in record.references.values())
         lateness = min(record.truth) / 1e9 - first_reference
-        return steady.rmse_x, steady.rmse_y, lateness
+        return steady.rmse_x, steady.rmse_y, lateness, cycle_times(reports)
     finally:
         stop_processes(processes)
         collector.destroy_node()
@@ -127,6 +149,7 @@ def main(argv=None) -> int:
     parser.add_argument('--seconds', type=float, default=40.0,
                         help='trajectory duration [s] (default 40)')
     parser.add_argument('--paper', action='store_true', help="the paper's plain law")
+    parser.add_argument('--law', default='', help='run this law (default: the shipped one)')
     parser.add_argument('--steady-from', type=float, default=STEADY_FROM, metavar='SECONDS',
                         help='the steady state starts at this trajectory time [s] (default '
                         '%(default)s; a late start needs longer to catch up)')
@@ -141,18 +164,23 @@ def main(argv=None) -> int:
     os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
     os.environ.setdefault('ROS_LOG_DIR', '/tmp/ddt_bench_logs')
     label = 'paper law' if args.paper else 'defaults'
+    if args.law:
+        label += f', law {args.law}'
     results = []
     for k in range(args.runs):
-        x, y, lateness = one_run(args.seconds, args.paper, args.late, args.steady_from,
-                                 args.at)
-        results.append((x, y))
+        x, y, lateness, (p50, p99, missed) = one_run(args.seconds, args.paper, args.late,
+                                                     args.steady_from, args.at, args.law)
+        results.append((x, y, p50, p99))
         load = os.getloadavg()[0]
         when = (f'{lateness:.2f} s after' if lateness >= 0.0 else f'{-lateness:.2f} s before')
         print(f'run {k + 1} ({label}): RMSE after {args.steady_from:g} s x {x * 1e3:.2f} mm, '
-              f'y {y * 1e3:.2f} mm; the base started {when} the reference '
+              f'y {y * 1e3:.2f} mm; the base started {when} the reference; cycle p50 '
+              f'{p50:.3f} ms, p99 {p99:.3f} ms, {missed} periods missed '
               f'(load {load:.1f})', flush=True)
     print(f'median: x {statistics.median(r[0] for r in results) * 1e3:.2f} mm, '
-          f'y {statistics.median(r[1] for r in results) * 1e3:.2f} mm')
+          f'y {statistics.median(r[1] for r in results) * 1e3:.2f} mm, cycle p50 '
+          f'{statistics.median(r[2] for r in results):.3f} ms, p99 '
+          f'{statistics.median(r[3] for r in results):.3f} ms')
     return 0
 
 

@@ -1,6 +1,7 @@
 """At home in a Jazzy workspace: live views, diagnostics, the managed controller, launch files."""
 
 import json
+import math
 from pathlib import Path
 import re
 import time
@@ -124,6 +125,9 @@ def test_diagnostics_say_ok_while_tracking_and_error_once_odometry_is_stale(view
     assert float(values['rmse_x']) == pytest.approx(OFFSET[0], rel=1e-4)
     assert float(values['rmse_y']) == pytest.approx(abs(OFFSET[1]), rel=1e-4)
     assert float(values['odometry_age']) <= 0.05 and values['missed_cycles'] == '0'
+    # how long its cycles take to compute: a median and a 99th percentile no smaller
+    p50, p99 = float(values['cycle_time_p50_ms']), float(values['cycle_time_p99_ms'])
+    assert 0.0 < p50 <= p99 < math.inf
     # the odometry stops: beyond input_timeout the status is an error, and says which
     t = 1.3
     count = len(seen['diagnostics'])

@@ -265,8 +265,8 @@ def test_lockstep_pure_pursuit_is_the_offline_run_but_for_the_reference_jerk(tmp
 
 
 @pytest.mark.parametrize('law, bound', [(Law.MPC, 2e-4), (Law.RPP, 1e-5)])
-def test_lockstep_the_laws_that_look_ahead_see_the_path_the_node_received(law, bound,
-                                                                         tmp_path):
+def test_lockstep_the_laws_that_look_ahead_see_the_path_the_node_received(
+        law, bound, tmp_path):
     """
     Through the nodes, the MPC and RPP look ahead on the trajectory of the received Path.
 

@@ -5,8 +5,8 @@ import math
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.laws import (ControllerConfig, Law, MeasuredState, Preview,
                                            RegulatedPurePursuit)
-from diff_drive_tracking.core.laws.rpp import (carrot, circle_crossing, curvature, local_path,
-                                               LOCAL_EXTENT, path_of, PATH_SPACING, prune,
+from diff_drive_tracking.core.laws.rpp import (carrot, circle_crossing, curvature, LOCAL_EXTENT,
+                                               local_path, path_of, PATH_SPACING, prune,
                                                regulated_speed, rotate_to, RppMemory,
                                                RppPath, SEARCH_DISTANCE)
 from diff_drive_tracking.core.model import Pose2D

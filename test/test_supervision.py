@@ -1,9 +1,12 @@
 """The controller's supervision and cycle logic, without ROS."""
 
+import math
+
 from diff_drive_tracking.core.laws import control_step, ControllerConfig, Law, MeasuredState
 from diff_drive_tracking.core.model import Pose2D, Twist2D
-from diff_drive_tracking.core.supervision import (input_status, may_answer, Overruns,
-                                                  ramp_to_rest, reference_at, Status)
+from diff_drive_tracking.core.supervision import (CycleTimes, input_status, may_answer,
+                                                  Overruns, ramp_to_rest, reference_at,
+                                                  Status)
 from diff_drive_tracking.core.tracker import Odometry, Tracker
 from diff_drive_tracking.core.trajectories import Circle, FigureEight
 import numpy as np
@@ -159,3 +162,13 @@ def test_overruns_are_an_overload_beyond_the_tolerated_share_of_all_periods():
     assert overruns.total_missed == 2 and not overruns.overloaded
     overruns.tick(0.1 * 99 + 0.3 + 0.4)       # 3 more: 5 of 107, beyond 2 %
     assert overruns.total_missed == 5 and overruns.overloaded
+
+
+def test_cycle_times_keep_the_last_window_and_give_nearest_rank_quantiles():
+    times = CycleTimes(window=4)
+    assert math.isnan(times.quantile(0.5))
+    for seconds in (0.5, 0.1, 0.4, 0.2, 0.3):     # the first falls out of the window
+        times.add(seconds)
+    assert times.quantile(0.5) == 0.2
+    assert times.quantile(0.99) == times.quantile(1.0) == 0.4
+    assert times.quantile(0.0) == 0.1

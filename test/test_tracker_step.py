@@ -170,8 +170,8 @@ class LookingAhead(Recording):
         return LawStep(self.command, ('stepped', len(self.calls)))
 
 
-def test_a_law_that_looks_ahead_is_given_the_preview_and_only_it_asks_for_one(monkeypatch,
-                                                                             recording):
+def test_a_law_that_looks_ahead_is_given_the_preview_and_only_it_asks_for_one(
+        monkeypatch, recording):
     asked = []
     given = Preview(lambda times: line(times), 0.0, 50.0)
 
@@ -187,8 +187,8 @@ def test_a_law_that_looks_ahead_is_given_the_preview_and_only_it_asks_for_one(mo
 
 
 @pytest.mark.parametrize('provider', [None, lambda: None])
-def test_without_a_preview_a_law_that_looks_ahead_extrapolates_the_present(monkeypatch,
-                                                                          provider):
+def test_without_a_preview_a_law_that_looks_ahead_extrapolates_the_present(
+        monkeypatch, provider):
     ahead = LookingAhead()
     monkeypatch.setattr(tracker_module, 'make_law', lambda config: ahead)
     step(tracker(), 1.0, preview=provider)

@@ -11,14 +11,16 @@ trajectory. This module holds those decisions as pure functions:
 - :func:`reference_at`: the reference at the odometry stamp, from received samples
   (:func:`references_at` for many stamps at once);
 - :func:`ramp_to_rest`: the command that brings the robot to rest at the end;
-- :class:`Overruns`: the control periods a timer missed, for a report per second.
+- :class:`Overruns`: the control periods a timer missed, for a report per second;
+- :class:`CycleTimes`: how long the recent cycles took to compute, as quantiles.
 """
 
 import bisect
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, field
 import enum
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import Deque, List, Optional, Sequence, Tuple
 
 from .model import Twist2D
 from .trajectories import ReferenceSample
@@ -232,3 +234,27 @@ class Overruns:
         missed, periods = self.missed, self.missed + self.cycles
         self.missed, self.cycles, self._since = 0, 0, wall
         return (missed, periods) if missed > self.tolerated * periods else None
+
+
+CYCLE_WINDOW = 500   # cycles whose compute times are kept (10 s at 50 Hz)
+
+
+@dataclass
+class CycleTimes:
+    """The compute times of the last ``window`` cycles [s] and their quantiles."""
+
+    window: int = CYCLE_WINDOW
+    _times: Deque[float] = field(default_factory=deque)
+
+    def add(self, seconds: float) -> None:
+        """Keep one cycle's compute time [s]; the oldest goes beyond the window."""
+        self._times.append(seconds)
+        if len(self._times) > self.window:
+            self._times.popleft()
+
+    def quantile(self, share: float) -> float:
+        """Return the ``share`` quantile of the kept times [s] (nearest rank; NaN: none)."""
+        if not self._times:
+            return math.nan
+        ordered = sorted(self._times)
+        return ordered[min(len(ordered) - 1, max(0, math.ceil(share * len(ordered)) - 1))]

@@ -36,7 +36,7 @@ from ..core.laws import MeasuredState
 from ..core.model import Twist2D
 from ..core.parameters.controller import plan_limits, Settings, settings_from, SPECS
 from ..core.plan import CANCELLED, Phase, PlanFollower, PlanPhases
-from ..core.supervision import Overruns, Status
+from ..core.supervision import CycleTimes, Overruns, Status
 from ..core.tracker import Odometry, Tracker
 
 PLAN_DISCOVERY = 0.2    # [s] wall time between looks for a transient-local plan publisher
@@ -124,6 +124,7 @@ class Controller(FailSafe, Node):
         self.phases = PlanPhases(self.plan)
         self._subscribe()
         self.overruns = Overruns(period)
+        self.cycle_times = CycleTimes()     # compute time per cycle, for /diagnostics
         # timer trigger: one cycle per period; odometry trigger: a watchdog, which need not
         # wake at a high control rate (1 kHz odometry would mean 1 kHz timer wake-ups): at
         # most every WATCHDOG_PERIOD, and within a tenth of the input timeout
@@ -373,6 +374,13 @@ class Controller(FailSafe, Node):
         """Run one control cycle at ``now`` [s] on the node clock (read once per cycle)."""
         if not self._active:
             return   # a managed node, not active: quiet
+        began = time.perf_counter()
+        try:
+            self._compute_cycle(dt=dt, stamp_ns=stamp_ns, now=now)
+        finally:
+            self.cycle_times.add(time.perf_counter() - began)
+
+    def _compute_cycle(self, *, dt: Optional[float], stamp_ns: int, now: float) -> None:
         inputs = self.inputs
         out, said = controller_cycle(self.tracker, inputs, self.phases, now, dt,
                                      follows_path=self.follows_path,
@@ -415,6 +423,7 @@ class Controller(FailSafe, Node):
         return diagnostic_values(self._now(), self._status, self.tracker.rmse, self.inputs,
                                  active=self._active, law=self.settings.law.law.value,
                                  missed=self.overruns.total_missed,
+                                 cycle_times=self.cycle_times,
                                  plan_followed=self.follows_path and
                                  self.phases.phase is not Phase.IDLE)
 

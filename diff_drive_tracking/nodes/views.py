@@ -26,7 +26,7 @@ from ..boundary import conversions as conv
 from ..core.inputs import Inputs
 from ..core.metrics import RunningRmse
 from ..core.model import Pose2D
-from ..core.supervision import Status
+from ..core.supervision import CycleTimes, Status
 from ..core.tracker import CycleOutput
 
 
@@ -118,8 +118,14 @@ class Views:
 
 def diagnostic_values(now: float, status: Optional[Status], rmse: RunningRmse, inputs: Inputs,
                       *, active: bool, law: str, missed: int,
-                      plan_followed: bool) -> Dict[str, object]:
-    """Return what /diagnostics reports: status, reason, RMSE, missed cycles, input ages."""
+                      plan_followed: bool,
+                      cycle_times: Optional[CycleTimes] = None) -> Dict[str, object]:
+    """
+    Return what /diagnostics reports: status, reason, RMSE, missed cycles, input ages.
+
+    With ``cycle_times``, also the median and the 99th percentile of how long the recent
+    cycles took to compute [ms] (the law and its supervision, the command published).
+    """
     odometry = inputs.odometry.stamp if inputs.odometry is not None else None
     reference = inputs.latest_reference
     return {
@@ -132,4 +138,7 @@ def diagnostic_values(now: float, status: Optional[Status], rmse: RunningRmse, i
         'reference_age': (0.0 if plan_followed else
                           now - reference if reference is not None else math.inf),
         'pose_frame': inputs.frames['pose'], 'reference_frame': inputs.frames['reference'],
+        **({} if cycle_times is None else {
+            'cycle_time_p50_ms': 1e3 * cycle_times.quantile(0.5),
+            'cycle_time_p99_ms': 1e3 * cycle_times.quantile(0.99)}),
     }
