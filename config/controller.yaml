@@ -63,16 +63,16 @@
     # law mpc: the step of the prediction [s]; horizon / step steps (at most 100). (range [0.01,
     #   1])
     mpc_step: 0.1
-    # law mpc: weight of the position error (along and across) [1/m^2]; higher corrects faster.
-    #   (range (0, 1e+08])
-    mpc_position_weight: 100.0
+    # law mpc: weight of the position error (along and across) [1/m^2]; higher corrects faster (the
+    #   default is tuned as every law is). (range (0, 1e+08])
+    mpc_position_weight: 9520.0
     # law mpc: weight of the heading error [1/rad^2]. (range [0, 1e+08])
-    mpc_heading_weight: 10.0
+    mpc_heading_weight: 0.945
     # law mpc: weight of the speed away from the reference's [s^2/m^2]; higher is gentler. (range
     #   (0, 1e+08])
     mpc_speed_weight: 1.0
     # law mpc: weight of the yaw rate away from the reference's [s^2/rad^2]. (range (0, 1e+08])
-    mpc_yaw_rate_weight: 1.0
+    mpc_yaw_rate_weight: 0.993
     # law rpp: the speed it drives the path at [m/s] (Nav2 desired_linear_vel); it does not keep
     #   the clock. (range (0, 20])
     rpp_desired_linear_vel: 0.5

@@ -31,6 +31,7 @@ suite of many randomized scenarios is read by.
 
 from dataclasses import dataclass, replace
 from pathlib import Path
+import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -40,12 +41,14 @@ from .family import document, member, member_name, parse_name
 from .pool import Pool
 from .tune import space_for, SPACES
 from ..boundary.scenario_file import find_scenario, load_scenario
-from ..core.laws import Law
-from ..core.model import Twist2D
+from ..core.laws import Law, MeasuredState, Preview
+from ..core.model import Pose2D, Twist2D
 from ..core.parameters.controller import PEER_GAINS
 from ..core.path_metrics import path_metrics, PathMetrics
 from ..core.scenario import Scenario
-from ..core.simulation import simulate
+from ..core.simulation import INPUT_TIMEOUT, simulate
+from ..core.tracker import Odometry, Tracker
+from ..core.trajectories import ReferenceSample
 
 SETTLED = 0.01        # [m] within this the robot has settled
 STEADY_AFTER = 5.0    # [s] the steady state starts this long after the last transient
@@ -291,7 +294,9 @@ def _offline_runs(job) -> Tuple[str, Dict[Law, Run], Tuple[np.ndarray, np.ndarra
     return scenario.name, by_law, reference
 
 
-SUMMARY_METRICS = ('rmse', 'steady_rmse', 'max_error', 'cross_track_rmse')
+SUMMARY_METRICS = ('rmse', 'steady_rmse', 'max_error', 'cross_track_rmse', 'effort_v',
+                   'effort_omega', 'saturated')   # what :func:`summary` gives per law
+COST_CYCLES = 500     # Tracker.step calls timed for a law's cycle cost
 
 
 def summary(rows: Sequence[Dict[str, object]]) -> Dict[str, Dict[str, Dict[str, float]]]:
@@ -312,21 +317,43 @@ def summary(rows: Sequence[Dict[str, object]]) -> Dict[str, Dict[str, Dict[str, 
                   'max_error': [float(r['max_error']) for r in mine]}
         if all(r.get('cross_track_rmse') is not None for r in mine):
             values['cross_track_rmse'] = [float(r['cross_track_rmse']) for r in mine]
+        for name in ('effort_v', 'effort_omega', 'saturated'):
+            if all(name in r for r in mine):
+                values[name] = [float(r[name]) for r in mine]
         out[law] = {name: {'p50': float(np.percentile(column, 50)),
                            'p90': float(np.percentile(column, 90))}
                     for name, column in values.items()}
     return out
 
 
+ACCURACY = ('rmse', 'steady_rmse', 'max_error', 'cross_track_rmse')
+EFFORT = ('effort_v', 'effort_omega', 'saturated')
+# per summary metric: its title, unit, scale from SI and digits shown
+_SHOWN = {'rmse': ('rmse', 'mm', 1e3, 2), 'steady_rmse': ('steady', 'mm', 1e3, 2),
+          'max_error': ('max', 'mm', 1e3, 1), 'cross_track_rmse': ('path', 'mm', 1e3, 2),
+          'effort_v': ('eff_v', 'm/s', 1.0, 2), 'effort_omega': ('eff_w', 'rad/s', 1.0, 1),
+          'saturated': ('sat', '%', 100.0, 1)}
+
+
 def format_summary(table: Dict[str, Dict[str, Dict[str, float]]],
-                   reference: str = 'kanayama') -> str:
-    """Return the per-law summary table [mm], with each law's medians over ``reference``'s."""
-    shown = [m for m in SUMMARY_METRICS if all(m in metrics for metrics in table.values())]
-    titles = {'rmse': 'rmse', 'steady_rmse': 'steady', 'max_error': 'max',
-              'cross_track_rmse': 'path'}
-    lines = [f'{"law":<14}' + ''.join(f'{titles[m] + " p50":>12}{"p90":>8}' for m in shown) +
+                   reference: str = 'kanayama',
+                   cycle_costs: Optional[Dict[str, Tuple[float, float]]] = None) -> str:
+    """
+    Return the per-law summary: accuracy, then effort and cost.
+
+    The accuracy (p50 and p90) with each law's medians over ``reference``'s; then the
+    medians of the effort and of the share of periods at a limit, and with
+    ``cycle_costs`` (per law the p50 and p99 of one control cycle [s], :func:`cycle_cost`)
+    the cost of a cycle.
+    """
+    def shown(names):
+        return [m for m in names if all(m in metrics for metrics in table.values())]
+    accuracy, effort = shown(ACCURACY), shown(EFFORT)
+    lines = [f'{"law":<14}' + ''.join(f'{_SHOWN[m][0] + " p50":>12}{"p90":>8}'
+                                      for m in accuracy) +
              f'   median / {reference}: rmse, steady',
-             f'{"":<14}' + f'{"[mm]":>12}{"[mm]":>8}' * len(shown)]
+             f'{"":<14}' + ''.join(f'{"[" + _SHOWN[m][1] + "]":>12}{"[" + _SHOWN[m][1] + "]":>8}'
+                                   for m in accuracy)]
     base = table.get(reference)
     for law, metrics in table.items():
         ratio = ''
@@ -335,9 +362,56 @@ def format_summary(table: Dict[str, Dict[str, Dict[str, float]]],
                 f'{metrics[m]["p50"] / base[m]["p50"]:.2f}x' if base[m]['p50'] > 0 else '-'
                 for m in ('rmse', 'steady_rmse'))
         lines.append(f'{law:<14}' + ''.join(
-            f'{1e3 * metrics[m]["p50"]:>12.2f}{1e3 * metrics[m]["p90"]:>8.2f}'
-            for m in shown) + ratio)
+            f'{_SHOWN[m][2] * metrics[m]["p50"]:>12.{_SHOWN[m][3]}f}'
+            f'{_SHOWN[m][2] * metrics[m]["p90"]:>8.{_SHOWN[m][3]}f}' for m in accuracy) +
+            ratio)
+    cost = cycle_costs is not None and set(table) <= set(cycle_costs)
+    if not effort and not cost:
+        return '\n'.join(lines)
+    lines += ['', f'{"law":<14}' + ''.join(f'{_SHOWN[m][0] + " p50":>12}' for m in effort) +
+              (f'{"cycle p50":>12}{"p99":>8}' if cost else ''),
+              f'{"":<14}' + ''.join(f'{"[" + _SHOWN[m][1] + "]":>12}' for m in effort) +
+              (f'{"[us]":>12}{"[us]":>8}' if cost else '')]
+    for law, metrics in table.items():
+        cells = ''.join(f'{_SHOWN[m][2] * metrics[m]["p50"]:>12.{_SHOWN[m][3]}f}'
+                        for m in effort)
+        if cost:
+            p50, p99 = cycle_costs[law]
+            cells += f'{1e6 * p50:>12.0f}{1e6 * p99:>8.0f}'
+        lines.append(f'{law:<14}' + cells)
     return '\n'.join(lines)
+
+
+def cycle_cost(scenario: Scenario, cycles: int = COST_CYCLES) -> Tuple[float, float]:
+    """
+    Return the p50 and p99 of one :meth:`..core.tracker.Tracker.step` on ``scenario`` [s].
+
+    The supervision and the law, as the controller node runs them each cycle, on this
+    machine: the robot 1 cm beside the reference, the reference as plain floats, a law
+    that looks ahead given the trajectory. Timed per cycle; a measurement, not a result.
+    """
+    dt = scenario.control_period
+    references = [ReferenceSample(*map(float, scenario.trajectory.sample(k * dt)))
+                  for k in range(cycles + 1)]
+    preview = Preview(scenario.trajectory.sample, 0.0, scenario.duration)
+    tracker = Tracker(scenario.controller, dt, INPUT_TIMEOUT)
+    times = []
+    for k in range(cycles + 1):
+        r = references[k]
+        odometry = Odometry(r.t, MeasuredState(Pose2D(r.x, r.y + 0.01, r.heading), r.speed))
+        start = time.perf_counter()
+        tracker.step(r.t, odometry, references[max(0, k - 50):k + 1], None, dt=dt,
+                     preview=lambda: preview)
+        times.append(time.perf_counter() - start)
+    times = np.array(times[1:])
+    return float(np.percentile(times, 50)), float(np.percentile(times, 99))
+
+
+def cycle_costs(suite: Suite) -> Dict[str, Tuple[float, float]]:
+    """Return :func:`cycle_cost` of every law of ``suite`` with its gains, on paper_circle."""
+    scenario = load_scenario(find_scenario('paper_circle'))
+    return {law.value: cycle_cost(with_gains(scenario, law, suite.parameters[law]))
+            for law in suite.laws}
 
 
 def format_rows(rows: Sequence[Dict[str, object]]) -> str:
@@ -375,8 +449,9 @@ def format_benchmark(result: Benchmark, *, rows_shown: Optional[int] = None,
              f'{mode}; gains tuned on {suite.training} (config/benchmark.yaml)']
     if rows_shown is None or len(suite.scenarios) <= rows_shown:
         lines.append(format_rows(rows))
-    lines += ['', 'over the scenarios, per law: median (p50) and 90th percentile (p90)',
-              format_summary(summary(rows))]
+    lines += ['', 'over the scenarios, per law: median (p50) and 90th percentile (p90); '
+              'cycle: one control cycle on this machine (paper_circle), p50 and p99',
+              format_summary(summary(rows), cycle_costs=cycle_costs(suite))]
     if result.nodes:
         worst = max(abs(r[axis] / o[axis] - 1.0) for name in result.runs
                     for law in result.runs[name]

@@ -211,10 +211,11 @@ class ControllerConfig:
     # the LTV-MPC (:mod:`.mpc`): horizon, step and the weights of its cost
     mpc_horizon: float = 1.5                   # [s]
     mpc_step: float = 0.1                      # [s]
-    mpc_position_weight: float = 100.0         # [1/m^2] on e_x and e_y
-    mpc_heading_weight: float = 10.0           # [1/rad^2] on e_th
+    # (the weights tuned as every law's gains: config/benchmark.yaml, docs/benchmark.md)
+    mpc_position_weight: float = 9520.0        # [1/m^2] on e_x and e_y
+    mpc_heading_weight: float = 0.945          # [1/rad^2] on e_th
     mpc_speed_weight: float = 1.0              # [s^2/m^2] on v - v_r
-    mpc_yaw_rate_weight: float = 1.0           # [s^2/rad^2] on omega - omega_r
+    mpc_yaw_rate_weight: float = 0.993         # [s^2/rad^2] on omega - omega_r
     # Regulated Pure Pursuit (:mod:`.rpp`), Nav2's parameter names and defaults
     rpp_desired_linear_vel: float = 0.5        # [m/s]
     rpp_lookahead_dist: float = 0.6            # [m] without velocity scaling

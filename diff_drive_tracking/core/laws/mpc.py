@@ -42,8 +42,9 @@ that the law linearizes about a twist the base can drive. The errors are elimina
 condensed form: E = Phi e_0 + Gamma U), which leaves a QP in
 the 2N inputs whose Hessian changes with the reference and whose constraint matrix does not.
 OSQP solves it each cycle, warm-started from the last solution shifted by one step. The
-first input is sent, through the limits every law shares (:func:`.limits.limit_command`),
-which it meets already to the solver's tolerance. Where the QP has no solution (a speed
+first input is sent through the limits every law shares (:func:`.limits.limit_command`),
+which it meets already to the solver's tolerance, and its yaw rate onto the wheel limit
+where that tolerance (1e-6) left it a hair beyond. Where the QP has no solution (a speed
 sent above a limit that the acceleration bound cannot bring back within one step), the law
 sends the reference's twist through those limits instead.
 
@@ -66,6 +67,7 @@ from .base import LawStep, MeasuredState, Preview, TrackingLaw
 from .feedforward_feedback import ControllerConfig
 from .kanayama import robot_frame_error
 from .limits import limit_command
+from ..model import Twist2D
 from ..trajectories import ReferenceSample
 
 SOLVED = ('solved', 'solved inaccurate', 'maximum iterations reached')
@@ -253,11 +255,17 @@ class Mpc(TrackingLaw):
         solution, dual, twist = self.plan(measured, reference, memory, dt,
                                           preview or Preview.of_sample(reference))
         v, omega = twist[0, 0], twist[1, 0]
+        c = self.config
         if solution is not None:
             v, omega = v + solution[0], omega + solution[1]
-        c = self.config
         command, cut = limit_command(float(v), float(omega), memory.v, dt, c.max_linear_speed,
                                      c.max_angular_speed, c.max_linear_acceleration,
                                      c.saturation, c.geometry)
+        # the solver meets the wheel limits to its tolerance (1e-6): onto them, exactly, by
+        # the yaw rate (the speed is bound by the acceleration as well)
+        half = c.geometry.track_width / 2.0
+        room = (c.geometry.wheel_radius * c.geometry.max_wheel_speed - abs(command.v)) / half
+        if 0.0 <= room < abs(command.omega):
+            command, cut = Twist2D(command.v, math.copysign(room, command.omega)), True
         return LawStep(command, MpcMemory(command.v, cut or solution is None, solution,
                                           dual if solution is not None else None))

@@ -94,15 +94,15 @@ SPECS = (
          'and the curves sooner and costs more per cycle.', 0.05, 5.0, unit='s'),
     Spec('mpc_step', 0.1, 'law mpc: the step of the prediction [s]; horizon / step steps '
          '(at most 100).', 0.01, 1.0, unit='s'),
-    Spec('mpc_position_weight', 100.0, 'law mpc: weight of the position error (along and '
-         'across) [1/m^2]; higher corrects faster.', 0.0, 1e8, exclusive_minimum=True,
-         unit='1/m^2'),
-    Spec('mpc_heading_weight', 10.0, 'law mpc: weight of the heading error [1/rad^2].', 0.0,
-         1e8, unit='1/rad^2'),
+    Spec('mpc_position_weight', 9520.0, 'law mpc: weight of the position error (along and '
+         'across) [1/m^2]; higher corrects faster (the default is tuned as every law is).',
+         0.0, 1e8, exclusive_minimum=True, unit='1/m^2'),
+    Spec('mpc_heading_weight', 0.945, 'law mpc: weight of the heading error [1/rad^2].',
+         0.0, 1e8, unit='1/rad^2'),
     Spec('mpc_speed_weight', 1.0, 'law mpc: weight of the speed away from the '
          "reference's [s^2/m^2]; higher is gentler.", 0.0, 1e8, exclusive_minimum=True,
          unit='s^2/m^2'),
-    Spec('mpc_yaw_rate_weight', 1.0, 'law mpc: weight of the yaw rate away from the '
+    Spec('mpc_yaw_rate_weight', 0.993, 'law mpc: weight of the yaw rate away from the '
          "reference's [s^2/rad^2].", 0.0, 1e8, exclusive_minimum=True, unit='s^2/rad^2'),
     Spec('rpp_desired_linear_vel', 0.5, 'law rpp: the speed it drives the path at [m/s] '
          '(Nav2 desired_linear_vel); it does not keep the clock.', 0.0, 20.0,
