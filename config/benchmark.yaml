@@ -2,8 +2,10 @@
 # Every law was tuned by the same procedure and budget on the training family of
 # randomized scenarios (studies/family.py), which no suite holds:
 #   ddt tune --family 16 --law L --optimizer tpe --trials 48 --jobs 2
-#     (L = fb, ff_fb, kanayama, pure_pursuit; ff has no gains)
-# and its best parameters were copied here. README, "The benchmark".
+#     (L = fb, ff_fb, kanayama, pure_pursuit, mpc, rpp; ff has no gains)
+# and its best parameters were copied here (mpc: the weights of its cost; rpp: Nav2's
+# desired_linear_vel, lookahead_time and min_lookahead_dist, the rest Nav2's defaults).
+# docs/benchmark.md.
 training: the training family (16 scenarios, seed 2025)
 laws:
   ff: {}
@@ -13,6 +15,10 @@ laws:
           natural_frequency_y: 3.77374, damping_y: 1.02005}
   kanayama: {kanayama_kx: 4.61163, kanayama_ky: 38.8776, kanayama_kth: 11.0361}
   pure_pursuit: {lookahead_time: 1.00191}
+  mpc: {mpc_position_weight: 9517.78, mpc_heading_weight: 0.945116,
+        mpc_yaw_rate_weight: 0.993303}
+  rpp: {rpp_desired_linear_vel: 0.275068, rpp_lookahead_time: 3.70112,
+        rpp_min_lookahead_dist: 0.142948}
 suites:
   default:
     - paper_circle          # the paper's circle: pushes at 5 and 20 s, a wider track

@@ -573,9 +573,10 @@ def build_parser() -> argparse.ArgumentParser:
                        '"summary": {law: {metric: {mean, p50, p95, max}}}, ...}')
     add_pool_arguments(carlo)
     bench_laws = commands.add_parser(
-        'benchmark', help='race every law (ff, fb, ff_fb, kanayama, pure_pursuit) on a suite '
-        'of scenarios with gains tuned beforehand on a training family; RMSE, maximum and '
-        'steady error, settling time, effort and saturation per scenario and law')
+        'benchmark', help='race every law (ff, fb, ff_fb, kanayama, pure_pursuit, mpc, rpp) on '
+        'a suite of scenarios with gains tuned beforehand on a training family; RMSE, '
+        'maximum and steady error, settling time, path error, effort, saturation per '
+        'scenario and law, and the cost of a control cycle per law')
     bench_laws.set_defaults(func=run_benchmark_command)
     bench_laws.add_argument('--suite', default='default',
                             help='the suite of config/benchmark.yaml (default %(default)s)')
@@ -583,7 +584,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench_laws.add_argument('--json', action='store_true',
                             help='print the rows {"scenario", "law", "rmse_x", "rmse_y", '
                             '"max_error", "steady_rmse", "settling_time", "effort_v", '
-                            '"effort_omega", "saturated"} (SI units, saturated a share)')
+                            '"effort_omega", "saturated", "cross_track_rmse", '
+                            '"cross_track_max", "lag_end", "completion_time"} (SI units, '
+                            'saturated a share)')
     bench_laws.add_argument('--plots', metavar='DIR',
                             help='write one figure per scenario with every law overlaid')
     bench_laws.add_argument('--jobs', type=positive_integer, default=1,

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from shortened import short_scenario
 
-ALL_LAWS = ['ff', 'fb', 'ff_fb', 'kanayama', 'pure_pursuit']
+ALL_LAWS = ['ff', 'fb', 'ff_fb', 'kanayama', 'pure_pursuit', 'mpc', 'rpp']
 
 
 def benchmark(capsys, *args):

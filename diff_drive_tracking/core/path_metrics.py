@@ -15,13 +15,16 @@ metrics read such a run fairly:
 - ``completion_time``: the first time the robot is within ARRIVED of the path's end,
   having gone along it to there [s]; None if it never is within the run.
 
-The nearest point is looked for on the stretch of the path about where the robot was found
-the sample before (BEHIND metres behind, AHEAD ahead, along the path), starting from the
-path's start: a path that passes the same place twice (a second lap, a cusp, the crossing of
-a figure eight) is then matched where the robot is on it, not where it passes again, and a
-robot ahead of the reference's clock (a law that keeps its own speed) or behind it is
-matched as well as one on time. Of points equally near (within 1 um: a path that goes out
-and back over one line), the first from the last match on is taken.
+The nearest point is looked for on two stretches of the path: about where the robot was
+found the sample before (BEHIND metres behind, AHEAD ahead, along the path; from the path's
+start at the first sample), and about where the reference itself is at that time
+(LOOK_BACK seconds of it behind, LOOK_AHEAD ahead). A path that passes the same place twice
+(a second lap, a cusp, the crossing of a figure eight) is then matched where the robot is
+on it, not where it passes again; a robot ahead of the reference's clock (a law that keeps
+its own speed) is matched where it is; and one that cut a corner or a cusp is matched again
+once it is back near the reference, whose own position is always a candidate (the path
+error is never above the timed one). Of points equally near (within 1 um: a path that goes
+out and back over one line), the first from the last match on is taken.
 """
 
 from typing import NamedTuple, Optional, Tuple
@@ -33,6 +36,8 @@ from .metrics import rmse
 ARRIVED = 0.05      # [m] within this of the path's end (along it too): the path is done
 BEHIND = 0.5        # [m] of path behind the last match searched for the nearest point
 AHEAD = 0.5         # [m] and ahead of it (a robot moves far less in one sample)
+LOOK_BACK = 10.0    # [s] of the path behind the reference's own position searched too
+LOOK_AHEAD = 2.0    # [s] and ahead of it
 TIE = 1e-6          # [m] points this much farther than the nearest count as equally near
 
 
@@ -67,10 +72,13 @@ def path_metrics(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_ref: np.ndarray,
         msg = 'path_metrics needs increasing sample times'
         raise ValueError(msg)
     path = _Path(x_ref, y_ref)
+    step = float(np.median(dt))
+    back, ahead = int(round(LOOK_BACK / step)), int(round(LOOK_AHEAD / step))
     nearest, progress = np.empty(n), np.empty(n)
     last = 0.0
     for i in range(n):
-        nearest[i], progress[i] = last_match = path.nearest(x[i], y[i], last)
+        nearest[i], progress[i] = last_match = path.nearest(x[i], y[i], last,
+                                                            (i - back, i + ahead))
         last = last_match[1]
     # the lag at the end: between the reference reaching the robot's place and its own
     lag = 0.0
@@ -92,11 +100,20 @@ class _Path:
         self.length = np.hypot(self.dx, self.dy)
         self.arc = np.concatenate(([0.0], np.cumsum(self.length)))   # [m] at each sample
 
-    def nearest(self, x: float, y: float, around: float) -> Tuple[float, float]:
-        """Return the distance to the path and the arc length there, near ``around`` [m]."""
+    def nearest(self, x: float, y: float, around: float,
+                samples: Tuple[int, int]) -> Tuple[float, float]:
+        """
+        Return the distance to the path and the arc length there.
+
+        :param around: the arc length [m] of the last match; the path about it is searched
+        :param samples: the first and last segment (by sample) searched besides
+        """
+        last = self.dx.size - 1
         first = max(int(np.searchsorted(self.arc, around - BEHIND, side='right')) - 1, 0)
         end = min(int(np.searchsorted(self.arc, around + AHEAD, side='right')), self.dx.size)
-        k = np.arange(first, max(end, first + 1))          # the segments searched
+        k = np.union1d(np.arange(first, max(end, first + 1)),
+                       np.arange(min(max(samples[0], 0), last),
+                                 min(max(samples[1], 0), last) + 1))   # the segments searched
         dx, dy = self.dx[k], self.dy[k]
         length2 = dx * dx + dy * dy
         with np.errstate(divide='ignore', invalid='ignore'):
