@@ -99,3 +99,24 @@ def test_just_short_of_an_end_where_the_reference_rests_is_hardly_behind():
     zeros = np.zeros_like(t)
     m = path_metrics(t, robot, zeros, x_ref, zeros)
     assert m.lag_end == pytest.approx(math.sqrt(0.002 / 0.05), abs=DT)
+
+
+def test_a_robot_that_cuts_a_hairpin_is_found_again_on_the_way_back():
+    # out 1 m along y = 0, across to y = 0.3 and back, at 0.25 m/s; the robot turns back
+    # 0.4 m early and cuts across: on the way back it is lost from the way out, and found
+    # again ahead, where it is, so that it ends level with the reference
+    t = np.arange(0.0, 12.0 + DT / 2, DT)
+
+    def hairpin(s):
+        s = np.clip(s, 0.0, 2.3)
+        x = np.where(s <= 1.0, s, np.where(s <= 1.3, 1.0, 2.3 - s))
+        return x, np.where(s <= 1.0, 0.0, np.where(s <= 1.3, s - 1.0, 0.3))
+    x_ref, y_ref = hairpin(0.25 * t)
+    x, y = hairpin(0.25 * t)
+    cut = (x > 0.6) & (0.25 * t < 1.7)           # the robot never goes beyond 0.6 m
+    x = np.where(cut, 0.6, x)
+    y = np.where(cut, np.clip((0.25 * t - 0.6) / 2.0, 0.0, 0.3), y)
+    m = path_metrics(t, x, y, x_ref, y_ref)
+    assert m.lag_end == 0.0 and m.completion_time is not None
+    # the distance is to the whole path: across the hairpin it is never above 0.15 m
+    assert m.cross_track_max <= 0.15 + 1e-9

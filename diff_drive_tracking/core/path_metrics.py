@@ -6,8 +6,9 @@ The timed errors (eq. 17, :mod:`.metrics`) compare the robot with where the refe
 Pursuit) lags behind it and shows a large timed error on a path it follows closely. These
 metrics read such a run fairly:
 
-- ``cross_track_rmse``, ``cross_track_max``: the distance from the robot to the nearest
-  point of the path (the polyline through the reference's positions), RMS and largest [m];
+- ``cross_track_rmse``, ``cross_track_max``: the distance from the robot to the nearest point
+  of the path (the polyline through the reference's positions, all of it), RMS and largest
+  [m];
 - ``lag_end``: at the end of the run, how much earlier the reference reached where the
   robot is along the path than where the reference itself is (0 when level or ahead; a
   reference that came to rest at its end counts from its arrival, so that a robot just
@@ -15,16 +16,16 @@ metrics read such a run fairly:
 - ``completion_time``: the first time the robot is within ARRIVED of the path's end,
   having gone along it to there [s]; None if it never is within the run.
 
-The nearest point is looked for on two stretches of the path: about where the robot was
-found the sample before (BEHIND metres behind, AHEAD ahead, along the path; from the path's
-start at the first sample), and about where the reference itself is at that time
-(LOOK_BACK seconds of it behind, LOOK_AHEAD ahead). A path that passes the same place twice
-(a second lap, a cusp, the crossing of a figure eight) is then matched where the robot is
-on it, not where it passes again; a robot ahead of the reference's clock (a law that keeps
-its own speed) is matched where it is; and one that cut a corner or a cusp is matched again
-once it is back near the reference, whose own position is always a candidate (the path
-error is never above the timed one). Of points equally near (within 1 um: a path that goes
-out and back over one line), the first from the last match on is taken.
+Where the robot is *along* the path (its progress, for the lag and the completion) is
+followed sample by sample: the nearest point on the stretch about the last match (BEHIND
+metres of path behind it, AHEAD ahead; from the path's start at the first sample). A path
+that passes the same place twice (a second lap, a cusp, the crossing of a figure eight) is
+then matched where the robot is on it, not where it passes again, and a robot ahead of the
+reference's clock (a law that keeps its own speed) as well as one behind it. A robot more
+than LOST from that stretch (it cut a corner or a cusp, and the stretch is behind it) is
+found again on the nearest point of the path ahead of the last match, when that is nearer
+by more than SWITCH. Of points equally near (within 1 um: a path that goes out and back
+over one line), the first from the last match on is taken.
 """
 
 from typing import NamedTuple, Optional, Tuple
@@ -34,10 +35,11 @@ import numpy as np
 from .metrics import rmse
 
 ARRIVED = 0.05      # [m] within this of the path's end (along it too): the path is done
-BEHIND = 0.5        # [m] of path behind the last match searched for the nearest point
+BEHIND = 0.5        # [m] of path behind the last match searched for the progress
 AHEAD = 0.5         # [m] and ahead of it (a robot moves far less in one sample)
-LOOK_BACK = 10.0    # [s] of the path behind the reference's own position searched too
-LOOK_AHEAD = 2.0    # [s] and ahead of it
+LOST = 0.1          # [m] further than this from that stretch, the path ahead is searched
+SWITCH = 0.05       # [m] and a point there nearer by this is the robot's place
+CHUNK = 128         # samples whose distance to the whole path is found at once
 TIE = 1e-6          # [m] points this much farther than the nearest count as equally near
 
 
@@ -72,14 +74,12 @@ def path_metrics(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_ref: np.ndarray,
         msg = 'path_metrics needs increasing sample times'
         raise ValueError(msg)
     path = _Path(x_ref, y_ref)
-    step = float(np.median(dt))
-    back, ahead = int(round(LOOK_BACK / step)), int(round(LOOK_AHEAD / step))
-    nearest, progress = np.empty(n), np.empty(n)
+    nearest = np.concatenate([path.distance(x[i:i + CHUNK], y[i:i + CHUNK])
+                              for i in range(0, n, CHUNK)])
+    progress = np.empty(n)
     last = 0.0
     for i in range(n):
-        nearest[i], progress[i] = last_match = path.nearest(x[i], y[i], last,
-                                                            (i - back, i + ahead))
-        last = last_match[1]
+        progress[i] = last = path.progress(x[i], y[i], last)
     # the lag at the end: between the reference reaching the robot's place and its own
     lag = 0.0
     if progress[-1] < path.arc[-1]:
@@ -100,20 +100,31 @@ class _Path:
         self.length = np.hypot(self.dx, self.dy)
         self.arc = np.concatenate(([0.0], np.cumsum(self.length)))   # [m] at each sample
 
-    def nearest(self, x: float, y: float, around: float,
-                samples: Tuple[int, int]) -> Tuple[float, float]:
-        """
-        Return the distance to the path and the arc length there.
+    def distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Return the distance of each (x, y) to the nearest point of the whole path [m]."""
+        dx, dy = self.dx[None, :], self.dy[None, :]
+        length2 = dx * dx + dy * dy
+        with np.errstate(divide='ignore', invalid='ignore'):
+            u = ((x[:, None] - self.ax) * dx + (y[:, None] - self.ay) * dy) / length2
+        u = np.where(length2 > 0.0, np.clip(u, 0.0, 1.0), 0.0)
+        return np.hypot(x[:, None] - (self.ax + u * dx),
+                        y[:, None] - (self.ay + u * dy)).min(axis=1)
 
-        :param around: the arc length [m] of the last match; the path about it is searched
-        :param samples: the first and last segment (by sample) searched besides
-        """
-        last = self.dx.size - 1
+    def progress(self, x: float, y: float, around: float) -> float:
+        """Return how far along the path [m] the robot at (x, y) is, last at ``around``."""
         first = max(int(np.searchsorted(self.arc, around - BEHIND, side='right')) - 1, 0)
         end = min(int(np.searchsorted(self.arc, around + AHEAD, side='right')), self.dx.size)
-        k = np.union1d(np.arange(first, max(end, first + 1)),
-                       np.arange(min(max(samples[0], 0), last),
-                                 min(max(samples[1], 0), last) + 1))   # the segments searched
+        near, along = self._closest(np.arange(first, max(end, first + 1)), x, y, around)
+        if near > LOST and end < self.dx.size:
+            # lost (a cut corner or cusp): the nearest point of the path ahead, if nearer
+            ahead_near, ahead_along = self._closest(np.arange(end, self.dx.size), x, y, around)
+            if ahead_near < near - SWITCH:
+                along = ahead_along
+        return along
+
+    def _closest(self, k: np.ndarray, x: float, y: float,
+                 around: float) -> Tuple[float, float]:
+        """Return the distance to the nearest of segments ``k`` and the arc length there."""
         dx, dy = self.dx[k], self.dy[k]
         length2 = dx * dx + dy * dy
         with np.errstate(divide='ignore', invalid='ignore'):
