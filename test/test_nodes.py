@@ -231,7 +231,9 @@ def assert_the_offline_run(node, scenario):
         assert getattr(node.metrics, field) == pytest.approx(value, abs=SAME), field
 
 
-@pytest.mark.parametrize('law', [law for law in Law if law != Law.PURE_PURSUIT])
+# pure pursuit, the MPC and RPP look ahead on what the node received: tested below
+@pytest.mark.parametrize('law', [law for law in Law
+                                 if law not in (Law.PURE_PURSUIT, Law.MPC, Law.RPP)])
 def test_lockstep_nodes_are_the_offline_run(law, tmp_path):
     path = short_scenario(tmp_path, 'paper_circle', 8.0)
     node = run_in_process(path, law=law, timeout=240.0)

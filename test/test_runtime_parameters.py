@@ -46,6 +46,10 @@ WARM_UP = 25          # periods of tracking before the first change
 
 RUNTIME = [spec for spec in controller_node.SPECS if not spec.read_only]
 
+# a parameter whose other value the configuration refuses with another's default (Nav2's
+# rule: no reversing while rotating to heading), and the value of that other that allows it
+PAIRED = {'rpp_allow_reversing': ('rpp_use_rotate_to_heading', False)}
+
 # each mode: the overrides that make it, and whether it is the managed node
 MODES = {
     'stream, timer, speed estimate': {},
@@ -228,8 +232,16 @@ def test_every_run_time_parameter_set_while_tracking_is_refused_or_in_force(ros_
         for spec in RUNTIME:
             original = rig.controller._values[spec.name]
             set_and_check(rig, spec, invalid_value(spec), valid=False)
+            partner = PAIRED.get(spec.name)
+            if partner is not None:
+                # valid alone, refused with its partner as it is: valid once that is changed
+                set_and_check(rig, spec, valid_value(spec, original), valid=False)
+                partner_spec = next(s for s in RUNTIME if s.name == partner[0])
+                set_and_check(rig, partner_spec, partner[1], valid=True)
             set_and_check(rig, spec, valid_value(spec, original), valid=True)
             set_and_check(rig, spec, original, valid=True)
+            if partner is not None:
+                set_and_check(rig, partner_spec, not partner[1], valid=True)
         # back to the mode as it was: still tracking
         for _ in range(WARM_UP):
             assert_within_limits(rig.period(), rig.controller.settings)
