@@ -1,8 +1,9 @@
 """
 Print one hash of every offline log, to show that a refactoring changed no number.
 
-The logs: the shipped scenarios and ten robust-suite members under each of the five laws
-(140 runs).
+The logs: the shipped scenarios and ten robust-suite members under each of the laws (196
+runs with the seven; the first five alone, 140 runs, hashed a666a39e... before the MPC and
+RPP came, and still do).
 
     .venv/bin/python test/hash_offline_logs.py     # in the tree to compare; same hash, same logs
 """
