@@ -1,15 +1,18 @@
 """
 Print one hash of every offline log, to show that a refactoring changed no number.
 
-The logs: the shipped scenarios and ten robust-suite members under each of the laws (196
-runs with the seven; the first five alone, 140 runs, hashed a666a39e... before the MPC and
-RPP came, and still do).
+The logs: the shipped scenarios and ten robust-suite members under each of the laws named
+(default all seven, 196 runs).
 
-    .venv/bin/python test/hash_offline_logs.py     # in the tree to compare; same hash, same logs
+    .venv/bin/python test/hash_offline_logs.py [LAW ...]   # same hash, same logs
+
+The five laws there were before the MPC and RPP (``ff fb ff_fb kanayama pure_pursuit``, 140
+runs) hash to a666a39e... before and after those two came.
 """
 
 import hashlib
 from pathlib import Path
+import sys
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.laws import Law
@@ -22,13 +25,14 @@ ROBUST_MEMBERS = 10
 
 def main() -> None:
     """Print the number of runs and the SHA-256 of all their log arrays."""
+    laws = [Law(name) for name in sys.argv[1:]] or list(Law)
     digest, runs = hashlib.sha256(), 0
     scenarios = [load_scenario(str(path)) for path in
                  sorted(Path('config/scenarios').glob('*.yaml')) if 'training' not in path.name]
     scenarios += [suite_scenario(name)
                   for name in list(load_suite('robust').scenarios)[:ROBUST_MEMBERS]]
     for scenario in scenarios:
-        for law in Law:
+        for law in laws:
             for field in simulate(scenario.with_law(law)).log:
                 digest.update(np.ascontiguousarray(np.asarray(field, dtype=float)).tobytes())
             runs += 1
