@@ -3,9 +3,10 @@
 from dataclasses import replace
 import math
 
-from diff_drive_tracking.core.laws import ControllerConfig, Gains, Law, make_law, MeasuredState
+from diff_drive_tracking.core.laws import (ControllerConfig, Gains, Law, make_law,
+                                           MeasuredState, Preview)
 from diff_drive_tracking.core.laws import feedforward_feedback as paper
-from diff_drive_tracking.core.laws import kanayama, pure_pursuit
+from diff_drive_tracking.core.laws import kanayama, looped, pure_pursuit
 from diff_drive_tracking.core.laws.feedforward_feedback import Memory
 from diff_drive_tracking.core.laws.kanayama import PeerMemory
 from diff_drive_tracking.core.model import DiffDriveGeometry, Pose2D
@@ -146,3 +147,46 @@ def test_per_run_gains_are_each_runs_own():
             MeasuredState(Pose2D(x[i], y[i], theta[i]), v[i]), ref,
             Memory(v_int[i], heading=theta[i]), DT)
         assert (out_v[i], out_omega[i]) == pytest.approx(tuple(step.command), abs=SAME)
+
+
+@pytest.mark.parametrize('law, names, values', [
+    (Law.MPC, ('mpc_position_weight', 'mpc_heading_weight', 'mpc_yaw_rate_weight'),
+     ((100.0, 9000.0, 500.0), (1.0, 0.5, 5.0), (1.0, 0.2, 2.0))),
+    (Law.RPP, ('rpp_desired_linear_vel', 'rpp_lookahead_time', 'rpp_min_lookahead_dist'),
+     ((0.5, 0.2, 0.3), (1.5, 3.0, 0.5), (0.3, 0.1, 0.6))),
+])
+def test_a_scalar_law_run_by_run_is_each_runs_own_scalar_step(law, names, values):
+    # looped.step_batch: every run its own parameters and memory, the scalar call each
+    circle = Circle(radius=1.0, period=30.0)
+    preview = Preview(circle.sample, 0.0, 60.0)
+    reference = ReferenceSample(*map(float, circle.sample(5.0)))
+    x = np.array([reference.x + 0.05, reference.x - 0.1, math.nan])
+    y = np.array([reference.y, reference.y + 0.2, reference.y])
+    theta = np.array([reference.heading, reference.heading + 0.4, 0.0])
+    v = np.array([0.1, 0.0, 0.2])
+    gains = tuple(np.array(column) for column in values)
+    memory = looped.start_batch(x, theta, v)
+    assert list(memory.runs) == [None] * 3 and np.array_equal(memory.v, v)
+    base = ControllerConfig(law=law)
+    out_v, out_omega, stepped = looped.step_batch(base, names, gains, x, y, theta, v,
+                                                  reference, memory, DT, preview)
+    for i in range(2):
+        scalar = make_law(replace(base, **{n: float(g[i]) for n, g in zip(names, gains)}))
+        measured = MeasuredState(Pose2D(float(x[i]), float(y[i]), float(theta[i])),
+                                 float(v[i]))
+        one = scalar.step(measured, reference, scalar.start(measured), DT, preview)
+        assert (out_v[i], out_omega[i]) == tuple(one.command)
+        assert stepped.v[i] == one.command.v and stepped.runs[i] is not None
+    assert (out_v[0], out_omega[0]) != (out_v[1], out_omega[1])
+    # a run whose state is not finite fails alone: NaN out, its memory to start afresh
+    assert math.isnan(out_v[2]) and math.isnan(out_omega[2]) and stepped.runs[2] is None
+    assert stepped.v[2] == 0.0
+    # the next step goes on from each run's own memory
+    again = looped.step_batch(base, names, gains, x, y, theta, v, reference, stepped, DT,
+                              preview)
+    i = 0
+    scalar = make_law(replace(base, **{n: float(g[i]) for n, g in zip(names, gains)}))
+    measured = MeasuredState(Pose2D(float(x[i]), float(y[i]), float(theta[i])), float(v[i]))
+    first = scalar.step(measured, reference, scalar.start(measured), DT, preview)
+    second = scalar.step(measured, reference, first.memory, DT, preview)
+    assert (again[0][0], again[1][0]) == tuple(second.command)

@@ -77,9 +77,14 @@ def test_the_constraints_hold_exactly_when_the_commands_are_within_every_limit()
     lower, upper = bounds(CONFIG, v_r, omega_r, 0.05, DT)
     wheel = WHEELS.wheel_radius * WHEELS.max_wheel_speed
     inside = outside = 0
-    for _ in range(400):
-        u = rng.uniform(-0.3, 0.3, 2 * n)
-        v, omega = v_r + u[0::2], omega_r + u[1::2]
+    for _ in range(600):
+        # commands near every bound: speeds a random walk from the speed sent, each step a
+        # little within or beyond its acceleration bound; yaw rates about the wheel limit
+        steps = rng.uniform(-1.1, 1.1, n) * np.concatenate(([0.02], np.full(n - 1, 0.1)))
+        v = np.clip(0.05 + np.cumsum(steps), -0.25, 0.25)
+        omega = rng.uniform(-1.0, 1.0, n) * (wheel - np.abs(v)) / 0.08 * rng.uniform(0.9, 1.1)
+        u = np.empty(2 * n)
+        u[0::2], u[1::2] = v - v_r, omega - omega_r
         change = np.diff(np.concatenate(([0.05], v)))
         direct = (np.all(np.abs(v) <= CONFIG.max_linear_speed) and
                   np.all(np.abs(omega) <= CONFIG.max_angular_speed) and
@@ -90,8 +95,8 @@ def test_the_constraints_hold_exactly_when_the_commands_are_within_every_limit()
         value = rows @ u
         assert bool(np.all((lower <= value) & (value <= upper))) == direct
         inside, outside = inside + direct, outside + (not direct)
-    # the random commands fall on both sides
-    assert inside == 0 or outside > 0
+    # the commands fall on both sides, often
+    assert inside > 50 and outside > 50, (inside, outside)
 
 
 def test_without_a_wheel_limit_there_are_no_wheel_rows():
