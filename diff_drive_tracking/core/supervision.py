@@ -12,7 +12,8 @@ trajectory. This module holds those decisions as pure functions:
   (:func:`references_at` for many stamps at once);
 - :func:`ramp_to_rest`: the command that brings the robot to rest at the end;
 - :class:`Overruns`: the control periods a timer missed, for a report per second;
-- :class:`CycleTimes`: how long the recent cycles took to compute, as quantiles.
+- :class:`CycleTimes`: how long the recent cycles took to compute, as quantiles
+  (:func:`nearest_rank`).
 """
 
 import bisect
@@ -254,7 +255,12 @@ class CycleTimes:
 
     def quantile(self, share: float) -> float:
         """Return the ``share`` quantile of the kept times [s] (nearest rank; NaN: none)."""
-        if not self._times:
-            return math.nan
-        ordered = sorted(self._times)
-        return ordered[min(len(ordered) - 1, max(0, math.ceil(share * len(ordered)) - 1))]
+        return nearest_rank(self._times, share)
+
+
+def nearest_rank(values: Sequence[float], share: float) -> float:
+    """Return the ``share`` quantile of ``values`` by nearest rank, in [0, 1]; NaN if empty."""
+    if not values:
+        return math.nan
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, max(0, math.ceil(share * len(ordered)) - 1))]

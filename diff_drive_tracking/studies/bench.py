@@ -26,7 +26,6 @@ ping-pong) measured in the same run, their ratio, and the load average:
 """
 
 from dataclasses import dataclass, replace
-import math
 import os
 from pathlib import Path
 import signal
@@ -48,19 +47,19 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 import yaml
 
+from .benchmark import step_times
 from .harness import node_parameters, run_in_process, RunCollector, write_parameter_file
 from ..bags import bag
 from ..bags.analysis import analyze_bag
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario, write_variant
 from ..core.batch import simulate_batch
-from ..core.laws import MeasuredState
 from ..core.model import Pose2D, Twist2D
 from ..core.parameters.controller import values_from
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
-from ..core.tracker import Odometry as Measured, Tracker
-from ..core.trajectories import Circle, ReferenceSample
+from ..core.supervision import nearest_rank
+from ..core.trajectories import Circle
 from ..nodes import qos
 from ..nodes.node_main import end_context, init_context, make_executor
 
@@ -444,10 +443,7 @@ def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
 
 def percentile(values: List[float], share: float) -> float:
     """Return the ``share`` quantile of ``values`` (nearest rank); NaN when empty."""
-    if not values:
-        return math.nan
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(math.ceil(share * len(ordered))) - 1)]
+    return nearest_rank(values, share)
 
 
 def controller(values: Dict[str, object]):
@@ -462,22 +458,8 @@ def controller(values: Dict[str, object]):
 
 
 def core_cycle(scenario: str, cycles: int = 750) -> float:
-    """
-    Return the seconds of one Tracker.step (supervision and law, no ROS) on a scenario.
-
-    The reference samples and the odometry hold plain floats, as the controller decodes
-    them from messages.
-    """
-    loaded = load_scenario(scenario)
-    refs = [ReferenceSample(*map(float, loaded.trajectory.sample(k * PERIOD)))
-            for k in range(cycles + 1)]
-    odometry = [Measured(r.t, MeasuredState(Pose2D(r.x + 0.01, r.y, r.heading), r.speed), 0.1)
-                for r in refs]
-    tracker = Tracker(loaded.controller, PERIOD, 0.5)
-    start = time.perf_counter()
-    for k in range(1, cycles + 1):
-        tracker.step(refs[k].t, odometry[k], refs[max(0, k - 50):k + 1], None)
-    return (time.perf_counter() - start) / cycles
+    """Return the mean seconds of one Tracker.step (supervision and law, no ROS) on a scenario."""
+    return statistics.fmean(step_times(load_scenario(scenario), cycles))
 
 
 def offline_rate(scenario: Scenario, runs: int) -> float:

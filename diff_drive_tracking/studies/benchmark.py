@@ -382,13 +382,14 @@ def format_summary(table: Dict[str, Dict[str, Dict[str, float]]],
     return '\n'.join(lines)
 
 
-def cycle_cost(scenario: Scenario, cycles: int = COST_CYCLES) -> Tuple[float, float]:
+def step_times(scenario: Scenario, cycles: int = COST_CYCLES) -> np.ndarray:
     """
-    Return the p50 and p99 of one :meth:`..core.tracker.Tracker.step` on ``scenario`` [s].
+    Return the seconds of each of ``cycles`` :meth:`..core.tracker.Tracker.step` calls.
 
     The supervision and the law, as the controller node runs them each cycle, on this
-    machine: the robot 1 cm beside the reference, the reference as plain floats, a law
-    that looks ahead given the trajectory. Timed per cycle; a measurement, not a result.
+    machine: the robot 1 cm beside the reference, the reference as plain floats (as decoded
+    from messages), a law that looks ahead given the trajectory. The first call (the law
+    starting) is not counted. A measurement, not a result.
     """
     dt = scenario.control_period
     references = [ReferenceSample(*map(float, scenario.trajectory.sample(k * dt)))
@@ -403,7 +404,12 @@ def cycle_cost(scenario: Scenario, cycles: int = COST_CYCLES) -> Tuple[float, fl
         tracker.step(r.t, odometry, references[max(0, k - 50):k + 1], None, dt=dt,
                      preview=lambda: preview)
         times.append(time.perf_counter() - start)
-    times = np.array(times[1:])
+    return np.array(times[1:])
+
+
+def cycle_cost(scenario: Scenario, cycles: int = COST_CYCLES) -> Tuple[float, float]:
+    """Return the p50 and p99 of one control cycle on ``scenario`` [s] (:func:`step_times`)."""
+    times = step_times(scenario, cycles)
     return float(np.percentile(times, 50)), float(np.percentile(times, 99))
 
 

@@ -121,6 +121,21 @@ def _lqr_of(c: ControllerConfig) -> Point:
     return (g.k1 ** 2, g.k2 ** 2 - 2.0 * g.k1, g.k3 ** 2, g.k4 ** 2 - 2.0 * g.k3)
 
 
+def _fields_space(name: str, names: Tuple[str, str, str], first: Tuple[float, ...],
+                  second: Tuple[float, ...], third: float,
+                  box: Tuple[Tuple[str, float, float], ...]) -> Space:
+    """
+    Return the space of three configuration fields set as they are (the MPC, RPP).
+
+    The grid varies the first two with the third at ``third``; the local search and the
+    optimizer move each of the three alone.
+    """
+    return Space(name, names, first, second, lambda a, b: (a, b, third),
+                 lambda c, p: replace(c, **dict(zip(names, p))),
+                 lambda c: tuple(getattr(c, field) for field in names), ((0,), (1,), (2,)), (),
+                 box, lambda *point: point)
+
+
 SPACES: Dict[str, Space] = {
     'poles': Space(
         'poles', ('natural_frequency_x', 'damping_x', 'natural_frequency_y', 'damping_y'),
@@ -148,18 +163,14 @@ SPACES: Dict[str, Space] = {
         lambda a, b: (a,), lambda c, p: replace(c, lookahead_time=p[0]),
         lambda c: (c.lookahead_time,), ((0,),), (),
         (('lookahead_time', 0.05, 3.0),), lambda a: (a,)),
-    'mpc': Space(
-        'mpc', MPC_TUNED, _geometric(1.0, 1e4, 9), _geometric(0.1, 1000.0, 7),
-        lambda a, b: (a, b, 1.0), lambda c, p: replace(c, **dict(zip(MPC_TUNED, p))),
-        lambda c: tuple(getattr(c, name) for name in MPC_TUNED), ((0,), (1,), (2,)), (),
+    'mpc': _fields_space(
+        'mpc', MPC_TUNED, _geometric(1.0, 1e4, 9), _geometric(0.1, 1000.0, 7), 1.0,
         (('position_weight', 1.0, 1e4), ('heading_weight', 0.1, 1000.0),
-         ('yaw_rate_weight', 0.01, 100.0)), lambda q, h, r: (q, h, r)),
-    'rpp': Space(
-        'rpp', RPP_TUNED, _geometric(0.05, 1.0, 9), _geometric(0.3, 3.0, 7),
-        lambda a, b: (a, b, 0.3), lambda c, p: replace(c, **dict(zip(RPP_TUNED, p))),
-        lambda c: tuple(getattr(c, name) for name in RPP_TUNED), ((0,), (1,), (2,)), (),
+         ('yaw_rate_weight', 0.01, 100.0))),
+    'rpp': _fields_space(
+        'rpp', RPP_TUNED, _geometric(0.05, 1.0, 9), _geometric(0.3, 3.0, 7), 0.3,
         (('desired_linear_vel', 0.05, 1.0), ('lookahead_time', 0.2, 4.0),
-         ('min_lookahead_dist', 0.05, 0.9)), lambda v, t, d: (v, t, d)),
+         ('min_lookahead_dist', 0.05, 0.9))),
 }
 
 

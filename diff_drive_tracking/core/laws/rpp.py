@@ -94,11 +94,12 @@ def path_of(preview: Preview) -> RppPath:
     sampled = preview.sample(times)
     x = np.broadcast_to(np.asarray(sampled.x, dtype=float), times.shape)
     y = np.broadcast_to(np.asarray(sampled.y, dtype=float), times.shape)
+    goal_yaw = float(np.broadcast_to(np.asarray(sampled.heading, dtype=float),
+                                     times.shape)[-1])     # at preview.end, the last time
     step = np.hypot(np.diff(x), np.diff(y))
     keep = np.concatenate(([True], step > 0.0))
     x, y = x[keep], y[keep]
     length = np.concatenate(([0.0], np.cumsum(step[step > 0.0])))
-    goal_yaw = float(np.asarray(preview.sample(np.array([preview.end])).heading).ravel()[-1])
     if length[-1] == 0.0:
         return RppPath(x[:1], y[:1], length[:1], goal_yaw)
     at = np.append(np.arange(0.0, length[-1], PATH_SPACING), length[-1])
