@@ -9,7 +9,7 @@ from diff_drive_tracking.core.laws.rpp import (carrot, circle_crossing, curvatur
                                                local_path, path_of, PATH_SPACING, prune,
                                                regulated_speed, rotate_to, RppMemory,
                                                RppPath, SEARCH_DISTANCE)
-from diff_drive_tracking.core.model import Pose2D
+from diff_drive_tracking.core.model import Pose2D, wrap_angle
 from diff_drive_tracking.core.path_metrics import path_metrics
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.core.trajectories import Circle, Line, ReferenceSample
@@ -206,9 +206,12 @@ def test_it_follows_the_circle_within_millimetres_but_not_on_time():
 def test_on_a_path_it_reaches_the_goal_within_the_goal_tolerance_and_its_yaw():
     result = simulate(load_scenario('start_offset').with_law(Law.RPP))
     log, c = result.log, result.scenario.controller
+    # at rest at the end, within the goal checker's 5 cm and 0.25 rad (measured: 48 mm,
+    # 0.14 rad)
     assert math.hypot(log.x[-1] - log.x_ref[-1], log.y[-1] - log.y_ref[-1]) < \
-        c.rpp_goal_tolerance + 0.02 or path_metrics(log.t, log.x, log.y, log.x_ref,
-                                                    log.y_ref).cross_track_rmse < 0.05
+        c.rpp_goal_tolerance
+    assert abs(wrap_angle(log.theta[-1] - log.theta_ref[-1])) <= c.rpp_yaw_goal_tolerance
+    assert log.v_cmd[-1] == log.omega_cmd[-1] == 0.0
     assert np.abs(log.v_cmd).max() <= c.max_linear_speed
 
 
