@@ -105,3 +105,48 @@ def test_an_unknown_suite_is_one_line(capsys):
     assert main(['benchmark', '--suite', 'nosuch']) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("ddt: error: no suite 'nosuch' in ") and 'default, quick' in err
+
+
+POLES = 'gain_source: poles, natural_frequency_x: 3, damping_x: 1, natural_frequency_y: 3'
+
+
+@pytest.mark.parametrize('laws, says', [
+    ('', 'give the laws to race as a mapping'),
+    ('laws: 3', 'give the laws to race as a mapping'),
+    ('laws: {}', 'give the laws to race as a mapping'),
+    ('laws: {bogus: {}}', "no law 'bogus' (laws: ff, fb, ff_fb"),
+    ('laws: {ff_fb: [1]}', 'law ff_fb: give its parameters as a mapping'),
+    ('laws: {ff_fb: {turn_gain: 3}}', 'unknown: turn_gain; missing: natural_frequency_x'),
+    (f'laws: {{ff_fb: {{{POLES}}}}}', 'missing: damping_y'),
+    (f'laws: {{ff_fb: {{{POLES}, damping_y: -1}}}}', 'k4 must be > 0'),
+    ('laws: {ff_fb: {gain_source: nope}}', 'tuned in poles or lqr, not nope'),
+    ('laws: {kanayama: {kanayama_kx: abc, kanayama_ky: 1, kanayama_kth: 1}}',
+     "kanayama_kx must be a number, got 'abc'"),
+    ('laws: {kanayama: {kanayama_kx: true, kanayama_ky: 1, kanayama_kth: 1}}',
+     'kanayama_kx must be a number, got True'),
+    ('laws: {mpc: {mpc_position_weight: 1, mpc_heading_weight: 1, '
+     'mpc_yaw_rate_weight: .nan}}', 'mpc_yaw_rate_weight must be > 0, got nan'),
+    ('laws: {ff_fb: {gain_source: lqr, lqr_q_position_x: 1, lqr_q_velocity_x: 1, '
+     'lqr_q_position_y: 1, lqr_q_velocity_y: 1, lqr_r_x: 2}}', 'lqr_r_x is 1.0 in its space'),
+    ('laws: {ff: {kanayama_kx: 1}}', 'law ff has no gains'),
+])
+def test_a_malformed_benchmark_file_is_one_line(capsys, tmp_path, laws, says):
+    """Every law entry is checked before a run: a clear line, never a traceback or a skip."""
+    path = tmp_path / 'bench.yaml'
+    path.write_text(f'{laws}\nsuites: {{q: [paper_circle]}}\n')
+    assert main(['benchmark', '--file', str(path), '--suite', 'q']) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f'ddt: error: {path}: ') and says in err and '\n' not in err, err
+
+
+def test_a_benchmark_file_names_every_gain_it_sets(tmp_path):
+    """The gains a valid file sets are the ones the runs get (none dropped)."""
+    path = tmp_path / 'bench.yaml'
+    path.write_text(f'laws: {{ff: null, ff_fb: {{{POLES}, damping_y: 0.5}}}}\n'
+                    'suites: {q: [paper_circle], r: {family: 2, seed: 3}}\n')
+    suite = load_suite('q', path)
+    assert suite.laws == (Law.FF, Law.FF_FB) and suite.parameters[Law.FF] == {}
+    run = with_gains(load_scenario('paper_circle'), Law.FF_FB, suite.parameters[Law.FF_FB])
+    gains = run.controller.gains
+    assert (gains.k1, gains.k2, gains.k3, gains.k4) == pytest.approx((9.0, 6.0, 9.0, 3.0))
+    assert load_suite('r', path).scenarios == ('family_3_000', 'family_3_001')

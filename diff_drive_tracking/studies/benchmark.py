@@ -41,7 +41,7 @@ from .family import document, member, member_name, parse_name
 from .pool import Pool
 from .tune import space_for, SPACES
 from ..boundary.scenario_file import find_scenario, load_scenario
-from ..core.laws import Law, MeasuredState, Preview
+from ..core.laws import ControllerConfig, Law, MeasuredState, Preview
 from ..core.model import Pose2D, Twist2D
 from ..core.parameters.controller import PEER_GAINS
 from ..core.path_metrics import path_metrics, PathMetrics
@@ -109,13 +109,74 @@ def load_suite(name: str = 'default', path: Optional[Path] = None) -> Suite:
     except (OSError, yaml.YAMLError) as error:
         raise BenchmarkError(f'cannot read the benchmark file {path}: {error}') from None
     suites = data.get('suites', {}) if isinstance(data, dict) else {}
+    if not isinstance(suites, dict):
+        raise BenchmarkError(f'{path}: give the suites as a mapping, name -> scenarios')
     if name not in suites:
         known = ', '.join(sorted(suites)) or 'none'
         raise BenchmarkError(f'no suite {name!r} in {path} (suites: {known})')
-    laws = tuple(Law(law) for law in data['laws'])
-    parameters = {Law(law): dict(values or {}) for law, values in data['laws'].items()}
-    return Suite(name, _suite_scenarios(name, suites[name], path), laws, parameters,
-                 data.get('training', ''))
+    parameters = _suite_laws(data.get('laws'), path)
+    return Suite(name, _suite_scenarios(name, suites[name], path), tuple(parameters),
+                 parameters, data.get('training', ''))
+
+
+def _suite_laws(entry, path: Path) -> Dict[Law, Dict[str, object]]:
+    """
+    Return the laws of a benchmark file and their parameters, each checked.
+
+    Each law's entry is empty (its scenario's gains, or none for ``ff``) or sets every
+    parameter of its gain space (:mod:`.tune`), ``gain_source`` choosing the space of the
+    paper's law; the values make a valid controller, as ``ddt tune`` would write them.
+
+    :raises BenchmarkError: naming the law and what is wrong with its entry
+    """
+    known = ', '.join(law.value for law in Law)
+    if not isinstance(entry, dict) or not entry:
+        msg = f'{path}: give the laws to race as a mapping, law -> its parameters ({known})'
+        raise BenchmarkError(msg)
+    laws: Dict[Law, Dict[str, object]] = {}
+    for name, values in entry.items():
+        try:
+            law = Law(name)
+        except ValueError:
+            raise BenchmarkError(f'{path}: no law {name!r} (laws: {known})') from None
+        values = {} if values is None else values
+        if not isinstance(values, dict):
+            msg = f'{path}: law {name}: give its parameters as a mapping, got {values!r}'
+            raise BenchmarkError(msg)
+        if values:
+            _check_gains(law, dict(values), path)
+        laws[law] = dict(values)
+    return laws
+
+
+def _check_gains(law: Law, values: Dict[str, object], path: Path) -> None:
+    """Raise BenchmarkError unless ``values`` are a whole, valid point of the law's space."""
+    where = f'{path}: law {law.value}'
+    source = values.get('gain_source')
+    try:
+        space = space_for(law, None if source is None else str(source))
+    except ValueError as error:
+        raise BenchmarkError(f'{path}: {error}') from None
+    for key, value in space.fixed:
+        if key in values and values[key] != value:
+            raise BenchmarkError(f'{where}: {key} is {value!r} in its space, got {values[key]!r}')
+    unknown = sorted(set(values) - {*space.names, *dict(space.fixed)})
+    missing = [key for key in space.names if key not in values]
+    if unknown or missing:
+        msg = (f'{where}: its parameters are {", ".join(space.names)}'
+               + (f'; unknown: {", ".join(unknown)}' if unknown else '')
+               + (f'; missing: {", ".join(missing)}' if missing else ''))
+        raise BenchmarkError(msg)
+    point = []
+    for key in space.names:
+        value = values[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise BenchmarkError(f'{where}: {key} must be a number, got {value!r}')
+        point.append(float(value))
+    try:
+        space.config(ControllerConfig(law=law), tuple(point))
+    except ValueError as error:
+        raise BenchmarkError(f'{where}: {error}') from None
 
 
 def with_gains(scenario: Scenario, law: Law, parameters: Dict[str, object]) -> Scenario:
