@@ -174,8 +174,10 @@
     #   speed estimate. (range (0, 100])
     integral_band: 0.02
     # curvature: scale v and omega together so that no limit (wheels included) is passed and the
-    #   robot stays on the commanded arc; independent: clamp each alone (the paper), which bends
-    #   the path. (one of independent, curvature)
+    #   robot stays on the commanded arc (laws ff, fb, ff_fb: below the floor of eq. (16), where
+    #   omega is the turn of the zero-speed guard and no arc, each is clamped alone and only the
+    #   wheels scale both); independent: clamp each alone (the paper), which bends the path. (one
+    #   of independent, curvature)
     saturation: curvature
     # laws ff, fb, ff_fb: bound of the heading loop at low speed [1/s]: the divisor of eq. (16) is
     #   floored at |U| / turn_gain too, so a robot at rest turns at turn_gain sin(angle to U) at

@@ -183,23 +183,48 @@ def test_latency_compensation_cancels_a_known_dead_time():
 def test_curvature_saturation_keeps_the_arc_and_the_integrator_does_not_wind_up():
     config = ControllerConfig(law=Law.FF_FB, saturation='curvature', max_linear_speed=0.22,
                               max_angular_speed=2.84, geometry=GEOMETRY)
+    unlimited = replace(config, max_linear_speed=100.0, max_angular_speed=100.0,
+                        geometry=DiffDriveGeometry(0.033, 0.160))
     # far behind a fast reference: the law asks for more than the wheels give
     reference = Line(speed=1.0).sample(2.0)
     measured = MeasuredState(Pose2D(0.0, 0.1, 0.3), 0.2)
-    v = 0.2
+    v, arcs = 0.2, 0
     for _ in range(50):
         out = control_step(config, measured, reference, v, 0.02)
-        v = out.v_integrated
         wheels = GEOMETRY.wheel_speeds(out.command)
         assert max(abs(w) for w in wheels) <= GEOMETRY.max_wheel_speed + 1e-9
         assert out.saturated
-    raw = control_step(replace(config, max_linear_speed=100.0, max_angular_speed=100.0,
-                               geometry=DiffDriveGeometry(0.033, 0.160)),
-                       measured, reference, v, 0.02).command
-    # one factor for both: the commanded curvature is the unsaturated one
-    assert out.command.omega / out.command.v == pytest.approx(raw.omega / raw.v, rel=1e-9)
-    # back-calculation: the integrator is what was sent, never above the limit
-    assert v == out.command.v <= 0.22
+        if abs(v) >= config.min_speed:
+            # eq. (16) proper: one factor for both, the curvature is the unsaturated one
+            raw = control_step(unlimited, measured, reference, v, 0.02).command
+            assert out.command.omega / out.command.v == pytest.approx(raw.omega / raw.v,
+                                                                      rel=1e-9)
+            arcs += 1
+        v = out.v_integrated
+        # back-calculation: the integrator is what was sent, never above the limit
+        assert v == out.command.v <= 0.22
+    assert arcs >= 10
+
+
+def test_below_the_floor_the_yaw_limit_does_not_cut_the_speed():
+    """The guard's heading loop is no arc: omega is clamped alone, the wheels scale both."""
+    config = ControllerConfig(law=Law.FF_FB, saturation='curvature', max_linear_speed=0.22,
+                              max_angular_speed=1.0, turn_gain=5.0,
+                              geometry=DiffDriveGeometry(0.033, 0.160, 100.0))
+    reference = Line(speed=0.2).sample(2.0)
+    # at rest, 0.4 m beside the reference and turned from it: a fast turn is asked for
+    measured = MeasuredState(Pose2D(reference.x, 0.4, 0.0), 0.0)
+    out = control_step(config, measured, reference, 0.0, 0.02)
+    assert out.command.omega == pytest.approx(-1.0, abs=1e-12)
+    assert out.command.v == out.v_integrated == pytest.approx(out.vdot * 0.02, rel=1e-12)
+    assert out.command.v > 0.0 and out.saturated
+    # the same with wheels that cannot give both: one factor brings them within their limit
+    wheels = DiffDriveGeometry(0.033, 0.160, 2.5)
+    cut = control_step(replace(config, geometry=wheels), measured, reference, 0.1, 0.02)
+    free = control_step(config, measured, reference, 0.1, 0.02)
+    assert max(map(abs, wheels.wheel_speeds(cut.command))) == pytest.approx(2.5, rel=1e-12)
+    assert cut.command.omega / cut.command.v == pytest.approx(
+        free.command.omega / free.command.v, rel=1e-12)
 
 
 def test_limit_scale_is_one_inside_the_limits():

@@ -54,9 +54,13 @@ Corner cases handled here, not by the caller:
   independent`` (the paper's), the speed integrator is clamped to max_linear_speed and omega
   to max_angular_speed, each on its own; with ``saturation: curvature`` v and omega are
   scaled by one factor that keeps every limit, the wheels' included
-  (:func:`.limits.limit_scale`), so the curvature omega / v stays the commanded one. Either
-  way the integrator holds the speed that was sent (back-calculation: it cannot wind up
-  beyond what the base was asked to do).
+  (:func:`.limits.limit_scale`), so the curvature omega / v stays the commanded one. Below
+  the divisor's floor, though, omega is the zero-speed guard's heading loop, and omega / v
+  is no arc the robot is to follow: there v and omega are each clamped to their own limit
+  first, and only the wheels' limit scales both. Scaling v down by the yaw-rate limit as
+  well stalled the robot while it turned towards a reference it had to catch up with.
+  Either way the integrator holds the speed that was sent (back-calculation: it cannot
+  wind up beyond what the base was asked to do).
 - **Integral action** (``integral_time`` T_i > 0, with feedback only). A persistent
   disturbance (a speed the base does not reach, a push, a slope) leaves a steady error
   with eq. (12) alone. The position error is integrated in the reference's frame (along
@@ -397,11 +401,17 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
         against = -1.0 if sigma > 0.0 else 1.0     # the sign of the wrong sense
         v = against * max(0.0, against * v_integrated - config.max_linear_acceleration * dt)
     if config.saturation == 'curvature':
-        # one factor for v and omega keeps the curvature; the wheels' limit included
-        scale = limit_scale(Twist2D(v, omega), config.max_linear_speed,
+        # one factor for v and omega keeps the curvature; the wheels' limit included.
+        # Below the floor omega is the guard's heading loop, no arc: it and v are clamped
+        # each alone first, and the wheels' limit then scales both (module doc)
+        turning = omega
+        if abs(v_integrated) < floor:
+            v = clamp(v, config.max_linear_speed)
+            turning = clamp(omega, config.max_angular_speed)
+        scale = limit_scale(Twist2D(v, turning), config.max_linear_speed,
                             config.max_angular_speed, config.geometry)
-        v, limited_omega = v * scale, omega * scale
-        saturated = scale < 1.0
+        v, limited_omega = v * scale, turning * scale
+        saturated = scale < 1.0 or turning != omega
     else:
         # the paper's: the integrated speed (anti-windup), then the yaw rate, each alone
         v = clamp(v, config.max_linear_speed)
@@ -566,10 +576,14 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
                                       - config.max_linear_acceleration * dt)
         command_v = np.where(opposed, braked, command_v)
     if config.saturation == 'curvature':
-        scale = limit_scale_batch(command_v, omega, config.max_linear_speed,
+        guarded = ~(np.abs(v_integrated) >= floor)
+        command_v = np.where(guarded, clamp_batch(command_v, config.max_linear_speed),
+                             command_v)
+        turning = np.where(guarded, clamp_batch(omega, config.max_angular_speed), omega)
+        scale = limit_scale_batch(command_v, turning, config.max_linear_speed,
                                   config.max_angular_speed, config.geometry)
-        command_v, command_omega = command_v * scale, omega * scale
-        saturated = scale < 1.0
+        command_v, command_omega = command_v * scale, turning * scale
+        saturated = (scale < 1.0) | (turning != omega)
     else:
         command_v = clamp_batch(command_v, config.max_linear_speed)
         command_omega = clamp_batch(omega, config.max_angular_speed)

@@ -199,7 +199,9 @@ SPECS = (
          0.0, 100.0, exclusive_minimum=True, unit='m'),
     Spec('saturation', REAL_BASE['saturation'], 'curvature: scale v and omega together so '
          'that no limit (wheels included) is passed and the robot stays on the commanded '
-         'arc; independent: clamp each alone (the paper), which bends the path.',
+         'arc (laws ff, fb, ff_fb: below the floor of eq. (16), where omega is the turn of '
+         'the zero-speed guard and no arc, each is clamped alone and only the wheels scale '
+         'both); independent: clamp each alone (the paper), which bends the path.',
          choices=SATURATIONS),
     Spec('turn_gain', REAL_BASE['turn_gain'], 'laws ff, fb, ff_fb: bound of the heading '
          'loop at low speed [1/s]: the divisor of eq. (16) is floored at |U| / turn_gain '
