@@ -214,3 +214,146 @@ def test_it_recovers_from_a_kick_within_the_limits():
     c = result.scenario.controller
     assert np.abs(log.v_cmd).max() <= c.max_linear_speed
     assert np.abs(log.omega_cmd).max() <= c.max_angular_speed
+
+
+# --- the QP's parts, to the value (the mutation tests' selection) -------------------------
+
+def cost_gradient(config, v_r, omega_r, e0, inputs):
+    """Return dJ/dU of the cost the module documents, at the inputs U (deviations)."""
+    n = len(v_r)
+    phi, gamma = prediction(v_r, omega_r, config.mpc_step)
+    w = np.tile((config.mpc_position_weight, config.mpc_position_weight,
+                 config.mpc_heading_weight), n)
+    r = np.tile((config.mpc_speed_weight, config.mpc_yaw_rate_weight), n)
+    errors = phi @ e0 + gamma @ inputs
+    return 2.0 * gamma.T @ (w * errors) + 2.0 * r * inputs
+
+
+def test_within_the_limits_the_plan_is_the_minimum_of_the_weighted_cost():
+    preview, reference = circle_at(4.0)
+    config = replace(CONFIG, max_linear_acceleration=20.0)    # no constraint acts
+    pose = Pose2D(reference.x + 0.002, reference.y - 0.001, reference.heading + 0.004)
+    here = MeasuredState(pose, reference.speed)
+    solution, _, twist = Mpc(config).plan(here, reference, MpcMemory(reference.speed), DT,
+                                          preview)
+    e0 = np.array(robot_frame_error(*pose, reference))
+    at_zero = cost_gradient(config, twist[0], twist[1], e0, np.zeros_like(solution))
+    at_plan = cost_gradient(config, twist[0], twist[1], e0, solution)
+    assert np.linalg.norm(at_plan) < 1e-3 * np.linalg.norm(at_zero)
+
+
+def test_the_plan_is_made_about_the_reference_ahead_and_the_present_sample_first():
+    # a line that accelerates and a figure-eight whose yaw rate changes, each along its
+    # own preview; the present from the sample handed in, which here is another one
+    from diff_drive_tracking.core.trajectories import FigureEight, Line
+    for trajectory in (Line(speed=0.4, length=5.0, profile='trapezoid', max_acceleration=0.2),
+                       FigureEight()):
+        preview = Preview(trajectory.sample, 0.0, 100.0)
+        present = scalar(trajectory.sample(1.05))
+        reference = present._replace(t=1.0)
+        here = MeasuredState(Pose2D(present.x, present.y, present.heading), present.speed)
+        _, _, twist = Mpc(CONFIG).plan(here, reference, MpcMemory(present.speed), DT, preview)
+        ahead = trajectory.sample(1.0 + CONFIG.mpc_step * np.arange(1, 15))
+        assert twist.shape == (2, 15)
+        assert twist[:, 0] == pytest.approx((present.speed, present.angular_rate), abs=1e-12)
+        assert twist[0, 1:] == pytest.approx(np.asarray(ahead.speed), abs=1e-12)
+        assert twist[1, 1:] == pytest.approx(np.asarray(ahead.angular_rate), abs=1e-12)
+    assert len(set(np.round(twist[1], 6))) > 5        # the yaw rate changes over it
+
+
+def test_a_reference_beyond_the_limits_is_planned_about_them():
+    # reversing at 0.8 m/s and turning at -3 rad/s, then forwards at 0.8 m/s and 3 rad/s:
+    # beyond the limits (0.5 m/s, 2 rad/s) either way
+    backwards = ReferenceSample(0.0, 0.0, 0.0, 0.8, 0.0, 0.0, -2.4, 0.0, 0.0,
+                                direction=-1.0)
+    forwards = backwards._replace(ay=2.4, direction=1.0)
+    for reference, sense in ((backwards, -1.0), (forwards, 1.0)):
+        assert (reference.speed, reference.angular_rate) == pytest.approx((0.8 * sense,
+                                                                           3.0 * sense))
+        preview = Preview.of_sample(reference)
+        here = MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.5 * sense)
+        _, _, twist = Mpc(CONFIG).plan(here, reference, MpcMemory(0.5 * sense), DT, preview)
+        ahead = preview.sample(0.1 * np.arange(15))
+        assert twist[0] == pytest.approx(np.clip(ahead.speed, -0.5, 0.5), abs=1e-12)
+        assert twist[1] == pytest.approx(np.clip(ahead.angular_rate, -2.0, 2.0), abs=1e-12)
+        assert twist[0, 0] == 0.5 * sense and twist[1, 0] == 2.0 * sense
+
+
+def test_the_plan_meets_the_wheel_limit_and_goes_to_it_when_it_must():
+    # 0.4 m beside the reference, turned from it: the plan asks for all the wheels give
+    preview, reference = circle_at(4.0)
+    c, s = math.cos(reference.heading), math.sin(reference.heading)
+    pose = Pose2D(reference.x - 0.4 * s, reference.y + 0.4 * c, reference.heading + 0.5)
+    solution, _, twist = Mpc(CONFIG).plan(MeasuredState(pose, 0.15), reference,
+                                          MpcMemory(0.15), DT, preview)
+    v = twist[0] + solution[0::2]
+    omega = twist[1] + solution[1::2]
+    wheel = np.abs(v) + WHEELS.track_width / 2.0 * np.abs(omega)
+    limit = WHEELS.wheel_radius * WHEELS.max_wheel_speed
+    assert wheel.max() <= limit + 1e-5
+    assert wheel.max() >= limit - 1e-4
+
+
+def test_the_command_is_the_first_planned_input_about_the_reference():
+    preview, reference = circle_at(4.0)
+    law = Mpc(replace(CONFIG, max_linear_acceleration=20.0))
+    pose = Pose2D(reference.x + 0.002, reference.y - 0.001, reference.heading + 0.004)
+    here = MeasuredState(pose, reference.speed)
+    memory = MpcMemory(reference.speed)
+    solution, dual, twist = law.plan(here, reference, memory, DT, preview)
+    out = law.step(here, reference, memory, DT, preview)
+    assert out.command.v == twist[0, 0] + solution[0]
+    assert out.command.omega == twist[1, 0] + solution[1]
+    assert solution[1] != solution[3]
+    # the memory keeps the solution and its multipliers for the next warm start
+    assert np.array_equal(out.memory.solution, solution)
+    assert np.array_equal(out.memory.dual, dual) and len(dual) == 4 * 15 + 15
+    assert out.memory.saturated is False
+
+
+def test_a_cut_command_is_said_and_no_solution_keeps_no_multipliers():
+    preview, reference = circle_at(4.0)
+    law = Mpc(replace(CONFIG, max_linear_acceleration=0.5))
+    # the yaw rate onto the wheels' limit (the solver meets it to 1e-6): a cut
+    c, s = math.cos(reference.heading), math.sin(reference.heading)
+    pose = Pose2D(reference.x - 0.4 * s, reference.y + 0.4 * c, reference.heading + 0.5)
+    out = law.step(MeasuredState(pose, 0.15), reference, MpcMemory(0.15), DT, preview)
+    left, right = WHEELS.wheel_speeds(out.command)
+    assert max(abs(left), abs(right)) <= WHEELS.max_wheel_speed * (1 + 1e-12)
+    here = MeasuredState(Pose2D(reference.x, reference.y, reference.heading), 0.9)
+    none = law.step(here, reference, MpcMemory(0.9), DT, preview)
+    assert none.memory.solution is None and none.memory.dual is None
+    assert none.memory.saturated is True
+
+
+def test_without_a_solution_the_reference_twist_goes_through_the_saturation_asked_for():
+    # the reference turns at 2.5 rad/s, beyond the 2.0 allowed; the speed sent is far off
+    reference = ReferenceSample(0.0, 0.0, 0.0, 0.2, 0.0, 0.0, 0.5, 0.0, 0.0)
+    here = MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.9)
+    free = replace(CONFIG, geometry=DiffDriveGeometry())
+    alone = Mpc(free).step(here, reference, MpcMemory(0.9), DT).command
+    curvature = Mpc(replace(free, saturation='curvature'))
+    kept = curvature.step(here, reference, MpcMemory(0.9), DT).command
+    assert tuple(alone) == (0.5, 2.0)
+    assert kept.v == 0.5 and kept.omega < 2.0
+
+
+def test_refusals_say_what_they_refuse():
+    preview, reference = circle_at(1.0)
+    with pytest.raises(ValueError, match='^the MPC got a non-finite value in the state, '
+                                         'reference or memory$'):
+        Mpc(CONFIG).step(MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0), reference,
+                         MpcMemory(math.nan), DT, preview)
+    with pytest.raises(ValueError, match=r'^dt must be > 0 s, got -0\.02$'):
+        Mpc(CONFIG).step(MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0), reference,
+                         MpcMemory(0.0), -DT, preview)
+
+
+def test_a_horizon_of_one_step_is_one_step():
+    one = replace(CONFIG, mpc_horizon=0.1, mpc_step=0.1)
+    assert steps_of(one) == 1
+    preview, reference = circle_at(4.0)
+    here = MeasuredState(Pose2D(reference.x, reference.y, reference.heading), reference.speed)
+    solution, _, twist = Mpc(one).plan(here, reference, MpcMemory(reference.speed), DT,
+                                       preview)
+    assert solution.shape == (2,) and twist.shape == (2, 1)

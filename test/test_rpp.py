@@ -1,5 +1,6 @@
 """Nav2's Regulated Pure Pursuit (core/laws/rpp.py): path, carrot, regulation, goal."""
 
+from dataclasses import replace
 import math
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario
@@ -223,3 +224,168 @@ def test_a_path_of_one_pose_is_a_goal_to_turn_to():
     assert isinstance(path, RppPath)
     out = step(law, Pose2D(0.0, 0.0, 0.0), RppMemory(0.0), preview)
     assert out.command.v == 0.0 and out.command.omega > 0.0
+
+
+# --- the pursuit's branches, to the value (the mutation tests' selection) -----------------
+
+def polyline(points, goal_yaw=0.0):
+    """Return the path through ``points`` resampled every PATH_SPACING, by hand."""
+    xs, ys = np.array(points, dtype=float).T
+    length = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(xs), np.diff(ys)))))
+    at = np.append(np.arange(0.0, length[-1] - 1e-9, PATH_SPACING), length[-1])
+    return RppPath(np.interp(at, length, xs), np.interp(at, length, ys), at, goal_yaw)
+
+
+def twist(config, pose, path, memory=None, speed=0.0):
+    """Return the law's twist, the robot's progress on the path at its nearest pose."""
+    law = RegulatedPurePursuit(config)
+    nearest = int(np.argmin(np.hypot(path.x - pose.x, path.y - pose.y)))
+    memory = memory or RppMemory(speed, index=nearest)
+    return law.twist(MeasuredState(pose, speed), path, memory, DT)
+
+
+def replace_config(**change):
+    return replace(CONFIG, **change)
+
+
+REVERSING = ControllerConfig(law=Law.RPP, rpp_allow_reversing=True,
+                             rpp_use_rotate_to_heading=False)
+
+
+def test_reversing_takes_the_sense_of_the_carrot_and_the_desired_speed():
+    _, path = straight(3.0)
+    # facing -x, 2 cm beside the line: the carrot 0.3 m behind, backed to at 0.5 m/s
+    v, omega, _, _, done = twist(REVERSING, Pose2D(1.0, 0.02, math.pi), path)
+    assert v == -0.5 and not done
+    kappa = curvature(-math.sqrt(0.3 ** 2 - 0.02 ** 2), 0.02)
+    assert omega == pytest.approx(-0.5 * kappa, rel=1e-6)
+    # facing +x the carrot is ahead, 0.3 m in front: forwards
+    v, omega, _, _, _ = twist(REVERSING, Pose2D(1.0, 0.02, 0.0), path)
+    assert v == 0.5 and omega == pytest.approx(0.5 * curvature(
+        math.sqrt(0.3 ** 2 - 0.02 ** 2), -0.02), rel=1e-6)
+
+
+def test_once_at_the_goal_it_keeps_turning_to_its_yaw_wherever_the_carrot_is():
+    _, path = straight(3.0)
+    memory = RppMemory(0.0, at_goal=True, index=40)
+    v, omega, _, at_goal, done = twist(CONFIG, Pose2D(2.0, 0.0, 0.5), path, memory)
+    assert (v, at_goal, done) == (0.0, True, False) and omega == pytest.approx(-3.2 * DT)
+
+
+# an L: 2.7 m along x, then 0.3 m up; the robot at 2.4 m, 0.6 m of path and 0.42 m
+# (straight) from its end, with the carrot 0.3 m ahead on the line (no curvature)
+ELL = polyline([(0.0, 0.0), (2.7, 0.0), (2.7, 0.3)])
+CORNER = Pose2D(2.4, 0.0, 0.0)
+
+
+@pytest.mark.parametrize('approach, expected', [
+    (0.58, 0.5),                                     # 0.6 m of path left: not yet
+    (0.62, 0.5 * math.hypot(0.3, 0.3) / 0.62),       # within: by the distance to the end
+])
+def test_the_approach_is_gated_by_the_path_left_and_scaled_by_the_distance_to_its_end(
+        approach, expected):
+    config = ControllerConfig(law=Law.RPP, rpp_approach_velocity_scaling_dist=approach)
+    v, omega, _, _, _ = twist(config, CORNER, ELL)
+    assert v == pytest.approx(expected, rel=1e-12) and omega == 0.0
+
+
+def test_on_a_path_cut_by_the_extent_there_is_no_approach_however_long_its_distance():
+    _, path = straight(3.0)
+    config = ControllerConfig(law=Law.RPP, rpp_approach_velocity_scaling_dist=2.0)
+    assert twist(config, Pose2D(0.0, 0.0, 0.0), path)[0] == 0.5
+
+
+@pytest.mark.parametrize('pose, done', [
+    (Pose2D(3.0, 0.0, 0.0), True),        # on the last pose (a local path of one pose)
+    (Pose2D(2.99, 0.0, 0.0), True),
+    (Pose2D(3.0, 0.06, 0.0), False),      # 6 cm beside it
+    (Pose2D(2.94, 0.0, 0.0), False),      # 6 cm before it
+    (Pose2D(2.71, 0.0, 0.0), False),
+])
+def test_without_rotating_to_the_heading_the_goal_is_reached_within_the_tolerance(pose, done):
+    _, path = straight(3.0)
+    config = ControllerConfig(law=Law.RPP, rpp_use_rotate_to_heading=False)
+    assert twist(config, pose, path)[4] is done
+
+
+def test_refusals_say_what_they_refuse():
+    preview, _ = straight()
+    law = RegulatedPurePursuit(CONFIG)
+    with pytest.raises(ValueError, match='^Regulated Pure Pursuit got a non-finite value in '
+                                         'the state or memory$'):
+        step(law, Pose2D(0.0, 0.0, 0.0), RppMemory(math.inf), preview)
+    with pytest.raises(ValueError, match=r'^dt must be > 0 s, got -0\.1$'):
+        law.step(MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0), at_rest(), RppMemory(0.0), -0.1,
+                 preview)
+
+
+def test_without_a_preview_the_reference_sample_is_the_path():
+    law = RegulatedPurePursuit(CONFIG)
+    ahead = ReferenceSample(0.0, 1.0, 0.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0)
+    out = law.step(MeasuredState(Pose2D(0.0, 0.0, 0.0), 0.0), ahead, RppMemory(0.0), DT)
+    assert out.command.v > 0.0 and out.memory.path.x[0] == pytest.approx(1.0)
+
+
+def test_a_new_path_keeps_the_speed_and_yaw_rate_that_were_sent():
+    preview, _ = straight()
+    law = RegulatedPurePursuit(replace_config(max_linear_acceleration=1.0))
+    # the last command 0.3 m/s: the speed may change by 1 m/s^2 x 0.05 s
+    out = step(law, Pose2D(0.0, 0.0, 0.0), RppMemory(0.3, 0.0), preview, 0.3)
+    assert out.command.v == pytest.approx(0.35)
+    # turning on the spot at 1 rad/s: the yaw rate changes by 3.2 rad/s^2 x 0.05 s
+    turning = step(law, Pose2D(0.0, 0.0, 2.0), RppMemory(0.0, 1.0), preview)
+    assert turning.command.omega == pytest.approx(1.0 - 3.2 * DT)
+
+
+def test_the_goal_reached_stays_reached_and_its_flags_with_it():
+    preview, path = straight(1.0)
+    law = RegulatedPurePursuit(CONFIG)
+    memory = RppMemory(0.0, source=preview, path=path, index=len(path.x) - 1, at_goal=True,
+                       done=True)
+    out = step(law, Pose2D(0.2, 0.3, 2.0), memory, preview)
+    assert out.command == (0.0, 0.0) and out.memory.done and out.memory.at_goal
+
+
+def test_the_shared_limits_use_the_saturation_and_say_when_they_cut():
+    preview, _ = straight()
+    # a yaw rate beyond the limit: scaled with the speed (curvature) or clamped alone
+    tight = {'max_angular_speed': 0.2}
+    pose = Pose2D(0.0, 0.2, 0.0)
+    kept = step(RegulatedPurePursuit(replace_config(saturation='curvature', **tight)), pose,
+                RppMemory(0.5), preview, 0.5)
+    alone = step(RegulatedPurePursuit(replace_config(**tight)), pose, RppMemory(0.5), preview,
+                 0.5)
+    assert abs(kept.command.omega) == abs(alone.command.omega) == pytest.approx(0.2)
+    assert kept.command.v < alone.command.v == 0.5
+    assert kept.memory.saturated is True and alone.memory.saturated is True
+    free = step(RegulatedPurePursuit(CONFIG), Pose2D(0.0, 0.0, 0.0), RppMemory(0.5), preview,
+                0.5)
+    assert free.memory.saturated is False
+
+
+def test_a_local_path_that_stays_within_the_extent_is_cut_by_its_length():
+    # laps of a circle of 0.3 m about the robot: never 1.5 m away, so the cut is the
+    # path length of the extent, the robot's distance and two spacings
+    circle = Circle(radius=0.3, period=10.0)
+    path = path_of(Preview(circle.sample, 0.0, 40.0))
+    local_x, _, length = local_path(path, 0, 0.0, 0.0, 0.0)
+    assert length[-1] == pytest.approx(LOCAL_EXTENT + 0.3 + 2 * PATH_SPACING,
+                                       abs=PATH_SPACING)
+    # 2 m from the path, its nearest pose alone is the local path
+    far_x, far_y, far_length = local_path(path, 0, 2.3, 0.0, 0.0)
+    assert (len(far_x), len(far_length)) == (1, 1)
+
+
+def test_the_crossing_of_a_slanted_segment_and_the_first_pose_beyond_already():
+    x, y = circle_crossing(0.1, 0.2, 1.1, 1.2, 1.0)
+    assert math.hypot(x, y) == pytest.approx(1.0) and y - x == pytest.approx(0.1)
+    assert carrot(np.array([1.0, 1.2]), np.array([0.3, 0.4]), 0.5) == (1.0, 0.3)
+
+
+@pytest.mark.parametrize('length', [3.0, 3.004, 2.52])
+def test_every_length_is_resampled_every_5_cm_to_its_end(length):
+    _, path = straight(length)
+    steps = np.hypot(np.diff(path.x), np.diff(path.y))
+    assert steps[:-1] == pytest.approx(PATH_SPACING, abs=1e-9)
+    assert 0.0 < steps[-1] <= PATH_SPACING + 1e-9
+    assert path.x[-1] == pytest.approx(length, abs=1e-9)

@@ -234,9 +234,9 @@ class RegulatedPurePursuit(TrackingLaw):
             if done:
                 return 0.0, 0.0, index, at_goal, True
             return 0.0, rotate_to(angle, memory.omega, c, dt), index, at_goal, False
+        # (Nav2 turns the angle by pi when reversing; reversing excludes rotating to the
+        # heading here as there, so the angle is never read then)
         angle = math.atan2(goal_y, goal_x)
-        if sign < 0.0:
-            angle = wrap_angle(angle + math.pi)
         if c.rpp_use_rotate_to_heading and abs(angle) > c.rpp_rotate_to_heading_min_angle:
             return 0.0, rotate_to(angle, memory.omega, c, dt), index, at_goal, False
         remaining = float(length[-1] - length[0]) if last else math.inf
