@@ -7,7 +7,9 @@ median position RMSE and steady RMSE (as ``ddt benchmark`` measures them) over t
 members, each over Kanayama's (with a 90 % bootstrap interval of the ratio of the RMSE
 medians, the members resampled), the members on which the variant has the lower RMSE, and
 the members on which the robot ends driving the reference backwards (more than half of
-the commands of the last third against the sense of the reference, both moving). The
+the commands of the last third against the sense of the reference, both moving); then the
+median, over Kanayama's, of the lesser of the defaults' and Kanayama's RMSE member by
+member (what a law as good as the better of the two on every member would reach). The
 variants switch the guards of ``core/defaults.REAL_BASE`` back to the paper's (``saturation``,
 ``turn_gain``, ``direction``) and lower the divisor floor ``min_speed`` of eq. (16).
 
@@ -95,6 +97,11 @@ def main():
         print(f'| {name} | {1e3 * rmse:.2f} | {rmse / k_rmse:.3f}x | {low:.2f} to {high:.2f} '
               f'| {1e3 * steady:.2f} | '
               f'{steady / k_steady:.3f}x | {lower} | {back} |')
+    # what a law as good as the better of the two on every member would reach
+    defaults = np.array([r['defaults'][0] for r in results])
+    better = np.minimum(defaults, kanayama[:, 0])
+    print(f'the lesser of the defaults and Kanayama, member by member: RMSE p50 '
+          f'{1e3 * np.median(better):.2f} mm, {np.median(better) / k_rmse:.3f}x Kanayama')
 
 
 if __name__ == '__main__':

@@ -151,7 +151,8 @@ def test_non_finite_input_is_an_error_not_a_nan_command(field):
     v = float('nan') if field == 'v' else 0.1
     if field == 'reference':
         ref = ref._replace(ax=float('nan'))
-    with pytest.raises(ValueError, match='non-finite'):
+    with pytest.raises(ValueError, match='^control_step got a non-finite value in the state, '
+                                         'reference or time step$'):
         control_step(ControllerConfig(), MeasuredState(pose, v), ref, 0.1, DT)
 
 

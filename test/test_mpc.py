@@ -357,3 +357,24 @@ def test_a_horizon_of_one_step_is_one_step():
     solution, _, twist = Mpc(one).plan(here, reference, MpcMemory(reference.speed), DT,
                                        preview)
     assert solution.shape == (2,) and twist.shape == (2, 1)
+
+
+@pytest.mark.parametrize('change', [
+    {'mpc_heading_weight': 0.0},                     # a weight may be 0
+    {'rpp_min_approach_linear_velocity': 0.0},
+    {'mpc_horizon': 10.0, 'mpc_step': 0.1},          # 100 steps, the most
+    {'rpp_min_lookahead_dist': 0.6, 'rpp_max_lookahead_dist': 0.6},
+])
+def test_the_peer_laws_settings_at_their_bounds_are_accepted(change):
+    config = ControllerConfig(law=Law.MPC, **change)
+    assert all(getattr(config, key) == value for key, value in change.items())
+
+
+def test_an_infinite_weight_and_reversing_with_rotating_are_refused_in_full():
+    with pytest.raises(ValueError, match='^mpc_heading_weight must be >= 0 and finite, got inf$'):
+        ControllerConfig(law=Law.MPC, mpc_heading_weight=math.inf)
+    with pytest.raises(ValueError) as refused:
+        ControllerConfig(law=Law.RPP, rpp_allow_reversing=True)
+    assert str(refused.value) == (
+        'rpp_allow_reversing and rpp_use_rotate_to_heading cannot both be true (as in '
+        'Nav2): a carrot behind the robot is either driven to backwards or turned to')

@@ -272,15 +272,16 @@ def test_once_at_the_goal_it_keeps_turning_to_its_yaw_wherever_the_carrot_is():
     assert (v, at_goal, done) == (0.0, True, False) and omega == pytest.approx(-3.2 * DT)
 
 
-# an L: 2.7 m along x, then 0.3 m up; the robot at 2.4 m, 0.6 m of path and 0.42 m
+# 2.7 m along x, then 0.32 m up and on; the robot at 2.4 m, 0.62 m of path and 0.56 m
 # (straight) from its end, with the carrot 0.3 m ahead on the line (no curvature)
-ELL = polyline([(0.0, 0.0), (2.7, 0.0), (2.7, 0.3)])
+ELL = polyline([(0.0, 0.0), (2.7, 0.0), (2.9, 0.25)])
 CORNER = Pose2D(2.4, 0.0, 0.0)
+LEFT = 0.3 + math.hypot(0.2, 0.25)
 
 
 @pytest.mark.parametrize('approach, expected', [
-    (0.58, 0.5),                                     # 0.6 m of path left: not yet
-    (0.62, 0.5 * math.hypot(0.3, 0.3) / 0.62),       # within: by the distance to the end
+    (LEFT - 0.02, 0.5),                               # 0.62 m of path left: not yet
+    (LEFT + 0.02, 0.5 * math.hypot(0.5, 0.25) / (LEFT + 0.02)),   # by the distance left
 ])
 def test_the_approach_is_gated_by_the_path_left_and_scaled_by_the_distance_to_its_end(
         approach, expected):
@@ -387,5 +388,12 @@ def test_every_length_is_resampled_every_5_cm_to_its_end(length):
     _, path = straight(length)
     steps = np.hypot(np.diff(path.x), np.diff(path.y))
     assert steps[:-1] == pytest.approx(PATH_SPACING, abs=1e-9)
-    assert 0.0 < steps[-1] <= PATH_SPACING + 1e-9
+    assert 1e-6 * PATH_SPACING < steps[-1] <= PATH_SPACING + 1e-9    # no pose twice
     assert path.x[-1] == pytest.approx(length, abs=1e-9)
+
+
+def test_the_goal_yaw_is_the_heading_at_the_end_of_the_preview():
+    circle = Circle(radius=1.0, period=20.0)
+    path = path_of(Preview(circle.sample, 0.0, 7.0))
+    assert path.goal_yaw == float(np.asarray(circle.sample(np.array([7.0])).heading)[0])
+    assert path.goal_yaw != float(np.asarray(circle.sample(np.array([6.99])).heading)[0])

@@ -102,7 +102,9 @@ def path_of(preview: Preview) -> RppPath:
     length = np.concatenate(([0.0], np.cumsum(step[step > 0.0])))
     if length[-1] == 0.0:
         return RppPath(x[:1], y[:1], length[:1], goal_yaw)
-    at = np.append(np.arange(0.0, length[-1], PATH_SPACING), length[-1])
+    # every PATH_SPACING, and the end (a pose within rounding of the end is the end: no
+    # second pose on it)
+    at = np.append(np.arange(0.0, length[-1] - 1e-6 * PATH_SPACING, PATH_SPACING), length[-1])
     return RppPath(np.interp(at, length, x), np.interp(at, length, y), at, goal_yaw)
 
 
