@@ -80,7 +80,7 @@ def test_the_defaults_recover_from_a_kick_without_overshoot_or_windup():
     assert distance[after].max() <= 3.0 * noise
     # the kick moved the robot to the reference's left (+y): an overshoot is a -y error
     assert ey[t >= KICK_TIME].max() == pytest.approx(KICK, abs=0.01)
-    assert -ey[t >= KICK_TIME].min() <= 0.2 * KICK     # measured: 0.8 mm
+    assert -ey[t >= KICK_TIME].min() <= 0.2 * KICK     # measured: 0.9 mm
 
 
 def test_an_unconditional_integral_winds_up_on_the_same_kick():
@@ -92,7 +92,7 @@ def test_an_unconditional_integral_winds_up_on_the_same_kick():
         t, ex, ey = errors(run)
         window = t >= KICK_TIME + 5.0
         steady[name] = float(np.sqrt(np.mean(ex[window] ** 2 + ey[window] ** 2)))
-    # measured: 0.33 mm with the band, 1.47 mm without (8.3 mm with the paper's 2 rad/s)
+    # measured: 0.33 mm with the band, 1.81 mm without (8.3 mm with the paper's 2 rad/s)
     assert steady['free'] > 3.0 * steady['band']
     assert steady['band'] < 0.0007
 
