@@ -98,9 +98,11 @@ def one_run(seconds: float, paper: bool, late: float = 0.0,
     processes = [start('controller', 'controller.yaml', extra)]
     try:
         if late > 0.0:
-            # the reference first; the base once the reference has run ``late`` seconds
+            # the reference first; the base once the reference has run ``late`` seconds (the
+            # trajectory as given: anchored at the robot it would wait for its odometry)
             processes.append(start('trajectory_publisher', 'trajectory_publisher.yaml',
-                                   ['-p', f'duration:={seconds}', '-p', 'start_delay:=4.0']))
+                                   ['-p', f'duration:={seconds}', '-p', 'start_delay:=4.0',
+                                    '-p', 'anchor:=fixed']))
             waited = time.monotonic()
             while not collector.record.references or max(
                     r.t for r in collector.record.references.values()) - min(
