@@ -313,13 +313,17 @@ def test_the_command_is_the_first_planned_input_about_the_reference():
 
 def test_a_cut_command_is_said_and_no_solution_keeps_no_multipliers():
     preview, reference = circle_at(4.0)
-    law = Mpc(replace(CONFIG, max_linear_acceleration=0.5))
-    # the yaw rate onto the wheels' limit (the solver meets it to 1e-6): a cut
+    law = Mpc(CONFIG)
+    # 0.2 m to the left, turned 1 rad right, slow: the plan's first yaw rate is 2e-5 rad/s
+    # beyond what the wheels allow at its speed (the solver meets the bound to 1e-6); it
+    # is put onto the wheels' limit, and that is a cut, though the QP had a solution
     c, s = math.cos(reference.heading), math.sin(reference.heading)
-    pose = Pose2D(reference.x - 0.4 * s, reference.y + 0.4 * c, reference.heading + 0.5)
-    out = law.step(MeasuredState(pose, 0.15), reference, MpcMemory(0.15), DT, preview)
+    pose = Pose2D(reference.x - 0.2 * s, reference.y + 0.2 * c, reference.heading - 1.0)
+    out = law.step(MeasuredState(pose, 0.05), reference, MpcMemory(0.05), DT, preview)
     left, right = WHEELS.wheel_speeds(out.command)
     assert max(abs(left), abs(right)) <= WHEELS.max_wheel_speed * (1 + 1e-12)
+    assert max(abs(left), abs(right)) == pytest.approx(WHEELS.max_wheel_speed, rel=1e-12)
+    assert out.memory.solution is not None and out.memory.saturated is True
     here = MeasuredState(Pose2D(reference.x, reference.y, reference.heading), 0.9)
     none = law.step(here, reference, MpcMemory(0.9), DT, preview)
     assert none.memory.solution is None and none.memory.dual is None
