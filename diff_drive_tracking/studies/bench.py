@@ -441,11 +441,6 @@ def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
         end_context(context)
 
 
-def percentile(values: List[float], share: float) -> float:
-    """Return the ``share`` quantile of ``values`` (nearest rank); NaN when empty."""
-    return nearest_rank(values, share)
-
-
 def controller(values: Dict[str, object]):
     """Return a factory of the controller on sim time, odometry trigger, with ``values``."""
     def make(context):
@@ -548,7 +543,7 @@ def run_bench(repeats: int = 3, quick: bool = False,
             add(Figure(f'odometry answered across processes, {rate:g} Hz', '%',
                        shares['controller'], 'relay', shares['relay']))
             for share in (0.5, 0.99):
-                late = {who: tuple(1e3 * percentile(latencies, share) for _, latencies in found)
+                late = {who: tuple(1e3 * nearest_rank(latencies, share) for _, latencies in found)
                         for who, found in runs.items()}
                 add(Figure(f'answer latency, p{100 * share:g}, {rate:g} Hz', 'ms',
                            late['controller'], 'relay', late['relay']))

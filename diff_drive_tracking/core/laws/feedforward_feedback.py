@@ -387,7 +387,8 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
         # the heading loop at low speed no faster than turn_gain (see the module doc)
         floor = max(floor, math.hypot(u1, u2) / config.turn_gain)
     sigma = clamp(float(reference.speed) / config.min_speed, 1.0)
-    if abs(v_integrated) >= floor:
+    guarded = not abs(v_integrated) >= floor    # omega is the guard's, not eq. (16)'s
+    if not guarded:
         omega = lateral / v_integrated
     else:
         omega = lateral * sigma / floor
@@ -405,7 +406,7 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
         # Below the floor omega is the guard's heading loop, no arc: it and v are clamped
         # each alone first, and the wheels' limit then scales both (module doc)
         turning = omega
-        if abs(v_integrated) < floor:
+        if guarded:
             v = clamp(v, config.max_linear_speed)
             turning = clamp(omega, config.max_angular_speed)
         scale = limit_scale(Twist2D(v, turning), config.max_linear_speed,
@@ -563,9 +564,9 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
     if config.turn_gain:
         floor = np.maximum(floor, np.hypot(u1, u2) / config.turn_gain)
     sigma = min(max(float(reference.speed) / config.min_speed, -1.0), 1.0)
+    guarded = ~(np.abs(v_integrated) >= floor)     # omega is the guard's, not eq. (16)'s
     with np.errstate(divide='ignore', invalid='ignore'):
-        omega = np.where(np.abs(v_integrated) >= floor, lateral / v_integrated,
-                         lateral * sigma / floor)
+        omega = np.where(guarded, lateral * sigma / floor, lateral / v_integrated)
     limited_vdot = clamp_batch(vdot, config.max_linear_acceleration)
     command_v = unlimited_v = v_integrated + limited_vdot * dt
     if config.direction == 'reference' and sigma != 0.0:
@@ -576,7 +577,6 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
                                       - config.max_linear_acceleration * dt)
         command_v = np.where(opposed, braked, command_v)
     if config.saturation == 'curvature':
-        guarded = ~(np.abs(v_integrated) >= floor)
         command_v = np.where(guarded, clamp_batch(command_v, config.max_linear_speed),
                              command_v)
         turning = np.where(guarded, clamp_batch(omega, config.max_angular_speed), omega)
