@@ -105,6 +105,12 @@ def test_tune_prints_the_table_and_refuses_a_law_without_gains(capsys):
     assert report['best'] == report['candidates'][0]
     assert report['best']['cost'] <= report['baseline']['cost']
     assert 'gain_source: poles' in report['snippet']
+    # a TPE budget below one batch of proposals names the option the user gave
+    assert main(['tune', 'paper_circle', '--law', 'fb', '--optimizer', 'tpe',
+                 '--trials', '8']) == 2
+    assert capsys.readouterr().err.strip() == (
+        'ddt: error: --trials must be at least 12 with --optimizer tpe (the sampler '
+        'proposes 12 points at a time), got 8')
 
 
 def test_the_optimizer_is_seeded_keeps_its_budget_and_scores_as_the_grid_does(
