@@ -185,8 +185,8 @@
     #   paper). (range [0, 1000])
     turn_gain: 5.0
     # laws ff, fb, ff_fb: reference: a robot driving the reference backwards (facing away from it)
-    #   brakes and turns round; free: either sense, as eq. (16) allows (the paper). (one of free,
-    #   reference)
+    #   backs on while it turns to the reference heading, then drives its way; free: either sense,
+    #   as eq. (16) allows (the paper). (one of free, reference)
     direction: reference
     # Wheel radius of the base [m], for the wheel limit. (range (0, 10])
     wheel_radius: 0.033

@@ -1,5 +1,6 @@
 """The tracking law of eqs. (9)-(16): structure, transform, guards and limits."""
 
+from dataclasses import replace
 import math
 import re
 
@@ -183,20 +184,54 @@ def test_above_its_floor_the_turn_gain_leaves_eq_16_as_it_is():
     assert control_step(ControllerConfig(turn_gain=5.0), robot, ref, ref.speed, DT) == plain
 
 
-def test_driving_the_reference_backwards_brakes_at_the_acceleration_limit_to_rest():
+@pytest.mark.parametrize('turned', [math.pi - 0.4, -(math.pi - 0.4)])
+def test_driving_the_reference_backwards_backs_on_and_turns_towards_its_heading(turned):
     ref = Circle().sample(1.0)
-    # on the reference, facing away from it, driving its way backwards (the other solution
-    # of eqs. 9-16): the paper's law holds it there
-    backwards = MeasuredState(Pose2D(ref.x, ref.y, ref.heading + math.pi), -ref.speed)
+    # on the reference, turned by 2.74 rad either way, driving its way backwards (the other
+    # solution of eqs. 9-16): the paper's law holds it there
+    theta = ref.heading + turned
+    backwards = MeasuredState(Pose2D(ref.x, ref.y, theta), -ref.speed)
     free = control_step(ControllerConfig(), backwards, ref, -ref.speed, DT)
-    assert free.command.v == pytest.approx(-ref.speed, abs=1e-3)
-    config = ControllerConfig(direction='reference', max_linear_acceleration=2.0)
+    assert free.command.v < -0.9 * ref.speed
+    # the reference direction keeps eq. (16)'s speed, and its yaw rate is the guard's
+    # heading loop towards the reference's heading, the shorter way round
+    config = ControllerConfig(direction='reference', turn_gain=5.0, max_angular_speed=50.0)
     out = control_step(config, backwards, ref, -ref.speed, DT)
-    assert out.command.v == pytest.approx(-ref.speed + 2.0 * DT, rel=1e-12)
-    assert out.saturated and out.vdot == pytest.approx(2.0)
-    # and it does not pass through zero into the reverse of the reverse
-    nearly = control_step(config, backwards, ref, -0.01, DT)
-    assert nearly.command.v == 0.0
+    assert out.command.v == free.command.v and out.vdot == free.vdot
+    demand = math.hypot(*out.u)
+    loop = demand / max(config.min_speed, demand / config.turn_gain)
+    assert loop == pytest.approx(5.0)
+    assert out.command.omega == pytest.approx(-loop * turned, rel=1e-12)
+    assert not out.saturated
+    # with the curvature saturation it is no arc: omega is clamped alone, v is kept
+    tight = replace(config, saturation='curvature', max_angular_speed=2.0)
+    out = control_step(tight, backwards, ref, -ref.speed, DT)
+    assert out.command.v == free.command.v
+    assert out.command.omega == math.copysign(2.0, -turned) and out.saturated
+
+
+@pytest.mark.parametrize('short, u_way', [(0.05, True), (0.4, False)])
+def test_facing_nearly_away_the_reference_direction_turns_the_way_u_points(short, u_way):
+    ref = Circle().sample(1.0)
+    # turned by pi - short, so the shorter way round to the reference's heading is negative;
+    # 0.3 m to the right of the reference as the robot faces, so U points to its left
+    theta = ref.heading + math.pi - short
+    left = (-math.sin(theta), math.cos(theta))
+    robot = MeasuredState(Pose2D(ref.x - 0.3 * left[0], ref.y - 0.3 * left[1], theta),
+                          -ref.speed)
+    config = ControllerConfig(direction='reference', turn_gain=5.0, max_angular_speed=50.0)
+    out = control_step(config, robot, ref, -ref.speed, DT)
+    u1, u2 = out.u
+    assert -math.sin(theta) * u1 + math.cos(theta) * u2 > 0.0      # U points left
+    demand = math.hypot(u1, u2)
+    loop = demand / max(config.min_speed, demand / config.turn_gain)
+    if u_way:
+        # within 18 degrees of away, the two ways about as long: the way U points, the
+        # longer one by 2 short
+        assert out.command.omega == pytest.approx(loop * (math.pi + short), rel=1e-12)
+    else:
+        # beyond it the shorter way, although U points the other
+        assert out.command.omega == pytest.approx(-loop * (math.pi - short), rel=1e-12)
 
 
 def test_a_robot_facing_the_reference_way_may_still_back_off_a_little():

@@ -16,7 +16,7 @@ REAL_BASE = {
     'integral_time': 4.0,              # [s] integral action on the position error
     'saturation': 'curvature',         # scale v and omega together, wheels included
     'turn_gain': 5.0,                  # [1/s] the heading loop at low speed, bounded
-    'direction': 'reference',          # drive the reference's way round, never backwards
+    'direction': 'reference',          # end facing the reference's way, not backwards
 }
 
 # the closed-loop poles of eq. (13) for a real base, the same on both axes: what the tuning

@@ -46,10 +46,19 @@ Corner cases handled here, not by the caller:
   and does once it is there (after a turn of the robot by about pi, or a late start).
   With ``reference``, when the integrated v has the sign opposite to sigma while the
   robot faces away from the reference's heading (sigma (cos(theta) xdot_d +
-  sin(theta) ydot_d) < 0), the integrator brakes towards 0 at max_linear_acceleration
-  instead, without passing through it; at rest the guard turns the robot round, and it
-  drives the reference's way. A robot facing the reference's way may still back off (it
-  is ahead of the reference, say); ``free`` (the paper's) allows either sense always.
+  sin(theta) ydot_d) < 0), v is still eq. (16)'s, but omega is the guard's heading loop
+  towards the reference's heading instead: omega = (|U| / floor) wrap(theta_d - theta),
+  the gain the guard has towards U (k_t once |U| / k_t is above min_speed), the
+  shorter way round; facing within ``NEARLY_AWAY`` (18 degrees) of exactly away, where
+  the two ways are about as long, the way U points (to the side where the reference is,
+  as Kanayama's e_y term decides where sin(e_theta) vanishes). So the robot backs on
+  towards the reference while it turns to face its way, as a robot turned round behind
+  the reference does with Kanayama's law; once it faces the reference's way
+  (|theta_d - theta| < pi / 2) the rule ends, v passes through zero where U asks, and it
+  drives the reference's way. Braking to rest first and turning on the spot instead
+  leaves the robot standing while the reference runs on (docs/robustness.md, section 7).
+  A robot facing the reference's way may still back off (it is ahead of the reference,
+  say); ``free`` (the paper's) allows either sense always.
 - **Saturation.** vdot is clamped to max_linear_acceleration. Then, with ``saturation:
   independent`` (the paper's), the speed integrator is clamped to max_linear_speed and omega
   to max_angular_speed, each on its own; with ``saturation: curvature`` v and omega are
@@ -57,8 +66,9 @@ Corner cases handled here, not by the caller:
   (:func:`.limits.limit_scale`), so the curvature omega / v stays the commanded one. Below
   the divisor's floor, though, omega is the zero-speed guard's heading loop, and omega / v
   is no arc the robot is to follow: there v and omega are each clamped to their own limit
-  first, and only the wheels' limit scales both. Scaling v down by the yaw-rate limit as
-  well stalled the robot while it turned towards a reference it had to catch up with.
+  first, and only the wheels' limit scales both (so too where the reference direction
+  sets omega). Scaling v down by the yaw-rate limit as well stalled the robot while it
+  turned towards a reference it had to catch up with.
   Either way the integrator holds the speed that was sent (back-calculation: it cannot
   wind up beyond what the base was asked to do).
 - **Integral action** (``integral_time`` T_i > 0, with feedback only). A persistent
@@ -92,6 +102,10 @@ from ..estimation import EstimatorConfig
 from ..model import DiffDriveGeometry, Twist2D
 from ..trajectories import ReferenceSample
 from ..trajectories.reference import MOVING
+
+# [rad] facing away from the reference's heading within this of exactly, the two ways
+# round differ by less than 2 NEARLY_AWAY: the reference direction turns the way U points
+NEARLY_AWAY = 0.1 * math.pi
 
 DIRECTIONS = ('free', 'reference')   # the sense of travel: any (eq. 16), the reference's
 
@@ -397,10 +411,14 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
     v = unlimited_v = v_integrated + limited_vdot * dt
     if (config.direction == 'reference' and sigma * v < 0.0 and
             sigma * (c * reference.vx + s * reference.vy) < 0.0):
-        # driving the reference backwards, facing away from it: brake to a standstill,
-        # where the guard turns the robot round (see the module doc)
-        against = -1.0 if sigma > 0.0 else 1.0     # the sign of the wrong sense
-        v = against * max(0.0, against * v_integrated - config.max_linear_acceleration * dt)
+        # driving the reference backwards, facing away from it: back on towards it, and
+        # turn towards the reference's heading with the guard's heading loop (module doc)
+        turn = reference.heading - theta
+        turn = math.atan2(math.sin(turn), math.cos(turn))       # the shorter way round
+        if abs(turn) > math.pi - NEARLY_AWAY and lateral * sigma * turn < 0.0:
+            turn -= math.copysign(2.0 * math.pi, turn)           # the way U points
+        omega = math.hypot(u1, u2) / floor * turn
+        guarded = True
     if config.saturation == 'curvature':
         # one factor for v and omega keeps the curvature; the wheels' limit included.
         # Below the floor omega is the guard's heading loop, no arc: it and v are clamped
@@ -570,12 +588,14 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
     limited_vdot = clamp_batch(vdot, config.max_linear_acceleration)
     command_v = unlimited_v = v_integrated + limited_vdot * dt
     if config.direction == 'reference' and sigma != 0.0:
-        against = -1.0 if sigma > 0.0 else 1.0
         opposed = (sigma * command_v < 0.0) & (sigma * (c * reference.vx + s * reference.vy)
                                                < 0.0)
-        braked = against * np.maximum(0.0, against * v_integrated
-                                      - config.max_linear_acceleration * dt)
-        command_v = np.where(opposed, braked, command_v)
+        turn = reference.heading - theta
+        turn = np.arctan2(np.sin(turn), np.cos(turn))
+        other_way = (np.abs(turn) > math.pi - NEARLY_AWAY) & (lateral * sigma * turn < 0.0)
+        turn = np.where(other_way, turn - np.copysign(2.0 * math.pi, turn), turn)
+        omega = np.where(opposed, np.hypot(u1, u2) / floor * turn, omega)
+        guarded = guarded | opposed
     if config.saturation == 'curvature':
         command_v = np.where(guarded, clamp_batch(command_v, config.max_linear_speed),
                              command_v)

@@ -209,8 +209,9 @@ SPECS = (
          'localization or a lagging base can follow; 0 leaves only min_speed (the '
          'paper).', 0.0, 1e3, unit='1/s'),
     Spec('direction', REAL_BASE['direction'], 'laws ff, fb, ff_fb: reference: a robot '
-         'driving the reference backwards (facing away from it) brakes and turns round; '
-         'free: either sense, as eq. (16) allows (the paper).', choices=DIRECTIONS),
+         'driving the reference backwards (facing away from it) backs on while it turns '
+         'to the reference heading, then drives its way; free: either sense, as eq. (16) '
+         'allows (the paper).', choices=DIRECTIONS),
     Spec('wheel_radius', 0.033, 'Wheel radius of the base [m], for the wheel limit.', 0.0,
          10.0, exclusive_minimum=True, unit='m'),
     Spec('track_width', 0.160, 'Distance between the wheels [m], for the wheel limit.', 0.0,
