@@ -28,6 +28,9 @@ SETTINGS = {
     'integral, independent limits': {'integral_time': 2.0, 'integral_band': 1.0,
                                      'integral_limit': 0.05},
     'wheel limit': {'saturation': 'curvature', 'direction': 'reference', 'geometry': NARROW},
+    # the reference direction's heading loop unclamped, so the way round shows in omega
+    'reference direction, wide yaw limit': {'turn_gain': 5.0, 'direction': 'reference',
+                                            'max_angular_speed': 50.0},
 }
 
 
@@ -190,3 +193,24 @@ def test_a_scalar_law_run_by_run_is_each_runs_own_scalar_step(law, names, values
     first = scalar.step(measured, reference, scalar.start(measured), DT, preview)
     second = scalar.step(measured, reference, first.memory, DT, preview)
     assert (again[0][0], again[1][0]) == tuple(second.command)
+
+
+@pytest.mark.parametrize('law', [Law.FB, Law.FF_FB])
+def test_the_reference_directions_exact_ties_are_its_scalar_steps(law):
+    # backing, facing +x: U straight along the heading (the reference ahead on the robot's
+    # line, leaving along -x: no side to prefer), and a reference leaving square to the
+    # heading (no sense to oppose): the zeros the reference direction's tests meet
+    config = ControllerConfig(law=law, gains=Gains(9.0, 6.0, 4.0, 3.0), turn_gain=5.0,
+                              direction='reference', max_angular_speed=50.0)
+    gains = (config.gains.k1, config.gains.k2, config.gains.k3, config.gains.k4)
+    scalar = make_law(config)
+    for ref in (ReferenceSample(1.0, 0.5, 0.0, -0.2, 0.0, 0.0, 0.0, 0.0, 0.0),
+                ReferenceSample(1.0, 0.0, 0.3, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0)):
+        zero = np.zeros(1)
+        memory = paper.BatchMemory(np.full(1, -0.1), zero, zero, zero, np.zeros(1, bool))
+        out_v, out_omega, _ = paper.step_batch(config, gains, zero, zero, zero,
+                                               np.full(1, -0.1), ref, memory, DT)
+        step = scalar.step(MeasuredState(Pose2D(0.0, 0.0, 0.0), -0.1), ref,
+                           Memory(-0.1, 0.0, 0.0, 0.0, False), DT)
+        assert out_v[0] == pytest.approx(step.command.v, abs=SAME)
+        assert out_omega[0] == pytest.approx(step.command.omega, abs=SAME)

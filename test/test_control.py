@@ -234,6 +234,34 @@ def test_facing_nearly_away_the_reference_direction_turns_the_way_u_points(short
         assert out.command.omega == pytest.approx(-loop * (math.pi - short), rel=1e-12)
 
 
+def test_u_straight_along_the_heading_keeps_the_shorter_way_round():
+    # facing +x and backing, the reference ahead on the robot's own line and leaving along
+    # -x (no y offset or motion): U has no part across the heading (lateral is 0)
+    ref = ReferenceSample(1.0, 0.5, 0.0, -0.2, 0.0, 0.0, 0.0, 0.0, 0.0)
+    robot = MeasuredState(Pose2D(0.0, 0.0, 0.0), -0.1)
+    config = ControllerConfig(direction='reference', turn_gain=5.0, max_angular_speed=50.0)
+    out = control_step(config, robot, ref, -0.1, DT)
+    assert out.u[1] == 0.0 and out.command.v < 0.0
+    demand = math.hypot(*out.u)
+    loop = demand / max(config.min_speed, demand / config.turn_gain)
+    # turned by exactly pi: the shorter way is atan2's, +pi; no side of U to prefer
+    assert out.command.omega == pytest.approx(loop * math.pi, rel=1e-12)
+
+
+def test_a_speed_cut_at_its_limit_reports_the_rate_the_integrator_moved_by():
+    ref = Circle().sample(1.0)
+    # well behind the reference at the speed limit, asked to speed up further: the
+    # integrator holds the limit, and vdot says how it moved (back-calculation)
+    along = (ref.vx / ref.speed, ref.vy / ref.speed)
+    behind = MeasuredState(Pose2D(ref.x - 0.5 * along[0], ref.y - 0.5 * along[1],
+                                  ref.heading), 0.29)
+    config = ControllerConfig(max_linear_speed=0.3)
+    out = control_step(config, behind, ref, 0.29, DT)
+    assert out.command.v == 0.3 and out.saturated
+    assert out.vdot == (0.3 - 0.29) / DT
+    assert math.cos(ref.heading) * out.u[0] + math.sin(ref.heading) * out.u[1] > out.vdot
+
+
 def test_a_robot_facing_the_reference_way_may_still_back_off_a_little():
     ref = Circle().sample(1.0)
     # ahead of the reference and facing along it: slowing through zero into a short
