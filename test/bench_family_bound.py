@@ -15,11 +15,18 @@ line (either sense of travel), so the distance left is at least the rest. A run 
 either law below the bound at any sample would mean the bound is wrong: the script then
 stops with that member's number.
 
+With ``--rows FILE``, the rows of ``ddt benchmark --suite robust --json``, it prints instead
+what an oracle would reach that picked, member by member, the law of least timed RMSE:
+the median of that least RMSE over Kanayama's median.
+
     .venv/bin/python test/bench_family_bound.py [--members N] [--seed S] [--jobs J]
+    .venv/bin/ddt benchmark --suite robust --json > rows.json
+    .venv/bin/python test/bench_family_bound.py --rows rows.json
 """
 
 import argparse
 from concurrent.futures import ProcessPoolExecutor
+import json
 import math
 
 from diff_drive_tracking.core.disturbance import ModelUncertainty, PoseKick, VelocityDisturbance
@@ -93,13 +100,39 @@ def measure(job):
     return (*rmse, float(np.sqrt(np.mean(bound ** 2))))
 
 
+def oracle(path: str) -> None:
+    """Print the median of the least timed RMSE of the laws, member by member."""
+    members = {}
+    try:
+        with open(path) as f:
+            rows = json.load(f)
+        for r in rows:
+            members.setdefault(r['scenario'], {})[r['law']] = math.hypot(r['rmse_x'],
+                                                                        r['rmse_y'])
+    except (OSError, ValueError, TypeError, KeyError) as error:
+        raise SystemExit(f'{path}: not the rows of ddt benchmark --json ({error!r})')
+    if not members or not all('kanayama' in m for m in members.values()):
+        raise SystemExit(f'{path}: no rows, or a member without Kanayama\'s')
+    laws = sorted(next(iter(members.values())))
+    least = np.median([min(m.values()) for m in members.values()])
+    kanayama = np.median([m['kanayama'] for m in members.values()])
+    print(f'{len(members)} members, laws {", ".join(laws)}: the least timed RMSE member by '
+          f'member, p50 {1e3 * least:.2f} mm, {least / kanayama:.3f}x Kanayama '
+          f'({1e3 * kanayama:.2f} mm)')
+
+
 def main():
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--members', type=int, default=60)
     parser.add_argument('--seed', type=int, default=HELD_OUT_SEED)
     parser.add_argument('--jobs', type=int, default=2)
+    parser.add_argument('--rows', metavar='FILE',
+                        help='rows of ddt benchmark --json: print the oracle instead')
     args = parser.parse_args()
+    if args.rows:
+        oracle(args.rows)
+        return
     with ProcessPoolExecutor(args.jobs) as pool:
         results = np.array(list(pool.map(measure, [(args.seed, i)
                                                    for i in range(args.members)])))
