@@ -107,12 +107,12 @@ def oracle(path: str) -> None:
         with open(path) as f:
             rows = json.load(f)
         for r in rows:
-            members.setdefault(r['scenario'], {})[r['law']] = math.hypot(r['rmse_x'],
-                                                                        r['rmse_y'])
+            distance = math.hypot(r['rmse_x'], r['rmse_y'])
+            members.setdefault(r['scenario'], {})[r['law']] = distance
     except (OSError, ValueError, TypeError, KeyError) as error:
         raise SystemExit(f'{path}: not the rows of ddt benchmark --json ({error!r})')
     if not members or not all('kanayama' in m for m in members.values()):
-        raise SystemExit(f'{path}: no rows, or a member without Kanayama\'s')
+        raise SystemExit(f'{path}: no rows, or a member without a kanayama row')
     laws = sorted(next(iter(members.values())))
     least = np.median([min(m.values()) for m in members.values()])
     kanayama = np.median([m['kanayama'] for m in members.values()])
