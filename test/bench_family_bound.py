@@ -16,8 +16,9 @@ either law below the bound at any sample would mean the bound is wrong: the scri
 stops with that member's number.
 
 With ``--rows FILE``, the rows of ``ddt benchmark --suite robust --json``, it prints instead
-what an oracle would reach that picked, member by member, the law of least timed RMSE:
-the median of that least RMSE over Kanayama's median.
+what an oracle would reach that picked, member by member, the law of least timed RMSE
+(the median of that least RMSE over Kanayama's median), and on how many members each law
+is that law.
 
     .venv/bin/python test/bench_family_bound.py [--members N] [--seed S] [--jobs J]
     .venv/bin/ddt benchmark --suite robust --json > rows.json
@@ -119,6 +120,9 @@ def oracle(path: str) -> None:
     print(f'{len(members)} members, laws {", ".join(laws)}: the least timed RMSE member by '
           f'member, p50 {1e3 * least:.2f} mm, {least / kanayama:.3f}x Kanayama '
           f'({1e3 * kanayama:.2f} mm)')
+    lowest = [min(m, key=m.get) for m in members.values()]
+    print('members on which each law has the least timed RMSE: ' +
+          ', '.join(f'{law} {lowest.count(law)}' for law in laws if law in lowest))
 
 
 def main():
