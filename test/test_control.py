@@ -184,6 +184,12 @@ def test_above_its_floor_the_turn_gain_leaves_eq_16_as_it_is():
     assert control_step(ControllerConfig(turn_gain=5.0), robot, ref, ref.speed, DT) == plain
 
 
+def heading_loop_gain(config, out):
+    """Return the zero-speed guard's heading-loop gain |U| / floor of a step [1/s]."""
+    demand = math.hypot(*out.u)
+    return demand / max(config.min_speed, demand / config.turn_gain)
+
+
 @pytest.mark.parametrize('turned', [math.pi - 0.4, -(math.pi - 0.4)])
 def test_driving_the_reference_backwards_backs_on_and_turns_towards_its_heading(turned):
     ref = Circle().sample(1.0)
@@ -198,8 +204,7 @@ def test_driving_the_reference_backwards_backs_on_and_turns_towards_its_heading(
     config = ControllerConfig(direction='reference', turn_gain=5.0, max_angular_speed=50.0)
     out = control_step(config, backwards, ref, -ref.speed, DT)
     assert out.command.v == free.command.v and out.vdot == free.vdot
-    demand = math.hypot(*out.u)
-    loop = demand / max(config.min_speed, demand / config.turn_gain)
+    loop = heading_loop_gain(config, out)
     assert loop == pytest.approx(5.0)
     assert out.command.omega == pytest.approx(-loop * turned, rel=1e-12)
     assert not out.saturated
@@ -223,8 +228,7 @@ def test_facing_nearly_away_the_reference_direction_turns_the_way_u_points(short
     out = control_step(config, robot, ref, -ref.speed, DT)
     u1, u2 = out.u
     assert -math.sin(theta) * u1 + math.cos(theta) * u2 > 0.0      # U points left
-    demand = math.hypot(u1, u2)
-    loop = demand / max(config.min_speed, demand / config.turn_gain)
+    loop = heading_loop_gain(config, out)
     if u_way:
         # within 18 degrees of away, the two ways about as long: the way U points, the
         # longer one by 2 short
@@ -242,10 +246,9 @@ def test_u_straight_along_the_heading_keeps_the_shorter_way_round():
     config = ControllerConfig(direction='reference', turn_gain=5.0, max_angular_speed=50.0)
     out = control_step(config, robot, ref, -0.1, DT)
     assert out.u[1] == 0.0 and out.command.v < 0.0
-    demand = math.hypot(*out.u)
-    loop = demand / max(config.min_speed, demand / config.turn_gain)
-    # turned by exactly pi: the shorter way is atan2's, +pi; no side of U to prefer
-    assert out.command.omega == pytest.approx(loop * math.pi, rel=1e-12)
+    loop = heading_loop_gain(config, out)
+    # turned by exactly pi: no side of U to prefer, and the wrap's [-pi, pi) gives -pi
+    assert out.command.omega == pytest.approx(-loop * math.pi, rel=1e-12)
 
 
 def test_a_speed_cut_at_its_limit_reports_the_rate_the_integrator_moved_by():

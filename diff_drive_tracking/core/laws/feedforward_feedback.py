@@ -99,7 +99,7 @@ import numpy as np
 from .base import Law, LawStep, MeasuredState, Preview, TrackingLaw
 from .limits import clamp, clamp_batch, limit_scale, limit_scale_batch, SATURATIONS
 from ..estimation import EstimatorConfig
-from ..model import DiffDriveGeometry, Twist2D
+from ..model import DiffDriveGeometry, Twist2D, wrap_angle
 from ..trajectories import ReferenceSample
 from ..trajectories.reference import MOVING
 
@@ -413,8 +413,7 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
             sigma * (c * reference.vx + s * reference.vy) < 0.0):
         # driving the reference backwards, facing away from it: back on towards it, and
         # turn towards the reference's heading with the guard's heading loop (module doc)
-        turn = reference.heading - theta
-        turn = math.atan2(math.sin(turn), math.cos(turn))       # the shorter way round
+        turn = wrap_angle(reference.heading - theta)            # the shorter way round
         if abs(turn) > math.pi - NEARLY_AWAY and lateral * sigma * turn < 0.0:
             turn -= math.copysign(2.0 * math.pi, turn)           # the way U points
         omega = math.hypot(u1, u2) / floor * turn
@@ -590,8 +589,7 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
     if config.direction == 'reference' and sigma != 0.0:
         opposed = (sigma * command_v < 0.0) & (sigma * (c * reference.vx + s * reference.vy)
                                                < 0.0)
-        turn = reference.heading - theta
-        turn = np.arctan2(np.sin(turn), np.cos(turn))
+        turn = wrap_angle(reference.heading - theta)
         other_way = (np.abs(turn) > math.pi - NEARLY_AWAY) & (lateral * sigma * turn < 0.0)
         turn = np.where(other_way, turn - np.copysign(2.0 * math.pi, turn), turn)
         omega = np.where(opposed, np.hypot(u1, u2) / floor * turn, omega)
