@@ -266,8 +266,7 @@ def progress_lines():
 def run_tune_command(args) -> str:
     """Search the gains of one law over scenarios; return the table and the YAML snippet."""
     from .studies.family import family
-    from .studies.tune import (format_tuning, held_out_costs, optimize, parameter_snippet,
-                               TRIAL_BATCH, tune)
+    from .studies.tune import format_tuning, held_out_costs, optimize, parameter_snippet, tune
     scenarios = [load_scenario(name) for name in args.scenarios]
     if args.family:
         scenarios += family(args.family, args.family_seed)
@@ -276,10 +275,6 @@ def run_tune_command(args) -> str:
     law = Law(args.law)
     if not args.effort_weight >= 0.0:
         raise CommandError(f'--effort-weight must be >= 0 s^2, got {args.effort_weight}')
-    if args.optimizer == 'tpe' and args.trials < TRIAL_BATCH:
-        raise CommandError(f'--trials must be at least {TRIAL_BATCH} with --optimizer tpe '
-                           f'(the sampler proposes {TRIAL_BATCH} points at a time), '
-                           f'got {args.trials}')
     with sweep_pool(args) as pool:
         try:
             if args.optimizer == 'tpe':

@@ -3,6 +3,7 @@
 from dataclasses import replace
 import json
 import math
+import re
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.cli import main
@@ -105,12 +106,12 @@ def test_tune_prints_the_table_and_refuses_a_law_without_gains(capsys):
     assert report['best'] == report['candidates'][0]
     assert report['best']['cost'] <= report['baseline']['cost']
     assert 'gain_source: poles' in report['snippet']
-    # a TPE budget below one batch of proposals names the option the user gave
+    # a TPE budget below one batch of proposals says the least number of trials
     assert main(['tune', 'paper_circle', '--law', 'fb', '--optimizer', 'tpe',
                  '--trials', '8']) == 2
     assert capsys.readouterr().err.strip() == (
-        'ddt: error: --trials must be at least 12 with --optimizer tpe (the sampler '
-        'proposes 12 points at a time), got 8')
+        'ddt: error: the TPE sampler proposes 12 points at a time: give at least 12 trials '
+        '(and a batch of at least 1), got 8')
 
 
 def test_the_optimizer_is_seeded_keeps_its_budget_and_scores_as_the_grid_does(
@@ -130,7 +131,9 @@ def test_the_optimizer_is_seeded_keeps_its_budget_and_scores_as_the_grid_does(
     assert best.cost == evaluate(runs, first.space, [best.parameters])[0].cost
     assert best.cost == pytest.approx(scalar_cost(runs, first.space, best.parameters),
                                       rel=1e-9)
-    with pytest.raises(ValueError, match='batch <= trials'):
+    with pytest.raises(ValueError, match=re.escape(
+            'the TPE sampler proposes 3 points at a time: give at least 3 trials (and a '
+            'batch of at least 1), got 2')):
         optimize(short_scenarios, Law.KANAYAMA, trials=2, batch=3)
 
 

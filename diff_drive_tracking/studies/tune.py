@@ -369,7 +369,8 @@ def optimize(scenarios: Sequence[Scenario], law: Law, space: Optional[str] = Non
         msg = 'tuning needs at least one scenario'
         raise ValueError(msg)
     if not (1 <= batch <= trials):
-        msg = f'the optimizer needs 1 <= batch <= trials, got batch {batch}, trials {trials}'
+        msg = (f'the TPE sampler proposes {batch} points at a time: give at least {batch} '
+               f'trials (and a batch of at least 1), got {trials}')
         raise ValueError(msg)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=batch,
