@@ -30,7 +30,7 @@ from concurrent.futures import ProcessPoolExecutor
 import json
 import math
 
-from diff_drive_tracking.core.disturbance import ModelUncertainty, PoseKick, VelocityDisturbance
+from diff_drive_tracking.core.disturbance import PoseKick, VelocityDisturbance
 from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.benchmark import load_suite, with_gains
@@ -50,13 +50,11 @@ def first_disturbance(scenario) -> float:
 
 def lower_bound(scenario, t: np.ndarray, x_ref: np.ndarray, y_ref: np.ndarray) -> np.ndarray:
     """Return per sample a distance [m] below the error of any law (module doc)."""
-    radius, track = 1.0, 1.0
-    for event in scenario.disturbances.events:
-        if isinstance(event, ModelUncertainty) and event.active(0.0):
-            radius, track = radius * event.wheel_radius_scale, track * event.track_width_scale
     c, g = scenario.controller, scenario.robot
+    real = scenario.disturbances.geometry(0.0, g)                # the base's own wheels
+    radius, track = real.wheel_radius / g.wheel_radius, real.track_width / g.track_width
     period, dead = scenario.control_period, scenario.actuators.dead_time
-    wheels = g.max_wheel_speed * g.wheel_radius * radius         # [m/s] either wheel
+    wheels = real.max_wheel_speed * real.wheel_radius            # [m/s] either wheel
     fine = np.arange(0.0, t[-1] - t[0] + 2.0 * FINE, FINE)
     acting = np.maximum(0.0, fine - dead)
     # the command of period k is at most max_linear_acceleration (k + 1) periods fast
@@ -64,8 +62,7 @@ def lower_bound(scenario, t: np.ndarray, x_ref: np.ndarray, y_ref: np.ndarray) -
                            c.max_linear_acceleration * period * (np.floor(acting / period)
                                                                  + 1.0))
     speed = np.where(fine >= dead, np.minimum(commanded * radius, wheels), 0.0)
-    yaw_rate = min(c.max_angular_speed * radius / track,
-                   2.0 * wheels / (g.track_width * track))
+    yaw_rate = min(c.max_angular_speed * radius / track, 2.0 * wheels / real.track_width)
     turned = yaw_rate * np.maximum(0.0, fine - dead)               # [rad] at most by then
     start = scenario.initial_pose()
     bound = np.zeros_like(t)
