@@ -17,6 +17,8 @@ from diff_drive_tracking.core.laws import MeasuredState
 from diff_drive_tracking.core.model import Pose2D
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.core.trajectories import Line
+from diff_drive_tracking.studies.benchmark import load_suite, with_gains
+from diff_drive_tracking.studies.family import HELD_OUT_SEED, member
 import numpy as np
 import pytest
 
@@ -110,3 +112,17 @@ def test_the_conditional_integral_still_removes_a_wrong_wheel_radius():
                              controller=replace(scenario.controller, integral_time=0.0)))
     # measured: 0.24 mm with the integral, 0.43 mm without
     assert steady(scenario) < 0.75 * without
+
+
+def test_a_start_turned_round_behind_the_path_backs_on_while_it_turns():
+    # held-out member 39: a line, the robot at rest 0.26 m off its start, behind it and
+    # turned 2.2 rad from its heading; the robust suite's gains, the first 2 s
+    scenario = replace(member(HELD_OUT_SEED, 39), duration=2.0)
+    run = with_gains(scenario, Law.FF_FB, load_suite('robust').parameters[Law.FF_FB])
+    log = simulate(run).log
+    t, v = log.t, log.v_cmd
+    # it backs towards the path at once while it turns (measured: -0.19 m/s by 0.2 s) and
+    # drives forwards by 1 s (0.30 m/s); braked to rest instead, it stood for 1.5 s
+    assert v[t < 0.3].min() < -0.15
+    assert v[np.searchsorted(t, 1.0)] > 0.25
+    assert np.mean(np.abs(v[t < 1.5]) < 0.01) < 0.05     # measured: 1.3 %, braked 96 %
