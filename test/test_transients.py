@@ -126,3 +126,17 @@ def test_a_start_turned_round_behind_the_path_backs_on_while_it_turns():
     assert v[t < 0.3].min() < -0.15
     assert v[np.searchsorted(t, 1.0)] > 0.25
     assert np.mean(np.abs(v[t < 1.5]) < 0.01) < 0.05     # measured: 1.3 %, braked 96 %
+
+
+def test_a_start_turned_off_the_path_drives_while_it_turns_at_the_yaw_rate_limit():
+    # held-out member 51: a figure-eight, the robot at rest 0.23 m off its start and turned
+    # 1 rad; below the divisor's floor curvature saturation once scaled v down with the
+    # yaw rate (0.035 m/s at -2.84 rad/s 0.2 s in); now each is clamped alone and only the
+    # wheels' limit scales both (docs/robustness.md, section 5)
+    scenario = replace(member(HELD_OUT_SEED, 51), duration=1.0)
+    run = with_gains(scenario, Law.FF_FB, load_suite('robust').parameters[Law.FF_FB])
+    assert run.controller.saturation == 'curvature'
+    log = simulate(run).log
+    k = np.searchsorted(log.t, 0.2)
+    # measured: 0.183 m/s at -2.66 rad/s, the wheels' limit (0.183 + 2.66 * 0.08 = 0.396 m/s)
+    assert log.v_cmd[k] > 0.15 and abs(log.omega_cmd[k]) > 2.5
