@@ -34,7 +34,7 @@ from diff_drive_tracking.core.disturbance import PoseKick, VelocityDisturbance
 from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.benchmark import load_suite, with_gains
-from diff_drive_tracking.studies.family import HELD_OUT_SEED, member
+from diff_drive_tracking.studies.family import HELD_OUT_SEED, member, TRAINING_SEED
 import numpy as np
 
 FINE = 1e-3   # [s] the step of the speed and heading bounds' integrals
@@ -122,21 +122,33 @@ def oracle(path: str) -> None:
           ', '.join(f'{law} {lowest.count(law)}' for law in laws if law in lowest))
 
 
+def family_parser(doc: str) -> argparse.ArgumentParser:
+    """Return the options of the family benchmarks: --members, --seed, --jobs."""
+    parser = argparse.ArgumentParser(description=doc.split('\n\n')[0])
+    parser.add_argument('--members', type=int, default=60)
+    parser.add_argument('--seed', type=int, default=HELD_OUT_SEED,
+                        help=f'the family (default {HELD_OUT_SEED}, the held-out one; '
+                             f'{TRAINING_SEED} is the training family)')
+    parser.add_argument('--jobs', type=int, default=2)
+    return parser
+
+
+def over_members(measure, args) -> list:
+    """Return measure((seed, index)) of each member of the family, in ``--jobs`` processes."""
+    with ProcessPoolExecutor(args.jobs) as pool:
+        return list(pool.map(measure, [(args.seed, i) for i in range(args.members)]))
+
+
 def main():
     """Print the table."""
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--members', type=int, default=60)
-    parser.add_argument('--seed', type=int, default=HELD_OUT_SEED)
-    parser.add_argument('--jobs', type=int, default=2)
+    parser = family_parser(__doc__)
     parser.add_argument('--rows', metavar='FILE',
                         help='rows of ddt benchmark --json: print the oracle instead')
     args = parser.parse_args()
     if args.rows:
         oracle(args.rows)
         return
-    with ProcessPoolExecutor(args.jobs) as pool:
-        results = np.array(list(pool.map(measure, [(args.seed, i)
-                                                   for i in range(args.members)])))
+    results = np.array(over_members(measure, args))
     kanayama, paper, bound = np.median(results, axis=0)
     near = int(np.sum(results[:, 1] <= 1.1 * results[:, 2]))
     print(f'{args.members} members of the family of seed {args.seed}, timed RMSE p50 [mm]:')

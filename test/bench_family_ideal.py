@@ -34,17 +34,16 @@ law and the plan (the plan searched from each law's commands after the kick).
     .venv/bin/python test/bench_family_ideal.py --kicks
 """
 
-import argparse
 from concurrent.futures import ProcessPoolExecutor
 import math
 
-from bench_family_bound import first_disturbance, lower_bound
+from bench_family_bound import family_parser, first_disturbance, lower_bound, over_members
 from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.scenario import scenario_from_dict
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.benchmark import load_suite, with_gains
-from diff_drive_tracking.studies.family import (CONTROL_RATE, HELD_OUT_SEED, LIMITS, member,
-                                                PHYSICS_RATE, ROBOT)
+from diff_drive_tracking.studies.family import (CONTROL_RATE, LIMITS, member, PHYSICS_RATE,
+                                                ROBOT)
 import numpy as np
 from scipy.optimize import minimize
 
@@ -193,18 +192,14 @@ def kicks(jobs: int) -> None:
 
 def main():
     """Print the table."""
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--members', type=int, default=60)
-    parser.add_argument('--seed', type=int, default=HELD_OUT_SEED)
-    parser.add_argument('--jobs', type=int, default=2)
+    parser = family_parser(__doc__)
     parser.add_argument('--kicks', action='store_true',
                         help='plan the recovery from one kick on a line instead (module doc)')
     args = parser.parse_args()
     if args.kicks:
         kicks(args.jobs)
         return
-    with ProcessPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(measure, [(args.seed, i) for i in range(args.members)]))
+    results = over_members(measure, args)
     kanayama, paper = LAWS.index(Law.KANAYAMA), LAWS.index(Law.FF_FB)
 
     def rmse(before, after, samples):

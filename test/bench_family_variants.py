@@ -16,14 +16,13 @@ variants switch the guards of ``core/defaults.REAL_BASE`` back to the paper's (`
     .venv/bin/python test/bench_family_variants.py [--members N] [--seed S] [--jobs J]
 """
 
-import argparse
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
+from bench_family_bound import family_parser, over_members
 from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.benchmark import load_suite, row, with_gains
-from diff_drive_tracking.studies.family import HELD_OUT_SEED, member, TRAINING_SEED
+from diff_drive_tracking.studies.family import member
 import numpy as np
 
 RESAMPLES = 2000   # of the bootstrap interval of the ratio of medians
@@ -69,15 +68,8 @@ def measure(job):
 
 def main():
     """Print the table."""
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--members', type=int, default=60)
-    parser.add_argument('--seed', type=int, default=HELD_OUT_SEED,
-                        help=f'the family (default {HELD_OUT_SEED}, the held-out one; '
-                             f'{TRAINING_SEED} is the training family)')
-    parser.add_argument('--jobs', type=int, default=2)
-    args = parser.parse_args()
-    with ProcessPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(measure, [(args.seed, i) for i in range(args.members)]))
+    args = family_parser(__doc__).parse_args()
+    results = over_members(measure, args)
     kanayama = np.array([r['kanayama'][:2] for r in results])
     k_rmse, k_steady = np.median(kanayama, axis=0)
     print(f'{args.members} members of the family of seed {args.seed}; '
