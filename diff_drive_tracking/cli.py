@@ -435,7 +435,8 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
         return json.dumps([{'bag': str(run.path), 'scenario': run.scenario,
                             'law': run.law.value if run.law else None,
                             'pose_source': run.record.source, 'refused': run.record.refused,
-                            'counts': run.counts, **run.metrics.as_dict()} for run in runs],
+                            'counts': run.counts, 'lost_messages': run.lost_messages,
+                            **run.metrics.as_dict()} for run in runs],
                           indent=2)
     if len(runs) == 1:
         run = runs[0]
@@ -450,6 +451,8 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
     refused = sum(run.record.refused for run in runs)
     if refused:
         lines.append(f'{refused} messages held NaN or Inf and were left out')
+    lines.extend(f'bag {run.path}: the recorder lost {run.lost_messages} (the metrics are '
+                 'of what it received)' for run in runs if run.lost_messages)
     return '\n'.join(lines)
 
 
@@ -467,12 +470,12 @@ def run_record(args: argparse.Namespace) -> int:
     """Record until SIGINT or SIGTERM (the recorder node, configured from the flags)."""
     from .nodes.node_main import run
     from .nodes.parameters import overrides
-    from .nodes.recorder import Recorder
+    from .nodes.recorder import record, Recorder
     values = {'output': args.output, 'topics': args.topics, 'scenario': args.scenario,
               'law': args.law, 'subscribe_last': args.subscribe_last,
               'use_sim_time': True if args.sim_time else None}
     return run('ddt record', lambda: Recorder(parameter_overrides=overrides(values)),
-               ['ddt', '--ros-args', *args.ros_args], events=True)
+               ['ddt', '--ros-args', *args.ros_args], loop=record, events=True)
 
 
 def run_replay(args: argparse.Namespace) -> int:

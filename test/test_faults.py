@@ -22,6 +22,7 @@ The outcomes:
 """
 
 import importlib
+import json
 import math
 from pathlib import Path
 import random
@@ -155,6 +156,12 @@ MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
      'test_faults.py::test_a_topic_name_that_is_no_name_is_one_line'),
     ('recorder', 'a write error (disk full)', KEPT,
      'test_recorder.py::test_a_write_error_stops_recording_without_a_crash'),
+    ('recorder', 'a signal while received messages wait to be written', KEPT,
+     'test_recorder.py::test_a_signal_while_messages_wait_writes_them_before_the_bag_closes'),
+    ('recorder', 'starved of CPU beyond what its publishers can send again', LOGGED,
+     'test_recorder.py::test_a_starved_recorder_counts_says_and_keeps_what_was_lost'),
+    ('bags', 'a bag whose recorder lost messages: `ddt analyze`', LOGGED,
+     'test_faults.py::test_a_bag_the_recorder_lost_messages_of_says_so_in_its_analysis'),
     ('bags', '4 KB of random bytes inside a chunk: `ddt analyze`', KEPT,
      'test_faults.py::test_a_damaged_chunk_is_never_read_replayed_or_recovered_as_data'),
     ('bags', '4 KB of random bytes inside a chunk: `ddt replay`', EXIT_2,
@@ -651,9 +658,9 @@ def odometry_bytes(stamp_ns, x):
     return serialize_message(msg)
 
 
-def run_bag(path, count=3000):
+def run_bag(path, count=3000, custom_data=None):
     """Write a small analysable run: reference halves and ground truth at 50 Hz."""
-    with bag.BagWriter(path) as writer:
+    with bag.BagWriter(path, custom_data=custom_data) as writer:
         for topic, msgtype in (('/reference/odom', ODOMETRY), ('/ground_truth', ODOMETRY),
                                ('/reference/accel', 'geometry_msgs/msg/AccelStamped')):
             writer.add_topic(topic, msgtype)
@@ -677,6 +684,19 @@ def damage(path):
     with mcap.open('r+b') as stream:
         stream.seek(size // 2)
         stream.write(noise)
+
+
+def test_a_bag_the_recorder_lost_messages_of_says_so_in_its_analysis(tmp_path, capsys):
+    from diff_drive_tracking.cli import main
+    lost = run_bag(tmp_path / 'lost', custom_data={'lost_messages': '12 on /ground_truth'})
+    assert main(['analyze', str(lost)]) == 0
+    assert capsys.readouterr().out.rstrip().endswith(
+        f'bag {lost}: the recorder lost 12 on /ground_truth (the metrics are of what it '
+        'received)')
+    assert main(['analyze', str(lost), '--json']) == 0
+    assert json.loads(capsys.readouterr().out)[0]['lost_messages'] == '12 on /ground_truth'
+    assert main(['analyze', str(run_bag(tmp_path / 'whole'))]) == 0
+    assert 'the recorder lost' not in capsys.readouterr().out
 
 
 def test_a_damaged_chunk_is_never_read_replayed_or_recovered_as_data(tmp_path, capsys):

@@ -1,5 +1,6 @@
 """The recorder and the player on a real ROS graph: in this process and as processes."""
 
+import os
 import signal
 import subprocess
 import sys
@@ -18,6 +19,7 @@ from nav_msgs.msg import Odometry, Path
 from node_harness import heard_by
 from process_harness import BIN, Processes
 import pytest
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -214,22 +216,35 @@ def processes(tmp_path):
     started.stop_all()
 
 
-def publish_burst(ros_context):
-    """Publish BURST odometry and commands at RATE each, once the recorder is matched."""
+def publish_burst(ros_context, depth=BURST, settle=0.0, each=None):
+    """
+    Publish BURST odometry and commands at RATE each, once the recorder is matched.
+
+    With the default ``depth`` the publishers keep every message, so that what a recorder
+    starved of CPU missed is sent again (a publisher's history, not the recorder's). Returns
+    once the recorder acknowledged every message kept, and ``settle`` [s] later; ``each(k)``
+    runs before message k, and ``each(BURST)`` after the last.
+    """
     node = Node('burst', context=ros_context)
-    odom_pub = node.create_publisher(Odometry, 'odom', 10)
-    cmd_pub = node.create_publisher(Twist, 'cmd_vel', 10)
+    publishers = [node.create_publisher(Odometry, 'odom', depth),
+                  node.create_publisher(Twist, 'cmd_vel', depth)]
     deadline = time.monotonic() + WAIT
-    while not (heard_by(node, odom_pub, 'recorder') and heard_by(node, cmd_pub, 'recorder')):
+    while not all(heard_by(node, pub, 'recorder') for pub in publishers):
         assert time.monotonic() < deadline, 'the recorder never subscribed'
         time.sleep(0.05)
     next_time = time.perf_counter()
     for k in range(BURST):
-        odom_pub.publish(odometry(k))
-        cmd_pub.publish(command(k))
+        if each is not None:
+            each(k)
+        publishers[0].publish(odometry(k))
+        publishers[1].publish(command(k))
         next_time += 1.0 / RATE
         time.sleep(max(0.0, next_time - time.perf_counter()))
-    time.sleep(1.0)   # let the last ones arrive and be flushed (flush_period 0.1 s)
+    if each is not None:
+        each(BURST)
+    for pub in publishers:
+        assert pub.wait_for_all_acked(Duration(seconds=WAIT)), 'the recorder never acknowledged'
+    time.sleep(settle)
     node.destroy_node()
 
 
@@ -257,19 +272,68 @@ def test_a_signal_closes_a_complete_bag_holding_every_message_at_1khz(
             stdout=open(tmp_path / 'ddt.log', 'w'), stderr=subprocess.STDOUT)
         recorder.log_path = str(tmp_path / 'ddt.log')
         processes.started.append(recorder)
-    publish_burst(ros_context)
+    publish_burst(ros_context)   # the signal comes as the last messages are acknowledged
     assert processes.stop(recorder, sig) == 0, Processes.log(recorder)[-2000:]
     assert 'Traceback' not in Processes.log(recorder)
+    assert 'lost' not in Processes.log(recorder)
     info = bag.bag_info(output)
     assert {name: t.count for name, t in info.topics.items()} == \
         {'/odom': BURST, '/cmd_vel': BURST}
     assert_every_message(output)
 
 
+def test_a_signal_while_messages_wait_writes_them_before_the_bag_closes(
+        processes, ros_context, tmp_path):
+    """The recorder stopped for the last 0.2 s of the burst, signalled, then let go on."""
+    output = tmp_path / 'run'
+    recorder = processes.start('recorder', '-p', f'output:={output}', *RECORDER_ARGS)
+
+    def stall(k):
+        if k == BURST - 200:
+            os.kill(recorder.pid, signal.SIGSTOP)
+        elif k == BURST:     # the signal is there before the 400 waiting messages are read
+            os.kill(recorder.pid, signal.SIGINT)
+            os.kill(recorder.pid, signal.SIGCONT)
+
+    publish_burst(ros_context, each=stall)
+    assert recorder.wait(timeout=WAIT) == 0, Processes.log(recorder)[-2000:]
+    assert_every_message(output)
+
+
+def test_a_starved_recorder_counts_says_and_keeps_what_was_lost(
+        processes, ros_context, tmp_path):
+    """
+    Publishers keeping 10 messages, and the recorder stopped for 1.5 s of the burst.
+
+    The publishers' history cannot send again what the recorder missed: every message is
+    either in the bag or counted lost, per topic, said once when the first goes and in the
+    closing line, and the bag's custom data and ``ddt analyze`` say so.
+    """
+    output = tmp_path / 'run'
+    recorder = processes.start('recorder', '-p', f'output:={output}', *RECORDER_ARGS)
+
+    def starve(k):
+        if k in (200, 1700):
+            os.kill(recorder.pid, signal.SIGSTOP if k == 200 else signal.SIGCONT)
+
+    publish_burst(ros_context, depth=10, each=starve)
+    assert processes.stop(recorder, signal.SIGINT) == 0, Processes.log(recorder)[-2000:]
+    log = Processes.log(recorder)
+    info = bag.bag_info(output)
+    counts = {name: t.count for name, t in info.topics.items()}
+    lost = {topic: BURST - counts[topic] for topic in counts}
+    assert sum(lost.values()) > 0, 'the recorder was not starved enough to lose messages'
+    said = ', '.join(f'{lost[topic]} on {topic}' for topic in sorted(lost) if lost[topic])
+    assert info.custom_data['lost_messages'] == said
+    assert log.count('the middleware lost') == sum(1 for n in lost.values() if n)
+    closing = [line for line in log.splitlines() if 'closed:' in line]
+    assert len(closing) == 1 and closing[0].endswith(f'; lost {said}')
+
+
 def test_after_sigkill_ddt_recovers_every_flushed_message(processes, ros_context, tmp_path):
     output = tmp_path / 'run'
     recorder = processes.start('recorder', '-p', f'output:={output}', *RECORDER_ARGS)
-    publish_burst(ros_context)
+    publish_burst(ros_context, settle=1.0)   # flushed (flush_period 0.1 s)
     recorder.kill()
     recorder.wait()
     assert not (output / 'metadata.yaml').exists()

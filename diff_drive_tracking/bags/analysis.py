@@ -216,6 +216,7 @@ class BagRun:
     metrics: TrackingMetrics
     counts: Dict[str, int]             # messages per topic
     geometry: Optional[DiffDriveGeometry] = None   # the base, from the embedded scenario
+    lost_messages: str = ''            # what the recorder says the middleware lost, if any
 
     @property
     def label(self) -> str:
@@ -273,7 +274,7 @@ def analyze_bag(path) -> BagRun:
                   Law(law_text) if law_text in {law.value for law in Law} else None,
                   scenario.disturbances.event_times if scenario else (), record, metrics,
                   {name: topic.count for name, topic in info.topics.items()},
-                  scenario.robot if scenario else None)
+                  scenario.robot if scenario else None, info.custom_data.get('lost_messages', ''))
 
 
 def format_runs(runs: Sequence[BagRun]) -> str:

@@ -118,6 +118,10 @@ class BagWriter:
             topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=list(offered_qos))
         self.counts[topic] = 0
 
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Set one string of metadata.yaml's ``custom_data`` (written at :meth:`close`)."""
+        self._writer.set_custom_data(key, value)
+
     def has_topic(self, topic: str) -> bool:
         """Return whether ``topic`` was added."""
         return topic in self._connections

@@ -7,8 +7,14 @@ every publisher can serve (so the transient-local Path is received even when it 
 published before the recorder started), and writes each message's bytes as received, with
 its receive time on the node clock (sim time when ``use_sim_time`` is on), to the bag
 ``output`` (see :mod:`..bags.bag`). Every ``flush_period`` the written data is handed to the
-operating system; SIGINT or SIGTERM closes the bag (index, footer, metadata.yaml); after a
-SIGKILL, ``ddt recover`` rebuilds the bag from what was flushed.
+operating system; SIGINT or SIGTERM closes the bag (index, footer, metadata.yaml) once the
+messages already received are written (at most ``DRAIN_LIMIT``); after a SIGKILL, ``ddt
+recover`` rebuilds the bag from what was flushed.
+
+Messages the middleware reports lost (a publisher's history no longer held them when the
+recorder, starved of CPU, asked for them again) are said once per topic when the first goes,
+counted in the closing line, and kept in the bag's custom data ``lost_messages``, so that a
+bag with a gap says so. ``queue_depth`` is the recorder's own side of that.
 
 For a lockstep run, list the simulator's trigger topic in ``subscribe_last`` and count the
 recorder in the simulator's ``lockstep_subscribers``: the recorder then subscribes to
@@ -18,14 +24,18 @@ recorder in the simulator's ``lockstep_subscribers``: the recorder then subscrib
 from datetime import datetime
 import importlib
 from pathlib import Path
+import threading
+import time
 from typing import Dict, List, Optional
 
+import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from . import parameters
 from . import qos
-from .node_main import run
+from .node_main import run, WAKE_PERIOD
 from .parameters import ParameterError, Spec
 from ..bags import bag
 from ..boundary.scenario_file import find_scenario, load_scenario
@@ -35,6 +45,8 @@ RUN_TOPICS = ('/clock', 'reference/path', 'reference/odom', 'reference/accel', '
               'ground_truth', 'cmd_vel', 'tracking_error')
 LAWS = ('',) + tuple(law.value for law in Law)
 RECORDED_BY = 'diff_drive_tracking recorder'   # custom_data 'recorded_by' of our bags
+DRAIN_QUIET = 0.2    # [s] on a stop, written once no message came for this long
+DRAIN_LIMIT = 2.0    # [s] ... or after this long at most
 
 SPECS = (
     Spec('topics', RUN_TOPICS, 'Topics to record; relative names follow the namespace and '
@@ -86,6 +98,11 @@ def custom_data(scenario: str, law: str) -> Dict[str, str]:
     return data
 
 
+def lost_text(lost: Dict[str, int]) -> str:
+    """Return lost messages per topic as the bag's custom data and the log say them."""
+    return ', '.join(f'{count} on {topic}' for topic, count in sorted(lost.items()))
+
+
 class Recorder(Node):
     """Records the listed topics to one bag."""
 
@@ -98,6 +115,7 @@ class Recorder(Node):
         self.output = Path(values['output']) if values['output'] else default_output()
         self._recording: Dict[str, object] = {}
         self._refused: Dict[str, str] = {}   # topic -> reason, logged once
+        self.lost: Dict[str, int] = {}       # topic -> messages the middleware reports lost
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(values['discovery_period'], self._discover, clock=wall)
         self.create_timer(values['flush_period'], self._flush, clock=wall)
@@ -154,7 +172,9 @@ class Recorder(Node):
         self.bag.add_topic(topic, msgtype, [qos.to_bag(p) for p in offered])
         self._recording[topic] = self.create_subscription(
             cls, topic, lambda data, name=topic: self._on_message(name, data),
-            qos.recording_profile(offered, self._depth), raw=True)
+            qos.recording_profile(offered, self._depth), raw=True,
+            event_callbacks=SubscriptionEventCallbacks(
+                message_lost=lambda info, name=topic: self._on_lost(name, info)))
 
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.bag is not None:
@@ -162,6 +182,16 @@ class Recorder(Node):
                 self.bag.write(topic, self.get_clock().now().nanoseconds, data)
             except OSError as error:
                 self._write_failed(error)
+
+    def _on_lost(self, topic: str, info: QoSMessageLostInfo) -> None:
+        if self.bag is None:
+            return
+        if topic not in self.lost:
+            self.get_logger().warning(
+                f'{topic}: the middleware lost {info.total_count} messages; its publishers '
+                'could not send them again (give them a deeper history, or the recorder '
+                'more CPU); the closing line counts all')
+        self.lost[topic] = info.total_count
 
     def _flush(self) -> None:
         if self.bag is not None:
@@ -176,23 +206,46 @@ class Recorder(Node):
                                 f'(`ddt recover {self.output}` keeps what was flushed)')
         self.bag = None
 
+    def drain(self, executor) -> None:
+        """Write what the subscriptions hold: spin until DRAIN_QUIET passes without a message."""
+        start = quiet_since = time.monotonic()
+        written = sum(self.counts.values())
+        while time.monotonic() - quiet_since < DRAIN_QUIET and \
+                time.monotonic() - start < DRAIN_LIMIT:
+            executor.spin_once(timeout_sec=DRAIN_QUIET / 4)
+            if sum(self.counts.values()) != written:
+                written, quiet_since = sum(self.counts.values()), time.monotonic()
+
     def stop(self) -> None:
         """Close the bag; messages arriving afterwards are not recorded."""
         if self.bag is not None:
             written, self.bag = self.bag, None
+            if self.lost:
+                written.set_custom_data('lost_messages', lost_text(self.lost))
             try:
                 written.close()
             except OSError as error:
                 self.get_logger().error(f'cannot close bag {written.path}: {error}')
                 return
-            self.get_logger().info(
-                f'bag {written.path} closed: {sum(written.counts.values())} messages on '
-                f'{len(written.counts)} topics')
+            closed = (f'bag {written.path} closed: {sum(written.counts.values())} messages '
+                      f'on {len(written.counts)} topics')
+            if self.lost:
+                self.get_logger().warning(f'{closed}; lost {lost_text(self.lost)}')
+            else:
+                self.get_logger().info(closed)
+
+
+def record(node: Recorder, executor, stop_requested: threading.Event) -> None:
+    """Spin until a stop is requested, then write what was received (the bag closes after)."""
+    while rclpy.ok() and not stop_requested.is_set():
+        executor.spin_once(timeout_sec=WAKE_PERIOD)
+    if rclpy.ok():
+        node.drain(executor)
 
 
 def main(args=None) -> int:
     """Run the recorder node until SIGINT or SIGTERM."""
-    return run('recorder', Recorder, args, events=True)
+    return run('recorder', Recorder, args, loop=record, events=True)
 
 
 if __name__ == '__main__':
