@@ -22,16 +22,18 @@ def heard_nodes(domains, seconds=PROBE_SECONDS):
     probes = []
     try:
         for domain in domains:
+            # a name of its own per probe: two nodes of one name in a process share a rosout
+            # publisher, and rcl warns of that
+            name = f'ddt_domain_probe_{domain}'
             context = rclpy.Context()
-            rclpy.init(args=['--ros-args', '--log-level', 'ddt_domain_probe:=fatal'],
-                       context=context,
+            rclpy.init(args=['--ros-args', '--log-level', f'{name}:=fatal'], context=context,
                        domain_id=domain)
-            probes.append((context, Node('ddt_domain_probe', context=context)))
+            probes.append((context, Node(name, context=context)))
         deadline = time.monotonic() + seconds
         while True:
             heard = [(name, namespace) for _, node in probes
                      for name, namespace in node.get_node_names_and_namespaces()
-                     if name != 'ddt_domain_probe']
+                     if not name.startswith('ddt_domain_probe')]
             if heard or time.monotonic() >= deadline:
                 return heard
             time.sleep(0.05)

@@ -142,7 +142,7 @@ def test_the_benchmark_on_dask_has_the_rows_of_one_process(cluster):
 def test_a_scheduler_without_workers_is_a_clear_error_not_a_wait(monkeypatch):
     distributed = pytest.importorskip('distributed')
     monkeypatch.setattr(pools, 'CONNECT_TIMEOUT', 1.0)
-    with distributed.LocalCluster(n_workers=0, dashboard_address=None) as empty:
+    with distributed.LocalCluster(n_workers=0, **pools.NO_DASHBOARD) as empty:
         with pytest.raises(PoolError, match='workers arrived'):
             with Pool(scheduler=empty.scheduler_address):
                 pass

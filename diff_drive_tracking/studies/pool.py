@@ -28,6 +28,10 @@ class PoolError(RuntimeError):
 DASK_MISSING = ('--workers and --scheduler need dask.distributed, which is not installed: '
                 'pip install "dask[distributed]" (or the package extra [dask])')
 CONNECT_TIMEOUT = 10.0    # [s] for a scheduler to answer
+# no dashboard, and the scheduler's HTTP routes on a free port, not on 8787 (where a second
+# cluster on the machine would warn)
+NO_DASHBOARD = {'dashboard_address': None,
+                'scheduler_kwargs': {'dashboard': False, 'dashboard_address': ':0'}}
 
 
 class Pool:
@@ -81,7 +85,7 @@ class Pool:
             try:
                 if self.workers is not None:
                     self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
-                                                 processes=True, dashboard_address=None)
+                                                 processes=True, **NO_DASHBOARD)
                     self._client = Client(self._cluster)
                 else:
                     self._client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
