@@ -324,6 +324,12 @@ def test_a_cut_command_is_said_and_no_solution_keeps_no_multipliers():
     assert max(abs(left), abs(right)) <= WHEELS.max_wheel_speed * (1 + 1e-12)
     assert max(abs(left), abs(right)) == pytest.approx(WHEELS.max_wheel_speed, rel=1e-12)
     assert out.memory.solution is not None and out.memory.saturated is True
+    # the same at 0.16 m/s, where the wheels leave less than 1 rad/s of yaw rate (0.725)
+    pose = Pose2D(reference.x - 0.1 * s, reference.y + 0.1 * c, reference.heading - 1.0)
+    fast = law.step(MeasuredState(pose, 0.16), reference, MpcMemory(0.16), DT, preview)
+    left, right = WHEELS.wheel_speeds(fast.command)
+    assert max(abs(left), abs(right)) == pytest.approx(WHEELS.max_wheel_speed, rel=1e-12)
+    assert abs(fast.command.omega) < 1.0 and fast.memory.saturated is True
     here = MeasuredState(Pose2D(reference.x, reference.y, reference.heading), 0.9)
     none = law.step(here, reference, MpcMemory(0.9), DT, preview)
     assert none.memory.solution is None and none.memory.dual is None

@@ -6,8 +6,9 @@ import math
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.laws import (ControllerConfig, Law, MeasuredState, Preview,
                                            RegulatedPurePursuit)
-from diff_drive_tracking.core.laws.rpp import (carrot, circle_crossing, curvature, LOCAL_EXTENT,
-                                               local_path, path_of, PATH_SPACING, prune,
+from diff_drive_tracking.core.laws.rpp import (carrot, circle_crossing, curvature, FINE_STEP,
+                                               LOCAL_EXTENT, local_path, path_of,
+                                               PATH_SPACING, prune,
                                                regulated_speed, rotate_to, RppMemory,
                                                RppPath, SEARCH_DISTANCE)
 from diff_drive_tracking.core.model import Pose2D, wrap_angle
@@ -53,6 +54,41 @@ def test_a_reference_at_rest_makes_a_path_of_one_pose():
         (1, 1.0, 2.0, 0.5)
 
 
+class Recorded:
+    """A reference along x at 0.1 m/s from ``x0`` that remembers the times it was asked for."""
+
+    def __init__(self, x0=0.0, speed=0.1):
+        self.x0, self.speed, self.times = x0, speed, None
+
+    def sample(self, times):
+        self.times = np.asarray(times, dtype=float)
+        zero = 0.0 * self.times
+        return ReferenceSample(self.times, self.x0 + self.speed * self.times, zero,
+                               self.speed + zero, zero, zero, zero, zero, zero)
+
+
+@pytest.mark.parametrize('start, end', [(0.0, 10.0), (5.0, 15.0), (2.0, 2.004), (3.0, 3.0)])
+def test_the_reference_is_sampled_over_its_span_every_fine_step_with_the_fewest_samples(
+        start, end):
+    reference = Recorded()
+    path_of(Preview(reference.sample, start, end))
+    times = reference.times
+    assert (times[0], times[-1]) == (start, end)
+    assert len(times) >= 2 and np.all(np.diff(times) <= FINE_STEP * (1 + 1e-12))
+    # one sample fewer would leave a step longer than FINE_STEP
+    assert len(times) == 2 or (end - start) / (len(times) - 2) > FINE_STEP
+
+
+def test_a_preview_of_two_samples_is_resampled_along_the_chord_between_them():
+    # 1 m within one fine step (a coarse preview): 21 poses, not its end alone; and a
+    # length of exactly 1 m is no rest
+    reference = Recorded(speed=1.0 / 0.004)
+    path = path_of(Preview(reference.sample, 0.0, 0.004))
+    assert len(reference.times) == 2 and path.length[-1] == 1.0
+    assert path.length == pytest.approx(np.arange(21) * PATH_SPACING, abs=1e-12)
+    assert path.x == pytest.approx(np.arange(21) * PATH_SPACING, abs=1e-12)
+
+
 def test_the_nearest_pose_is_searched_ahead_only_and_not_beyond_the_search_distance():
     # two laps of a circle of 1 m radius (6.28 m a lap): the robot at the start of the
     # second lap is matched on the lap its last match was on
@@ -67,6 +103,15 @@ def test_the_nearest_pose_is_searched_ahead_only_and_not_beyond_the_search_dista
     assert prune(path, 20, 1.0, 0.0) == 20
     # 5 m along, it is within it: the robot there is found on the second lap
     assert prune(path, 100, 1.0, 0.0) == int(round(2 * math.pi / PATH_SPACING))
+
+
+def test_a_pose_at_the_search_distance_exactly_is_searched():
+    # poses every 5 cm: the one 1.5 m ahead is within Nav2's max_robot_pose_search_dist
+    _, path = straight(3.0)
+    ahead = int(round(SEARCH_DISTANCE / PATH_SPACING))
+    assert path.length[ahead] == SEARCH_DISTANCE
+    assert prune(path, 0, 1.8, 0.0) == ahead
+    assert prune(path, 0, SEARCH_DISTANCE - 0.01, 0.0) == ahead
 
 
 def test_the_local_path_is_in_the_robot_frame_and_cut_where_it_leaves_the_extent():
@@ -372,6 +417,14 @@ def test_a_local_path_that_stays_within_the_extent_is_cut_by_its_length():
     local_x, _, length = local_path(path, 0, 0.0, 0.0, 0.0)
     assert length[-1] == pytest.approx(LOCAL_EXTENT + 0.3 + 2 * PATH_SPACING,
                                        abs=PATH_SPACING)
+    # the robot off the circle's centre, from a pose it is 0.58 m from: the cut moves on
+    # by that distance (the nearest pose's, in x and y)
+    index = 5
+    nearest = math.hypot(path.x[index] + 0.2, path.y[index] + 0.2)
+    assert nearest == pytest.approx(0.58, abs=0.01)
+    _, _, off = local_path(path, index, -0.2, -0.2, 0.0)
+    assert off[-1] - path.length[index] == pytest.approx(
+        LOCAL_EXTENT + nearest + 2 * PATH_SPACING, abs=PATH_SPACING)
     # 2 m from the path, its nearest pose alone is the local path
     far_x, far_y, far_length = local_path(path, 0, 2.3, 0.0, 0.0)
     assert (len(far_x), len(far_length)) == (1, 1)
@@ -383,7 +436,7 @@ def test_the_crossing_of_a_slanted_segment_and_the_first_pose_beyond_already():
     assert carrot(np.array([1.0, 1.2]), np.array([0.3, 0.4]), 0.5) == (1.0, 0.3)
 
 
-@pytest.mark.parametrize('length', [3.0, 3.004, 2.52])
+@pytest.mark.parametrize('length', [3.0, 3.004, 2.52, 3.00001])
 def test_every_length_is_resampled_every_5_cm_to_its_end(length):
     _, path = straight(length)
     steps = np.hypot(np.diff(path.x), np.diff(path.y))

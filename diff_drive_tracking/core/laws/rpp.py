@@ -100,8 +100,8 @@ def path_of(preview: Preview) -> RppPath:
     keep = np.concatenate(([True], step > 0.0))
     x, y = x[keep], y[keep]
     length = np.concatenate(([0.0], np.cumsum(step[step > 0.0])))
-    if length[-1] == 0.0:
-        return RppPath(x[:1], y[:1], length[:1], goal_yaw)
+    if length[-1] == 0.0:      # at rest: the one pose kept
+        return RppPath(x, y, length, goal_yaw)
     # every PATH_SPACING, and the end (a pose within rounding of the end is the end: no
     # second pose on it)
     at = np.append(np.arange(0.0, length[-1] - 1e-6 * PATH_SPACING, PATH_SPACING), length[-1])
@@ -111,8 +111,7 @@ def path_of(preview: Preview) -> RppPath:
 def prune(path: RppPath, index: int, x: float, y: float) -> int:
     """Return the pose nearest (x, y) from ``index`` on, within SEARCH_DISTANCE of path."""
     upper = int(np.searchsorted(path.length, path.length[index] + SEARCH_DISTANCE,
-                                side='right'))
-    upper = max(upper, index + 1)
+                                side='right'))       # past index: the distance is >= 0
     near = np.hypot(path.x[index:upper] - x, path.y[index:upper] - y)
     return index + int(np.argmin(near))
 
