@@ -4,13 +4,14 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 from diff_drive_tracking.bags import bag
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D, Twist2D
 from diff_drive_tracking.nodes import qos
-from diff_drive_tracking.nodes.recorder import Recorder
+from diff_drive_tracking.nodes.recorder import record, Recorder
 from diff_drive_tracking.nodes.replay import play, Player
 from geometry_msgs.msg import PoseStamped, Twist
 from mcap.reader import make_reader
@@ -222,8 +223,9 @@ def publish_burst(ros_context, depth=BURST, settle=0.0, each=None):
 
     With the default ``depth`` the publishers keep every message, so that what a recorder
     starved of CPU missed is sent again (a publisher's history, not the recorder's). Returns
-    once the recorder acknowledged every message kept, and ``settle`` [s] later; ``each(k)``
-    runs before message k, and ``each(BURST)`` after the last.
+    once the recorder acknowledged every message kept, and ``settle`` [s] later;
+    ``each(k, publishers)`` runs before message k, and ``each(BURST, publishers)`` after the
+    last.
     """
     node = Node('burst', context=ros_context)
     publishers = [node.create_publisher(Odometry, 'odom', depth),
@@ -235,13 +237,13 @@ def publish_burst(ros_context, depth=BURST, settle=0.0, each=None):
     next_time = time.perf_counter()
     for k in range(BURST):
         if each is not None:
-            each(k)
+            each(k, publishers)
         publishers[0].publish(odometry(k))
         publishers[1].publish(command(k))
         next_time += 1.0 / RATE
         time.sleep(max(0.0, next_time - time.perf_counter()))
     if each is not None:
-        each(BURST)
+        each(BURST, publishers)
     for pub in publishers:
         assert pub.wait_for_all_acked(Duration(seconds=WAIT)), 'the recorder never acknowledged'
     time.sleep(settle)
@@ -282,22 +284,32 @@ def test_a_signal_closes_a_complete_bag_holding_every_message_at_1khz(
     assert_every_message(output)
 
 
-def test_a_signal_while_messages_wait_writes_them_before_the_bag_closes(
-        processes, ros_context, tmp_path):
-    """The recorder stopped for the last 0.2 s of the burst, signalled, then let go on."""
-    output = tmp_path / 'run'
-    recorder = processes.start('recorder', '-p', f'output:={output}', *RECORDER_ARGS)
-
-    def stall(k):
-        if k == BURST - 200:
-            os.kill(recorder.pid, signal.SIGSTOP)
-        elif k == BURST:     # the signal is there before the 400 waiting messages are read
-            os.kill(recorder.pid, signal.SIGINT)
-            os.kill(recorder.pid, signal.SIGCONT)
-
-    publish_burst(ros_context, each=stall)
-    assert recorder.wait(timeout=WAIT) == 0, Processes.log(recorder)[-2000:]
-    assert_every_message(output)
+def test_a_stop_while_messages_wait_writes_them_before_the_bag_closes(ros_context, tmp_path):
+    """500 odometry and 500 commands received, none taken yet: a stop writes them all."""
+    source = Node('source', context=ros_context)
+    publishers = [source.create_publisher(Odometry, 'odom', 500),
+                  source.create_publisher(Twist, 'cmd_vel', 500)]
+    recorder = Recorder(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'bag')),
+        Parameter('topics', value=['odom', 'cmd_vel'])])
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(recorder)
+    spin_until(executor, lambda: all(heard_by(source, pub, 'recorder') for pub in publishers),
+               'the recorder')
+    for k in range(500):
+        publishers[0].publish(odometry(k))
+        publishers[1].publish(command(k))
+    for pub in publishers:     # in the recorder's queues, not spun yet
+        assert pub.wait_for_all_acked(Duration(seconds=WAIT))
+    assert recorder.counts == {'/odom': 0, '/cmd_vel': 0}
+    stop = threading.Event()
+    stop.set()                 # a signal came before the recorder spun again
+    record(recorder, executor, stop)
+    recorder.stop()
+    assert bag.bag_info(tmp_path / 'bag').topics['/odom'].count == 500
+    assert bag.bag_info(tmp_path / 'bag').topics['/cmd_vel'].count == 500
+    recorder.destroy_node()
+    source.destroy_node()
 
 
 def test_a_starved_recorder_counts_says_and_keeps_what_was_lost(
@@ -312,7 +324,7 @@ def test_a_starved_recorder_counts_says_and_keeps_what_was_lost(
     output = tmp_path / 'run'
     recorder = processes.start('recorder', '-p', f'output:={output}', *RECORDER_ARGS)
 
-    def starve(k):
+    def starve(k, publishers):
         if k in (200, 1700):
             os.kill(recorder.pid, signal.SIGSTOP if k == 200 else signal.SIGCONT)
 

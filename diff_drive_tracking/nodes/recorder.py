@@ -28,7 +28,6 @@ import threading
 import time
 from typing import Dict, List, Optional
 
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import QoSMessageLostInfo, SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -237,9 +236,9 @@ class Recorder(Node):
 
 def record(node: Recorder, executor, stop_requested: threading.Event) -> None:
     """Spin until a stop is requested, then write what was received (the bag closes after)."""
-    while rclpy.ok() and not stop_requested.is_set():
+    while node.context.ok() and not stop_requested.is_set():
         executor.spin_once(timeout_sec=WAKE_PERIOD)
-    if rclpy.ok():
+    if node.context.ok():
         node.drain(executor)
 
 
