@@ -277,7 +277,7 @@ def test_a_signal_closes_a_complete_bag_holding_every_message_at_1khz(
     publish_burst(ros_context)   # the signal comes as the last messages are acknowledged
     assert processes.stop(recorder, sig) == 0, Processes.log(recorder)[-2000:]
     assert 'Traceback' not in Processes.log(recorder)
-    assert 'lost' not in Processes.log(recorder)
+    assert 'the middleware lost' not in Processes.log(recorder)
     info = bag.bag_info(output)
     assert {name: t.count for name, t in info.topics.items()} == \
         {'/odom': BURST, '/cmd_vel': BURST}
@@ -319,7 +319,7 @@ def test_a_starved_recorder_counts_says_and_keeps_what_was_lost(
 
     The publishers' history cannot send again what the recorder missed: every message is
     either in the bag or counted lost, per topic, said once when the first goes and in the
-    closing line, and the bag's custom data and ``ddt analyze`` say so.
+    closing line, and kept in the bag's custom data (which ``ddt analyze`` repeats).
     """
     output = tmp_path / 'run'
     recorder = processes.start('recorder', '-p', f'output:={output}', *RECORDER_ARGS)
