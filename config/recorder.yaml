@@ -10,6 +10,6 @@
     output: ''                    # '' for bags/rosbag2_<date>-<time> in the working directory
     scenario: ''                  # the run's scenario, kept in the bag for analysis
     law: ''                       # the controller's law (ff, fb, ff_fb), kept in the bag
-    queue_depth: 1000             # [messages] per subscription
+    queue_depth: 10000            # [messages] per subscription
     flush_period: 0.2             # [s] a SIGKILL loses at most this much
     discovery_period: 0.1         # [s]

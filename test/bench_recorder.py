@@ -3,10 +3,12 @@ Benchmark: how many messages per second the recorder process keeps, without loss
 
 Starts the ``recorder`` console script, publishes nav_msgs/Odometry from this process at a
 series of rates for a few seconds each (one bag per rate), stops the recorder with SIGINT
-and counts what the bag holds. Prints one row per rate; asserts nothing.
+and counts what the bag holds, and how many of the messages lost the recorder says the
+middleware reported (its ``lost_messages``; the rest were lost in its own queue). Prints
+one row per rate; asserts nothing.
 
     .venv/bin/python test/bench_recorder.py [--seconds 3] [--rates 1000 2000 5000 ...]
-        [--single-threaded]
+        [--single-threaded] [--queue-depth N]
 
 ``--single-threaded`` runs the same recorder node on rclpy's SingleThreadedExecutor instead
 of the EventsExecutor its console script uses, for comparison.
@@ -20,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Optional
 
 from diff_drive_tracking.bags import bag
 from diff_drive_tracking.boundary import conversions as conv
@@ -36,13 +39,14 @@ SINGLE_THREADED = ('import sys; from diff_drive_tracking.nodes.node_main import 
 
 
 def measure(node: Node, directory: Path, rate: float, seconds: float,
-            single_threaded: bool) -> tuple:
+            single_threaded: bool, queue_depth: Optional[int]) -> tuple:
     """Record ``rate`` odometry messages per second for ``seconds``; return the counts."""
     output = directory / f'rate_{int(rate)}'
     command = ([sys.executable, '-c', SINGLE_THREADED] if single_threaded
                else [str(BIN / 'recorder')])
     recorder = subprocess.Popen([*command, '--ros-args', '-p', f'output:={output}',
-                                 '-p', 'topics:=[bench_odom]'],
+                                 '-p', 'topics:=[bench_odom]',
+                                 *(['-p', f'queue_depth:={queue_depth}'] if queue_depth else [])],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     publisher = node.create_publisher(Odometry, 'bench_odom', 10)
     deadline = time.monotonic() + 30.0
@@ -66,8 +70,11 @@ def measure(node: Node, directory: Path, rate: float, seconds: float,
     recorder.send_signal(signal.SIGINT)
     recorder.wait(timeout=30)
     node.destroy_publisher(publisher)
-    recorded = bag.bag_info(output).topics.get('/bench_odom')
-    return count, achieved, recorded.count if recorded else 0
+    info = bag.bag_info(output)
+    recorded = info.topics.get('/bench_odom')
+    # 'N on /bench_odom', the recorder's custom data when the middleware reported losses
+    reported = int(info.custom_data.get('lost_messages', '0').split()[0])
+    return count, achieved, recorded.count if recorded else 0, reported
 
 
 def main() -> int:
@@ -79,17 +86,21 @@ def main() -> int:
                         help='publishing rates [messages/s]')
     parser.add_argument('--single-threaded', action='store_true',
                         help='run the recorder on the SingleThreadedExecutor')
+    parser.add_argument('--queue-depth', type=int,
+                        help="the recorder's queue_depth (default: the recorder's default)")
     args = parser.parse_args()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     rclpy.init()
     node = Node('bench_publisher')
-    print(f'{"asked [msg/s]":>14}{"achieved":>10}{"published":>11}{"recorded":>10}{"lost":>7}')
+    print(f'{"asked [msg/s]":>14}{"achieved":>10}{"published":>11}{"recorded":>10}{"lost":>7}'
+          f'{"reported":>10}')
     with tempfile.TemporaryDirectory() as directory:
         for rate in args.rates:
-            count, achieved, recorded = measure(node, Path(directory), rate, args.seconds,
-                                                args.single_threaded)
+            count, achieved, recorded, reported = measure(
+                node, Path(directory), rate, args.seconds, args.single_threaded,
+                args.queue_depth)
             print(f'{rate:>14.0f}{achieved:>10.0f}{count:>11}{recorded:>10}'
-                  f'{count - recorded:>7}')
+                  f'{count - recorded:>7}{reported:>10}')
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

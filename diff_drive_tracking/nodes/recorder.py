@@ -14,7 +14,8 @@ recover`` rebuilds the bag from what was flushed.
 Messages the middleware reports lost (a publisher's history no longer held them when the
 recorder, starved of CPU, asked for them again) are said once per topic when the first goes,
 counted in the closing line, and kept in the bag's custom data ``lost_messages``, so that a
-bag with a gap says so. ``queue_depth`` is the recorder's own side of that.
+bag with a gap says so. What overflows the recorder's own queue (``queue_depth``, deep
+enough that a publisher's history runs out first) is not reported.
 
 For a lockstep run, list the simulator's trigger topic in ``subscribe_last`` and count the
 recorder in the simulator's ``lockstep_subscribers``: the recorder then subscribes to
@@ -60,8 +61,8 @@ SPECS = (
          'so that analysis can name the run and mark its disturbances.', read_only=True),
     Spec('law', '', "The controller's law in this run, kept in the bag (ff, fb, ff_fb; "
          'empty if unknown).', choices=LAWS, read_only=True),
-    Spec('queue_depth', 1000, 'Subscription queue [messages]; too small loses messages '
-         'when a burst arrives during a write.', 1, 1_000_000, read_only=True),
+    Spec('queue_depth', 10_000, 'Subscription queue [messages]; too small loses messages, '
+         'unreported, when the recorder falls behind.', 1, 1_000_000, read_only=True),
     Spec('flush_period', 0.2, 'Hand written data to the operating system this often [s, '
          'wall time]; a SIGKILL loses at most this much.', 0.0, 60.0, read_only=True,
          exclusive_minimum=True),
