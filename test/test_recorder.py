@@ -312,6 +312,42 @@ def test_a_stop_while_messages_wait_writes_them_before_the_bag_closes(ros_contex
     source.destroy_node()
 
 
+def test_a_topic_that_goes_on_arriving_does_not_hold_the_stop(ros_context, tmp_path):
+    """Odometry at 100 Hz on and on: the stop writes what waits and closes, not 1 s on."""
+    source = Node('source', context=ros_context)
+    odom_pub = source.create_publisher(Odometry, 'odom', 10)
+    recorder = Recorder(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'bag')), Parameter('topics', value=['odom'])])
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(recorder)
+    spin_until(executor, lambda: heard_by(source, odom_pub, 'recorder'), 'the recorder')
+    publishing = threading.Event()
+
+    def publish():
+        k = 0
+        while not publishing.is_set():
+            odom_pub.publish(odometry(k))
+            k += 1
+            time.sleep(0.01)
+
+    thread = threading.Thread(target=publish)
+    thread.start()
+    try:
+        spin_until(executor, lambda: recorder.counts.get('/odom', 0) >= 20, 'odometry')
+        before = recorder.counts['/odom']
+        stop = threading.Event()
+        stop.set()
+        record(recorder, executor, stop)
+        during = recorder.counts['/odom'] - before
+    finally:
+        publishing.set()
+        thread.join()
+    recorder.stop()
+    assert during <= 20, f'{during} messages written after the stop (100 Hz)'
+    recorder.destroy_node()
+    source.destroy_node()
+
+
 def test_a_starved_recorder_counts_says_and_keeps_what_was_lost(
         processes, ros_context, tmp_path):
     """

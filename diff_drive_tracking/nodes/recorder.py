@@ -45,8 +45,9 @@ RUN_TOPICS = ('/clock', 'reference/path', 'reference/odom', 'reference/accel', '
               'ground_truth', 'cmd_vel', 'tracking_error')
 LAWS = ('',) + tuple(law.value for law in Law)
 RECORDED_BY = 'diff_drive_tracking recorder'   # custom_data 'recorded_by' of our bags
-DRAIN_QUIET = 0.2    # [s] on a stop, written once no message came for this long
-DRAIN_LIMIT = 2.0    # [s] ... or after this long at most
+# on a stop, the bag closes once this many spins in a row, over this long, wrote nothing
+DRAIN_IDLE, DRAIN_QUIET = 20, 0.005      # [spins], [s]
+DRAIN_LIMIT = 1.0    # [s] ... or after this long at most
 
 SPECS = (
     Spec('topics', RUN_TOPICS, 'Topics to record; relative names follow the namespace and '
@@ -207,14 +208,24 @@ class Recorder(Node):
         self.bag = None
 
     def drain(self, executor) -> None:
-        """Write what the subscriptions hold: spin until DRAIN_QUIET passes without a message."""
-        start = quiet_since = time.monotonic()
-        written = sum(self.counts.values())
-        while time.monotonic() - quiet_since < DRAIN_QUIET and \
-                time.monotonic() - start < DRAIN_LIMIT:
-            executor.spin_once(timeout_sec=DRAIN_QUIET / 4)
+        """
+        Write what the subscriptions hold already, without waiting for more.
+
+        Spins that do not wait, until DRAIN_IDLE in a row over DRAIN_QUIET wrote nothing
+        (a spin may run a timer, or find nothing while a message is still on its way into
+        the queue), or DRAIN_LIMIT: topics that go on arriving do not hold the stop long.
+        """
+        start = idle_since = time.monotonic()
+        idle = 0
+        while time.monotonic() - start < DRAIN_LIMIT:
+            written = sum(self.counts.values())
+            executor.spin_once(timeout_sec=0.0)
             if sum(self.counts.values()) != written:
-                written, quiet_since = sum(self.counts.values()), time.monotonic()
+                idle, idle_since = 0, time.monotonic()
+                continue
+            idle += 1
+            if idle >= DRAIN_IDLE and time.monotonic() - idle_since >= DRAIN_QUIET:
+                return
 
     def stop(self) -> None:
         """Close the bag; messages arriving afterwards are not recorded."""
