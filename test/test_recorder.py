@@ -284,18 +284,29 @@ def test_a_signal_closes_a_complete_bag_holding_every_message_at_1khz(
     assert_every_message(output)
 
 
-def test_a_stop_while_messages_wait_writes_them_before_the_bag_closes(ros_context, tmp_path):
-    """500 odometry and 500 commands received, none taken yet: a stop writes them all."""
+def recording_in_process(ros_context, path, depth=10, topics=(('odom', Odometry),)):
+    """
+    Return a source node, its publishers, a Recorder of their topics, and its executor.
+
+    The recorder writes to ``path``; the executor spins it alone; it has subscribed to every
+    topic when this returns.
+    """
     source = Node('source', context=ros_context)
-    publishers = [source.create_publisher(Odometry, 'odom', 500),
-                  source.create_publisher(Twist, 'cmd_vel', 500)]
+    publishers = [source.create_publisher(msgtype, topic, depth) for topic, msgtype in topics]
     recorder = Recorder(context=ros_context, parameter_overrides=[
-        Parameter('output', value=str(tmp_path / 'bag')),
-        Parameter('topics', value=['odom', 'cmd_vel'])])
+        Parameter('output', value=str(path)),
+        Parameter('topics', value=[topic for topic, _ in topics])])
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(recorder)
     spin_until(executor, lambda: all(heard_by(source, pub, 'recorder') for pub in publishers),
                'the recorder')
+    return source, publishers, recorder, executor
+
+
+def test_a_stop_while_messages_wait_writes_them_before_the_bag_closes(ros_context, tmp_path):
+    """500 odometry and 500 commands received, none taken yet: a stop writes them all."""
+    source, publishers, recorder, executor = recording_in_process(
+        ros_context, tmp_path / 'bag', 500, (('odom', Odometry), ('cmd_vel', Twist)))
     for k in range(500):
         publishers[0].publish(odometry(k))
         publishers[1].publish(command(k))
@@ -314,13 +325,7 @@ def test_a_stop_while_messages_wait_writes_them_before_the_bag_closes(ros_contex
 
 def test_a_topic_that_goes_on_arriving_does_not_hold_the_stop(ros_context, tmp_path):
     """Odometry at 100 Hz on and on: the stop writes what waits and closes, not 1 s on."""
-    source = Node('source', context=ros_context)
-    odom_pub = source.create_publisher(Odometry, 'odom', 10)
-    recorder = Recorder(context=ros_context, parameter_overrides=[
-        Parameter('output', value=str(tmp_path / 'bag')), Parameter('topics', value=['odom'])])
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(recorder)
-    spin_until(executor, lambda: heard_by(source, odom_pub, 'recorder'), 'the recorder')
+    source, (odom_pub,), recorder, executor = recording_in_process(ros_context, tmp_path / 'bag')
     publishing = threading.Event()
 
     def publish():
@@ -432,14 +437,7 @@ def test_ddt_replay_of_a_missing_bag_says_so_in_one_line(tmp_path):
 
 def test_a_write_error_stops_recording_without_a_crash(ros_context, tmp_path):
     """A full disk: the recorder says so and stops writing; what was flushed stays."""
-    source = Node('source', context=ros_context)
-    odom_pub = source.create_publisher(Odometry, 'odom', 10)
-    recorder = Recorder(context=ros_context, parameter_overrides=[
-        Parameter('output', value=str(tmp_path / 'bag')), Parameter('topics', value=['odom'])])
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(source)
-    executor.add_node(recorder)
-    spin_until(executor, lambda: heard_by(source, odom_pub, 'recorder'), 'the recorder')
+    source, (odom_pub,), recorder, executor = recording_in_process(ros_context, tmp_path / 'bag')
     odom_pub.publish(odometry(0))
     spin_until(executor, lambda: recorder.counts.get('/odom') == 1, 'the first message')
     recorder.bag.flush()
