@@ -6,8 +6,7 @@ The logs: the shipped scenarios and ten robust-suite members under each of the l
 
     .venv/bin/python test/hash_offline_logs.py [LAW ...]   # same hash, same logs
 
-The five laws there were before the MPC and RPP (``ff fb ff_fb kanayama pure_pursuit``, 140
-runs) hash to a666a39e... before and after those two came.
+Run it on the commit before a change and on the change: the same hash is the same logs.
 """
 
 import hashlib

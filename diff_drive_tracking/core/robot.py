@@ -16,6 +16,7 @@ paper's model, step for step as the runner did before these features existed.
 
 import bisect
 from dataclasses import dataclass
+import math
 from typing import List, NamedTuple, Optional, Tuple, Union
 
 import numpy as np
@@ -27,6 +28,7 @@ from .sensors import EncoderOdometry, Localization, OdometrySource
 
 VARIANCE_FLOOR = 1e-9   # reported variance of a channel without noise
 TIME_EPS = 1e-12        # [s] two instants closer than this are the same instant
+SAME_ULPS = 4           # or closer than this many ulps of their value (long runs)
 
 
 class OdometryReading(NamedTuple):
@@ -104,8 +106,14 @@ class SimulatedRobot:
     # --- commands -------------------------------------------------------------------------
 
     def command(self, sent: float, twist: Twist2D) -> None:
-        """Queue a command sent at run time ``sent`` [s]; it acts after the dead time."""
-        effective = sent + self.spec.actuators.dead_time
+        """
+        Queue a command sent at run time ``sent`` [s]; it acts after the dead time.
+
+        The instant it acts is put on the physics grid when it is that grid point in all
+        but rounding (a dead time of whole periods): sent + dead_time in floats is off a
+        sample instant by an ulp, and instants taken from each other would drift apart.
+        """
+        effective = self._on_grid(sent + self.spec.actuators.dead_time)
         # a later command replaces any queued one that would act after it
         index = bisect.bisect_left(self._effective, effective)
         del self._effective[index:], self._commands[index:]
@@ -129,6 +137,11 @@ class SimulatedRobot:
         k, j = divmod(index, self.spec.substeps)
         return k * self.spec.period + j * self._h
 
+    def _on_grid(self, t: float) -> float:
+        """Return the physics grid point that ``t`` [s] is in all but rounding, else t."""
+        grid = self._grid_time(int(round(t / self._h)))
+        return grid if abs(grid - t) <= max(TIME_EPS, SAME_ULPS * math.ulp(t)) else t
+
     def _odometry_time(self, index: int) -> float:
         return index * self.spec.period
 
@@ -140,13 +153,16 @@ class SimulatedRobot:
         spec = self.spec
         grid_next = self._grid_time(self._grid)
         while True:
-            self._sample_due()
             t = self.t
+            # instants up to `after` are now: a sample due by then is taken here, and only
+            # later instants are candidates for the next one (one comparison for both, so
+            # none falls between them and is never reached)
+            after = t + TIME_EPS
+            self._sample_due(after)
             if t >= t_end - TIME_EPS:
                 return
             # the next instant anything happens: a grid point, an odometry or localization
             # sample, a command taking effect, or the end
-            after = t + TIME_EPS
             candidates = [grid_next, self._odometry_time(self._next_odometry)]
             if spec.localization.enabled:
                 candidates.append(self._fix_time(self._next_fix))
@@ -174,15 +190,15 @@ class SimulatedRobot:
 
     # --- sensors --------------------------------------------------------------------------
 
-    def _sample_due(self) -> None:
+    def _sample_due(self, after: float) -> None:
+        """Take every sample due at or before ``after`` [s], the present instant."""
         sampled = False
-        if abs(self._odometry_time(self._next_odometry) - self.t) <= TIME_EPS:
+        if self._odometry_time(self._next_odometry) <= after:
             self.last_sample = self._sample_odometry()
             self._outbox.append(self.last_sample)
             self._next_odometry += 1
             sampled = True
-        if self.spec.localization.enabled and \
-                abs(self._fix_time(self._next_fix) - self.t) <= TIME_EPS:
+        if self.spec.localization.enabled and self._fix_time(self._next_fix) <= after:
             loc = self.spec.localization
             self._outbox.append(PoseFix(
                 self.t, self.t, self.t + loc.latency,
