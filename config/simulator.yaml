@@ -61,6 +61,10 @@
     # Lockstep: take an unanswered step with zero velocity after this long [s, wall time]. (range
     #   (0, 600])
     lockstep_timeout: 5.0
+    # Lockstep: once this many steps in a row went unanswered, the run has stalled (the controller
+    #   is gone or answers another topic): say so and end with status 1 instead of stepping on; 0
+    #   to step on for ever. (range [0, 1e+06])
+    lockstep_max_timeouts: 3
     # Real time: the disturbance schedule starts this long [s] after the first clock reading; give
     #   it the start_delay of the trajectory publisher so both count time from the same instant.
     #   (range [0, 3600]; read-only)

@@ -53,7 +53,8 @@ class CommandError(Exception):
 
     def __init__(self, message: str, status: int = 2):
         super().__init__(message)
-        self.status = status   # the exit status: 2 for bad input, 130 when interrupted
+        self.status = status   # the exit status: 2 for bad input, 1 for a run that failed,
+        # 130 when interrupted
 
 
 def confine_to_this_machine() -> None:
@@ -210,8 +211,12 @@ def run_benchmark_command(args) -> str:
                                '--scheduler spread the offline runs')
         confine_to_this_machine()
     with tempfile.TemporaryDirectory() as directory, sweep_pool(args) as pool:
-        result = run_benchmark(suite, nodes=args.nodes, directory=Path(directory),
-                               progress=None if args.json else progress_lines(), pool=pool)
+        try:
+            result = run_benchmark(suite, nodes=args.nodes, directory=Path(directory),
+                                   progress=None if args.json else progress_lines(),
+                                   pool=pool)
+        except TimeoutError as error:     # --nodes: a run that stalled or did not end
+            raise CommandError(str(error), status=1)
     rows = result.rows()
     if args.plots:
         from .studies.plots import write_overlay_figure
@@ -320,15 +325,24 @@ def run_nodes(scenario_name: str, *, law: Optional[str], real_time: bool,
               as_json: bool, record: Optional[str] = None) -> str:
     """Run a scenario through the three nodes in this process; compare with offline."""
     import tempfile
-    from .studies.harness import format_comparison, run_in_process
+    from .studies.harness import format_comparison, run_in_process, RunInterrupted
     from .boundary.scenario_file import write_from_rest
+    from .nodes.node_main import stop_on_signals
     confine_to_this_machine()
     with tempfile.TemporaryDirectory() as directory:
         path = write_from_rest(scenario_name, directory) if real_time else scenario_name
         scenario = load_scenario(path)
         chosen = Law(law) if law is not None else scenario.controller.law
-        node = run_in_process(path, law=chosen, lockstep=not real_time,
-                              timeout=10.0 * scenario.duration + 60.0, bag_path=record)
+        stop = stop_on_signals()
+        try:
+            node = run_in_process(path, law=chosen, lockstep=not real_time,
+                                  timeout=10.0 * scenario.duration + 60.0, bag_path=record,
+                                  should_stop=stop.is_set)
+        except TimeoutError as error:     # and RunStalled: no progress, or a node gave up
+            raise CommandError(str(error), status=1)
+        except RunInterrupted:
+            closed = f'; the bag so far is closed in {record}' if record else ''
+            raise CommandError(f'interrupted{closed}', status=130)
         result = simulate(scenario.with_law(chosen))
     diverged(result.metrics)
     offline, log = result.metrics, result.log

@@ -58,6 +58,11 @@ class FailSafe:
         """Return whether a callback raised: the node sent its zero and does nothing more."""
         return self._failure is not None
 
+    @property
+    def failure(self) -> Optional[str]:
+        """Return what the fault was (the error and where), None while there was none."""
+        return self._failure
+
     def fail(self, error: Exception) -> None:
         """
         Stop the robot after ``error`` escaped a callback: one error line, then a zero.

@@ -27,7 +27,8 @@ Modes:
   ``cmd_vel_stamped`` must be true), and goes on to the next: deterministic and as fast as
   the loop answers. Until the answer comes the step is re-sent every ``resend_period``
   (wall time), and after ``lockstep_timeout`` the step is taken with zero velocity, as a
-  command timeout would.
+  command timeout would. After ``lockstep_max_timeouts`` such steps in a row the run has
+  stalled: the node says so and ends (:attr:`Simulator.failure`, exit status 1).
 
 ``~/reset`` (std_srvs/Trigger) puts the robot back at its initial state and restarts the
 disturbance schedule and the noise generators.
@@ -63,6 +64,8 @@ from ..core.model import Pose2D, Twist2D
 from ..core.parameters import simulator as simulator_parameters
 from ..core.parameters.simulator import Settings, SPECS
 from ..core.robot import PoseFix, SimulatedRobot, VARIANCE_FLOOR
+
+SAME_INSTANT = 1e-9   # [s] a sample of step k describes k periods within this
 
 # a listener that falls behind a fast lockstep run (a loaded machine) loses nothing
 QUEUE = 100
@@ -119,6 +122,7 @@ class Simulator(Node):
             raise ParameterError(msg)
         self._period_ns = conv.seconds_to_nanoseconds(1.0 / self.settings.odom_rate)
         self.finished = False
+        self.failure: Optional[str] = None   # why a lockstep run stalled, once it has
         self._time_offset_ns = 0     # lockstep: time before the last reset
         self._bad_command = False
         cmd_type = TwistStamped if self._values['cmd_vel_stamped'] else Twist
@@ -167,10 +171,22 @@ class Simulator(Node):
             base.robot = SimulatedRobot(spec)
             base.sent, base.expected_ns, base.answer = [], None, None
         self._step = 0                  # lockstep: odometry periods since the (re)start
+        self._unanswered = 0            # lockstep: steps in a row taken without an answer
         self._origin_ns: Optional[int] = None   # real time: the robot's time 0 on the clock
         self._sent: Optional[list] = None   # lockstep: the clock of this step, once started
         self._first_sent = 0.0          # lockstep: wall time the current step was sent
         self._last_sent = 0.0           # lockstep: wall time it was last (re)sent
+
+    @property
+    def failed(self) -> bool:
+        """Return whether the lockstep run stalled (:func:`.node_main.run` exits with 1)."""
+        return self.failure is not None
+
+    def _stall(self, reason: str) -> None:
+        """End a lockstep run that cannot go on: one error line, and no step more."""
+        self.failure = reason
+        self.finished = True
+        self.get_logger().error(f'{reason}: ending the run')
 
     @property
     def robot(self) -> SimulatedRobot:
@@ -221,6 +237,11 @@ class Simulator(Node):
             robot = base.robot
             robot.advance_to(self._step * period)
             reading = robot.last_sample
+            if abs(reading.sample_time - self._step * period) > SAME_INSTANT:
+                self._stall(f'the simulated base has no odometry of step {self._step} '
+                            f'({self._step * period:.6f} s): its last is of '
+                            f'{reading.sample_time:.6f} s')
+                return
             robot.advance_to(reading.delivery)
             delay_ns = max(delay_ns, conv.seconds_to_nanoseconds(reading.delivery -
                                                                  reading.sample_time))
@@ -264,10 +285,17 @@ class Simulator(Node):
                     publisher.publish(msg)
         self._last_sent = time.monotonic()
 
-    def _answer(self, base: Base, command: Twist2D) -> None:
-        """Take one robot's answer; step the fleet once every robot has answered."""
+    def _answer(self, base: Base, command: Twist2D, *, answered: bool = True) -> None:
+        """
+        Take one robot's answer; step the fleet once every robot has answered.
+
+        :param answered: False for the zeros of a step that timed out (the last call of
+            that step)
+        """
         base.answer = command
         if all(b.answer is not None for b in self.bases):
+            if answered:
+                self._unanswered = 0
             for b in self.bases:
                 b.robot.command(b.robot.t, b.answer)
             self._step += 1
@@ -294,12 +322,19 @@ class Simulator(Node):
             late = [b for b in self.bases if b.answer is None]
             who = (f' ({", ".join(b.namespace for b in late)})'
                    if self._values['robots'] else '')
-            self.get_logger().warn(
-                f'no command for step {self._step}{who} within '
-                f'{self._values["lockstep_timeout"]:g} s: stepping with zero velocity')
+            timeout = self._values['lockstep_timeout']
+            limit = self._values['lockstep_max_timeouts']
+            self._unanswered += 1
+            if limit and self._unanswered >= limit:
+                self._stall(f'no command for {self._unanswered} steps in a row (steps '
+                            f'{self._step - self._unanswered + 1} to {self._step}{who}, '
+                            f'{timeout:g} s each): the run has stalled')
+                return
+            self.get_logger().warn(f'no command for step {self._step}{who} within '
+                                   f'{timeout:g} s: stepping with zero velocity')
             for base in late[:-1]:
                 base.answer = Twist2D(0.0, 0.0)
-            self._answer(late[-1], Twist2D(0.0, 0.0))
+            self._answer(late[-1], Twist2D(0.0, 0.0), answered=False)
         elif now - self._last_sent > self._values['resend_period']:
             self._resend()
 

@@ -188,10 +188,17 @@ class RunInterrupted(Exception):
     """A run stopped on request (SIGINT, SIGTERM) before it finished; its bag is closed."""
 
 
+class RunStalled(TimeoutError):
+    """A run that stopped making progress, or one of whose nodes gave up, before its end."""
+
+
 QUIET_PERIOD = 0.2   # [s] a finished run is over once the recorder got nothing for this long
 IN_PROCESS_SETTLE = 0.1   # [s] the simulator's lockstep_settle when all nodes share a process
 ACK_TIMEOUT = 5.0   # [s] bound on waiting for a publisher's samples to be acknowledged
 CHECK_PERIOD = 0.02   # [s, wall time] how often a run checks whether it is over
+# [s, wall time] a run whose progress stays put this long has stalled: longer than the
+# simulator's lockstep_timeout, and than discovery before the first step under load
+STALL_TIMEOUT = 30.0
 WALL_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 
@@ -208,7 +215,9 @@ def recorded_steps(recorder: Recorder) -> Callable[[], Tuple[int, int]]:
 
 def spin_until(executor, host: Node, condition: Callable[[], bool], *, timeout: float,
                should_stop: Optional[Callable[[], bool]], what: str,
-               progress: Callable[[], str]) -> None:
+               progress: Callable[[], str],
+               failure: Optional[Callable[[], Optional[str]]] = None,
+               stall_timeout: float = STALL_TIMEOUT) -> None:
     """
     Spin ``executor`` until ``condition()``; RunInterrupted on a stop, TimeoutError after timeout.
 
@@ -216,9 +225,24 @@ def spin_until(executor, host: Node, condition: Callable[[], bool], *, timeout: 
     Python loop around every event, checks for the end, a stop request or the timeout.
 
     :param what: the run, for the messages; ``progress()`` says how far it got
+    :param failure: says why the run cannot go on (a node gave up), None while it can
+    :param stall_timeout: [s, wall time] RunStalled once ``progress()`` said the same for
+        this long, or at once when ``failure()`` says something
     """
     start = time.monotonic()
     finished = Future()
+    seen = {'progress': None, 'since': start}
+
+    def stalled() -> Optional[str]:
+        reason = failure() if failure is not None else None
+        if reason:
+            return f'{what} stopped ({progress()}): {reason}'
+        now, said = time.monotonic(), progress()
+        if said != seen['progress']:
+            seen.update(progress=said, since=now)
+        elif now - seen['since'] > stall_timeout:
+            return f'{what} made no progress for {stall_timeout:g} s ({said})'
+        return None
 
     def check():
         if finished.done():
@@ -230,6 +254,10 @@ def spin_until(executor, host: Node, condition: Callable[[], bool], *, timeout: 
             finished.set_exception(TimeoutError(msg))
         elif condition():
             finished.set_result(True)
+        else:
+            reason = stalled()
+            if reason is not None:
+                finished.set_exception(RunStalled(reason))
 
     timer = host.create_timer(CHECK_PERIOD, check, clock=WALL_CLOCK)
     try:
@@ -346,6 +374,11 @@ class Graph:
             node.destroy_node()
         end_context(self.context)
 
+    def failure(self) -> Optional[str]:
+        """Return the first node's fault (``failure``: the node gave up), None for none."""
+        return next((f'{node.get_name()}: {node.failure}' for node in self.nodes
+                     if getattr(node, 'failure', None)), None)
+
     def add(self, cls, parameters: Dict[str, Any], namespace: Optional[str] = None):
         """Create node ``cls`` with ``parameters`` in this graph and return it."""
         extra = {} if namespace is None else {'namespace': namespace}
@@ -384,6 +417,8 @@ class Graph:
         Spin until ``done()``, then until the listeners hold everything; return the wall time.
 
         :raises RunInterrupted: when ``should_stop()`` says so
+        :raises RunStalled: when a node failed (a controller's fault, a stalled simulator)
+            or ``progress()`` stayed put for STALL_TIMEOUT
         :raises TimeoutError: after ``timeout`` [s, wall time]
         """
         executor = make_executor(self.context, self._events_executor)
@@ -392,7 +427,7 @@ class Graph:
         host = self.nodes[0]
         start = time.monotonic()
         spin_until(executor, host, done, timeout=timeout, should_stop=should_stop,
-                   what=what, progress=progress)
+                   what=what, progress=progress, failure=self.failure)
         wall = time.monotonic() - start
         if self.recorders:
             wait_until_heard(executor, host, recorded_total(self.recorders), self.nodes,

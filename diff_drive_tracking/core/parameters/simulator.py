@@ -72,6 +72,10 @@ SPECS = (
          '[s, wall time].', 0.0, 60.0, exclusive_minimum=True, unit='s'),
     Spec('lockstep_timeout', 5.0, 'Lockstep: take an unanswered step with zero velocity '
          'after this long [s, wall time].', 0.0, 600.0, exclusive_minimum=True, unit='s'),
+    Spec('lockstep_max_timeouts', 3, 'Lockstep: once this many steps in a row went '
+         'unanswered, the run has stalled (the controller is gone or answers another '
+         'topic): say so and end with status 1 instead of stepping on; 0 to step on for '
+         'ever.', 0, 10 ** 6),
     Spec('start_delay', 0.0, 'Real time: the disturbance schedule starts this long [s] after '
          'the first clock reading; give it the start_delay of the trajectory publisher so '
          'both count time from the same instant.', 0.0, 3600.0, read_only=True, unit='s'),
