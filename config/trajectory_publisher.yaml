@@ -8,7 +8,7 @@
     #   and trajectory.* is ignored. (read-only)
     scenario: ''
     # Trajectory type (waypoints and path files: give a scenario). (one of circle, figure_eight,
-    #   line; read-only)
+    #   line, identification; read-only)
     trajectory.type: circle
     # radius of the trajectory (m); used by the types that have it (docs/scenarios.md). ([m]; read-
     #   only)
@@ -58,6 +58,21 @@
     # dwell of the trajectory (s); used by the types that have it (docs/scenarios.md). ([s]; read-
     #   only)
     trajectory.dwell: 2.0
+    # square of the trajectory (m); used by the types that have it (docs/scenarios.md). ([m]; read-
+    #   only)
+    trajectory.square: 2.0
+    # max_speed of the trajectory (m/s); used by the types that have it (docs/scenarios.md).
+    #   ([m/s]; read-only)
+    trajectory.max_speed: 0.22
+    # max_yaw_rate of the trajectory (rad/s); used by the types that have it (docs/scenarios.md).
+    #   ([rad/s]; read-only)
+    trajectory.max_yaw_rate: 2.0
+    # max_angular_acceleration of the trajectory (rad/s^2); used by the types that have it
+    #   (docs/scenarios.md). ([rad/s^2]; read-only)
+    trajectory.max_angular_acceleration: 3.0
+    # track_width of the trajectory (m); used by the types that have it (docs/scenarios.md). ([m];
+    #   read-only)
+    trajectory.track_width: 0.16
     # How long the reference runs [s] (ignored with a scenario). (range (0, 1e+06]; read-only)
     duration: 80.0   # two laps (default 60.0)
     # Reference samples per second [Hz]; at least the controller rate, or the controller waits or

@@ -19,6 +19,8 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt record [-o BAG] [--topics T ...] [--scenario S] [--law L] [--ros-args ...]
                                                        record a run to a rosbag2 MCAP bag
   ddt analyze BAG [BAG ...] [--json] [--plots DIR]     metrics (and figures) from bags
+  ddt identify BAG [--write FILE] [--plots DIR] [--json]
+                                                       the base's dead time, lag and gain
   ddt recover BAG [--output NEW]                       rebuild a bag whose recorder was killed
   ddt replay BAG [--rate F] [--clock] [--topics T ...] republish a bag with its timing
   ddt bench [--repeats N] [--quick] [--json]           performance figures beside floors
@@ -96,6 +98,17 @@ def positive_integer(text: str) -> int:
         value = 0
     if value < 1:
         raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {text!r}')
+    return value
+
+
+def positive_float(text: str) -> float:
+    """Return ``text`` as a finite number > 0 (argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f'must be a number > 0, got {text!r}')
     return value
 
 
@@ -428,6 +441,38 @@ def run_experiment_command(output: str, *, jobs: int) -> str:
     ])
 
 
+def run_identify(bag_path: str, *, write: Optional[str], plots: Optional[str],
+                 as_json: bool, namespace: str, window: float) -> str:
+    """Identify the base of a recorded run; return the table (or JSON)."""
+    from .bags.bag import BagError
+    from .bags.identification import (as_json as identification_json,
+                                      format_identification, identify_bag, write_overrides)
+    from .core.identification import IdentificationError
+    try:
+        run = identify_bag(bag_path, namespace=namespace, window=window)
+    except BagError as error:
+        raise CommandError(str(error))
+    lines = []
+    if write:
+        try:
+            lines.append(f'controller parameters -> {write_overrides(run, write)}')
+        except IdentificationError as error:
+            raise CommandError(f'--write {write!r}: {error}')
+        except OSError as error:
+            raise CommandError(f'--write {write!r}: cannot be written: '
+                               f'{error.strerror or error}') from None
+    if plots:
+        from .bags.figures import write_identification_figure
+        try:
+            lines.append(f'figure -> {write_identification_figure(run, plots)}')
+        except OSError as error:
+            raise CommandError(f'--plots {plots!r}: cannot write the figure: '
+                               f'{error.strerror or error}') from None
+    if as_json:
+        return json.dumps(identification_json(run), indent=2)
+    return '\n'.join([format_identification(run)] + lines)
+
+
 def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
     """Analyse bags; return one run's metrics, or the comparison table of several."""
     from .bags.analysis import analyze_bag, format_runs
@@ -721,6 +766,24 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument('bags', nargs='+', metavar='BAG', help='bag directories')
     analyze.add_argument('--json', action='store_true', help='print the runs as JSON')
     analyze.add_argument('--plots', metavar='DIR', help='write the figures (PNG) here')
+    identify = commands.add_parser('identify', help="fit the base's dead time, lag and gain "
+                                   'per axis from a recorded run (cmd_vel and odom), and '
+                                   'write them as controller parameters')
+    identify.set_defaults(func=lambda a: run_identify(a.bag, write=a.write, plots=a.plots,
+                                                      as_json=a.json, namespace=a.namespace,
+                                                      window=a.window))
+    identify.add_argument('bag', metavar='BAG', help='the bag directory')
+    identify.add_argument('--write', metavar='FILE', help="write the controller's parameters "
+                          '(a ROS 2 parameter file keyed /**/controller)')
+    identify.add_argument('--plots', metavar='DIR', help='write identification.png here: the '
+                          "measured speed of each axis against the model's")
+    identify.add_argument('--json', action='store_true', help='print the fit as JSON '
+                          '(seconds, m/s, rad/s)')
+    identify.add_argument('--namespace', default='', help="the robot's namespace in a bag of "
+                          'several (robot1)')
+    identify.add_argument('--window', type=positive_float, default=0.1,
+                          help='the stretch each displacement is compared over [s] '
+                          '(default %(default)s)')
     recover = commands.add_parser('recover', help='rebuild a complete bag from one whose '
                                   'recorder was killed (no metadata.yaml, no MCAP footer)')
     recover.set_defaults(func=lambda a: run_recover(a.bag, output=a.output))

@@ -12,6 +12,7 @@ The outcomes:
   (or ramps to rest at its deceleration limit, where that is the documented answer), with
   the status that says why;
 - ``exit 2``: one line on stderr naming what is wrong, exit status 2, no traceback;
+- ``exit 1``: a run that cannot go on ends with one error line naming why, exit status 1;
 - ``refused``: a run-time parameter change is refused with the reason, the old value kept;
 - ``kept``: a finalized bag keeps every message; damaged bytes are never read, replayed or
   recovered as data;
@@ -58,7 +59,7 @@ TIMEOUT = 0.5        # [s] the controller's default input timeout
 PERIOD = 0.02        # [s] its default control period
 ODOMETRY = 'nav_msgs/msg/Odometry'
 
-ZERO, EXIT_2, REFUSED, KEPT = 'zero', 'exit 2', 'refused', 'kept'
+ZERO, EXIT_1, EXIT_2, REFUSED, KEPT = 'zero', 'exit 1', 'exit 2', 'refused', 'kept'
 APPLIED, LOGGED, BOUNDED = 'applied', 'logged', 'bounded'
 
 # --- the matrix --------------------------------------------------------------------------
@@ -176,6 +177,18 @@ MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
      'test_bag_file.py::test_an_unclosed_bag_says_how_to_recover_it'),
     ('bags', 'a bag cut off at any byte', KEPT,
      'test_bag_file.py::test_recovery_keeps_every_flushed_message_of_a_cut_off_file'),
+    ('bags', '`ddt identify` of a bag without commands', EXIT_2,
+     'test_identify_bag.py::test_a_bag_without_commands_is_one_line_naming_what_is_missing'),
+    ('bags', '`ddt identify` of a bag that does not exist, or is cut off', EXIT_2,
+     'test_identify_bag.py::test_a_bag_that_does_not_exist_or_is_damaged_is_one_line'),
+    ('bags', '`ddt identify --write` of a run that excites neither axis', EXIT_2,
+     'test_identify_bag.py::test_a_run_that_excites_neither_axis_writes_no_file_and_says_why'),
+    ('simulator', 'a lockstep run that nobody answers', EXIT_1,
+     'test_simulator_node_timing.py::'
+     'test_a_lockstep_run_that_nobody_answers_ends_with_a_clear_error'),
+    ('simulator', 'a run through the harness that makes no progress', EXIT_1,
+     'test_simulator_node_timing.py::'
+     'test_a_harness_run_without_progress_or_with_a_node_that_gave_up_raises_run_stalled'),
     ('load', 'the control timer misses periods (1 kHz)', LOGGED,
      'test_faults.py::test_missed_control_periods_are_counted_and_reported'),
     ('parameters at run time', '`max_linear_speed` set while the speed comes from the '
@@ -236,7 +249,7 @@ def test_every_row_is_held_by_a_test_that_exists():
     for row in MATRIX:
         module, function, _ = held_by(row)
         assert callable(getattr(importlib.import_module(module), function, None)), row
-        assert row[2] in (ZERO, EXIT_2, REFUSED, KEPT, APPLIED, LOGGED, BOUNDED), row
+        assert row[2] in (ZERO, EXIT_1, EXIT_2, REFUSED, KEPT, APPLIED, LOGGED, BOUNDED), row
 
 
 def matrix_table():

@@ -105,7 +105,7 @@ BAD = [
      "scenario 'case.yaml': disturbances[1].start must be >= 0 s, got -2.0"),
     ('unknown trajectory', MINIMAL.replace('type: circle', 'type: spiral'),
      "scenario 'case.yaml': trajectory.type must be one of circle, figure_eight, line, "
-     "waypoints, path_file, got 'spiral'"),
+     "identification, waypoints, path_file, got 'spiral'"),
     ('unknown law', MINIMAL + 'controller: {law: pid}\n',
      "scenario 'case.yaml': controller.law must be one of ff, fb, ff_fb, kanayama, "
      "pure_pursuit, mpc, rpp, got 'pid'"),

@@ -16,6 +16,7 @@ from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.model import Twist2D
 from diff_drive_tracking.core.simulation import simulate
+from diff_drive_tracking.nodes.node_main import failed
 from diff_drive_tracking.nodes.simulator import Simulator
 from diff_drive_tracking.studies.harness import run_in_process, RunStalled, spin_until
 from nav_msgs.msg import Odometry
@@ -112,6 +113,7 @@ def test_a_lockstep_run_that_nobody_answers_ends_with_a_clear_error(ros_context)
         executor.spin_once(timeout_sec=0.01)
     assert sim.finished and sim.failure == (
         'no command for 3 steps in a row (steps 0 to 2, 0.2 s each): the run has stalled')
+    assert failed(sim)      # the process ends with status 1 (node_main.run)
     for _ in range(50):      # 0.5 s more: nothing is stepped or re-sent after the end
         executor.spin_once(timeout_sec=0.01)
     # steps 0, 1 and 2 went out (each re-sent while unanswered), none after the third

@@ -11,6 +11,9 @@ For each scenario, one curve per controller:
   is a band of noise around it that would hide the reference); and, when the bag names the
   base, the faster wheel's speed against the wheel limit.
 
+``ddt identify --plots`` writes ``identification.png``: the measured speed of each axis
+against the fitted model's (:func:`write_identification_figure`).
+
 Disturbance onsets (from the scenario kept in the bag) are marked with vertical lines.
 """
 
@@ -21,6 +24,7 @@ from typing import Dict, List, Sequence
 import numpy as np
 
 from .analysis import BagRun
+from ..core import identification as ident
 from ..core.laws import LAW_LABELS
 from ..core.model import Twist2D
 
@@ -140,3 +144,38 @@ def _save(plt, fig, path: Path) -> Path:
     fig.savefig(path, dpi=100)   # the layout is constrained: labels are never clipped
     plt.close(fig)
     return path
+
+
+def write_identification_figure(run, directory) -> Path:
+    """
+    Write ``identification.png``: each axis's measured speed against the fitted model's.
+
+    The measured speed is the odometry's mean over each window the fit compares; the
+    model's is K x(t - d) of the fit, drawn with the command (:mod:`..core.identification`).
+
+    :param run: a :class:`.identification.BagIdentification`
+    :return: the path written
+    """
+    plt = _pyplot()
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(2, 1, figsize=(10.0, 6.5), sharex=True, layout='constrained')
+    origin = run.linear.command_t[0]
+    for ax, data, fit in zip(axes, (run.linear, run.angular), run.result.fits):
+        unit = ident.UNITS[data.axis]
+        ax.step(data.command_t - origin, data.command, where='post', color='0.6',
+                linewidth=0.8, label='command')
+        t, speed = ident.measured_speed(data)
+        ax.plot(t - origin, speed, linewidth=1.0, label='measured (odometry)')
+        if fit.excited:
+            ax.plot(t - origin, ident.model_speed(data, fit, t), '--', linewidth=1.0,
+                    label=f'model: d {1e3 * fit.dead_time:.1f} ms, tau '
+                          f'{1e3 * fit.time_constant:.1f} ms, K {fit.gain:.3f}')
+        else:
+            ax.set_title(f'{data.axis}: not excited enough to fit', fontsize='small')
+        ax.set_ylabel(f'{data.axis} [{unit}]')
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize='small')
+    axes[0].set_title(f'{run.path.name}: identification')
+    axes[-1].set_xlabel('t [s] from the first command')
+    return _save(plt, fig, directory / 'identification.png')

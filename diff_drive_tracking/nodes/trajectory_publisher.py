@@ -19,11 +19,13 @@ included (:mod:`..core.trajectories.anchored`): put the robot anywhere and it st
 there; ``anchor: fixed`` keeps the trajectory where it is given, as a scenario run does.
 Its time origin is ``start_time`` on the node clock, or, when that is negative, the first
 nonzero clock reading (with ``use_sim_time``: the first /clock received; with ``anchor:
-robot``: the first after the odometry) plus ``start_delay``. After ``duration`` the stream
-stops; the Path's last stamp tells the controller the end.
+robot``: the first after the odometry) plus ``start_delay``. After ``duration`` (or the end
+of a reference that ends by itself, such as ``identification``) the stream stops; the
+Path's last stamp tells the controller the end.
 """
 
 from dataclasses import fields
+import math
 from typing import Dict, Optional
 
 from geometry_msgs.msg import AccelStamped, PoseStamped
@@ -62,6 +64,8 @@ class TrajectoryPublisher(Node):
             self.trajectory, self.duration = scenario.trajectory, scenario.duration
         else:
             self.trajectory, self.duration = trajectory_from(values), values['duration']
+            # a reference that ends by itself (identification) ends the run there
+            self.duration = min(self.duration, getattr(self.trajectory, 'duration', math.inf))
         if self.duration / values['path_period'] > MAX_PATH_POSES:
             msg = (f"parameter 'path_period': {values['path_period']:g} s over "
                    f'{self.duration:g} s would be more than {MAX_PATH_POSES} poses in the Path')
