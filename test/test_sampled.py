@@ -132,6 +132,34 @@ def test_ff_fb_tracks_a_line_through_stop_and_reverse_without_an_omega_spike(spe
     assert omega_spike(result) < SPIKE
 
 
+@pytest.mark.parametrize('dead_time', [0.004, 0.02])
+def test_a_prediction_across_the_reversal_keeps_the_reference_heading(dead_time):
+    """
+    The state predicted past the cusp meets a reference shifted past it: the same sense.
+
+    A reference moved across its cusp along its Taylor expansion used to keep its sense of
+    travel while its velocity turned back: its heading swung by pi, and the law turned at
+    its yaw-rate limit for a period (2.1 rad/s measured with 4 ms of dead time).
+    """
+    scenario = load_scenario('line_reverse')
+    scenario = replace(scenario, trajectory=replace(scenario.trajectory, speed=0.5))
+    result = simulate(scenario.with_settings(actuator_identification=False,
+                                             actuator_dead_time=dead_time))
+    assert omega_spike(result) < SPIKE
+
+
+def test_a_sample_shifted_across_its_cusp_turns_its_sense_and_keeps_its_heading():
+    line = load_scenario('line_reverse').trajectory
+    t = np.arange(0.0, 20.0, 0.001)
+    speed = np.asarray(line.sample(t).speed)
+    cusp = float(t[np.nonzero((speed[:-1] > 0.0) & (speed[1:] <= 0.0))[0][0] + 1])
+    before = line.sample(cusp - 0.01)
+    after = before.shifted(0.02)
+    assert float(before.speed) > 0.0 > float(after.speed)
+    assert float(after.heading) == pytest.approx(float(before.heading), abs=1e-6)
+    assert float(after.speed) == pytest.approx(float(line.sample(cusp + 0.01).speed), abs=1e-4)
+
+
 def test_stop_and_go_is_tracked_through_the_dwell():
     scenario = load_scenario('line_reverse')
     trajectory = replace(scenario.trajectory, profile='stop')

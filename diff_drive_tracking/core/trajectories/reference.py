@@ -102,17 +102,25 @@ class ReferenceSample(NamedTuple):
 
         Uses the exact derivatives it carries (up to jerk; a sample read from messages has
         zero jerk, so the shift is then second order). This moves a received reference to
-        the odometry stamp; nothing is differentiated.
+        the odometry stamp; nothing is differentiated. A shift across a cusp, where the
+        velocity passes through zero and turns back, turns the sense of travel with it:
+        the reference keeps its heading instead of swinging round by pi.
         """
         half, sixth = 0.5 * dt * dt, dt * dt * dt / 6.0
+        vx = self.vx + self.ax * dt + self.jx * half
+        vy = self.vy + self.ay * dt + self.jy * half
+        turned = vx * self.vx + vy * self.vy < 0.0
+        if isinstance(turned, (bool, np.bool_)):
+            direction = -self.direction if turned else self.direction
+        else:
+            direction = np.where(turned, -np.asarray(self.direction), self.direction)
         return ReferenceSample(
             t=self.t + dt,
             x=self.x + self.vx * dt + self.ax * half + self.jx * sixth,
             y=self.y + self.vy * dt + self.ay * half + self.jy * sixth,
-            vx=self.vx + self.ax * dt + self.jx * half,
-            vy=self.vy + self.ay * dt + self.jy * half,
+            vx=vx, vy=vy,
             ax=self.ax + self.jx * dt, ay=self.ay + self.jy * dt, jx=self.jx, jy=self.jy,
-            direction=self.direction, rest_heading=self.rest_heading)
+            direction=direction, rest_heading=self.rest_heading)
 
     @property
     def state(self) -> np.ndarray:
