@@ -162,6 +162,11 @@
     actuator_dead_time: 0.0
     # First-order lag of the base's speed [s], as the prediction models it. (range [0, 2])
     actuator_time_constant: 0.0
+    # With latency_compensation: identify the dead time and the lag from the commands sent and the
+    #   odometry while tracking, starting from actuator_dead_time and actuator_time_constant and
+    #   moving from them at most 50 ms/s and 100 ms/s, within [0, 0.3] s and [0, 0.5] s (the values
+    #   in force are on /diagnostics and tracking_error); off, the configured values hold.
+    actuator_identification: true
     # Integral time T_i of the integral action on the position error [s] (ki = k1 / T_i); 0
     #   switches it off and a persistent disturbance then leaves a steady error; must exceed 1 / k2
     #   and 1 / k4, or the loop is unstable. (range [0, 10000])

@@ -14,6 +14,11 @@ import pytest
 TOLERANCE = 1e-9    # [m] the batch against the scalar runner (issue: "within 1e-9 m")
 SHIPPED = sorted(p.stem for p in find_scenario('paper_circle').parent.glob('*.yaml'))
 VECTORIZED = [name for name in SHIPPED if unsupported(load_scenario(name)) is None]
+# the real-base controller identifies its base while it tracks, which runs one by one; with
+# that off, its scenarios run vectorized as well
+WITHOUT_IDENTIFICATION = [name for name in SHIPPED if unsupported(
+    load_scenario(name).with_settings(actuator_identification=False)) is None and
+    name not in VECTORIZED]
 
 
 def assert_same_run(batch, index, scalar):
@@ -26,15 +31,19 @@ def assert_same_run(batch, index, scalar):
 
 
 def test_most_shipped_scenarios_run_vectorized_and_the_others_say_why():
-    assert {'paper_circle', 'paper_infinity', 'slipping_base', 'line_reverse'} <= \
-        set(VECTORIZED)
+    assert {'paper_circle', 'paper_infinity'} <= set(VECTORIZED)
+    assert {'slipping_base', 'line_reverse'} <= set(WITHOUT_IDENTIFICATION)
     for name in set(SHIPPED) - set(VECTORIZED):
         assert unsupported(load_scenario(name))     # a reason, in words
+    assert unsupported(load_scenario('line_reverse')) == \
+        'identification while tracking (actuator_identification)'
 
 
-@pytest.mark.parametrize('name', VECTORIZED)
+@pytest.mark.parametrize('name', VECTORIZED + WITHOUT_IDENTIFICATION)
 def test_a_run_of_the_batch_equals_the_scalar_run(name):
     scenario = load_scenario(name)
+    if name in WITHOUT_IDENTIFICATION:
+        scenario = scenario.with_settings(actuator_identification=False)
     batch = simulate_batch([scenario])
     assert batch.vectorized
     assert_same_run(batch, 0, simulate(scenario))
@@ -65,7 +74,8 @@ def test_runs_differing_in_seed_gains_magnitudes_and_start_each_equal_their_own_
 
 
 def test_the_real_base_controller_with_its_filter_varies_per_run_too():
-    base = load_scenario('line_reverse')     # the default controller: filter, integral
+    # the default controller: filter, integral (identification off, which runs one by one)
+    base = load_scenario('line_reverse').with_settings(actuator_identification=False)
     runs = [base, replace(base, seed=5,
                           controller=replace(base.controller, gains=Gains(2.0, 3.0, 5.0, 4.0)))]
     batch = simulate_batch(runs)
@@ -121,7 +131,8 @@ def test_turned_round_the_batch_brakes_and_turns_as_the_scalar_law_does():
 def test_the_laws_run_step_by_step_equal_their_scalar_runs_to_the_bit(law, changed):
     # their batch form is their scalar step run by run (core/laws/looped.py); the MPC's
     # solves depend only on their data, so runs that share a configuration share nothing
-    base = replace(load_scenario('kicked_line').with_law(law), duration=10.0)  # kick at 8 s
+    base = replace(load_scenario('kicked_line').with_law(law).with_settings(
+        actuator_identification=False), duration=10.0)  # kick at 8 s
     variants = [base, replace(base, seed=5),
                 replace(base, controller=replace(base.controller, **changed))]
     batch = simulate_batch(variants)

@@ -42,7 +42,9 @@ def test_the_held_out_family_varies_what_a_robot_meets(held_out):
     assert len(localized) >= 6 and len(dead) >= 6 and len(late) >= 8
     # the controller is told of none of the lag or the dead time
     assert all(s.controller.estimator.actuator_dead_time == 0.0 for s in held_out)
-    assert sum(unsupported(s) is None for s in held_out) >= COUNT // 2
+    # identification while tracking runs one by one; without it half the family vectorizes
+    assert sum(unsupported(s.with_settings(actuator_identification=False)) is None
+               for s in held_out) >= COUNT // 2
 
 
 def test_a_late_start_puts_the_robot_where_the_reference_was_before_it_started(held_out):

@@ -300,8 +300,12 @@ def test_turned_round_with_late_localization_the_robot_is_back_within_10_s(angle
 def test_without_the_turn_gain_late_localization_holds_the_robot_near_a_standstill():
     # the guard's heading loop at rest, |U| / min_speed (about 60 1/s here), is too fast
     # for poses 100 ms late: omega swings between its limits, and the curvature-keeping
-    # saturation scales v down to almost zero each period
-    log = turned_round('localization_10hz', turn_gain=0.0)
+    # saturation scales v down to almost zero each period (with the base's 50 ms lag left
+    # unknown; identified while tracking, the robot gets going: 0.12 m at most, measured)
+    from dataclasses import replace as changed
+    base = load_scenario('localization_10hz').controller.estimator
+    log = turned_round('localization_10hz', turn_gain=0.0,
+                       estimator=changed(base, actuator_identification=False))
     later = log.t > 20.0
     assert np.max(np.hypot(log.x - log.x_ref, log.y - log.y_ref)[later]) > 0.5
     assert np.median(np.abs(log.v_cmd[later])) < 0.05

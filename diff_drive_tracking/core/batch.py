@@ -21,8 +21,10 @@ the same scenario to rounding (held by a test on every shipped scenario that it 
 vectorized).
 
 What it does not vectorize: message timing that differs between runs (odometry latency and
-jitter, a command dead time, a base clock offset) and a separate localization source with
-its late poses; there every run would need its own event grid. :func:`unsupported` names
+jitter, a command dead time, a base clock offset), a separate localization source with
+its late poses, and the actuators identified while tracking (the values in force differ
+from run to run, and so does the prediction's reach); there every run would need its own
+event grid. :func:`unsupported` names
 the reason, and :func:`simulate_batch` then runs the scenarios one by one through
 :func:`.simulation.simulate` (``BatchResult.vectorized`` says which).
 """
@@ -87,6 +89,8 @@ def unsupported(scenario: Scenario) -> Optional[str]:
          'a localization source'),
         (estimator.latency_compensation and estimator.actuator_dead_time > 0.0,
          'latency compensation over a dead time'),
+        (estimator.latency_compensation and estimator.actuator_identification,
+         'identification while tracking (actuator_identification)'),
     ]
     found = [reason for condition, reason in reasons if condition]
     return ', '.join(found) if found else None

@@ -13,6 +13,9 @@ values instead (each one documented with its parameter), and the paper's scenari
 REAL_BASE = {
     'speed_source': 'estimate',        # X's speed from the filter, consistent with the pose
     'latency_compensation': True,      # predict the state to when the command acts
+    'actuator_identification': True,   # with the base's dead time and lag identified
+    #                                    (it feeds the latency compensation, which PAPER
+    #                                    switches off: there it does not run)
     'integral_time': 4.0,              # [s] integral action on the position error
     'saturation': 'curvature',         # scale v and omega together, wheels included
     'turn_gain': 5.0,                  # [1/s] the heading loop at low speed, bounded

@@ -48,6 +48,7 @@ class EstimatorConfig:
     latency_compensation: bool = False    # predict the state to when the command acts
     actuator_dead_time: float = 0.0       # [s] from command to effect (compensated)
     actuator_time_constant: float = 0.0   # [s] first-order lag of the base's speed
+    actuator_identification: bool = False  # identify the two above while tracking
     scale_drift: float = 0.01             # [1/sqrt(s)] random walk of the speed scales
     initial_scale_std: float = 0.2        # prior spread of the scales around 1
     pose_std: float = 0.01                # [m] pose noise when a message gives none
@@ -271,14 +272,17 @@ class CommandRecord(NamedTuple):
 
 def predict(pose: Pose2D, reported: Twist2D, t_from: float, t_to: float,
             commands: Sequence[CommandRecord], config: EstimatorConfig,
-            scale: Tuple[float, float] = (1.0, 1.0)) -> Tuple[Pose2D, Twist2D]:
+            scale: Tuple[float, float] = (1.0, 1.0),
+            actuators: Optional[Tuple[float, float]] = None,
+            gains: Tuple[float, float] = (1.0, 1.0)) -> Tuple[Pose2D, Twist2D]:
     """
     Move a measured state from t_from to t_to [s] with the commands already sent.
 
     The measurement already shows what the commands acting before t_from did; only those
     that start acting after it (sent less than ``actuator_dead_time`` before t_from, or
     later) change the speed: it relaxes from the reported one towards each such command
-    with ``actuator_time_constant`` (at once when 0). The true speed is the reported one
+    (times ``gains``: what the odometry will report of it) with ``actuator_time_constant``
+    (at once when 0). The true speed is the reported one
     times ``scale`` (the filter's speed scales); the pose integrates the true speed along
     exact arcs, in steps of at most PREDICTION_STEP.
 
@@ -289,10 +293,17 @@ def predict(pose: Pose2D, reported: Twist2D, t_from: float, t_to: float,
     :param commands: the commands sent, in the order sent (their times increasing)
     :param config: dead time and time constant of the base
     :param scale: (s_v, s_w), true over reported speed
+    :param actuators: (dead time, time constant) [s] in force instead of the configured
+        ones (identified while tracking)
+    :param gains: what the odometry reports of a command held long enough, per unit of
+        it (v, omega): 1 for wheel odometry, the slip where the twist is the ground's
     :return: the pose and the reported twist at t_to
     """
     t, wheels = t_from, reported
-    tau, dead = config.actuator_time_constant, config.actuator_dead_time
+    if actuators is None:
+        tau, dead = config.actuator_time_constant, config.actuator_dead_time
+    else:
+        dead, tau = actuators
     unseen = []
     for record in reversed(commands):     # oldest first: the unseen ones are at the end
         if record.t + dead <= t_from + 1e-12:
@@ -305,7 +316,8 @@ def predict(pose: Pose2D, reported: Twist2D, t_from: float, t_to: float,
         # one pass over the commands for the whole prediction, not one per step (at 1 kHz
         # with a dead time of 0.1 s, a hundred steps each scanning a hundred commands)
         while index < len(times) and times[index] <= t + 1e-12:
-            acting, index = unseen[index].command, index + 1
+            sent = unseen[index].command
+            acting, index = Twist2D(gains[0] * sent.v, gains[1] * sent.omega), index + 1
         t_next = min(t_to, t + PREDICTION_STEP)
         if index < len(times):
             t_next = min(t_next, times[index])

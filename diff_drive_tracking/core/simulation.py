@@ -12,7 +12,7 @@ nodes in lockstep follow the same sequence.
 """
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Callable, NamedTuple, Optional
 
 import numpy as np
 
@@ -52,7 +52,8 @@ class RunResult:
     metrics: TrackingMetrics
 
 
-def simulate(scenario: Scenario) -> RunResult:
+def simulate(scenario: Scenario, *,
+             on_cycle: Optional[Callable[[float, Tracker], None]] = None) -> RunResult:
     """
     Run ``scenario`` offline and return the log and metrics.
 
@@ -60,6 +61,9 @@ def simulate(scenario: Scenario) -> RunResult:
     generators seeded with ``scenario.seed``.
 
     :param scenario: the experiment, with the law variant to run in its controller config
+    :param on_cycle: called after every control cycle with its instant [s] and the
+        controller's state (a study watching what it identifies, say); it must not
+        change the tracker
     :return: the run's log and metrics
     """
     dt = scenario.control_period
@@ -91,6 +95,8 @@ def simulate(scenario: Scenario) -> RunResult:
                            start_time=0.0, preview=lambda: preview)
         robot.command(odometry.delivery, out.command)
         rows[k] = (*odometry.truth.pose, *out.command)
+        if on_cycle is not None:
+            on_cycle(float(t[k]), tracker)
     log = RunLog(t=t, x=rows[:, 0], y=rows[:, 1], theta=rows[:, 2],
                  x_ref=reference.x, y_ref=reference.y, theta_ref=reference.heading,
                  v_ref=reference.speed, omega_ref=reference.angular_rate,

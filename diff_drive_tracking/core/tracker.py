@@ -27,10 +27,12 @@ from typing import Any, Callable, Deque, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .demand import DemandCheck
 from .estimation import CommandRecord, predict, SpeedScaleFilter
 from .laws import ControllerConfig, make_law, MeasuredState, Preview, TrackingLaw
 from .metrics import error_components, ErrorComponents, RunningRmse
 from .model import Pose2D, Twist2D
+from .online_identification import OnlineIdentifier
 from .supervision import input_status, ramp_to_rest, reference_at, Status
 from .trajectories import ReferenceSample
 
@@ -96,6 +98,8 @@ class Tracker:
     commands: Deque[CommandRecord] = field(default_factory=deque)
     estimator: Optional[SpeedScaleFilter] = None
     _observed: Optional[float] = None   # stamp of the last odometry given to the filter
+    identifier: Optional[OnlineIdentifier] = None   # actuator_identification: in force
+    demand: DemandCheck = field(default_factory=DemandCheck)   # what the reference asked
     dead_reckoned: float = 0.0          # [m] odometry travel since the last localization pose
     _ready: Optional['Ready'] = None    # what ``config`` decides, built again when it changes
 
@@ -134,6 +138,14 @@ class Tracker:
         """Carry the state kept under ``old`` over to ``self.config`` (see reconfigure)."""
         if old.law is not self.config.law:
             self.memory = None
+        est, before = self.config.estimator, old.estimator
+        if not (est.actuator_identification and est.latency_compensation):
+            self.identifier = None
+        elif self.identifier is not None and (
+                (est.actuator_dead_time, est.actuator_time_constant) !=
+                (before.actuator_dead_time, before.actuator_time_constant)):
+            # values set now are in force now; what the sums learnt is kept
+            self.identifier.configure(est.actuator_dead_time, est.actuator_time_constant)
         if not self.config.estimator.filtered:
             self.estimator, self._observed = None, None
         elif self.estimator is not None and \
@@ -199,9 +211,11 @@ class Tracker:
             pose, t_state = estimate.pose, max(estimate.t, odometry.stamp)
             scale = (estimate.scale_v, estimate.scale_omega)
         if est.latency_compensation:
-            t_target = max(now, t_state) + est.actuator_dead_time
+            dead, tau = self.actuators
+            gains = self.identifier.gains if self.identifier is not None else (1.0, 1.0)
+            t_target = max(now, t_state) + dead
             pose, reported = predict(pose, reported, t_state, t_target, self.commands, est,
-                                     scale)
+                                     scale, (dead, tau), gains)
             t_state = t_target
         if est.speed_source == 'estimate':
             speed = scale[0] * reported.v
@@ -218,6 +232,26 @@ class Tracker:
                 self._adopt(self._ready.config)    # ``config`` was assigned directly
             self._ready = Ready.of(self.config)
         return self._ready
+
+    @property
+    def actuators(self) -> Tuple[float, float]:
+        """Return the dead time and time constant [s] in force: identified, or configured."""
+        if self.identifier is not None:
+            return self.identifier.dead_time, self.identifier.time_constant
+        est = self.config.estimator
+        return est.actuator_dead_time, est.actuator_time_constant
+
+    def _identify(self, odometry: Optional[Odometry]) -> None:
+        """Give the identifier the odometry of this cycle (made at the first, when asked)."""
+        est = self.config.estimator
+        if not (est.actuator_identification and est.latency_compensation) or odometry is None:
+            return
+        if self.identifier is None:
+            self.identifier = OnlineIdentifier(est.actuator_dead_time,
+                                               est.actuator_time_constant)
+        pose = odometry.state.pose
+        if _finite(odometry.stamp, *pose):
+            self.identifier.odometry(odometry.stamp, pose.x, pose.y, pose.theta)
 
     @property
     def in_force(self) -> Optional[ControllerConfig]:
@@ -254,6 +288,7 @@ class Tracker:
         ready = self._prepared()
         if odometry is not None and ready.filtered:
             self.observe_odometry(odometry)
+        self._identify(odometry)
         if reference_fn is not None:
             reference_stamp = now
         else:
@@ -344,6 +379,9 @@ class Tracker:
         """
         self.memory, self.last_stamp = None, None
         self.commands.clear()
+        if self.identifier is not None:
+            # its sums belong to the time before; the values it holds stay in force
+            self.identifier = OnlineIdentifier(*self.actuators)
 
     def hold(self, now: float, status: Status) -> CycleOutput:
         """Command zero for a reason found outside the inputs' stamps (``status``)."""
@@ -354,5 +392,7 @@ class Tracker:
     def _remember(self, now: float, command: Twist2D) -> None:
         """Keep the commands of the last COMMAND_HISTORY seconds for the prediction."""
         self.commands.append(CommandRecord(now, command))
+        if self.identifier is not None:
+            self.identifier.command(now, command.v, command.omega)
         while self.commands and self.commands[0].t < now - COMMAND_HISTORY:
             self.commands.popleft()

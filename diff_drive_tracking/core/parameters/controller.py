@@ -186,6 +186,12 @@ SPECS = (
          'the prediction looks this far ahead. Too large overshoots.', 0.0, 1.0, unit='s'),
     Spec('actuator_time_constant', 0.0, "First-order lag of the base's speed [s], as the "
          'prediction models it.', 0.0, 2.0, unit='s'),
+    Spec('actuator_identification', REAL_BASE['actuator_identification'], 'With '
+         'latency_compensation: identify the dead time and the lag from the commands sent '
+         'and the odometry while tracking, starting from actuator_dead_time and '
+         'actuator_time_constant and moving from them at most 50 ms/s and 100 ms/s, '
+         'within [0, 0.3] s and [0, 0.5] s (the values in force are on /diagnostics and '
+         'tracking_error); off, the configured values hold.'),
     Spec('integral_time', REAL_BASE['integral_time'], 'Integral time T_i of the integral '
          'action on the position error [s] (ki = k1 / T_i); 0 switches it off and a '
          'persistent disturbance then leaves a steady error; must exceed 1 / k2 and '
@@ -293,6 +299,7 @@ def settings_from(values: Dict) -> Settings:
             latency_compensation=values['latency_compensation'],
             actuator_dead_time=values['actuator_dead_time'],
             actuator_time_constant=values['actuator_time_constant'],
+            actuator_identification=values['actuator_identification'],
             **{name: values[f'estimator.{name}'] for name in ESTIMATOR_TUNING})
         geometry = DiffDriveGeometry(values['wheel_radius'], values['track_width'],
                                      values['max_wheel_speed'] or float('inf'))
@@ -357,6 +364,7 @@ def values_from(config: ControllerConfig) -> Dict[str, Any]:
         'latency_compensation': est.latency_compensation,
         'actuator_dead_time': est.actuator_dead_time,
         'actuator_time_constant': est.actuator_time_constant,
+        'actuator_identification': est.actuator_identification,
         **{f'estimator.{name}': getattr(est, name) for name in ESTIMATOR_TUNING},
     }
 
