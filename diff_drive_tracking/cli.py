@@ -495,6 +495,7 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
                             'law': run.law.value if run.law else None,
                             'pose_source': run.record.source, 'refused': run.record.refused,
                             'counts': run.counts, 'lost_messages': run.lost_messages,
+                            'actuators': run.record.actuators(),
                             **run.metrics.as_dict()} for run in runs],
                           indent=2)
     if len(runs) == 1:
@@ -507,6 +508,14 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
                                       for run in runs}).rstrip('\n'))
     else:
         lines.insert(0, format_runs(runs))
+    for run in runs:
+        actuators = run.record.actuators()
+        if actuators is not None and actuators[0] != actuators[1]:    # identified
+            (d0, t0), (d1, t1) = actuators
+            who = f'bag {run.path}: ' if len(runs) > 1 else ''
+            lines.append(f'{who}dead time and lag the controller used: {1e3 * d0:.1f} and '
+                         f'{1e3 * t0:.1f} ms at the first tracked cycle, {1e3 * d1:.1f} and '
+                         f'{1e3 * t1:.1f} ms at the last')
     refused = sum(run.record.refused for run in runs)
     if refused:
         lines.append(f'{refused} messages held NaN or Inf and were left out')

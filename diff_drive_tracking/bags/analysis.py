@@ -201,6 +201,20 @@ class RunRecord:
         """Return the controller's last published tracking error, if any."""
         return self.errors[max(self.errors)] if self.errors else None
 
+    def actuators(self) -> Optional[Tuple[Tuple[float, float], Tuple[float, float]]]:
+        """
+        Return the dead time and lag [s] the controller used, first and last, if it said.
+
+        None for a bag whose tracking_error does not carry them (an older controller).
+        """
+        if not self.errors:
+            return None
+        first, last = self.errors[min(self.errors)], self.errors[max(self.errors)]
+        if 'actuator_dead_time' not in first or 'actuator_dead_time' not in last:
+            return None
+        return tuple((e['actuator_dead_time'], e['actuator_time_constant'])
+                     for e in (first, last))
+
 
 # --- bags -------------------------------------------------------------------------------
 

@@ -11,6 +11,10 @@ For each scenario, one curve per controller:
   is a band of noise around it that would hide the reference); and, when the bag names the
   base, the faster wheel's speed against the wheel limit.
 
+- ``<scenario>_actuators.png``: the dead time and lag the controller's latency
+  compensation used over the run, where the bag's tracking_error carries them and they
+  changed (identified while tracking).
+
 ``ddt identify --plots`` writes ``identification.png``: the measured speed of each axis
 against the fitted model's (:func:`write_identification_figure`).
 
@@ -137,7 +141,40 @@ def write_figures(runs: Sequence[BagRun], directory) -> List[Path]:
         if geometry is not None:
             axes[2].legend(fontsize='small')
         written.append(_save(plt, fig, directory / f'{name}_velocity.png'))
+        actuators = [(run, _actuators_over_time(run, reference[0].t)) for run in group]
+        actuators = [(run, a) for run, a in actuators if a is not None]
+        if actuators:
+            written.append(_actuator_figure(plt, name, actuators,
+                                            directory / f'{name}_actuators.png'))
     return written
+
+
+def _actuators_over_time(run: BagRun, start: float):
+    """Return (times [s] from ``start``, dead time, lag) the controller used, or None."""
+    errors = run.record.errors
+    stamps = sorted(errors)
+    if not stamps or 'actuator_dead_time' not in errors[stamps[0]]:
+        return None     # a bag of a controller that did not publish them
+    dead = np.array([errors[s]['actuator_dead_time'] for s in stamps])
+    tau = np.array([errors[s]['actuator_time_constant'] for s in stamps])
+    if np.ptp(dead) == 0.0 and np.ptp(tau) == 0.0:
+        return None     # nothing was identified (the values held throughout)
+    return np.array(stamps) - start, dead, tau
+
+
+def _actuator_figure(plt, name: str, actuators, path: Path) -> Path:
+    """Draw the dead time and lag in force over the run (identified while tracking)."""
+    fig, (ax_d, ax_t) = plt.subplots(2, 1, figsize=(8.0, 5.0), sharex=True,
+                                     layout='constrained')
+    for run, (t, dead, tau) in actuators:
+        ax_d.plot(t, 1e3 * dead, linewidth=1.0, label=_curve_label(run))
+        ax_t.plot(t, 1e3 * tau, linewidth=1.0, label=_curve_label(run))
+    ax_d.set(ylabel='dead time [ms]', title=f'{name}: the base as the controller sees it')
+    ax_t.set(ylabel='lag [ms]', xlabel='t [s]')
+    for ax in (ax_d, ax_t):
+        ax.grid(True, alpha=0.3)
+    ax_d.legend(fontsize='small')
+    return _save(plt, fig, path)
 
 
 def _save(plt, fig, path: Path) -> Path:

@@ -40,6 +40,8 @@ TRACKING_ERROR_FIELDS = (
     'rmse_x',           # [m] running eq. (17) on x since the controller started
     'rmse_y',           # [m] running eq. (17) on y
     'samples',          # number of samples in the running RMSE
+    'actuator_dead_time',       # [s] the dead time the latency compensation uses now
+    'actuator_time_constant',   # [s] the lag it uses now (identified while tracking)
 )
 
 

@@ -6,12 +6,15 @@ message) once it has read its clock: it voids the inputs when the clock jumped b
 the robot when pose and reference are in different frames, runs the plan's phases
 (:class:`.plan.PlanPhases`) when it follows a plan, and otherwise one
 :meth:`.tracker.Tracker.step` on the reference stream, at rest after the end sending the
-final zero once. The node publishes what it returns and logs what it says.
+final zero once; a tracking cycle whose reference asks more than the limits or the base
+is said once (:class:`.demand.DemandCheck`). The node publishes what it returns and logs
+what it says.
 """
 
 from typing import Callable, List, Optional, Tuple
 
 from .inputs import Inputs
+from .model import Twist2D
 from .plan import Phase, PlanPhases, Said
 from .supervision import Status
 from .tracker import CycleOutput, Tracker
@@ -44,12 +47,26 @@ def controller_cycle(tracker: Tracker, inputs: Inputs, phases: PlanPhases, now: 
         out, plan_said = phases.cycle(tracker, now, inputs.odometry, dt, tolerance)
         if plan_said is not None:
             said.append(plan_said)
+        _check_demand(tracker, inputs, now, out, said)
         return out, said    # None when idle: one zero was sent when it stopped
     out = tracker.step(now, inputs.odometry, inputs.references, inputs.end_time, dt=dt,
                        start_time=inputs.start_time,
                        trajectory_known=inputs.end_time is not None, preview=inputs.preview)
+    _check_demand(tracker, inputs, now, out, said)
     if once_at_rest and out.status is Status.FINISHED and out.command == (0.0, 0.0):
         if inputs.rested:
             return None, said   # after the end, at rest: one zero was sent, nothing more
         inputs.rested = True
     return out, said
+
+
+def _check_demand(tracker: Tracker, inputs: Inputs, now: float, out: Optional[CycleOutput],
+                  said: List[Said]) -> None:
+    """Say once when a tracking cycle's reference asks more than the limits or the base."""
+    if out is None or out.status is not Status.TRACKING or out.reference is None:
+        return
+    odometry = inputs.odometry
+    reported = Twist2D(odometry.state.v, odometry.omega)
+    for text in tracker.demand.check(now, out.reference, out.command, reported,
+                                     tracker.config):
+        said.append(Said('warn', text))

@@ -212,8 +212,15 @@ class Controller(FailSafe, Node):
 
     def _say(self, said) -> None:
         """Log what the core said (a :class:`~..core.plan.Said`), if anything."""
-        if said is not None:
-            getattr(self.get_logger(), said.level)(said.text)
+        # one call per level: rclpy refuses another severity from the same line
+        if said is None:
+            return
+        if said.level == 'warn':
+            self.get_logger().warn(said.text)
+        elif said.level == 'info':
+            self.get_logger().info(said.text)
+        else:
+            self.get_logger().debug(said.text)
 
     # --- inputs ---------------------------------------------------------------------------
 
@@ -400,7 +407,7 @@ class Controller(FailSafe, Node):
         if answers:
             inputs.answered = (inputs.odometry_ns, msg)
         if out.error is not None:
-            self.views.tracked(out, inputs, self.tracker.rmse)
+            self.views.tracked(out, inputs, self.tracker.rmse, self.tracker.actuators)
 
     def _publish_command(self, command: Twist2D, stamp_ns: int):
         msg = self._command_msg
@@ -420,20 +427,27 @@ class Controller(FailSafe, Node):
 
     def diagnostic_values(self) -> Dict[str, object]:
         """Return what /diagnostics reports: status, reason, RMSE, missed cycles, ages."""
-        return diagnostic_values(self._now(), self._status, self.tracker.rmse, self.inputs,
+        now = self._now()
+        return diagnostic_values(now, self._status, self.tracker.rmse, self.inputs,
                                  active=self._active, law=self.settings.law.law.value,
                                  missed=self.overruns.total_missed,
                                  cycle_times=self.cycle_times,
                                  plan_followed=self.follows_path and
-                                 self.phases.phase is not Phase.IDLE)
+                                 self.phases.phase is not Phase.IDLE,
+                                 actuators=self.tracker.actuators,
+                                 identifying=self.tracker.identifier is not None,
+                                 demand=self.tracker.demand.warning(now))
 
     def _diagnose(self) -> None:
         severity = self._status.severity if self._status is not None else 'warn'
         if severity == 'ok' and self.overruns.overloaded:
             severity = 'warn'   # too high a rate for this machine (docs/performance.md)
         values = self.diagnostic_values()
+        message = values['reason']
+        if values['reference_demand'] and severity == 'ok':
+            severity, message = 'warn', f"{message}; {values['reference_demand']}"
         if self._active:
-            self.views.diagnose(values, severity, values['reason'])
+            self.views.diagnose(values, severity, message)
         else:
             self.views.diagnose(values, 'ok', 'inactive: commanding nothing')
 

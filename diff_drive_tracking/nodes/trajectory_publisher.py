@@ -26,6 +26,7 @@ Path's last stamp tells the controller the end.
 
 from dataclasses import fields
 import math
+import time
 from typing import Dict, Optional
 
 from geometry_msgs.msg import AccelStamped, PoseStamped
@@ -41,6 +42,8 @@ from ..boundary.scenario_file import load_scenario
 from ..core.parameters.trajectory_publisher import MAX_PATH_POSES, PARAMETER_TYPES, SPECS
 from ..core.trajectories import sample_times, Trajectory
 from ..core.trajectories.anchored import anchored
+
+WAITING_REPEAT = 10.0   # [s, wall] the wait for the anchoring odometry is said this often
 
 
 def trajectory_from(values: Dict) -> Trajectory:
@@ -83,6 +86,7 @@ class TrajectoryPublisher(Node):
         # filled anew for every sample (publish copies it out)
         self._odom_msg, self._accel_msg = Odometry(), AccelStamped()
         self._anchored = values['anchor'] == 'fixed'   # robot: once the odometry came
+        self._waiting_said: Optional[float] = None     # wall time it last said it waits
         if not self._anchored:
             self._odom_sub = self.create_subscription(
                 Odometry, 'odom', self._on_odometry, qos.sensor_input('best_effort'))
@@ -110,7 +114,8 @@ class TrajectoryPublisher(Node):
 
     def _on_timer(self) -> None:
         if not self._anchored:
-            return      # anchor robot: no odometry yet
+            self._say_waiting()     # anchor robot: no odometry yet
+            return
         now_ns = self.get_clock().now().nanoseconds
         if self._start_ns is None:
             if now_ns <= 0:
@@ -129,6 +134,16 @@ class TrajectoryPublisher(Node):
                                  conv.seconds_to_nanoseconds(self.duration))
             return
         self._publish_sample(tau, now_ns)
+
+    def _say_waiting(self) -> None:
+        """Say, at once and then every WAITING_REPEAT s, that the reference waits for odom."""
+        now = time.monotonic()
+        if self._waiting_said is not None and now - self._waiting_said < WAITING_REPEAT:
+            return
+        self._waiting_said = now
+        self.get_logger().info(f'waiting for odometry on {self._odom_sub.topic_name} to '
+                               'start the trajectory at the robot (anchor: robot); nothing '
+                               'is published until it comes')
 
     def _publish_sample(self, tau: float, stamp_ns: int) -> None:
         if tau >= self.duration - 1e-9 and not self._finished:

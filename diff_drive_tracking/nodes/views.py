@@ -8,7 +8,8 @@ What the controller shows the standard tools: tracking error, driven path, diagn
   ``tracking_markers`` (visualization_msgs/MarkerArray: the reference point tracked and the
   error vector to it), both at ``visualization_rate``;
 - ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) every ``diagnostics_period``: the
-  status and its reason, the running RMSE, missed cycles and the input ages.
+  status and its reason, the running RMSE, missed cycles, the input ages, the dead time
+  and lag in force, and what the reference lately asked beyond the limits (it then warns).
 """
 
 from collections import deque
@@ -60,14 +61,20 @@ class Views:
         self._marker_prefix = f'{namespace}/' if namespace else ''   # robot1/reference
         self._diagnostics_pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
 
-    def tracked(self, out: CycleOutput, inputs: Inputs, rmse: RunningRmse) -> None:
-        """Publish a tracking cycle's error (for a listener) and keep it for the views."""
+    def tracked(self, out: CycleOutput, inputs: Inputs, rmse: RunningRmse,
+                actuators: Tuple[float, float]) -> None:
+        """
+        Publish a tracking cycle's error (for a listener) and keep it for the views.
+
+        :param actuators: the dead time and lag [s] the latency compensation uses now
+        """
         e, odometry = out.error, inputs.odometry
         if self._error_pub.get_subscription_count():
             conv.fill_tracking_error(self._error_msg, self._error_dimension, {
                 'stamp': odometry.stamp, 'error_x': e.x, 'error_y': e.y,
                 'error_heading': e.heading, 'error_along': e.along, 'error_cross': e.cross,
-                'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'samples': rmse.samples})
+                'rmse_x': rmse.rmse_x, 'rmse_y': rmse.rmse_y, 'samples': rmse.samples,
+                'actuator_dead_time': actuators[0], 'actuator_time_constant': actuators[1]})
             self._error_pub.publish(self._error_msg)
         if self._error_pose_pub.get_subscription_count():
             frame = self._frames['reference'] or self._frames['pose'] or 'odom'
@@ -119,12 +126,19 @@ class Views:
 def diagnostic_values(now: float, status: Optional[Status], rmse: RunningRmse, inputs: Inputs,
                       *, active: bool, law: str, missed: int,
                       plan_followed: bool,
-                      cycle_times: Optional[CycleTimes] = None) -> Dict[str, object]:
+                      cycle_times: Optional[CycleTimes] = None,
+                      actuators: Tuple[float, float] = (0.0, 0.0), identifying: bool = False,
+                      demand: str = '') -> Dict[str, object]:
     """
     Return what /diagnostics reports: status, reason, RMSE, missed cycles, input ages.
 
     With ``cycle_times``, also the median and the 99th percentile of how long the recent
     cycles took to compute [ms] (the law and its supervision, the command published).
+
+    :param actuators: the dead time and lag [s] the latency compensation uses now
+    :param identifying: whether they are identified while tracking
+    :param demand: what the reference lately asked beyond the limits or the base ('' if
+        nothing)
     """
     odometry = inputs.odometry.stamp if inputs.odometry is not None else None
     reference = inputs.latest_reference
@@ -138,6 +152,8 @@ def diagnostic_values(now: float, status: Optional[Status], rmse: RunningRmse, i
         'reference_age': (0.0 if plan_followed else
                           now - reference if reference is not None else math.inf),
         'pose_frame': inputs.frames['pose'], 'reference_frame': inputs.frames['reference'],
+        'actuator_dead_time': actuators[0], 'actuator_time_constant': actuators[1],
+        'actuator_identification': identifying, 'reference_demand': demand,
         **({} if cycle_times is None else {
             'cycle_time_p50_ms': 1e3 * cycle_times.quantile(0.5),
             'cycle_time_p99_ms': 1e3 * cycle_times.quantile(0.99)}),

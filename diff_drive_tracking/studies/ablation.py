@@ -28,6 +28,7 @@ VARIANTS: Tuple[Tuple[str, dict], ...] = (
     ('paper law', dict(PAPER)),
     ('- speed estimate', {'speed_source': 'odometry'}),
     ('- latency compensation', {'latency_compensation': False}),
+    ('- identification', {'actuator_identification': False}),
     ('- integral action', {'integral_time': 0.0}),
     ('- conditional integration', {'integral_band': 100.0}),
     ('- curvature saturation', {'saturation': 'independent'}),

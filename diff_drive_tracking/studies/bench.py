@@ -152,7 +152,8 @@ def write_run(path: Path, seconds: float) -> int:
             conv.fill_tracking_error(error, MultiArrayDimension(), {
                 'stamp': stamp / conv.NANOSECONDS, 'error_x': 0.01, 'error_y': 0.0,
                 'error_heading': 0.0, 'error_along': 0.0, 'error_cross': 0.01,
-                'rmse_x': 0.01, 'rmse_y': 0.0, 'samples': k + 1})
+                'rmse_x': 0.01, 'rmse_y': 0.0, 'samples': k + 1,
+                'actuator_dead_time': 0.0, 'actuator_time_constant': 0.0})
             for topic, msg in (('/clock', clock), ('/reference/odom', odom),
                                ('/reference/accel', accel), ('/odom', robot),
                                ('/ground_truth', robot), ('/cmd_vel', command),
