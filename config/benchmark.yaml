@@ -43,3 +43,6 @@ suites:
   # 60 cases nobody tuned for: the held-out scenario family (studies/family.py), drawn with
   # another seed than the training family that ddt tune --family tunes on
   robust: {family: 60, seed: 7919}
+  # 30 bases whose lag (0.02 to 0.2 s) and dead time (0 to 80 ms) nobody told the
+  # controller, and nothing else (studies/family.py, the lagging family)
+  lagging: {family: 30, seed: 4111, kind: lagging}

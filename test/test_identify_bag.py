@@ -22,7 +22,8 @@ DEAD_TIME_TOLERANCE = 0.005  # [s]
 TIME_CONSTANT_TOLERANCE = 0.10
 
 
-def scenario(directory, **actuators):
+def scenario(directory, tau=TAU, dead=DEAD):
+    """Write the identification run on a base of lag ``tau`` and dead time ``dead`` [s]."""
     document = {
         'name': 'identify_base', 'duration': 33.0, 'control_rate': 50.0,
         'physics_rate': 1000.0, 'initial': {'speed': 0.0},
@@ -30,12 +31,12 @@ def scenario(directory, **actuators):
         'controller': {'law': 'ff_fb', 'max_linear_speed': 0.22, 'max_angular_speed': 2.84,
                        'max_linear_acceleration': 1.0},
         'robot': {'wheel_radius': 0.033, 'track_width': 0.16, 'max_wheel_speed': 12.0},
-        'actuators': actuators or {'time_constant': TAU, 'dead_time': DEAD},
+        'actuators': {'time_constant': tau, 'dead_time': dead},
         'disturbances': [{'type': 'model_uncertainty', 'start': 0.0,
                           'wheel_radius_scale': 0.96, 'track_width_scale': 1.0}],
         'odometry': {'pose': 'encoders', 'twist': 'encoders', 'encoder_resolution': 4096},
         'noise': {'position_std': 0.001, 'heading_std': 0.001}, 'seed': 5}
-    path = directory / 'identify_base.yaml'
+    path = directory / f'identify_{tau:g}_{dead:g}.yaml'
     path.write_text(yaml.safe_dump(document))
     return path
 

@@ -37,7 +37,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
-from .family import document, member, member_name, parse_name
+from .family import document, member, member_name, parse_name, PREFIXES
 from .pool import Pool
 from .tune import space_for, SPACES
 from ..boundary.scenario_file import find_scenario, load_scenario
@@ -78,15 +78,19 @@ def _suite_scenarios(name: str, entry, path: Path) -> Tuple[str, ...]:
     Return the scenarios of one suite entry: a list of names, or a family.
 
     A family is ``{family: COUNT, seed: SEED}``: the first COUNT members of the scenario
-    family of SEED (:mod:`.family`), named ``family_<seed>_<index>``.
+    family of SEED (:mod:`.family`), named ``family_<seed>_<index>``; with ``kind:
+    lagging``, of the lagging family (``lagging_<seed>_<index>``).
     """
     if isinstance(entry, list) and all(isinstance(item, str) for item in entry):
         return tuple(entry)
-    if isinstance(entry, dict) and set(entry) == {'family', 'seed'} and \
-            all(isinstance(entry[k], int) and entry[k] >= 0 for k in entry) and entry['family']:
-        return tuple(member_name(entry['seed'], i) for i in range(entry['family']))
+    if isinstance(entry, dict) and set(entry) - {'kind'} == {'family', 'seed'} and \
+            all(isinstance(entry[k], int) and entry[k] >= 0 for k in ('family', 'seed')) and \
+            entry['family'] and entry.get('kind', 'robust') in PREFIXES:
+        return tuple(member_name(entry['seed'], i, entry.get('kind', 'robust'))
+                     for i in range(entry['family']))
     msg = (f'suite {name!r} in {path}: give a list of scenario names or '
-           f'{{family: COUNT, seed: SEED}} (COUNT >= 1), got {entry!r}')
+           f'{{family: COUNT, seed: SEED}} (COUNT >= 1; kind: one of '
+           f'{", ".join(PREFIXES)}), got {entry!r}')
     raise BenchmarkError(msg)
 
 

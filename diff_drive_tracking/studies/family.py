@@ -17,6 +17,12 @@ robot meets in use:
 - the start: in a third of the cases late (the reference has run 0.5 to 1.5 s before the
   first odometry), in a third off the reference by up to 0.5 m and turned by any angle.
 
+The *lagging* family (``kind='lagging'``, members ``lagging_<seed>_<index>``) isolates
+what a base's actuators do: the same trajectories, from rest on the reference, on a base
+whose speed lags by 0.02 to 0.2 s after a dead time of 0 to 80 ms, neither of which the
+controller is told of, with wheels up to 5 % off and odometry noise, and nothing else
+(no kick, push or late pose).
+
 Each scenario runs the controller's defaults (:data:`..core.defaults.REAL_BASE`) on a
 TurtleBot-class base. The *training* family (:data:`TRAINING_SEED`) is what ``ddt tune
 --family`` tunes on; the *held-out* family (:data:`HELD_OUT_SEED`) is drawn the same way with
@@ -33,7 +39,12 @@ from ..core.scenario import Scenario, scenario_from_dict
 
 TRAINING_SEED = 2025
 HELD_OUT_SEED = 7919
+LAGGING_SEED = 4111
 FAMILY_STREAM = 25      # the generator [seed, FAMILY_STREAM, i] draws member i
+LAGGING_STREAM = 26     # and [seed, LAGGING_STREAM, i] member i of the lagging family
+PREFIXES = {'robust': 'family', 'lagging': 'lagging'}   # the kinds and their members' names
+LAGGING_TIME_CONSTANT = (0.02, 0.2)   # [s] the lagging family's lag
+LAGGING_DEAD_TIME = (0.0, 0.08)       # [s] and dead time
 CONTROL_RATE = 50.0     # [Hz]
 PHYSICS_RATE = 200.0    # [Hz]
 LIMITS = {'max_linear_speed': 0.3, 'max_angular_speed': 2.84,
@@ -65,27 +76,38 @@ def _trajectory(rng: np.random.Generator) -> Dict[str, object]:
         min(duration, 60.0)
 
 
-def member(seed: int, index: int) -> Scenario:
+def member(seed: int, index: int, kind: str = 'robust') -> Scenario:
     """Return member ``index`` of the family of ``seed`` (see the module doc)."""
-    name = member_name(seed, index)
-    return scenario_from_dict(document(seed, index), source=name)
+    name = member_name(seed, index, kind)
+    return scenario_from_dict(document(seed, index, kind), source=name)
 
 
-def member_name(seed: int, index: int) -> str:
-    """Return the name of member ``index`` of the family of ``seed``."""
-    return f'family_{seed}_{index:03d}'
+def member_name(seed: int, index: int, kind: str = 'robust') -> str:
+    """Return the name of member ``index`` of the family of ``seed`` (and ``kind``)."""
+    return f'{PREFIXES[kind]}_{seed}_{index:03d}'
 
 
-def parse_name(name: str) -> Optional[Tuple[int, int]]:
-    """Return (seed, index) of a member's name, None for any other name."""
+def parse_name(name: str) -> Optional[Tuple]:
+    """
+    Return the member a name names, None for any other name.
+
+    :return: (seed, index) of the robust family, (seed, index, 'lagging') of the other
+    """
     parts = name.split('_')
-    if len(parts) != 3 or parts[0] != 'family' or not all(p.isdigit() for p in parts[1:]):
+    kinds = {prefix: kind for kind, prefix in PREFIXES.items()}
+    if len(parts) != 3 or parts[0] not in kinds or not all(p.isdigit() for p in parts[1:]):
         return None
-    return int(parts[1]), int(parts[2])
+    kind = kinds[parts[0]]
+    return (int(parts[1]), int(parts[2])) + (() if kind == 'robust' else (kind,))
 
 
-def document(seed: int, index: int) -> Dict[str, object]:
+def document(seed: int, index: int, kind: str = 'robust') -> Dict[str, object]:
     """Return member ``index`` of the family of ``seed`` as a scenario file's mapping."""
+    if kind == 'lagging':
+        return _lagging_document(seed, index)
+    if kind != 'robust':
+        msg = f'a family is one of {", ".join(PREFIXES)}, got {kind!r}'
+        raise ValueError(msg)
     rng = np.random.default_rng([seed, FAMILY_STREAM, index])
     trajectory, duration = _trajectory(rng)
     disturbances: List[Dict[str, object]] = [
@@ -154,9 +176,30 @@ def document(seed: int, index: int) -> Dict[str, object]:
     return data
 
 
-def family(count: int, seed: int = TRAINING_SEED) -> List[Scenario]:
-    """Return the first ``count`` members of the family of ``seed``."""
+def _lagging_document(seed: int, index: int) -> Dict[str, object]:
+    """Return member ``index`` of the lagging family of ``seed`` (see the module doc)."""
+    rng = np.random.default_rng([seed, LAGGING_STREAM, index])
+    trajectory, duration = _trajectory(rng)
+    name = member_name(seed, index, 'lagging')
+    return {
+        'name': name, 'description': f'member {index} of the lagging family of seed {seed}',
+        'trajectory': trajectory, 'duration': duration, 'control_rate': CONTROL_RATE,
+        'physics_rate': PHYSICS_RATE, 'controller': {'law': 'ff_fb', **LIMITS},
+        'robot': dict(ROBOT),
+        'actuators': {'time_constant': float(rng.uniform(*LAGGING_TIME_CONSTANT)),
+                      'dead_time': float(rng.uniform(*LAGGING_DEAD_TIME))},
+        'disturbances': [{'type': 'model_uncertainty', 'start': 0.0,
+                          'wheel_radius_scale': float(rng.uniform(0.95, 1.05)),
+                          'track_width_scale': float(rng.uniform(0.95, 1.05))}],
+        'noise': {'position_std': float(rng.uniform(0.0005, 0.002)),
+                  'heading_std': float(rng.uniform(0.0005, 0.002))},
+        'initial': {'speed': 0.0},
+        'seed': int(rng.integers(0, 2 ** 31 - 1))}
+
+
+def family(count: int, seed: int = TRAINING_SEED, kind: str = 'robust') -> List[Scenario]:
+    """Return the first ``count`` members of the family of ``seed`` (and ``kind``)."""
     if count < 1:
         msg = f'a family needs count >= 1 scenarios, got {count!r}'
         raise ValueError(msg)
-    return [member(seed, index) for index in range(count)]
+    return [member(seed, index, kind) for index in range(count)]
