@@ -60,21 +60,21 @@ def test_a_chunk_of_commands_gives_the_states_of_the_recursion():
 
 @pytest.mark.parametrize('tau, dead', [(0.05, 0.0), (0.1, 0.04), (0.15, 0.05), (0.2, 0.08)])
 def test_on_the_shipped_circle_from_rest_the_values_in_force_reach_the_bases(tau, dead):
-    _, seen = watched(lagging(tau, dead))
+    _, seen = watched(lagging(tau, dead, duration=25.0))
     t, in_dead, in_tau = seen.T
-    settled = t >= 20.0
+    settled = t >= 10.0
     assert np.all(np.abs(in_dead[settled] - dead) < DEAD_TIME_TOLERANCE)
     assert np.all(np.abs(in_tau[settled] - tau) < TIME_CONSTANT_TOLERANCE + 0.1 * tau)
 
 
 def test_identification_brings_the_paper_law_to_what_it_does_told_the_values():
     """The lag 0.2 s and dead time 80 ms unsettle the real-base gains when nobody says them."""
-    base = lagging(0.2, 0.08, actuator_identification=False)
+    base = lagging(0.2, 0.08, duration=30.0, actuator_identification=False)
     unknown = simulate(base).metrics
     told = simulate(base.with_settings(actuator_dead_time=0.08,
                                        actuator_time_constant=0.2)).metrics
     identified = simulate(base.with_settings(actuator_identification=True)).metrics
-    # measured: unknown 27.8 / 27.5 mm, told 0.29 / 3.6 mm, identified 0.8 / 4.3 mm
+    # measured (x / y): unknown 26.6 / 25.8 mm, told 0.34 / 5.0 mm, identified 0.93 / 6.2 mm
     assert unknown.rmse_position > 5.0 * identified.rmse_position
     assert identified.rmse_position < 1.3 * told.rmse_position
 
