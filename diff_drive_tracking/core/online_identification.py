@@ -62,6 +62,10 @@ MAX_TIME_CONSTANT = float(TIME_CONSTANTS[-1])     # [s]
 MEMORY = 60.0                 # [s] the sums forget with this time constant
 UPDATE_PERIOD = 0.5           # [s] of odometry stamps between two updates
 MIN_SPACING = 0.019           # [s] odometry kept at most every this long (about 50 Hz)
+# [s] stamps this close count as one instant: the node's clock starts anywhere and rounds
+# to the nanosecond, the offline runner's starts at 0, and the same run takes the same
+# decisions (an update at 0.5 s, a window once the commands reach it) on both
+SAME_INSTANT = 1e-6
 CHUNK = 32                    # commands taken in at once
 PRIOR_DEAD_TIME_STD = 0.05    # [s] how far off the configured values may be, as a prior
 PRIOR_TIME_CONSTANT_STD = 0.1  # [s]
@@ -221,6 +225,18 @@ class OnlineIdentifier:
         self._taken = 0                          # samples kept since the last update
         self._target: Optional[Tuple[float, float]] = None   # where the values move to
         self._last_update: Optional[float] = None
+        self._origin: Optional[int] = None       # [s] the whole second before the first stamp
+
+    def _relative(self, t: float) -> float:
+        """Return ``t`` [s] from the whole second before the first stamp, to the nanosecond.
+
+        The sums then do not depend on where the clock started: a lockstep run through the
+        nodes (whose clock starts at a whole second) takes the same numbers as its offline
+        run, which starts at 0, and an epoch stamp loses no precision in them.
+        """
+        if self._origin is None:
+            self._origin = math.floor(t)
+        return round((t - self._origin) * 1e9) / 1e9
 
     def configure(self, dead_time: float, time_constant: float) -> None:
         """Put new configured values in force (a parameter set at run time); keep the sums."""
@@ -233,6 +249,7 @@ class OnlineIdentifier:
 
     def command(self, t: float, v: float, omega: float) -> None:
         """Take the command sent at ``t`` [s] (the controller's clock)."""
+        t = self._relative(t)
         last = self._pending[-1][0] if self._pending else \
             (self._switch_t[-1] if len(self._switch_t) else -math.inf)
         if t > last:                 # not the same instant again, and the clock went on
@@ -240,6 +257,7 @@ class OnlineIdentifier:
 
     def odometry(self, stamp: float, x: float, y: float, theta: float) -> None:
         """Take one odometry pose at its stamp [s]; every UPDATE_PERIOD, update."""
+        stamp = self._relative(stamp)
         if self._last_pose is not None:
             last_stamp, px, py, ptheta = self._last_pose
             if stamp <= last_stamp:
@@ -251,13 +269,13 @@ class OnlineIdentifier:
                            heading + turn)
             self._move(stamp - last_stamp)
         self._last_pose = (stamp, x, y, theta)
-        if self._odometry and stamp - self._odometry[-1][0] < MIN_SPACING:
+        if self._odometry and stamp - self._odometry[-1][0] < MIN_SPACING - SAME_INSTANT:
             return
         self._odometry.append((stamp, *self._along))
         self._taken += 1
         if self._last_update is None:
             self._last_update = stamp
-        elif stamp - self._last_update >= UPDATE_PERIOD:
+        elif stamp - self._last_update >= UPDATE_PERIOD - SAME_INSTANT:
             self.update()
 
     # --- the sums -------------------------------------------------------------------------
@@ -310,11 +328,11 @@ class OnlineIdentifier:
             return
         # the integrals at every dead time before each new sample's stamp, once per sample,
         # once the commands reach AHEAD beyond it (the grid's negative dead times)
-        known = self._switch_t[-1] - AHEAD
+        known = self._switch_t[-1] - AHEAD + SAME_INSTANT
         new = [s[0] for s in samples[len(rows):] if s[0] <= known]
         if new:
             queries = np.array(new)[:, None] - DEAD_TIMES
-            covered = queries[:, -1] >= self._switch_t[0]     # within the commands kept
+            covered = queries[:, -1] >= self._switch_t[0] - SAME_INSTANT   # commands kept
             values = iter(self._integral_at(queries[covered]))
             rows.extend(next(values) if inside else None for inside in covered)
         if len(samples) < 2:
