@@ -39,7 +39,8 @@ compat:
 	$(COMPAT_VENV)/bin/pip install --quiet --disable-pip-version-check \
 	    numpy==1.26.4 scipy==1.17.1 PyYAML==6.0.4 pytest==9.2.0 pytest-timeout==2.4.0 \
 	    hypothesis==6.170.15 sortedcontainers==2.4.0 osqp==1.1.3 joblib==1.6.0 \
-	    Jinja2==3.1.6 MarkupSafe==3.0.4
+	    Jinja2==3.1.6 MarkupSafe==3.0.4 mujoco==3.17.0 absl-py==2.5.1 etils==1.15.0 \
+	    glfw==2.11.1 PyOpenGL==4.0.0 websockets==17.4
 	$(COMPAT_VENV)/bin/python -m pytest -q -p no:cacheprovider -m "not ros"
 
 # Mutation testing of the core's control modules (setup.cfg [mutmut]; not part of make test):

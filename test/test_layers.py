@@ -1,7 +1,7 @@
 """
 The package's floors hold: each imports only its own floor and the floors below it.
 
-The floors, bottom up (see docs/layout.md): ``core`` (numpy, scipy, osqp and the standard
+The floors, bottom up (see docs/layout.md): ``core`` (numpy, scipy, osqp, mujoco and the standard
 library), ``boundary`` (messages and scenario files <-> core values), ``bags`` (rosbag2
 files, analysis, figures), ``nodes`` (the ROS 2 nodes and their plumbing), ``studies``
 (what the ``ddt`` commands run), and ``cli``. The imports are read from the source (every
@@ -24,13 +24,14 @@ FLOORS = ('core', 'boundary', 'bags', 'nodes', 'studies', 'cli')
 # Outside packages each floor may import besides the standard library and the floors'
 # own; a floor may use what the floors below it may.
 OUTSIDE = {
-    # scipy: the C2 splines of core/trajectories/sampled; osqp: the QP of core/laws/mpc
-    'core': {'numpy', 'scipy', 'osqp'},
+    # scipy: the C2 splines of core/trajectories/sampled; osqp: the QP of core/laws/mpc;
+    # mujoco: the physics engine of core/physics (imported only when a base asks for it)
+    'core': {'numpy', 'scipy', 'osqp', 'mujoco'},
     'boundary': {'yaml', 'ament_index_python'},
     'bags': {'rosbags', 'mcap', 'matplotlib'},
     'nodes': {'rclpy', 'rcl_interfaces', 'builtin_interfaces', 'geometry_msgs', 'nav_msgs',
-              'std_msgs', 'std_srvs', 'rosgraph_msgs', 'diagnostic_msgs', 'visualization_msgs',
-              'lifecycle_msgs'},
+              'sensor_msgs', 'std_msgs', 'std_srvs', 'rosgraph_msgs', 'diagnostic_msgs',
+              'visualization_msgs', 'lifecycle_msgs'},
     'studies': set(),
     'cli': set(),
 }
@@ -126,7 +127,7 @@ def test_the_core_imports_neither_ros_nor_files_nor_anything_above_it():
     for name in (n for n in MODULES if floor_of(n) == 'core'):
         for target, line in imports(name):
             top = target.split('.')[0]
-            allowed = {'numpy', 'scipy', 'osqp', PACKAGE} | set(sys.stdlib_module_names)
+            allowed = {'numpy', 'scipy', 'osqp', 'mujoco', PACKAGE} | set(sys.stdlib_module_names)
             assert top in allowed, (name, line)
             if top == PACKAGE:
                 assert floor_of(target) == 'core', (name, line, target)
@@ -156,7 +157,8 @@ def test_the_module_import_graph_has_no_cycle():
 # (distributed: the optional [dask] extra, imported only for --workers and --scheduler)
 DEPENDENCY_KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
                    'matplotlib': 'python3-matplotlib', 'rosbags': 'pip', 'mcap': 'pip',
-                   'optuna': 'pip', 'distributed': 'pip', 'osqp': 'pip'}
+                   'optuna': 'pip', 'distributed': 'pip', 'osqp': 'pip',
+                   'mujoco': 'pip'}
 
 
 def test_every_outside_import_is_declared_in_package_xml():

@@ -182,6 +182,37 @@ def fill_odometry(msg, *, stamp_ns: int, frame_id: str, child_frame_id: str, pos
 
 # --- localization -----------------------------------------------------------------------
 
+def fill_joint_state(msg, *, stamp_ns: int, names: Sequence[str], positions: Sequence[float],
+                     velocities: Sequence[float], efforts: Optional[Sequence[float]]) -> None:
+    """Fill a sensor_msgs/JointState of the wheels [rad, rad/s, N m] (no efforts: empty)."""
+    fill_stamp(msg.header.stamp, stamp_ns)
+    msg.name = list(names)
+    msg.position = [float(v) for v in positions]
+    msg.velocity = [float(v) for v in velocities]
+    msg.effort = [] if efforts is None else [float(v) for v in efforts]
+
+
+def wheels_from_joint_state(msg, names: Sequence[str]) -> Dict[str, Tuple[float, float, float]]:
+    """
+    Return each named joint's (position, velocity, effort) of a JointState; nan where absent.
+
+    :raises MessageError: for a joint the message does not name, or lists that do not match
+    """
+    count = len(msg.name)
+    for field in ('position', 'velocity', 'effort'):
+        if len(getattr(msg, field)) not in (0, count):
+            raise MessageError(f'joint_states: {len(getattr(msg, field))} {field} values for '
+                               f'{count} joints')
+    out = {}
+    for name in names:
+        if name not in msg.name:
+            raise MessageError(f'joint_states names no joint {name!r} ({list(msg.name)})')
+        i = list(msg.name).index(name)
+        out[name] = tuple(float(getattr(msg, field)[i]) if len(getattr(msg, field)) else
+                          math.nan for field in ('position', 'velocity', 'effort'))
+    return out
+
+
 def pose_from_pose_with_covariance(msg) -> Pose2D:
     """Return the planar pose of a geometry_msgs/PoseWithCovarianceStamped."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation

@@ -22,9 +22,10 @@ vectorized).
 
 What it does not vectorize: message timing that differs between runs (odometry latency and
 jitter, a command dead time, a base clock offset), a separate localization source with
-its late poses, and the actuators identified while tracking (the values in force differ
-from run to run, and so does the prediction's reach); there every run would need its own
-event grid. :func:`unsupported` names
+its late poses, the actuators identified while tracking (the values in force differ
+from run to run, and so does the prediction's reach), and a physics engine (each run steps
+its own MuJoCo model, its servos updated between the steps); there every run would need
+its own event grid. :func:`unsupported` names
 the reason, and :func:`simulate_batch` then runs the scenarios one by one through
 :func:`.simulation.simulate` (``BatchResult.vectorized`` says which).
 """
@@ -91,6 +92,7 @@ def unsupported(scenario: Scenario) -> Optional[str]:
          'latency compensation over a dead time'),
         (estimator.latency_compensation and estimator.actuator_identification,
          'identification while tracking (actuator_identification)'),
+        (scenario.physics.physical, 'a physics engine (physics.engine: mujoco)'),
     ]
     found = [reason for condition, reason in reasons if condition]
     return ', '.join(found) if found else None

@@ -2,10 +2,11 @@
 Disturbances and model uncertainty as a schedule of timed events (paper, section 4).
 
 The paper pushes the robot at t = 5 s and t = 20 s and lets its model be wrong, without
-giving magnitudes; the scenario files calibrate them (docs/results.md). Four kinds of event:
+giving magnitudes; the scenario files calibrate them (docs/results.md). The kinds of event:
 
 - :class:`VelocityDisturbance`: an additive (v, omega) offset for a duration, e.g. a push
-  or a slipping wheel;
+  or a slipping wheel (the kinematic base);
+- :class:`Push`: a force and a torque on the chassis for a duration (the physics base);
 - :class:`PoseKick`: an instantaneous displacement of the true pose, e.g. a collision;
 - :class:`ModelUncertainty`: from a time on, the real wheel radius and track width are
   scaled, so the base no longer moves as the controller's model says;
@@ -52,6 +53,29 @@ class VelocityDisturbance:
 
     def active(self, t: float) -> bool:
         """Return whether the offset acts at time t [s]."""
+        return self.start <= t < self.start + self.duration
+
+
+@dataclass(frozen=True)
+class Push:
+    """A force and a torque on the chassis during [start, start + duration) (physics only)."""
+
+    start: float               # [s]
+    duration: float            # [s]
+    force_x: float = 0.0       # [N] in the odom frame
+    force_y: float = 0.0       # [N]
+    torque: float = 0.0        # [N m] about the vertical
+
+    def __post_init__(self):
+        _check_time('start', self.start)
+        if not (self.duration > 0.0 and math.isfinite(self.duration)):
+            msg = f'duration must be > 0 s, got {self.duration!r}'
+            raise ValueError(msg)
+        for name in ('force_x', 'force_y', 'torque'):
+            _check_finite(name, getattr(self, name))
+
+    def active(self, t: float) -> bool:
+        """Return whether the push acts at time t [s]."""
         return self.start <= t < self.start + self.duration
 
 
@@ -136,8 +160,9 @@ class OdometryNoise:
         return noisy_pose, noisy_twist
 
 
-Event = Union[VelocityDisturbance, PoseKick, ModelUncertainty]
+Event = Union[VelocityDisturbance, PoseKick, ModelUncertainty, Push]
 NO_OFFSET = Twist2D(0.0, 0.0)
+NO_PUSH = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -149,8 +174,9 @@ class DisturbanceSchedule:
     def __post_init__(self):
         # each kind on its own, asked at every physics step
         by_kind = {kind: tuple(e for e in self.events if isinstance(e, kind))
-                   for kind in (VelocityDisturbance, PoseKick, ModelUncertainty)}
+                   for kind in (VelocityDisturbance, PoseKick, ModelUncertainty, Push)}
         object.__setattr__(self, '_offsets', by_kind[VelocityDisturbance])
+        object.__setattr__(self, '_pushes', by_kind[Push])
         kicks = tuple(sorted(by_kind[PoseKick], key=lambda e: e.time))
         object.__setattr__(self, '_kicks', kicks)
         object.__setattr__(self, '_models', by_kind[ModelUncertainty])
@@ -163,6 +189,14 @@ class DisturbanceSchedule:
             return NO_OFFSET
         active = [e for e in self._offsets if e.active(t)]
         return Twist2D(sum(e.linear for e in active), sum(e.angular for e in active))
+
+    def push_force(self, t: float) -> Tuple[float, float, float]:
+        """Return the force (f_x, f_y [N]) and torque [N m] of the pushes active at t [s]."""
+        if not self._pushes:
+            return NO_PUSH
+        active = [e for e in self._pushes if e.active(t)]
+        return (sum(e.force_x for e in active), sum(e.force_y for e in active),
+                sum(e.torque for e in active))
 
     def kicks(self, t0: float, t1: float) -> List[PoseKick]:
         """Return the pose kicks with t0 <= time < t1 [s], in time order."""
@@ -187,6 +221,15 @@ class DisturbanceSchedule:
                                      nominal.max_wheel_speed)
         last[:] = (nominal, active, real)
         return real
+
+    def scales_at_start(self) -> Tuple[float, float]:
+        """Return the wheel radius and track width scales of the model errors active at 0."""
+        radius, track = 1.0, 1.0
+        for event in self._models:
+            if event.active(0.0):
+                radius *= event.wheel_radius_scale
+                track *= event.track_width_scale
+        return radius, track
 
     @property
     def event_times(self) -> Tuple[float, ...]:

@@ -82,6 +82,7 @@ class PlantState(NamedTuple):
     twist: Twist2D                  # true body twist during the last step
     wheels: Tuple[float, float]     # [rad/s] wheel rates (left, right) now
     angles: Tuple[float, float]     # [rad] wheel angles (left, right), what encoders count
+    efforts: Optional[Tuple[float, float]] = None   # [N m] wheel torques (a physics base's)
 
 
 def initial_plant_state(pose: Pose2D, speed: float,

@@ -11,7 +11,9 @@ delivered; :meth:`SimulatedRobot.deliveries` hands out those that have arrived.
 
 With the default, ideal base (no latency, no dead time, ideal actuators, odometry from the
 truth) every reading is delivered when it is sampled and every command acts at once: the
-paper's model, step for step as the runner did before these features existed.
+paper's model, step for step as the runner did before these features existed. With a
+physics engine (``RobotSpec.physics``, :mod:`.physics`) the same timing holds on the
+engine's fixed steps: commands act and samples are taken at grid points.
 """
 
 import bisect
@@ -23,6 +25,7 @@ import numpy as np
 
 from .disturbance import DisturbanceSchedule, OdometryNoise
 from .model import DiffDriveGeometry, Pose2D, Twist2D
+from .physics import MujocoPlant, PhysicsBase
 from .plant import Actuators, initial_plant_state, plant_step, PlantState
 from .sensors import EncoderOdometry, Localization, OdometrySource
 
@@ -77,6 +80,7 @@ class RobotSpec:
     odometry: OdometrySource = OdometrySource()
     localization: Localization = Localization()
     schedule_start: float = 0.0              # [s] run time at which the schedule's t = 0
+    physics: PhysicsBase = PhysicsBase()     # the kinematic plant, or a physics engine's
 
 
 class SimulatedRobot:
@@ -85,8 +89,14 @@ class SimulatedRobot:
     def __init__(self, spec: RobotSpec):
         self.spec = spec
         self.t = 0.0                 # [s] run time the state belongs to
-        self.state = initial_plant_state(spec.initial_pose, spec.initial_speed,
-                                         spec.geometry)
+        self.plant: Optional[MujocoPlant] = None    # the physics engine's, if it moves it
+        if spec.physics.physical:
+            self.plant = MujocoPlant(spec.physics, spec.geometry, spec.period / spec.substeps,
+                                     spec.initial_pose, spec.initial_speed, spec.actuators,
+                                     spec.schedule.scales_at_start())
+        else:
+            self._state = initial_plant_state(spec.initial_pose, spec.initial_speed,
+                                              spec.geometry)
         self._h = spec.period / spec.substeps
         self._grid = 1               # index of the next physics grid point
         self._effective: List[float] = []      # when each queued command takes effect
@@ -150,6 +160,9 @@ class SimulatedRobot:
 
     def advance_to(self, t_end: float) -> None:
         """Integrate the true state up to run time ``t_end`` [s], sampling on the way."""
+        if self.plant is not None:
+            self._advance_physics(t_end)
+            return
         spec = self.spec
         grid_next = self._grid_time(self._grid)
         while True:
@@ -181,12 +194,41 @@ class SimulatedRobot:
             # a whole grid step is exactly period / substeps, as the ideal runner had it
             dt = self._h if whole else t_next - t
             start = spec.schedule_start
-            self.state = plant_step(self.state, command, t - start, dt, spec.geometry,
+            self._state = plant_step(self._state, command, t - start, dt, spec.geometry,
                                     spec.schedule, spec.actuators, t_end=t_next - start)
             self.t = t_next
             while grid_next <= t_next + TIME_EPS:
                 self._grid += 1
                 grid_next = self._grid_time(self._grid)
+
+    def _advance_physics(self, t_end: float) -> None:
+        """
+        Step the physics engine over the grid points up to ``t_end`` [s], sampling on the way.
+
+        The engine takes whole steps only: a command acts from the first grid point at or
+        after the instant it takes effect, a sample is taken at the first grid point at or
+        after its instant, and the base stops at the last grid point before ``t_end`` when
+        that falls between two.
+        """
+        spec, plant = self.spec, self.plant
+        start = spec.schedule_start
+        while True:
+            after = self.t + TIME_EPS
+            self._sample_due(after)
+            grid_next = self._grid_time(self._grid)
+            if self.t >= t_end - TIME_EPS or grid_next > t_end + TIME_EPS:
+                return
+            for kick in spec.schedule.kicks(self.t - start, grid_next - start):
+                plant.kick(kick.x, kick.y, kick.theta)
+            plant.step(self.active_command(self.t),
+                       spec.schedule.push_force(self.t - start))
+            self.t = grid_next
+            self._grid += 1
+
+    @property
+    def state(self) -> PlantState:
+        """Return the true state now (of the physics engine, when it moves the base)."""
+        return self._state if self.plant is None else self.plant.state
 
     # --- sensors --------------------------------------------------------------------------
 

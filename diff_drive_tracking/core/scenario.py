@@ -15,12 +15,13 @@ from typing import Any, Mapping, Optional, Tuple
 
 from .defaults import REAL_BASE, REAL_BASE_POLES
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
-                          VelocityDisturbance)
+                          Push, VelocityDisturbance)
 from .estimation import EstimatorConfig
 from .laws import ControllerConfig, Gains, Law
 from .model import DiffDriveGeometry, Pose2D
 from .parameters.controller import SCENARIO_KEYS
 from .parameters.schema import ParameterError, validated
+from .physics import check_model, PhysicsBase, PhysicsError, unsupported_events
 from .plant import Actuators
 from .robot import RobotSpec
 from .sensors import Localization, OdometrySource
@@ -92,6 +93,7 @@ class Scenario:
     actuators: Actuators = Actuators()
     odometry: OdometrySource = OdometrySource()
     localization: Localization = Localization()
+    physics: PhysicsBase = PhysicsBase()
 
     @property
     def control_period(self) -> float:
@@ -121,7 +123,8 @@ class Scenario:
         """Return the simulated base of this scenario (plant, actuators, sensors)."""
         return RobotSpec(self.robot, self.disturbances, self.noise, self.control_period,
                          self.substeps, self.initial_pose(), self.initial_speed(), self.seed,
-                         self.actuators, self.odometry, self.localization)
+                         self.actuators, self.odometry, self.localization,
+                         physics=self.physics)
 
     def with_settings(self, **values) -> 'Scenario':
         """Return the same scenario with controller keys (law or estimator ones) replaced."""
@@ -140,11 +143,12 @@ _DISTURBANCE_TYPES = {
     'velocity': VelocityDisturbance,
     'pose_kick': PoseKick,
     'model_uncertainty': ModelUncertainty,
+    'push': Push,
 }
 
 _TOP_KEYS = ('name', 'description', 'trajectory', 'duration', 'control_rate', 'physics_rate',
              'initial', 'controller', 'robot', 'actuators', 'odometry', 'localization',
-             'disturbances', 'noise', 'seed')
+             'physics', 'disturbances', 'noise', 'seed')
 _REQUIRED_TOP = ('name', 'trajectory', 'duration', 'control_rate')
 
 
@@ -427,6 +431,16 @@ def scenario_from_dict(data: Any, *, source: str) -> Scenario:
     robot = _build(DiffDriveGeometry, data.get('robot', {}), where.key('robot'))
     controller = replace(_controller(data.get('controller', {}), where.key('controller')),
                          geometry=robot)
+    physics = _build(PhysicsBase, data.get('physics', {}), where.key('physics'))
+    disturbances = _disturbances(data.get('disturbances'), where.key('disturbances'))
+    refused = unsupported_events(physics, disturbances.events)
+    if refused is not None:
+        raise where.key('disturbances').index(refused[0]).key('type').fail(refused[1])
+    try:
+        check_model(physics, robot)
+    except PhysicsError as error:
+        name, why = str(error).split(' ', 1)
+        raise where.key('physics').key(name).fail(why) from None
     return Scenario(
         name=name,
         description=description,
@@ -437,7 +451,8 @@ def scenario_from_dict(data: Any, *, source: str) -> Scenario:
         initial=_build(InitialState, data.get('initial', {}), where.key('initial')),
         controller=controller,
         robot=robot,
-        disturbances=_disturbances(data.get('disturbances'), where.key('disturbances')),
+        disturbances=disturbances,
+        physics=physics,
         noise=_build(OdometryNoise, data.get('noise', {}), where.key('noise')),
         seed=seed,
         actuators=_build(Actuators, data.get('actuators', {}), where.key('actuators')),

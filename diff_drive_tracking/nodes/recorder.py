@@ -42,7 +42,7 @@ from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.laws import Law
 
 RUN_TOPICS = ('/clock', 'reference/path', 'reference/odom', 'reference/accel', 'odom',
-              'ground_truth', 'cmd_vel', 'tracking_error')
+              'ground_truth', 'cmd_vel', 'tracking_error', 'joint_states')
 LAWS = ('',) + tuple(law.value for law in Law)
 RECORDED_BY = 'diff_drive_tracking recorder'   # custom_data 'recorded_by' of our bags
 # on a stop, the bag closes once this many spins in a row, over this long, wrote nothing

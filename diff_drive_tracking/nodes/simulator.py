@@ -1,10 +1,12 @@
 """
-simulator: a kinematic differential-drive base standing in for a real one.
+simulator: a simulated differential-drive base standing in for a real one.
 
 Subscribes to ``cmd_vel`` (Twist, or TwistStamped with ``cmd_vel_stamped``) and moves the
-true robot with the core's :class:`~..core.robot.SimulatedRobot` (exact arcs of eq. 1,
-wheel mapping and limits of eqs. 2-5, the actuators' lag, dead time and acceleration
-limit, the scenario's disturbances and model uncertainty). Publishes
+true robot with the core's :class:`~..core.robot.SimulatedRobot`: by default the kinematic
+base (exact arcs of eq. 1, wheel mapping and limits of eqs. 2-5, the actuators' lag, dead
+time and acceleration limit, the scenario's disturbances and model uncertainty), or with
+``physics.engine: mujoco`` a body with mass on tyres behind wheel servos
+(:mod:`..core.physics`). Publishes
 
 - ``odom`` (nav_msgs/Odometry, ``odom`` -> ``base_link``, twist in the body frame,
   covariance from the noise levels): what the robot's odometry reports: the truth with the
@@ -12,6 +14,8 @@ limit, the scenario's disturbances and model uncertainty). Publishes
   on the base's clock and delivered after its latency and jitter;
 - ``ground_truth`` (nav_msgs/Odometry): the noise-free true state, stamped with the instant
   it describes;
+- ``joint_states`` (sensor_msgs/JointState) with every odometry sample: the wheels' angles
+  and rates, and with the physics engine their servos' torques (``effort``);
 - ``localization`` (geometry_msgs/PoseWithCovarianceStamped) when the scenario has a
   localization source: the true pose plus noise, at its rate, after its latency;
 - ``/clock`` in lockstep mode.
@@ -53,6 +57,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from . import parameters
@@ -61,6 +66,7 @@ from .parameters import ParameterError
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario
 from ..core.model import Pose2D, Twist2D
+from ..core.physics import mujoco_version
 from ..core.parameters import simulator as simulator_parameters
 from ..core.parameters.simulator import Settings, SPECS
 from ..core.robot import PoseFix, SimulatedRobot, VARIANCE_FLOOR
@@ -76,6 +82,13 @@ def fleet_settings(values: Dict) -> List[Settings]:
     return simulator_parameters.fleet_settings(values, load_scenario)
 
 
+def engine_text(physics) -> str:
+    """Return what moves the base, in a few words for the start-up line."""
+    if not physics.physical:
+        return 'kinematic base'
+    return f'MuJoCo {mujoco_version()} base ({physics.model})'
+
+
 class Base:
     """One simulated robot on the graph: its robot, its topics and its lockstep step."""
 
@@ -87,11 +100,14 @@ class Base:
             cmd_type, prefix + 'cmd_vel', lambda msg: node._on_command(self, msg), 10)
         self.odom_pub = node.create_publisher(Odometry, prefix + 'odom', QUEUE)
         self.truth_pub = node.create_publisher(Odometry, prefix + 'ground_truth', QUEUE)
+        self.joints_pub = node.create_publisher(JointState, prefix + 'joint_states', QUEUE)
+        physics = settings.robot.physics
+        self.joint_names = (physics.left_joint, physics.right_joint)
         self.fix_pub = (node.create_publisher(PoseWithCovarianceStamped,
                                               prefix + 'localization', 10)
                         if settings.robot.localization.enabled else None)
         # filled anew for every step (publish copies them out; a resend sends them again)
-        self.odom_msg, self.truth_msg = Odometry(), Odometry()
+        self.odom_msg, self.truth_msg, self.joints_msg = Odometry(), Odometry(), JointState()
         self.steps = (int(round(settings.duration * settings.odom_rate))
                       if settings.duration > 0.0 else None)
         self.command_ns: Optional[int] = None   # real time: receive time of the last command
@@ -103,7 +119,7 @@ class Base:
 
 
 class Simulator(Node):
-    """The kinematic base (or a fleet of them)."""
+    """The simulated base (or a fleet of them)."""
 
     def __init__(self, **kwargs):
         super().__init__('simulator', **kwargs)
@@ -149,7 +165,8 @@ class Simulator(Node):
         fleet_text = (f'{len(self.bases)} robots ({", ".join(namespaces)}), '
                       if self._values['robots'] else '')
         self.get_logger().info(
-            f'{"lockstep" if self.lockstep else "real time"}, {fleet_text}odometry at '
+            f'{"lockstep" if self.lockstep else "real time"}, {fleet_text}'
+            f'{engine_text(self.settings.robot.physics)}, odometry at '
             f'{self.settings.odom_rate:g} Hz, {self.settings.robot.substeps} integration '
             f'steps each, {len(self.settings.robot.schedule.events)} scheduled disturbances')
 
@@ -213,7 +230,7 @@ class Simulator(Node):
                 fix, stamp_ns=origin_ns + conv.seconds_to_nanoseconds(reading.stamp),
                 frame_id=frames['frame_id'], pose=reading.pose, variance=reading.variance)
             return [(base.fix_pub, fix)]
-        odom, truth = base.odom_msg, base.truth_msg
+        odom, truth, joints = base.odom_msg, base.truth_msg, base.joints_msg
         sample_ns = origin_ns + conv.seconds_to_nanoseconds(reading.sample_time)
         offset_ns = conv.seconds_to_nanoseconds(reading.stamp - reading.sample_time)
         conv.fill_odometry(odom, stamp_ns=sample_ns + offset_ns, pose=reading.pose,
@@ -222,7 +239,10 @@ class Simulator(Node):
         conv.fill_odometry(truth, stamp_ns=sample_ns, pose=reading.truth.pose,
                            twist=reading.truth.twist, pose_variance=(VARIANCE_FLOOR,) * 3,
                            twist_variance=(VARIANCE_FLOOR,) * 2, **frames)
-        return [(base.odom_pub, odom), (base.truth_pub, truth)]
+        conv.fill_joint_state(joints, stamp_ns=sample_ns, names=base.joint_names,
+                              positions=reading.truth.angles, velocities=reading.truth.wheels,
+                              efforts=reading.truth.efforts)
+        return [(base.odom_pub, odom), (base.truth_pub, truth), (base.joints_pub, joints)]
 
     # --- lockstep -------------------------------------------------------------------------
 
@@ -253,7 +273,7 @@ class Simulator(Node):
                 reading.stamp - reading.sample_time)
             # the stamps of odometry and truth are those of the integer step
             for publisher, msg in base.sent:
-                if publisher in (base.odom_pub, base.truth_pub):
+                if publisher in (base.odom_pub, base.truth_pub, base.joints_pub):
                     conv.fill_stamp(msg.header.stamp, base.expected_ns
                                     if publisher is base.odom_pub else sample_ns)
         conv.fill_clock(self._clock_msg, sample_ns + delay_ns)

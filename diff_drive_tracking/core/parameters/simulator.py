@@ -7,13 +7,14 @@ schema in docs/). With a scenario, those come from the file and only the run's p
 (lockstep, timeouts, frames, a fleet) is read from here.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import math
 from typing import Callable, Dict, List, Optional, TYPE_CHECKING
 
 from .schema import ParameterError, Spec
 from ..disturbance import DisturbanceSchedule, ModelUncertainty, OdometryNoise
 from ..model import DiffDriveGeometry, Pose2D
+from ..physics import check_model, PhysicsBase, PhysicsError, SETTINGS as PHYSICS_SETTINGS
 from ..plant import Actuators
 from ..robot import RobotSpec
 from ..sensors import Localization, OdometrySource, SOURCES
@@ -115,6 +116,11 @@ SPECS = (
          'scenario).', 0.0, 10.0, read_only=True, unit='m'),
     Spec('localization_heading_std', 0.0, 'Localization noise on heading [rad] (without a '
          'scenario).', 0.0, 3.2, read_only=True, unit='rad'),
+    # --- a base with mass, torque and friction (without a scenario: its physics section) ---
+    *(Spec(f'physics.{setting.name}', field.default, setting.description + ' (without a '
+           'scenario)', setting.minimum, setting.maximum, setting.choices, read_only=True,
+           exclusive_minimum=setting.exclusive_minimum, unit=setting.unit)
+      for setting, field in zip(PHYSICS_SETTINGS, fields(PhysicsBase))),
     # --- a fleet (docs/nodes.md, "Several robots in one graph") ---
     Spec('robots', (), 'Host one base per namespace listed (robot1/odom, robot1/cmd_vel, '
          '...), stepping together in lockstep under one /clock; empty: one base on the '
@@ -176,7 +182,13 @@ def settings_from(values: Dict, scenario: str = '',
             localization=Localization(values['localization_rate'],
                                       values['localization_latency'],
                                       values['localization_position_std'],
-                                      values['localization_heading_std']))
+                                      values['localization_heading_std']),
+            physics=PhysicsBase(**{setting.name: values[f'physics.{setting.name}']
+                                   for setting in PHYSICS_SETTINGS}))
+        check_model(robot.physics, robot.geometry)
+    except PhysicsError as error:
+        name, why = str(error).split(' ', 1)
+        raise ParameterError(f"parameter 'physics.{name}' {why}") from None
     except ValueError as error:
         raise ParameterError(f'simulator parameters: {error}') from None
     return Settings(robot, values['odom_rate'], values['duration'])
