@@ -18,7 +18,8 @@ ddt: run diff_drive_tracking experiments from the command line.
                                                        robot1.., lockstep under one clock
   ddt record [-o BAG] [--topics T ...] [--scenario S] [--law L] [--ros-args ...]
                                                        record a run to a rosbag2 MCAP bag
-  ddt analyze BAG [BAG ...] [--json] [--plots DIR]     metrics (and figures) from bags
+  ddt analyze BAG [BAG ...] [--json] [--plots DIR] [--tum DIR]
+                                                       metrics, figures, TUM files (evo)
   ddt identify BAG [--write FILE] [--plots DIR] [--json]
                                                        the base's dead time, lag and gain
   ddt recover BAG [--output NEW]                       rebuild a bag whose recorder was killed
@@ -36,7 +37,7 @@ import math
 import os
 from pathlib import Path
 import sys
-from typing import List, Optional
+from typing import Dict, List, Optional
 
 from .boundary.scenario_file import load_scenario
 from .core.laws import Law, PAPER_LAWS
@@ -473,7 +474,28 @@ def run_identify(bag_path: str, *, write: Optional[str], plots: Optional[str],
     return '\n'.join([format_identification(run)] + lines)
 
 
-def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
+def _write_tum(runs, directory: str) -> List[str]:
+    """Write each run's reference and driven trajectory as TUM files; say where."""
+    from .bags.tum import write_tum
+    names: Dict[str, int] = {}
+    lines = []
+    for run in runs:
+        name = run.path.name
+        names[name] = names.get(name, 0) + 1
+        if names[name] > 1:
+            name = f'{name}_{names[name]}'      # two bags of one name from two directories
+        try:
+            reference, actual = write_tum(run, directory, name)
+        except OSError as error:
+            raise CommandError(f'--tum {directory!r}: cannot write the TUM files: '
+                               f'{error.strerror or error}') from None
+        lines.append(f'TUM ({run.record.source}) -> {reference} {actual}  '
+                     f'(evo_ape tum {reference} {actual})')
+    return lines
+
+
+def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str],
+                tum: Optional[str] = None) -> str:
     """Analyse bags; return one run's metrics, or the comparison table of several."""
     from .bags.analysis import analyze_bag, format_runs
     from .bags.bag import BagError
@@ -490,6 +512,8 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
             raise CommandError(f'--plots {plots!r}: cannot write the figures: '
                                f'{error.strerror or error}') from None
         lines.append(f'{len(written)} figures -> {plots}')
+    if tum:
+        lines.extend(_write_tum(runs, tum))
     if as_json:
         return json.dumps([{'bag': str(run.path), 'scenario': run.scenario,
                             'law': run.law.value if run.law else None,
@@ -519,6 +543,10 @@ def run_analyze(bags: List[str], *, as_json: bool, plots: Optional[str]) -> str:
     refused = sum(run.record.refused for run in runs)
     if refused:
         lines.append(f'{refused} messages held NaN or Inf and were left out')
+    unnamed = sum(run.record.unnamed_wheels for run in runs)
+    if unnamed:
+        lines.append(f'{unnamed} joint_states messages named no left and right wheel '
+                     '(left out of the wheel figure)')
     lines.extend(f'bag {run.path}: the recorder lost {run.lost_messages} (the metrics are '
                  'of what it received)' for run in runs if run.lost_messages)
     return '\n'.join(lines)
@@ -771,10 +799,14 @@ def build_parser() -> argparse.ArgumentParser:
                         help='stamp messages with /clock time (use_sim_time)')
     analyze = commands.add_parser('analyze', help='compute the metrics of recorded runs '
                                   '[m, rad]; several bags give a comparison table')
-    analyze.set_defaults(func=lambda a: run_analyze(a.bags, as_json=a.json, plots=a.plots))
+    analyze.set_defaults(func=lambda a: run_analyze(a.bags, as_json=a.json, plots=a.plots,
+                                                    tum=a.tum))
     analyze.add_argument('bags', nargs='+', metavar='BAG', help='bag directories')
     analyze.add_argument('--json', action='store_true', help='print the runs as JSON')
     analyze.add_argument('--plots', metavar='DIR', help='write the figures (PNG) here')
+    analyze.add_argument('--tum', metavar='DIR', help="write each run's reference and driven "
+                         'trajectory (ground truth where the bag has it) in TUM format '
+                         'here, <bag>_reference.tum and <bag>_actual.tum, for evo_ape')
     identify = commands.add_parser('identify', help="fit the base's dead time, lag and gain "
                                    'per axis from a recorded run (cmd_vel and odom), and '
                                    'write them as controller parameters')

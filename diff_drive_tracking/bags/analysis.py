@@ -9,6 +9,10 @@ module, and computes the core's metrics (eq. 17 and the rest of
 :func:`analyze_bag` feeds it from a bag, so both report the same numbers from the same
 messages.
 
+A run that recorded its wheels (``joint_states``: the simulator's, or a base driver's) also
+gives their rates and torques, and with the ground truth the slip: each wheel's rate times
+its nominal radius against the ground speed where it touches the floor.
+
 The actual pose is the ground truth when the run has it (simulation), else the odometry (a
 real base). The reference is taken at every such stamp inside the reference's time span
 (exactly, in lockstep, where the stamps coincide); times are counted from the first
@@ -33,7 +37,7 @@ from ..core.trajectories import ReferenceSample
 
 # topic roles, longest first: a topic takes the first role its name ends with
 ROLES = ('reference/odom', 'reference/accel', 'reference/path', 'ground_truth',
-         'tracking_error', 'cmd_vel', 'odom', 'clock')
+         'tracking_error', 'joint_states', 'cmd_vel', 'odom', 'clock')
 
 
 # the message types each role may have
@@ -45,11 +49,13 @@ ROLE_TYPES = {
     'tracking_error': ('std_msgs/msg/Float64MultiArray',),
     'cmd_vel': ('geometry_msgs/msg/Twist', 'geometry_msgs/msg/TwistStamped'),
     'clock': ('rosgraph_msgs/msg/Clock',),
+    'joint_states': ('sensor_msgs/msg/JointState',),
 }
 
 # the roles RunRecord takes (the clock and the Path add nothing to the metrics)
 RECORD_ROLES = ('reference/odom', 'reference/accel', 'ground_truth', 'tracking_error',
-                'cmd_vel', 'odom')
+                'cmd_vel', 'odom', 'joint_states')
+WHEEL_JOINTS = ('left_wheel_joint', 'right_wheel_joint')   # the simulator's names
 
 
 def topic_role(topic: str) -> Optional[str]:
@@ -105,7 +111,13 @@ class RunRecord:
     references: Dict[int, ReferenceSample] = field(default_factory=dict)
     commands: Dict[int, Twist2D] = field(default_factory=dict)   # stamp, else receive time
     errors: Dict[float, Dict[str, float]] = field(default_factory=dict)
+    # the ground truth's twist, and the wheels: (rate left, right [rad/s], torque left,
+    # right [N m]; nan where the message has none)
+    ground: Dict[int, Twist2D] = field(default_factory=dict)
+    wheels: Dict[int, Tuple[float, float, float, float]] = field(default_factory=dict)
+    wheel_joints: Tuple[str, str] = WHEEL_JOINTS    # the wheels' joint names, left, right
     refused: int = 0          # messages that could not be used (NaN, Inf)
+    unnamed_wheels: int = 0   # joint_states that named no wheels (another robot's joints)
     _assembler: conv.ReferenceAssembler = field(default_factory=conv.ReferenceAssembler)
 
     def add(self, role: str, msg, receive_ns: Optional[int] = None) -> None:
@@ -116,7 +128,9 @@ class RunRecord:
         """
         try:
             if role == 'ground_truth':
-                self.truth[conv.header_stamp_nanoseconds(msg)] = conv.pose_from_odometry(msg)
+                stamp = conv.header_stamp_nanoseconds(msg)
+                self.truth[stamp] = conv.pose_from_odometry(msg)
+                self.ground[stamp] = conv.twist_from_odometry(msg)
             elif role == 'odom':
                 self.odometry[conv.header_stamp_nanoseconds(msg)] = conv.pose_from_odometry(msg)
             elif role in ('reference/odom', 'reference/accel'):
@@ -131,8 +145,25 @@ class RunRecord:
             elif role == 'tracking_error':
                 values = conv.tracking_error_from_message(msg)
                 self.errors[values['stamp']] = values
+            elif role == 'joint_states':
+                names = self._wheel_names(list(msg.name))
+                if names is None:
+                    self.unnamed_wheels += 1
+                    return
+                joints = conv.wheels_from_joint_state(msg, names)
+                (_, rate_l, torque_l), (_, rate_r, torque_r) = (joints[n] for n in names)
+                self.wheels[conv.header_stamp_nanoseconds(msg)] = (rate_l, rate_r, torque_l,
+                                                                   torque_r)
         except conv.MessageError:
             self.refused += 1
+
+    def _wheel_names(self, names: List[str]) -> Optional[Tuple[str, str]]:
+        """Return the wheels' joints in ``names``: as configured, else the one left and right."""
+        if all(name in names for name in self.wheel_joints):
+            return self.wheel_joints
+        left = [name for name in names if 'left' in name.lower()]
+        right = [name for name in names if 'right' in name.lower()]
+        return (left[0], right[0]) if len(left) == 1 and len(right) == 1 else None
 
     @property
     def source(self) -> str:
@@ -197,6 +228,36 @@ class RunRecord:
         omega = np.array([self.commands[s].omega for s in stamps])
         return t[keep] - start, v[keep], omega[keep]
 
+    def wheels_over_time(self, geometry: DiffDriveGeometry
+                         ) -> Optional[Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """
+        Return the wheels over the run, None if it recorded none (or no reference).
+
+        :param geometry: the nominal geometry: the radius and track the slip is taken with
+        :return: trajectory times [s] (n,), torques [N m] (n, 2; nan where not reported),
+            and each wheel's rate times the nominal radius and the ground speed where it
+            touches the floor [m/s] (n, 2 each; the latter nan without the ground truth),
+            left then right
+        """
+        references = self.reference_samples()
+        if not self.wheels or not references:
+            return None
+        stamps = sorted(self.wheels)
+        t = np.array(stamps, dtype=float) / conv.NANOSECONDS
+        keep = (t >= references[0].t) & (t <= references[-1].t)
+        values = np.array([self.wheels[s] for s in stamps], dtype=float)[keep]
+        t = t[keep]
+        rolled = values[:, :2] * geometry.wheel_radius
+        ground = np.full_like(rolled, np.nan)
+        if self.ground:
+            truth = sorted(self.ground)
+            truth_t = np.array(truth, dtype=float) / conv.NANOSECONDS
+            v = np.interp(t, truth_t, [self.ground[s].v for s in truth])
+            omega = np.interp(t, truth_t, [self.ground[s].omega for s in truth])
+            half = 0.5 * geometry.track_width * omega
+            ground = np.column_stack([v - half, v + half])
+        return t - references[0].t, values[:, 2:], rolled, ground
+
     def last_error(self) -> Optional[Dict[str, float]]:
         """Return the controller's last published tracking error, if any."""
         return self.errors[max(self.errors)] if self.errors else None
@@ -231,6 +292,7 @@ class BagRun:
     counts: Dict[str, int]             # messages per topic
     geometry: Optional[DiffDriveGeometry] = None   # the base, from the embedded scenario
     lost_messages: str = ''            # what the recorder says the middleware lost, if any
+    torque_limit: Optional[float] = None   # [N m] per wheel, of a physics base the bag names
 
     @property
     def label(self) -> str:
@@ -258,7 +320,10 @@ def analyze_bag(path) -> BagRun:
     :raises bag.BagError: if the bag cannot be read, or holds no usable run
     """
     info = bag.bag_info(path)
-    record = RunRecord()
+    scenario = _embedded_scenario(info.custom_data)
+    physics = scenario.physics if scenario is not None and scenario.physics.physical else None
+    record = RunRecord(wheel_joints=(physics.left_joint, physics.right_joint)
+                       if physics is not None else WHEEL_JOINTS)
     roles = {topic: topic_role(topic) for topic in info.topics}
     used = [topic for topic, role in roles.items() if role in RECORD_ROLES]
     for topic in used:
@@ -283,12 +348,12 @@ def analyze_bag(path) -> BagRun:
         msg = f'bag {str(info.path)!r}: no run to analyse: {error}'
         raise bag.BagError(msg) from None
     law_text = info.custom_data.get('law')
-    scenario = _embedded_scenario(info.custom_data)
     return BagRun(info.path, info.custom_data.get('scenario'),
                   Law(law_text) if law_text in {law.value for law in Law} else None,
                   scenario.disturbances.event_times if scenario else (), record, metrics,
                   {name: topic.count for name, topic in info.topics.items()},
-                  scenario.robot if scenario else None, info.custom_data.get('lost_messages', ''))
+                  scenario.robot if scenario else None, info.custom_data.get('lost_messages', ''),
+                  physics.wheel_torque_limit if physics is not None else None)
 
 
 def format_runs(runs: Sequence[BagRun]) -> str:

@@ -15,6 +15,11 @@ For each scenario, one curve per controller:
   compensation used over the run, where the bag's tracking_error carries them and they
   changed (identified while tracking).
 
+- ``<scenario>_wheels.png``: on a base that reports its wheels' torques (joint_states with
+  efforts: the physics engine, a base driver), each wheel's torque against the servo's
+  limit when the bag names it, and the slip: the wheel's rate times its nominal radius
+  less the ground speed where it touches the floor (from the ground truth), left and right.
+
 ``ddt identify --plots`` writes ``identification.png``: the measured speed of each axis
 against the fitted model's (:func:`write_identification_figure`).
 
@@ -146,7 +151,36 @@ def write_figures(runs: Sequence[BagRun], directory) -> List[Path]:
         if actuators:
             written.append(_actuator_figure(plt, name, actuators,
                                             directory / f'{name}_actuators.png'))
+        wheels = [(run, run.record.wheels_over_time(run.geometry)) for run in group
+                  if run.geometry is not None]
+        wheels = [(run, w) for run, w in wheels if w is not None and np.isfinite(w[1]).any()]
+        if wheels:
+            written.append(_wheel_figure(plt, name, wheels, events,
+                                         directory / f'{name}_wheels.png'))
     return written
+
+
+def _wheel_figure(plt, name: str, wheels, events: Sequence[float], path: Path) -> Path:
+    """Draw each wheel's torque and slip over the run (a base that reports torques)."""
+    fig, axes = plt.subplots(2, 2, figsize=(11.0, 6.0), sharex=True, layout='constrained')
+    limits = {run.torque_limit for run, _ in wheels if run.torque_limit is not None}
+    for run, (t, torques, rolled, ground) in wheels:
+        for side in (0, 1):
+            axes[0, side].plot(t, torques[:, side], linewidth=1.0, label=_curve_label(run))
+            axes[1, side].plot(t, 1e3 * (rolled[:, side] - ground[:, side]), linewidth=1.0,
+                               label=_curve_label(run))
+    for side, wheel in enumerate(('left', 'right')):
+        for limit in limits:
+            for sign in (1.0, -1.0):
+                axes[0, side].axhline(sign * limit, color='r', linestyle='--', linewidth=1.2,
+                                      label='torque limit' if sign > 0 else None)
+        axes[0, side].set(ylabel='torque [N m]', title=f'{name}: {wheel} wheel')
+        axes[1, side].set(ylabel='r w - ground speed [mm/s]', xlabel='t [s]')
+        for ax in axes[:, side]:
+            _mark_events(ax, events)
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize='small')
+    return _save(plt, fig, path)
 
 
 def _actuators_over_time(run: BagRun, start: float):

@@ -180,7 +180,7 @@ def fill_odometry(msg, *, stamp_ns: int, frame_id: str, child_frame_id: str, pos
     msg.twist.covariance = twist_cov
 
 
-# --- localization -----------------------------------------------------------------------
+# --- wheel joints -----------------------------------------------------------------------
 
 def fill_joint_state(msg, *, stamp_ns: int, names: Sequence[str], positions: Sequence[float],
                      velocities: Sequence[float], efforts: Optional[Sequence[float]]) -> None:
@@ -212,6 +212,8 @@ def wheels_from_joint_state(msg, names: Sequence[str]) -> Dict[str, Tuple[float,
                           math.nan for field in ('position', 'velocity', 'effort'))
     return out
 
+
+# --- localization -----------------------------------------------------------------------
 
 def pose_from_pose_with_covariance(msg) -> Pose2D:
     """Return the planar pose of a geometry_msgs/PoseWithCovarianceStamped."""

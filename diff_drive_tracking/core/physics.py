@@ -33,8 +33,6 @@ import math
 from pathlib import Path
 from typing import Any, NamedTuple, Optional, Tuple
 
-import numpy as np
-
 from .model import DiffDriveGeometry, Pose2D, Twist2D, wrap_angle
 from .plant import Actuators, PlantState, wheel_response
 
@@ -94,7 +92,7 @@ class Setting(NamedTuple):
 # the scenario file's physics section and the simulator node's physics.* parameters
 SETTINGS = (
     Setting('engine', 'What moves the base: kinematic (the unicycle with its '
-            'lag, scale and noise: the paper\'s model) or mujoco (a body with mass on '
+            "lag, scale and noise: the paper's model) or mujoco (a body with mass on "
             'tyres, wheel servos with a torque limit).', choices=ENGINES),
     Setting('model', 'mujoco: the base, burger (TurtleBot3 Burger class, about '
             '1 kg), heavy (20 kg, a caster at the back; give it its wheel radius and track) '
@@ -119,7 +117,7 @@ SETTINGS = (
             "0: the model's.", 0.0, 1e4, 'N m s/rad'),
     Setting('servo_integral_time', "mujoco: the wheel servos' integral time [s]; 0: "
             "the model's.", 0.0, 100.0, 's'),
-    Setting('slope', 'mujoco: the floor\'s slope [rad].', 0.0, 0.5, 'rad'),
+    Setting('slope', "mujoco: the floor's slope [rad].", 0.0, 0.5, 'rad'),
     Setting('slope_heading', 'mujoco: the downhill direction in the odom frame [rad].',
             -math.pi, math.pi, 'rad'),
     Setting('wheel_radius_left', 'mujoco: the true left wheel radius [m]; 0: the '
@@ -156,7 +154,8 @@ def _refusal(setting: Setting, default: Any, value: Any) -> Optional[str]:
     if not (low_ok and value <= setting.maximum):
         bracket = '(' if setting.exclusive_minimum else '['
         unit = f' {setting.unit}' if setting.unit else ''
-        return f'must be in {bracket}{setting.minimum:g}, {setting.maximum:g}]{unit}, got {value!r}'
+        return (f'must be in {bracket}{setting.minimum:g}, {setting.maximum:g}]{unit}, '
+                f'got {value!r}')
     return None
 
 
@@ -209,8 +208,15 @@ class PhysicsBase:
 
     @property
     def defaults(self) -> ModelDefaults:
-        """Return the shipped model's defaults (the Burger's for a file of the user's)."""
+        """Return what the shipped model is built with (the Burger's for a user's file)."""
         return MODELS.get(self.model, MODELS['burger'])
+
+    @property
+    def wheel_torque_limit(self) -> Optional[float]:
+        """Return each wheel servo's torque limit [N m]; None for a file's (its own)."""
+        if self.torque_limit > 0.0:
+            return self.torque_limit
+        return self.defaults.torque_limit if self.model in MODELS else None
 
 
 def _mujoco():
@@ -288,7 +294,8 @@ def model_xml(base: PhysicsBase, nominal: DiffDriveGeometry, step: float,
                    f'contype="0" conaffinity="0"/>')
     casters = ''.join(
         f'<body name="caster{k}" pos="{x} 0 {d.caster_radius - axle}">'
-        f'<joint name="caster{k}_ball" type="ball" damping="{base.caster_drag * d.caster_radius ** 2}"/>'
+        f'<joint name="caster{k}_ball" type="ball" '
+        f'damping="{base.caster_drag * d.caster_radius ** 2}"/>'
         f'<geom name="caster{k}" type="sphere" size="{d.caster_radius}" mass="{0.01 * mass}" '
         f'friction="1 0.005 0.0001"/></body>' for k, x in enumerate(d.casters))
     wheel = ('<body name="{side}_wheel" pos="0 {y} 0">'
@@ -300,8 +307,8 @@ def model_xml(base: PhysicsBase, nominal: DiffDriveGeometry, step: float,
                      for side, y, r in (('left', 0.5 * track, left),
                                         ('right', -0.5 * track, right)))
     return f"""<mujoco model="ddt_{base.model}">
-  <option timestep="{step}" integrator="implicitfast" cone="elliptic" impratio="10" noslip_iterations="10"
-          gravity="{gx} {gy} {gz}"/>
+  <option timestep="{step}" integrator="implicitfast" cone="elliptic" impratio="10"
+          noslip_iterations="10" gravity="{gx} {gy} {gz}"/>
   <default><geom solref="{max(CONTACT_TIME, 2.0 * step)} 1" solimp="0.95 0.99 0.001"/></default>
   <worldbody>
     <!-- MuJoCo takes the greater friction of two geoms: the floor's is none, so that the
@@ -332,8 +339,9 @@ def _is_velocity_servo(model, actuator: int) -> bool:
     return (model.actuator_gaintype[actuator] == mujoco.mjtGain.mjGAIN_FIXED and
             model.actuator_biastype[actuator] == mujoco.mjtBias.mjBIAS_AFFINE and
             model.actuator_gainprm[actuator, 0] > 0.0 and
-            model.actuator_biasprm[actuator, 0] == 0.0 and model.actuator_biasprm[actuator, 1] == 0.0
-            and model.actuator_biasprm[actuator, 2] == -model.actuator_gainprm[actuator, 0])
+            model.actuator_biasprm[actuator, 0] == 0.0 and
+            model.actuator_biasprm[actuator, 1] == 0.0 and
+            model.actuator_biasprm[actuator, 2] == -model.actuator_gainprm[actuator, 0])
 
 
 def gravity(base: PhysicsBase) -> Tuple[float, float, float]:
@@ -479,6 +487,12 @@ class MujocoPlant:
             applied = data.xfrc_applied[self._chassis]
             applied[0], applied[1], applied[5] = force
         self._mj.mj_step(self.model, data)
+        self._state = None
+
+    def step_engine(self, steps: int) -> None:
+        """Step the engine alone ``steps`` times, the servos' inputs held (its bare cost)."""
+        for _ in range(steps):
+            self._mj.mj_step(self.model, self.data)
         self._state = None
 
     def kick(self, x: float, y: float, theta: float) -> None:
