@@ -112,6 +112,65 @@
     localization_position_std: 0.0
     # Localization noise on heading [rad] (without a scenario). (range [0, 3.2]; read-only)
     localization_heading_std: 0.0
+    # What moves the base: kinematic (the unicycle with its lag, scale and noise: the paper's
+    #   model) or mujoco (a body with mass on tyres, wheel servos with a torque limit). (without a
+    #   scenario) (one of kinematic, mujoco; read-only)
+    physics.engine: kinematic
+    # mujoco: the base, burger (TurtleBot3 Burger class, about 1 kg), heavy (20 kg, a caster at the
+    #   back; give it its wheel radius and track) or the path of an MJCF file (.xml). (without a
+    #   scenario) (read-only)
+    physics.model: burger
+    # mujoco: the chassis mass without the wheels [kg]; 0: the model's. (without a scenario) (range
+    #   [0, 1000]; read-only)
+    physics.mass: 0.0
+    # mujoco: the chassis's centre of mass moved forward [m] from the model's. (without a scenario)
+    #   (range [-1, 1]; read-only)
+    physics.com_x: 0.0
+    # mujoco: the chassis's centre of mass moved left [m] from the model's. (without a scenario)
+    #   (range [-1, 1]; read-only)
+    physics.com_y: 0.0
+    # mujoco: an extra mass [kg] at (payload_x, payload_y). (without a scenario) (range [0, 1000];
+    #   read-only)
+    physics.payload: 0.0
+    # mujoco: the payload ahead of the axle [m]. (without a scenario) (range [-1, 1]; read-only)
+    physics.payload_x: 0.0
+    # mujoco: the payload left of the centre [m]. (without a scenario) (range [-1, 1]; read-only)
+    physics.payload_y: 0.0
+    # mujoco: sliding friction of tyre on floor. (without a scenario) (range (0, 5]; read-only)
+    physics.friction: 0.9
+    # mujoco: the rolling caster's drag per speed [N s/m]. (without a scenario) (range [0, 1000];
+    #   read-only)
+    physics.caster_drag: 1.0
+    # mujoco: each wheel servo's torque limit [N m]; 0: the model's. (without a scenario) (range
+    #   [0, 1000]; read-only)
+    physics.torque_limit: 0.0
+    # mujoco: the wheel servos' proportional gain [N m s/rad]; 0: the model's. (without a scenario)
+    #   (range [0, 10000]; read-only)
+    physics.servo_gain: 0.0
+    # mujoco: the wheel servos' integral time [s]; 0: the model's. (without a scenario) (range [0,
+    #   100]; read-only)
+    physics.servo_integral_time: 0.0
+    # mujoco: the floor's slope [rad]. (without a scenario) (range [0, 0.5]; read-only)
+    physics.slope: 0.0
+    # mujoco: the downhill direction in the odom frame [rad]. (without a scenario) (range
+    #   [-3.14159, 3.14159]; read-only)
+    physics.slope_heading: 0.0
+    # mujoco: the true left wheel radius [m]; 0: the nominal one (times a model_uncertainty scale).
+    #   (without a scenario) (range [0, 10]; read-only)
+    physics.wheel_radius_left: 0.0
+    # mujoco: the true right wheel radius [m]; 0: the nominal one. (without a scenario) (range [0,
+    #   10]; read-only)
+    physics.wheel_radius_right: 0.0
+    # mujoco: the true track [m]; 0: the nominal one. (without a scenario) (range [0, 10]; read-
+    #   only)
+    physics.track_width: 0.0
+    # mujoco, an MJCF file: the left wheel's hinge (driven by a velocity actuator). (without a
+    #   scenario) (read-only)
+    physics.left_joint: left_wheel_joint
+    # mujoco, an MJCF file: the right wheel's hinge. (without a scenario) (read-only)
+    physics.right_joint: right_wheel_joint
+    # mujoco, an MJCF file: the body with the free joint. (without a scenario) (read-only)
+    physics.chassis: chassis
     # Host one base per namespace listed (robot1/odom, robot1/cmd_vel, ...), stepping together in
     #   lockstep under one /clock; empty: one base on the node's own topics. (read-only)
     # robots: []   # give a list of strings, or leave it out

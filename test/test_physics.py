@@ -87,7 +87,7 @@ def hold_torque(base: MujocoPlant, slope: float) -> float:
 
 def test_on_a_slope_weak_servos_roll_downhill_and_strong_ones_hold():
     slope = math.radians(5.0)
-    downhill = dict(slope=slope, slope_heading=0.0)             # +x is downhill
+    downhill = {'slope': slope, 'slope_heading': 0.0}           # +x is downhill
     needed = hold_torque(plant(), slope)                        # 0.014 N m per wheel
     weak = plant(torque_limit=0.3 * needed, **downhill)
     rolled = drive(weak, Twist2D(0.0, 0.0), 2.0)[-1].pose
@@ -254,3 +254,23 @@ def test_the_shipped_models_are_what_their_notes_say():
     for base in (burger, heavy):
         drive(base, Twist2D(0.0, 0.0), 0.5)
         assert base.data.ncon == 3
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('overrides, message', [
+    ({'physics.engine': 'mujoco', 'physics.model': '/no/such/base.xml'},
+     "parameter 'physics.model' is no file: '/no/such/base.xml'"),
+    ({'physics.engine': 'mujoco', 'physics.model': 'tricycle'},
+     "parameter 'physics.model' must be one of burger, heavy or an MJCF file (.xml)"),
+    ({'physics.engine': 'mujoco', 'physics.model': 'own.xml', 'physics.mass': 3.0},
+     "parameter 'physics.mass' is for a shipped model"),
+])
+def test_the_simulator_node_refuses_a_physics_it_cannot_build_at_start_up(
+        ros_context, overrides, message):
+    from diff_drive_tracking.nodes.parameters import ParameterError
+    from diff_drive_tracking.nodes.simulator import Simulator
+    from rclpy.parameter import Parameter
+    with pytest.raises(ParameterError) as caught:
+        Simulator(context=ros_context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in overrides.items()])
+    assert str(caught.value).startswith(message) and '\n' not in str(caught.value)

@@ -228,7 +228,8 @@ class OnlineIdentifier:
         self._origin: Optional[int] = None       # [s] the whole second before the first stamp
 
     def _relative(self, t: float) -> float:
-        """Return ``t`` [s] from the whole second before the first stamp, to the nanosecond.
+        """
+        Return ``t`` [s] from the whole second before the first stamp, to the nanosecond.
 
         The sums then do not depend on where the clock started: a lockstep run through the
         nodes (whose clock starts at a whole second) takes the same numbers as its offline

@@ -195,7 +195,7 @@ class SimulatedRobot:
             dt = self._h if whole else t_next - t
             start = spec.schedule_start
             self._state = plant_step(self._state, command, t - start, dt, spec.geometry,
-                                    spec.schedule, spec.actuators, t_end=t_next - start)
+                                     spec.schedule, spec.actuators, t_end=t_next - start)
             self.t = t_next
             while grid_next <= t_next + TIME_EPS:
                 self._grid += 1

@@ -66,9 +66,9 @@ from .parameters import ParameterError
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario
 from ..core.model import Pose2D, Twist2D
-from ..core.physics import mujoco_version
 from ..core.parameters import simulator as simulator_parameters
 from ..core.parameters.simulator import Settings, SPECS
+from ..core.physics import mujoco_version
 from ..core.robot import PoseFix, SimulatedRobot, VARIANCE_FLOOR
 
 SAME_INSTANT = 1e-9   # [s] a sample of step k describes k periods within this
