@@ -46,3 +46,7 @@ suites:
   # 30 bases whose lag (0.02 to 0.2 s) and dead time (0 to 80 ms) nobody told the
   # controller, and nothing else (studies/family.py, the lagging family)
   lagging: {family: 30, seed: 4111, kind: lagging}
+  # 30 bases with mass in MuJoCo (studies/family.py, the physics family): 1 to 30 kg, wheel
+  # servos from ample torque to 1.3 times the need, friction 0.3 to 1, slopes to 5 degrees,
+  # lag, dead time, payloads off centre, wheel radii within 2 %; held out: nobody tunes on it
+  physics: {family: 30, seed: 6007, kind: physics}

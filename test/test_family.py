@@ -87,3 +87,36 @@ def test_the_summary_gives_the_median_and_p90_per_law():
     assert table['a']['rmse']['p90'] == pytest.approx(0.0455)
     assert table['a']['steady_rmse']['p50'] == pytest.approx(0.0055)
     assert table['b']['max_error'] == {'p50': 0.0, 'p90': 0.0}
+
+
+def test_the_physics_suite_spans_the_bases_it_names_within_their_limits():
+    suite = load_suite('physics')
+    members = [suite_scenario(name) for name in suite.scenarios]
+    assert len(members) >= 30 and suite.scenarios[0] == 'physics_6007_000'
+    bases = [s.physics for s in members]
+    assert all(b.engine == 'mujoco' for b in bases)
+    assert {b.model for b in bases} == {'burger', 'heavy'}
+    masses = [b.mass for b in bases]
+    assert 1.0 <= min(masses) < 2.0 and 15.0 < max(masses) <= 30.0
+    assert all(0.3 <= b.friction <= 1.0 for b in bases)
+    slopes = np.degrees([b.slope for b in bases])
+    assert slopes.max() <= 5.0 and (slopes > 3.0).sum() >= 5
+    assert sum(b.payload > 0.0 for b in bases) >= 5
+    assert sum(s.actuators.dead_time > 0.0 for s in members) >= 10
+    for s, b in zip(members, bases):
+        nominal = s.robot.wheel_radius
+        for radius in (b.wheel_radius_left, b.wheel_radius_right):
+            assert abs(radius / nominal - 1.0) <= 0.02
+        # the torque limit covers the base's need at the acceleration limit uphill, by 1.3
+        # at least: its half of the mass on a wheel of the nominal radius
+        need = 0.5 * (b.mass + b.payload) * nominal * (
+            s.controller.max_linear_acceleration + 9.81 * np.sin(b.slope))
+        assert b.torque_limit >= 1.3 * need
+        # the reference within the base's limits, with room to correct
+        t = np.linspace(0.0, s.duration, 2001)
+        reference = s.trajectory.sample(t)
+        speed, rate = np.abs(reference.speed), np.abs(reference.angular_rate)
+        assert speed.max() <= 0.8 * s.controller.max_linear_speed, s.name
+        assert rate.max() <= 0.8 * s.controller.max_angular_speed, s.name
+        wheel = (speed + 0.5 * s.robot.track_width * rate) / nominal
+        assert wheel.max() <= 0.8 * s.robot.max_wheel_speed, s.name

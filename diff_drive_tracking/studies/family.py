@@ -23,6 +23,20 @@ whose speed lags by 0.02 to 0.2 s after a dead time of 0 to 80 ms, neither of wh
 controller is told of, with wheels up to 5 % off and odometry noise, and nothing else
 (no kick, push or late pose).
 
+The *physics* family (``kind='physics'``, members ``physics_<seed>_<index>``) puts the
+same kinds of trajectory on bases with mass (``physics.engine: mujoco``): 1 to 30 kg on
+the Burger-class model below 4 kg and on the heavy indoor one above, each wheel servo's
+torque limit from 1.3 to 6 times what the base needs to accelerate at the controller's
+limit (uphill on its slope), tyre friction 0.3 to 1.0, a floor sloped by up to 5 degrees
+any way, a speed lag of up to 0.1 s and in half of the cases a dead time of up to 60 ms,
+in a third of the cases a payload of 10 to 50 % of the chassis off its centre, and true
+wheel radii each within 2 % of the nominal. The odometry is what a base driver reports,
+4096-tick encoders integrated with the nominal geometry, whose heading drifts with the
+wheels' difference (a tenth of a radian a minute); the pose is a localization source at 10
+to 30 Hz, up to 50 ms late, with 0.5 to 2 mm of noise, over it, as a robot with a map or a
+motion-capture system has. The trajectories stay within each base's limits (the Burger's
+0.22 m/s).
+
 Each scenario runs the controller's defaults (:data:`..core.defaults.REAL_BASE`) on a
 TurtleBot-class base. The *training* family (:data:`TRAINING_SEED`) is what ``ddt tune
 --family`` tunes on; the *held-out* family (:data:`HELD_OUT_SEED`) is drawn the same way with
@@ -31,7 +45,7 @@ same scenarios, run for run.
 """
 
 import math
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
@@ -42,7 +56,10 @@ HELD_OUT_SEED = 7919
 LAGGING_SEED = 4111
 FAMILY_STREAM = 25      # the generator [seed, FAMILY_STREAM, i] draws member i
 LAGGING_STREAM = 26     # and [seed, LAGGING_STREAM, i] member i of the lagging family
-PREFIXES = {'robust': 'family', 'lagging': 'lagging'}   # the kinds and their members' names
+PHYSICS_SEED = 6007
+PHYSICS_STREAM = 27     # and [seed, PHYSICS_STREAM, i] member i of the physics family
+PREFIXES = {'robust': 'family', 'lagging': 'lagging',
+            'physics': 'physics'}   # the kinds and their members' names
 LAGGING_TIME_CONSTANT = (0.02, 0.2)   # [s] the lagging family's lag
 LAGGING_DEAD_TIME = (0.0, 0.08)       # [s] and dead time
 CONTROL_RATE = 50.0     # [Hz]
@@ -50,12 +67,51 @@ PHYSICS_RATE = 200.0    # [Hz]
 LIMITS = {'max_linear_speed': 0.3, 'max_angular_speed': 2.84,
           'max_linear_acceleration': 1.0}
 ROBOT = {'wheel_radius': 0.033, 'track_width': 0.160, 'max_wheel_speed': 12.0}
+SPEEDS = (0.08, 0.25)   # [m/s] the trajectories' cruise or mean speed
+GRAVITY = 9.81          # [m/s^2]
 
 
-def _trajectory(rng: np.random.Generator) -> Dict[str, object]:
+class PhysicsClass(NamedTuple):
+    """A class of base in the physics family: the model, its geometry, limits and speeds."""
+
+    model: str
+    masses: Tuple[float, float]    # [kg] the chassis masses drawn for it
+    robot: Dict[str, float]        # the nominal geometry
+    limits: Dict[str, float]       # the controller's
+    speeds: Tuple[float, float]    # [m/s] the trajectories' cruise or mean speed
+    wheel_mass: float              # [kg] and wheel inertia about the axle (with the motor's
+    wheel_inertia: float           # armature) [kg m^2], for the torque the base needs
+    payload_reach: float           # [m] how far off its centre a payload sits at most
+
+
+PHYSICS_CLASSES = (
+    PhysicsClass('burger', (1.0, 4.0),
+                 {'wheel_radius': 0.033, 'track_width': 0.160, 'max_wheel_speed': 6.67},
+                 {'max_linear_speed': 0.22, 'max_angular_speed': 2.84,
+                  'max_linear_acceleration': 1.0}, (0.05, 0.11),
+                 0.05, 0.001 + 0.5 * 0.05 * 0.033 ** 2, 0.04),
+    PhysicsClass('heavy', (4.0, 30.0),
+                 {'wheel_radius': 0.08, 'track_width': 0.40, 'max_wheel_speed': 12.0},
+                 {'max_linear_speed': 0.7, 'max_angular_speed': 2.0,
+                  'max_linear_acceleration': 1.0}, (0.1, 0.35),
+                 1.0, 0.002 + 0.5 * 1.0 * 0.08 ** 2, 0.12),
+)
+PHYSICS_MASS = (1.0, 30.0)          # [kg] the chassis, drawn log-uniform
+PHYSICS_TORQUE_MARGIN = (1.3, 6.0)  # the torque limit over what the base needs, log-uniform
+PHYSICS_FRICTION = (0.3, 1.0)
+PHYSICS_SLOPE = 5.0                 # [deg] at most
+PHYSICS_RADIUS_SPREAD = 0.02        # each true wheel radius within this of the nominal
+PHYSICS_RATE_MUJOCO = 1000.0        # [Hz] the engine's step
+PHYSICS_FIX_RATE = (10.0, 30.0)     # [Hz] the localization's rate,
+PHYSICS_FIX_LATENCY = (0.0, 0.05)   # [s] its latency
+PHYSICS_FIX_STD = (0.0005, 0.002)   # [m, rad] and its noise
+
+
+def _trajectory(rng: np.random.Generator, speeds: Tuple[float, float] = SPEEDS
+                ) -> Tuple[Dict[str, object], float]:
     """Draw a trajectory and the duration that shows it: (trajectory, duration [s])."""
     kind = rng.choice(['circle', 'figure_eight', 'line', 'reverse'], p=[0.3, 0.3, 0.2, 0.2])
-    speed = float(rng.uniform(0.08, 0.25))         # [m/s] cruise or mean speed
+    speed = float(rng.uniform(*speeds))         # [m/s] cruise or mean speed
     if kind == 'circle':
         radius = float(rng.uniform(0.4, 2.0))
         return {'type': 'circle', 'radius': radius, 'period': 2.0 * math.pi * radius / speed,
@@ -91,7 +147,7 @@ def parse_name(name: str) -> Optional[Tuple]:
     """
     Return the member a name names, None for any other name.
 
-    :return: (seed, index) of the robust family, (seed, index, 'lagging') of the other
+    :return: (seed, index) of the robust family, (seed, index, kind) of the others
     """
     parts = name.split('_')
     kinds = {prefix: kind for kind, prefix in PREFIXES.items()}
@@ -105,6 +161,8 @@ def document(seed: int, index: int, kind: str = 'robust') -> Dict[str, object]:
     """Return member ``index`` of the family of ``seed`` as a scenario file's mapping."""
     if kind == 'lagging':
         return _lagging_document(seed, index)
+    if kind == 'physics':
+        return _physics_document(seed, index)
     if kind != 'robust':
         msg = f'a family is one of {", ".join(PREFIXES)}, got {kind!r}'
         raise ValueError(msg)
@@ -193,6 +251,57 @@ def _lagging_document(seed: int, index: int) -> Dict[str, object]:
                           'track_width_scale': float(rng.uniform(0.95, 1.05))}],
         'noise': {'position_std': float(rng.uniform(0.0005, 0.002)),
                   'heading_std': float(rng.uniform(0.0005, 0.002))},
+        'initial': {'speed': 0.0},
+        'seed': int(rng.integers(0, 2 ** 31 - 1))}
+
+
+def _physics_document(seed: int, index: int) -> Dict[str, object]:
+    """Return member ``index`` of the physics family of ``seed`` (see the module doc)."""
+    rng = np.random.default_rng([seed, PHYSICS_STREAM, index])
+    mass = float(math.exp(rng.uniform(*np.log(PHYSICS_MASS))))
+    base = next(c for c in PHYSICS_CLASSES if c.masses[0] <= mass <= c.masses[1])
+    trajectory, duration = _trajectory(rng, base.speeds)
+    slope = math.radians(float(rng.uniform(0.0, PHYSICS_SLOPE)))
+    physics: Dict[str, object] = {
+        'engine': 'mujoco', 'model': base.model, 'mass': mass,
+        'friction': float(rng.uniform(*PHYSICS_FRICTION)),
+        'slope': slope, 'slope_heading': float(rng.uniform(-math.pi, math.pi))}
+    loaded = mass
+    if rng.uniform() < 1.0 / 3.0:
+        payload = mass * float(rng.uniform(0.1, 0.5))
+        bearing = float(rng.uniform(-math.pi, math.pi))
+        reach = base.payload_reach * float(rng.uniform(0.3, 1.0))
+        physics.update(payload=payload, payload_x=reach * math.cos(bearing),
+                       payload_y=reach * math.sin(bearing))
+        loaded += payload
+    radius = base.robot['wheel_radius']
+    physics.update({side: radius * float(rng.uniform(1.0 - PHYSICS_RADIUS_SPREAD,
+                                                     1.0 + PHYSICS_RADIUS_SPREAD))
+                    for side in ('wheel_radius_left', 'wheel_radius_right')})
+    # what each wheel needs to accelerate the base at the controller's limit uphill: its
+    # half of the mass and the wheel's own inertia
+    acceleration = base.limits['max_linear_acceleration']
+    total = loaded + 2.0 * base.wheel_mass
+    need = (0.5 * total * radius * (acceleration + GRAVITY * math.sin(slope)) +
+            base.wheel_inertia * acceleration / radius)
+    physics['torque_limit'] = need * float(math.exp(rng.uniform(*np.log(
+        PHYSICS_TORQUE_MARGIN))))
+    actuators: Dict[str, float] = {'time_constant': float(rng.uniform(0.0, 0.1))}
+    if rng.uniform() < 0.5:
+        actuators['dead_time'] = float(rng.uniform(0.0, 0.06))
+    fix_std = float(rng.uniform(*PHYSICS_FIX_STD))
+    localization = {'rate': float(rng.uniform(*PHYSICS_FIX_RATE)),
+                    'latency': float(rng.uniform(*PHYSICS_FIX_LATENCY)),
+                    'position_std': fix_std, 'heading_std': fix_std}
+    name = member_name(seed, index, 'physics')
+    return {
+        'name': name, 'description': f'member {index} of the physics family of seed {seed}',
+        'trajectory': trajectory, 'duration': duration, 'control_rate': CONTROL_RATE,
+        'physics_rate': PHYSICS_RATE_MUJOCO,
+        'controller': {'law': 'ff_fb', 'pose_source': 'localization', **base.limits},
+        'robot': dict(base.robot), 'actuators': actuators, 'physics': physics,
+        'odometry': {'pose': 'encoders', 'twist': 'encoders', 'encoder_resolution': 4096},
+        'localization': localization,
         'initial': {'speed': 0.0},
         'seed': int(rng.integers(0, 2 ** 31 - 1))}
 
