@@ -94,8 +94,9 @@ def test_bench_quick_prints_every_figure_beside_its_floor(capsys):
     assert main(['bench', '--quick', '--repeats', '1', '--json']) == 0
     report = json.loads(capsys.readouterr().out)
     names = [figure['what'] for figure in report['figures']]
-    assert len(names) == 15 and report['cpus'] >= 1
+    assert len(names) == 16 and report['cpus'] >= 1
     assert 'batch runner, paper_circle, 50 runs' in names
+    assert 'offline runner, burger_circle on MuJoCo, 3 s at 1000 Hz' in names
     assert 'odometry answered across processes, 1000 Hz' in names
     assert 'answer latency, p99, 1000 Hz' in names
     across = report['figures'][names.index('lockstep across processes, paper_circle at 50 Hz')]

@@ -20,7 +20,9 @@ ping-pong) measured in the same run, their ratio, and the load average:
 - **offline**: ``paper_circle`` (30 s, 200 Hz physics) through the scalar runner
   (:func:`~..core.simulation.simulate`) and 1000 seeds of it through the batch runner
   (:func:`~..core.batch.simulate_batch`), in plant robot-steps per second (physics steps
-  times runs), the batch beside the scalar runner measured in the same run.
+  times runs), the batch beside the scalar runner measured in the same run; and
+  ``burger_circle`` made 60 s long (the Burger on MuJoCo, 1 kHz) through the scalar runner,
+  beside the same model's ``mj_step`` alone for as many steps.
 
 ``quick`` shrinks every size (for a smoke test; its figures are not those of docs/performance.md).
 """
@@ -56,6 +58,7 @@ from ..boundary.scenario_file import load_scenario, write_variant
 from ..core.batch import simulate_batch
 from ..core.model import Pose2D, Twist2D
 from ..core.parameters.controller import values_from
+from ..core.physics import MujocoPlant
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
 from ..core.supervision import nearest_rank
@@ -458,6 +461,15 @@ def core_cycle(scenario: str, cycles: int = 750) -> float:
     return statistics.fmean(step_times(load_scenario(scenario), cycles))
 
 
+def engine_rate(scenario: Scenario) -> float:
+    """Return MuJoCo steps per second of the scenario's model stepped alone (the floor)."""
+    spec = scenario.robot_spec()
+    plant = MujocoPlant(scenario.physics, spec.geometry, 1.0 / scenario.physics_rate,
+                        scenario.initial_pose(), 0.0)
+    steps = int(round(scenario.duration * scenario.physics_rate))
+    return steps / seconds_of(lambda: plant.step_engine(steps))
+
+
 def offline_rate(scenario: Scenario, runs: int) -> float:
     """Return plant robot-steps per second of ``runs`` seeds (1: the scalar runner)."""
     steps = int(round(scenario.duration * scenario.physics_rate)) * runs
@@ -534,6 +546,11 @@ def run_bench(repeats: int = 3, quick: bool = False,
     add(Figure(f'batch runner, paper_circle, {runs} runs', 'k steps/s',
                repeated(repeats, lambda: offline_rate(offline, runs) / 1e3),
                'scalar runner', scalar))
+    physical = replace(load_scenario('burger_circle'), duration=3.0 if quick else 60.0)
+    add(Figure(f'offline runner, burger_circle on MuJoCo, {physical.duration:g} s at '
+               f'{physical.physics_rate:g} Hz', 'k steps/s',
+               repeated(repeats, lambda: offline_rate(physical, 1) / 1e3), 'mj_step alone',
+               repeated(repeats, lambda: engine_rate(physical) / 1e3)))
     with tempfile.TemporaryDirectory() as directory:
         seconds = 2.0 if quick else 10.0
         for rate in (ANSWER_RATE,):
