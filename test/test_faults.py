@@ -94,6 +94,12 @@ MATRIX = [('scenario file', fault, EXIT_2, 'test_scenario_file.py::'
      'test_processes.py::test_invalid_parameter_exits_with_one_line_and_no_traceback'),
     ('parameters at start', 'a law, gain or timeout that is refused (in-process)', EXIT_2,
      'test_nodes.py::test_invalid_parameters_are_refused_at_start_up'),
+    ('parameters at start', 'a simulator physics it cannot build: no such MJCF file, an '
+     "unknown model, a shipped model's setting on a file (in-process)", EXIT_2,
+     'test_physics.py::test_the_simulator_node_refuses_a_physics_it_cannot_build_at_start_up'),
+    ('parameters at start', "an MJCF file without the named wheels' joints or servos, or "
+     'that does not parse', EXIT_2,
+     'test_physics.py::test_a_model_file_without_its_parts_is_refused_naming_the_part'),
     ('parameters at start', 'shipped parameter files under a namespace (`-r __ns:=/robot1`)',
      APPLIED, 'test_parameter_files.py::test_parameter_file_is_what_the_node_runs_with'),
     ('parameters at start', 'every parameter of the three nodes at a bad value (tiny, huge, '

@@ -176,6 +176,22 @@ BAD = [
     ('path_file CSV missing', MINIMAL.replace('{type: circle, radius: 1.0, period: 20.0}',
                                               '{type: path_file, file: none.csv}'),
      "scenario 'case.yaml': trajectory.file 'none.csv': cannot be read"),
+    ('physics mass negative', MINIMAL + 'physics: {engine: mujoco, mass: -1}\n',
+     "scenario 'case.yaml': physics.mass must be in [0, 1000] kg, got -1.0"),
+    ('physics model file missing', MINIMAL + 'physics: {engine: mujoco, model: /no/base.xml}\n',
+     "scenario 'case.yaml': physics.model is no file: '/no/base.xml'"),
+    ('physics engine unknown', MINIMAL + 'physics: {engine: warp}\n',
+     "scenario 'case.yaml': physics.engine must be one of kinematic, mujoco, got 'warp'"),
+    ('physics slope nan', MINIMAL + 'physics: {engine: mujoco, slope: .nan}\n',
+     "scenario 'case.yaml': physics.slope must be a finite number, got nan"),
+    ('velocity disturbance on the physics engine', MINIMAL + (
+        'physics: {engine: mujoco}\n'
+        'disturbances: [{type: velocity, start: 1, duration: 1, linear: 0.1}]\n'),
+     "scenario 'case.yaml': disturbances[0].type velocity is not for the physics engine"),
+    ('push on the kinematic engine', MINIMAL + (
+        'disturbances: [{type: push, start: 1, duration: 1, force_x: 5}]\n'),
+     "scenario 'case.yaml': disturbances[0].type push is a force, which needs the physics "
+     'engine'),
 ]
 
 
