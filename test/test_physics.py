@@ -223,7 +223,7 @@ def test_a_model_file_without_its_parts_is_refused_naming_the_part(tmp_path, edi
         plant(model=str(path))
 
 
-def test_a_scenario_says_where_its_physics_is_wrong(tmp_path):
+def test_a_scenario_says_where_its_physics_is_wrong(tmp_path, monkeypatch):
     cases = {
         'physics: {engine: mujoco, mass: -1}': 'physics.mass must be in [0, 1000] kg',
         'physics: {engine: mujoco, model: /no/such/base.xml}': 'physics.model is no file',
@@ -235,7 +235,12 @@ def test_a_scenario_says_where_its_physics_is_wrong(tmp_path):
          'linear: 0.1}]'): 'disturbances[0].type velocity is not for the physics engine',
         'disturbances: [{type: push, start: 1, duration: 1, force_x: 5}]':
             'disturbances[0].type push is a force, which needs the physics engine',
+        # MuJoCo warns of it (an inertia it cannot solve): the warning is the error, and
+        # MuJoCo writes no MUJOCO_LOG.TXT into the working directory
+        'robot: {wheel_radius: 1.0e+6}\nphysics: {engine: mujoco}':
+            'physics.model: MuJoCo cannot simulate this base: Inertia matrix is too close',
     }
+    monkeypatch.chdir(tmp_path)
     path = tmp_path / 'base.yaml'
     for section, says in cases.items():
         path.write_text('name: b\ntrajectory: {type: circle}\nduration: 1\ncontrol_rate: 50\n'
@@ -243,6 +248,7 @@ def test_a_scenario_says_where_its_physics_is_wrong(tmp_path):
         with pytest.raises(ScenarioError) as refused:
             load_scenario(str(path))
         assert says in str(refused.value), (section, str(refused.value))
+    assert not (tmp_path / 'MUJOCO_LOG.TXT').exists()
 
 
 def test_the_shipped_models_are_what_their_notes_say():

@@ -29,9 +29,10 @@ to the bit (MuJoCo has no randomness of its own).
 """
 
 from dataclasses import dataclass, fields
+import logging
 import math
 from pathlib import Path
-from typing import Any, NamedTuple, Optional, Tuple
+from typing import Any, List, NamedTuple, Optional, Tuple
 
 from .model import DiffDriveGeometry, Pose2D, Twist2D, wrap_angle
 from .plant import Actuators, PlantState, wheel_response
@@ -219,9 +220,24 @@ class PhysicsBase:
         return self.defaults.torque_limit if self.model in MODELS else None
 
 
+_WARNINGS: List[str] = []    # what MuJoCo warned of since check_model cleared it
+_CHECKING = [False]          # check_model is building a base: its warnings are its error
+
+
+def _warned(text: str) -> None:
+    """Take a MuJoCo warning: logged once per text (MuJoCo would write MUJOCO_LOG.TXT)."""
+    text = text.strip()
+    if text not in _WARNINGS and not _CHECKING[0]:
+        logging.getLogger(__name__).warning('MuJoCo: %s', text)
+    _WARNINGS.append(text)
+
+
 def _mujoco():
     """Return the MuJoCo module, imported on first use (0.3 s that a kinematic run is spared)."""
     import mujoco
+    if mujoco.get_mju_user_warning() is None:
+        # its default writes a log file into the working directory, unasked
+        mujoco.set_mju_user_warning(_warned)
     return mujoco
 
 
@@ -234,12 +250,23 @@ def check_model(base: PhysicsBase, nominal: DiffDriveGeometry) -> None:
     """
     Build the base's model once, so that a bad one is refused before a run starts.
 
-    :raises PhysicsError: for an MJCF file that cannot be read or lacks its parts
+    :raises PhysicsError: for an MJCF file that cannot be read or lacks its parts, and for
+        a base MuJoCo warns of as it is built (a wheel a kilometre across: an inertia
+        matrix it cannot solve)
     """
     if base.physical:
         if base.model not in MODELS and not Path(base.model).expanduser().is_file():
             raise PhysicsError(f'model is no file: {base.model!r}')
-        MujocoPlant(base, nominal, 0.001, Pose2D(0.0, 0.0, 0.0), 0.0)
+        _mujoco()
+        _WARNINGS.clear()
+        _CHECKING[0] = True
+        try:
+            MujocoPlant(base, nominal, 0.001, Pose2D(0.0, 0.0, 0.0), 0.0).step_engine(1)
+        finally:
+            _CHECKING[0] = False
+        if _WARNINGS:
+            msg = f'model: MuJoCo cannot simulate this base: {_WARNINGS[0]}'
+            raise PhysicsError(msg)
 
 
 def unsupported_events(base: PhysicsBase, events) -> Optional[Tuple[int, str]]:
