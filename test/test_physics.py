@@ -280,3 +280,22 @@ def test_the_simulator_node_refuses_a_physics_it_cannot_build_at_start_up(
         Simulator(context=ros_context, parameter_overrides=[
             Parameter(name, value=value) for name, value in overrides.items()])
     assert str(caught.value).startswith(message) and '\n' not in str(caught.value)
+
+
+def test_a_monte_carlo_of_a_physics_run_scales_its_pushes_and_varies_its_wheels(tmp_path):
+    from diff_drive_tracking.core.disturbance import ModelUncertainty, Push
+    from diff_drive_tracking.studies.montecarlo import Variation, variants
+    push = Push(start=1.0, duration=0.5, force_x=4.0, force_y=-2.0, torque=0.1)
+    base = replace(load_scenario('burger_circle'), duration=2.0)
+    base = replace(base, disturbances=type(base.disturbances)((push,)))
+    runs = variants(base, 4, Variation(disturbance_spread=0.5, model_spread=0.02))
+    assert runs[0].disturbances.events[0] == push       # run 0: the scenario's magnitudes
+    for run in runs[1:]:
+        pushed = next(e for e in run.disturbances.events if isinstance(e, Push))
+        factor = pushed.force_x / push.force_x
+        assert 0.5 <= factor <= 1.5 and factor != 1.0
+        assert (pushed.force_y, pushed.torque) == pytest.approx(
+            (factor * push.force_y, factor * push.torque))
+        wheels = next(e for e in run.disturbances.events if isinstance(e, ModelUncertainty))
+        assert wheels.start == 0.0 and 0.98 <= wheels.wheel_radius_scale <= 1.02
+        assert simulate(run).metrics.samples == 101     # and the engine runs it

@@ -6,9 +6,9 @@ nominal magnitudes), so it equals ``ddt simulate``; every other run i draws, fro
 seeded with the scenario's seed (so a study reproduces exactly):
 
 - its noise seed: ``seed + i`` (with ``vary_seed``; else every run has the scenario's);
-- each disturbance's magnitude (the linear and angular offset of a push, the displacement
-  of a kick) times a factor uniform in [1 - d, 1 + d], one factor per event and run
-  (``disturbance_spread`` d);
+- each disturbance's magnitude (the linear and angular offset of a push, the force and
+  torque of a physics push, the displacement of a kick) times a factor uniform in
+  [1 - d, 1 + d], one factor per event and run (``disturbance_spread`` d);
 - the real wheel radius and track width of the model uncertainty, each times a factor
   uniform in [1 - m, 1 + m] (``model_spread`` m); a scenario without model uncertainty gets
   one from t = 0 (nominal in run 0), so that "a wrong wheel radius" is always asked;
@@ -30,7 +30,7 @@ import numpy as np
 
 from .pool import chunks, Pool
 from ..core.batch import simulate_batch
-from ..core.disturbance import (DisturbanceSchedule, ModelUncertainty, PoseKick,
+from ..core.disturbance import (DisturbanceSchedule, ModelUncertainty, PoseKick, Push,
                                 VelocityDisturbance)
 from ..core.laws import Law
 from ..core.scenario import InitialState, Scenario
@@ -72,6 +72,9 @@ def _scaled(event, factor: float, radius: float, track: float):
     if isinstance(event, PoseKick):
         return replace(event, x=event.x * factor, y=event.y * factor,
                        theta=event.theta * factor)
+    if isinstance(event, Push):
+        return replace(event, force_x=event.force_x * factor, force_y=event.force_y * factor,
+                       torque=event.torque * factor)
     return replace(event, wheel_radius_scale=min(max(event.wheel_radius_scale * radius, 0.5),
                                                  2.0),
                    track_width_scale=min(max(event.track_width_scale * track, 0.5), 2.0))
