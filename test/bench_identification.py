@@ -2,7 +2,11 @@
 Offline: identification while tracking on bases whose lag and dead time nobody told.
 
 Runs the members of the lagging family (``ddt benchmark --suite lagging``: lags of 0.02 to
-0.2 s, dead times of 0 to 80 ms, wheels up to 5 % off, nothing else) with every law at the
+0.2 s, dead times of 0 to 80 ms, wheels up to 5 % off, nothing else), or with ``--kind
+physics`` of the physics family (``--suite physics``: bases with mass on MuJoCo, where
+"told the true values" is the dead time and the setpoint lag of the scenario's
+``actuators``; the servo's own lag, which the torque limit and the mass set, is nobody's
+number and is not told), with every law at the
 gains of ``config/benchmark.yaml`` and prints, per controller, the median and 90th
 percentile over the members of the timed position RMSE and the steady RMSE (as ``ddt
 benchmark`` measures them); the median ratio of identification to the same law told the
@@ -13,7 +17,8 @@ The controllers: the paper's law (ff_fb) with its defaults as they were (lag and
 unknown: 0), with identification while tracking (``actuator_identification``), and told
 the true values; the MPC and Kanayama, each without and with identification.
 
-    .venv/bin/python test/bench_identification.py [--members N] [--seed S] [--jobs J]
+    .venv/bin/python test/bench_identification.py [--kind physics] [--members N] [--seed S]
+        [--jobs J]
 """
 
 from concurrent.futures import ProcessPoolExecutor
@@ -22,7 +27,7 @@ from bench_family_bound import family_parser
 from diff_drive_tracking.core.laws import Law
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.studies.benchmark import load_suite, row, with_gains
-from diff_drive_tracking.studies.family import LAGGING_SEED, member
+from diff_drive_tracking.studies.family import LAGGING_SEED, member, PHYSICS_SEED
 import numpy as np
 
 CONTROLLERS = (
@@ -36,11 +41,14 @@ CONTROLLERS = (
 )
 
 
+SEEDS = {'lagging': LAGGING_SEED, 'physics': PHYSICS_SEED}   # the suites' families
+
+
 def measure(job):
     """Return per controller (RMSE, steady RMSE, dead time error, lag error) of a member."""
-    seed, index = job
-    suite = load_suite('lagging')
-    scenario = member(seed, index, 'lagging')
+    seed, index, kind = job
+    suite = load_suite(kind)
+    scenario = member(seed, index, kind)
     true = (scenario.actuators.dead_time, scenario.actuators.time_constant)
     out = {}
     for name, law, how in CONTROLLERS:
@@ -67,11 +75,15 @@ def measure(job):
 def main():
     """Print the table."""
     parser = family_parser(__doc__)
-    parser.set_defaults(members=30, seed=LAGGING_SEED)
+    parser.add_argument('--kind', choices=tuple(SEEDS), default='lagging',
+                        help='the family (default lagging)')
+    parser.set_defaults(members=30, seed=None)
     args = parser.parse_args()
+    seed = SEEDS[args.kind] if args.seed is None else args.seed
     with ProcessPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(measure, [(args.seed, i) for i in range(args.members)]))
-    print(f'{args.members} members of the lagging family of seed {args.seed}, offline')
+        results = list(pool.map(measure, [(seed, i, args.kind)
+                                          for i in range(args.members)]))
+    print(f'{args.members} members of the {args.kind} family of seed {seed}, offline')
     print('| controller | RMSE p50 [mm] | p90 | steady p50 [mm] | p90 | dead time error at '
           'the end, p50 / max [ms] | lag error, p50 / max [ms] |')
     print('|---|---|---|---|---|---|---|')
