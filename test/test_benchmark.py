@@ -105,7 +105,7 @@ def test_an_unknown_suite_is_one_line(capsys):
     assert main(['benchmark', '--suite', 'nosuch']) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("ddt: error: no suite 'nosuch' in ") and \
-        'default, lagging, quick' in err
+        'default, lagging, physics, quick' in err
 
 
 POLES = 'gain_source: poles, natural_frequency_x: 3, damping_x: 1, natural_frequency_y: 3'
