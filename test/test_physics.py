@@ -23,6 +23,7 @@ from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scena
 from diff_drive_tracking.core.model import DiffDriveGeometry, Pose2D, Twist2D, wrap_angle
 from diff_drive_tracking.core.physics import (GRAVITY, model_xml, MODELS, MujocoPlant,
                                               PhysicsBase, PhysicsError)
+from diff_drive_tracking.core.robot import SimulatedRobot
 from diff_drive_tracking.core.simulation import simulate
 import numpy as np
 import pytest
@@ -299,3 +300,16 @@ def test_a_monte_carlo_of_a_physics_run_scales_its_pushes_and_varies_its_wheels(
         wheels = next(e for e in run.disturbances.events if isinstance(e, ModelUncertainty))
         assert wheels.start == 0.0 and 0.98 <= wheels.wheel_radius_scale <= 1.02
         assert simulate(run).metrics.samples == 101     # and the engine runs it
+
+
+def test_a_coarse_physics_rate_steps_the_engine_at_most_a_millisecond_at_a_time():
+    # the simulator's default 200 Hz: 5 ms contacts would be soft (measured before the
+    # split, 2.2 / 2.7 mm against 0.5 / 1.6 mm at 1 kHz over 40 s of the shipped circle)
+    fine = replace(load_scenario('burger_circle'), duration=20.0)
+    coarse = replace(fine, physics_rate=200.0)
+    assert SimulatedRobot(coarse.robot_spec()).plant.engine_step == pytest.approx(0.001)
+    # every command and sample lies on both grids: five engine steps of a 200 Hz step are
+    # the five steps at 1 kHz, and the runs are one
+    a, b = simulate(fine), simulate(coarse)
+    for x, y in zip(a.log, b.log):
+        assert np.array_equal(x, y)

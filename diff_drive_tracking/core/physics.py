@@ -43,6 +43,9 @@ GRAVITY = 9.81          # [m/s^2]
 # its radius (MuJoCo's default 0.02 s lets a Burger's tyre sink 0.35 mm, 0.5 % of its speed);
 # at least two physics steps, which MuJoCo needs to stay stable
 CONTACT_TIME = 0.004
+# [s] MuJoCo steps at most this long: a coarser physics step (the simulator's 200 Hz
+# default) is split into equal engine steps, so that the contacts stay as stiff
+MAX_ENGINE_STEP = 0.001
 
 
 class PhysicsError(ValueError):
@@ -393,22 +396,26 @@ class MujocoPlant:
         """
         Build the model and put the base at ``pose``, moving straight at ``speed`` [m/s].
 
-        :param step: [s] the physics step (the model's timestep)
+        :param step: [s] the physics step (split into engine steps of at most
+            MAX_ENGINE_STEP, the model's timestep)
         :param scales: the scenario's model uncertainty (wheel radius, track) at the start
         :raises PhysicsError: for a model file that cannot be read or lacks its parts
         """
         self.base, self.nominal, self.actuators, self.step_length = base, nominal, \
             actuators, step
+        self._substeps = max(1, math.ceil(step / MAX_ENGINE_STEP - 1e-9))
+        self.engine_step = step / self._substeps
         self._mj = mujoco = _mujoco()
         if base.model in MODELS:
-            model = mujoco.MjModel.from_xml_string(model_xml(base, nominal, step, scales))
+            model = mujoco.MjModel.from_xml_string(model_xml(base, nominal, self.engine_step,
+                                                             scales))
         else:
             path = Path(base.model).expanduser()
             try:
                 model = mujoco.MjModel.from_xml_path(str(path))
             except (ValueError, OSError) as error:    # MuJoCo's parse errors are ValueError
                 raise PhysicsError(f'model {str(path)!r}: {str(error).strip()}') from None
-            model.opt.timestep = step
+            model.opt.timestep = self.engine_step
             model.opt.gravity[:] = gravity(base)
         self.model, self.data = model, mujoco.MjData(model)
         self._find_parts()
@@ -465,7 +472,7 @@ class MujocoPlant:
         self._limits = [float(model.actuator_forcerange[a, 1]) if model.actuator_forcelimited[a]
                         else math.inf for a in self._servos]
         integral_time = base.servo_integral_time or d.servo_integral_time
-        self._integral_rate = [gain / integral_time * self.step_length for gain in self._gains]
+        self._integral_rate = [gain / integral_time * self.engine_step for gain in self._gains]
 
     def _place(self, pose: Pose2D, speed: float, radii: Tuple[float, float]) -> None:
         data, q = self.data, self._free_qpos
@@ -501,24 +508,25 @@ class MujocoPlant:
                                       for rate, target in zip(self._targets, self._wanted))
         data = self.data
         qvel, torque, ctrl, integral = data.qvel, data.actuator_force, data.ctrl, self._integral
-        for i in (0, 1):
-            # the PI servo's integral, a torque, rides on the velocity actuator's target; it
-            # is held while the torque is at its limit (no wind-up)
-            limit, target = self._limits[i], self._targets[i]
-            if abs(torque[self._servos[i]]) < limit:
-                integral[i] = min(max(integral[i] + self._integral_rate[i] *
-                                      (target - qvel[self._wheel_dofs[i]]), -limit), limit)
-            ctrl[self._servos[i]] = target + integral[i] / self._gains[i]
         if force != self._force:
             self._force = force
             applied = data.xfrc_applied[self._chassis]
             applied[0], applied[1], applied[5] = force
-        self._mj.mj_step(self.model, data)
+        for _ in range(self._substeps):
+            for i in (0, 1):
+                # the PI servo's integral, a torque, rides on the velocity actuator's target;
+                # it is held while the torque is at its limit (no wind-up)
+                limit, target = self._limits[i], self._targets[i]
+                if abs(torque[self._servos[i]]) < limit:
+                    integral[i] = min(max(integral[i] + self._integral_rate[i] *
+                                          (target - qvel[self._wheel_dofs[i]]), -limit), limit)
+                ctrl[self._servos[i]] = target + integral[i] / self._gains[i]
+            self._mj.mj_step(self.model, data)
         self._state = None
 
     def step_engine(self, steps: int) -> None:
-        """Step the engine alone ``steps`` times, the servos' inputs held (its bare cost)."""
-        for _ in range(steps):
+        """Step the engine alone for ``steps`` physics steps, the servos' inputs held (its cost)."""
+        for _ in range(steps * self._substeps):
             self._mj.mj_step(self.model, self.data)
         self._state = None
 
