@@ -525,7 +525,7 @@ class MujocoPlant:
         self._state = None
 
     def step_engine(self, steps: int) -> None:
-        """Step the engine alone for ``steps`` physics steps, the servos' inputs held (its cost)."""
+        """Step the engine alone for ``steps`` physics steps, the servos held (its cost)."""
         for _ in range(steps * self._substeps):
             self._mj.mj_step(self.model, self.data)
         self._state = None
