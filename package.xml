@@ -31,8 +31,9 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>launch_xml</exec_depend>
-  <!-- The bag libraries (mcap, rosbags) are installed with pip from requirements.txt:
-       no rosdep key for them could be verified, and an unknown key breaks rosdep install. -->
+  <!-- The bag libraries (mcap, rosbags), osqp (law mpc) and mujoco (physics.engine: mujoco)
+       are installed with pip from requirements.txt: no rosdep key for them could be
+       verified here, and an unknown key breaks rosdep install. -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
