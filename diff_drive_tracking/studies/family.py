@@ -49,6 +49,7 @@ from typing import Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
+from ..core.physics import MODELS
 from ..core.scenario import Scenario, scenario_from_dict
 
 TRAINING_SEED = 2025
@@ -79,8 +80,6 @@ class PhysicsClass(NamedTuple):
     robot: Dict[str, float]        # the nominal geometry
     limits: Dict[str, float]       # the controller's
     speeds: Tuple[float, float]    # [m/s] the trajectories' cruise or mean speed
-    wheel_mass: float              # [kg] and wheel inertia about the axle (with the motor's
-    wheel_inertia: float           # armature) [kg m^2], for the torque the base needs
     payload_reach: float           # [m] how far off its centre a payload sits at most
 
 
@@ -88,13 +87,11 @@ PHYSICS_CLASSES = (
     PhysicsClass('burger', (1.0, 4.0),
                  {'wheel_radius': 0.033, 'track_width': 0.160, 'max_wheel_speed': 6.67},
                  {'max_linear_speed': 0.22, 'max_angular_speed': 2.84,
-                  'max_linear_acceleration': 1.0}, (0.05, 0.11),
-                 0.05, 0.001 + 0.5 * 0.05 * 0.033 ** 2, 0.04),
+                  'max_linear_acceleration': 1.0}, (0.05, 0.11), 0.04),
     PhysicsClass('heavy', (4.0, 30.0),
                  {'wheel_radius': 0.08, 'track_width': 0.40, 'max_wheel_speed': 12.0},
                  {'max_linear_speed': 0.7, 'max_angular_speed': 2.0,
-                  'max_linear_acceleration': 1.0}, (0.1, 0.35),
-                 1.0, 0.002 + 0.5 * 1.0 * 0.08 ** 2, 0.12),
+                  'max_linear_acceleration': 1.0}, (0.1, 0.35), 0.12),
 )
 PHYSICS_MASS = (1.0, 30.0)          # [kg] the chassis, drawn log-uniform
 PHYSICS_TORQUE_MARGIN = (1.3, 6.0)  # the torque limit over what the base needs, log-uniform
@@ -279,11 +276,14 @@ def _physics_document(seed: int, index: int) -> Dict[str, object]:
                                                      1.0 + PHYSICS_RADIUS_SPREAD))
                     for side in ('wheel_radius_left', 'wheel_radius_right')})
     # what each wheel needs to accelerate the base at the controller's limit uphill: its
-    # half of the mass and the wheel's own inertia
+    # half of the mass and the wheel's own inertia about the axle, the motor's armature and
+    # the tyre's as a disc's (the model's sphere has 0.4 m r^2: the need errs high)
     acceleration = base.limits['max_linear_acceleration']
-    total = loaded + 2.0 * base.wheel_mass
+    model = MODELS[base.model]
+    total = loaded + 2.0 * model.wheel_mass
+    inertia = model.armature + 0.5 * model.wheel_mass * radius ** 2
     need = (0.5 * total * radius * (acceleration + GRAVITY * math.sin(slope)) +
-            base.wheel_inertia * acceleration / radius)
+            inertia * acceleration / radius)
     physics['torque_limit'] = need * float(math.exp(rng.uniform(*np.log(
         PHYSICS_TORQUE_MARGIN))))
     actuators: Dict[str, float] = {'time_constant': float(rng.uniform(0.0, 0.1))}
