@@ -27,18 +27,25 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
+  <!-- keys of config/rosdep.yaml (rosdistro has none): add it to rosdep's sources first,
+       see docs/install.md -->
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-osqp-pip</exec_depend>
+  <exec_depend>python3-optuna-pip</exec_depend>
   <!-- launch/*.launch.xml: ros2 launch on a full install -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>launch_xml</exec_depend>
-  <!-- The bag libraries (mcap, rosbags), osqp (law mpc) and mujoco (physics.engine: mujoco)
-       are installed with pip from requirements.txt: no rosdep key for them could be
-       verified here, and an unknown key breaks rosdep install. -->
+  <!-- dask's distributed (ddt sweeps on a cluster) is optional: pip install .[dask] -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>mcap-ros2-support</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

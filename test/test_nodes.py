@@ -124,8 +124,11 @@ def test_controller_holds_still_before_the_path_starts(controller_rig):
 def test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_value(
         controller_rig):
     _, controller = controller_rig
+    # outside the descriptor's range: rcl refuses it; on its edge but strict: the node does
     refused = controller.set_parameters([Parameter('k1', value=-1.0)])[0]
-    assert not refused.successful and "parameter 'k1' must be > 0, got -1.0" in refused.reason
+    assert not refused.successful and 'k1 out of range' in refused.reason
+    refused = controller.set_parameters([Parameter('k1', value=0.0)])[0]
+    assert not refused.successful and "parameter 'k1' must be > 0, got 0.0" in refused.reason
     assert controller.get_parameter('k1').value == 4.0
     refused = controller.set_parameters([Parameter('law', value='pid')])[0]
     assert not refused.successful and 'ff, fb, ff_fb' in refused.reason
@@ -137,6 +140,32 @@ def test_run_time_parameter_changes_are_validated_and_refused_ones_keep_the_old_
     assert controller.tracker.config.gains.k1 == pytest.approx(9.0)
     read_only = controller.set_parameters([Parameter('control_rate', value=10.0)])[0]
     assert not read_only.successful
+
+
+def test_each_descriptor_carries_its_type_and_range_as_rclpy_reports_it(ros_context):
+    from diff_drive_tracking.core.parameters import SCHEMAS
+    from rcl_interfaces.msg import ParameterType
+    controller = Controller(context=ros_context,
+                            parameter_overrides=[Parameter('k1', value=3)])
+    try:
+        k1 = controller.describe_parameter('k1')
+        assert (k1.type, k1.dynamic_typing) == (ParameterType.PARAMETER_DOUBLE, False)
+        assert [(r.from_value, r.to_value, r.step) for r in k1.floating_point_range] == \
+            [(0.0, 1e4, 0.0)]
+        assert controller.get_parameter('k1').value == 3.0   # -p k1:=3 means 3.0
+        length = controller.describe_parameter('driven_path_length')
+        assert length.type == ParameterType.PARAMETER_INTEGER
+        assert [(r.from_value, r.to_value) for r in length.integer_range] == [(1, 100_000)]
+        for spec in SCHEMAS['controller']:
+            described = controller.describe_parameter(spec.name)
+            assert not described.dynamic_typing, spec.name
+            ranged = list(described.floating_point_range) + list(described.integer_range)
+            numeric = type(spec.default) in (int, float)
+            assert len(ranged) == (numeric and spec.minimum is not None), spec.name
+            for bounds in ranged:
+                assert (bounds.from_value, bounds.to_value) == (spec.minimum, spec.maximum)
+    finally:
+        controller.destroy_node()
 
 
 @pytest.mark.parametrize('name, value, message', [

@@ -11,32 +11,63 @@ at run time. A float parameter accepts an integer (``-p k1:=3``) and stores it a
 
 from dataclasses import dataclass
 import difflib
+import math
 from typing import Any, Dict, Iterable, List, Optional, Sequence
 
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
-from rclpy.exceptions import ParameterException, ParameterUninitializedException
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..core.parameters.schema import ParameterError, Spec, validated
 
-__all__ = ['declare', 'descriptor', 'overrides', 'ParameterError', 'read', 'refuse_unknown',
-           'result', 'Spec', 'updated', 'validated']
+__all__ = ['as_declared', 'declare', 'descriptor', 'overrides', 'ParameterError', 'read',
+           'refuse_unknown', 'result', 'Spec', 'updated', 'validated']
 
 
 def descriptor(spec: Spec) -> ParameterDescriptor:
-    """Return the descriptor of ``spec`` that ``ros2 param describe`` shows."""
+    """
+    Return the descriptor of ``spec`` that ``ros2 param describe`` shows.
+
+    The type is fixed (``dynamic_typing`` off) and a numeric range goes in as a
+    FloatingPointRange or IntegerRange, so rcl refuses a value outside it and
+    rqt_reconfigure draws a slider. A range is inclusive in ROS: a strict minimum (a rate
+    that must exceed 0) is refused by :func:`validated` on top of it. An integer given for a
+    float parameter is taken as the float it stands for (see :func:`declare`).
+    """
     described = ParameterDescriptor(description=spec.description, read_only=spec.read_only,
                                     additional_constraints=spec.constraints)
-    if isinstance(spec.default, float):
-        # an integer override may stand for a float; validated() types and ranges it
-        described.dynamic_typing = True
-    elif isinstance(spec.default, int) and not isinstance(spec.default, bool):
-        described.type = ParameterType.PARAMETER_INTEGER
-    elif isinstance(spec.default, tuple):
+    if isinstance(spec.default, tuple):
         # an empty default has no type of its own: say it is a string array
         described.type = ParameterType.PARAMETER_STRING_ARRAY
+    else:
+        described.type = Parameter.Type.from_parameter_value(spec.default).value
+    if spec.minimum is None and spec.maximum is None or isinstance(spec.default, bool):
+        return described
+    low = -math.inf if spec.minimum is None else spec.minimum
+    high = math.inf if spec.maximum is None else spec.maximum
+    if isinstance(spec.default, float):
+        described.floating_point_range = [FloatingPointRange(
+            from_value=float(low), to_value=float(high), step=0.0)]
+    elif isinstance(spec.default, int):
+        described.integer_range = [IntegerRange(
+            from_value=int(max(low, -2**63)), to_value=int(min(high, 2**63 - 1)), step=1)]
     return described
+
+
+def as_declared(specs: Sequence[Spec], changes: List[Parameter]) -> List[Parameter]:
+    """
+    Return ``changes`` with an integer for a float parameter turned into that float.
+
+    ``ros2 param set /controller k1 3`` sends an integer; rclpy's pre-set callback hook
+    (:func:`declare` installs this) lets the node take it as 3.0 instead of refusing the
+    type, as the command line's ``-p k1:=3`` is taken at start-up.
+    """
+    floats = {spec.name for spec in specs if isinstance(spec.default, float)}
+    return [Parameter(change.name, value=float(change.value))
+            if change.name in floats and change.type_ == Parameter.Type.INTEGER else change
+            for change in changes]
 
 
 # parameters every rclpy node may be given besides its own
@@ -75,6 +106,11 @@ def declare(node: Node, specs: Sequence[Spec], *, check: bool = True) -> Dict[st
     """
     if check:
         refuse_unknown(node, specs)
+    given = getattr(node, '_parameter_overrides', {})
+    for parameter in as_declared(specs, [given[spec.name] for spec in specs
+                                         if spec.name in given]):
+        given[parameter.name] = parameter
+    node.add_pre_set_parameters_callback(lambda changes: as_declared(specs, changes))
     values = {}
     for spec in specs:
         default = spec.default
@@ -83,25 +119,35 @@ def declare(node: Node, specs: Sequence[Spec], *, check: bool = True) -> Dict[st
             default = Parameter.Type.STRING_ARRAY
         elif isinstance(default, tuple):
             default = list(default)
+        refusal = _refusal(spec, given.get(spec.name))
+        if refusal is not None and check:
+            raise ParameterError(refusal)
         try:
-            node.declare_parameter(spec.name, default, descriptor(spec))
+            node.declare_parameter(spec.name, default, descriptor(spec),
+                                   ignore_override=refusal is not None)
             value = node.get_parameter(spec.name).value
         except ParameterUninitializedException:
             value = spec.default
-        except ParameterException as error:
-            msg = f'parameter {spec.name!r} refused: {error}'
-            if check:
-                raise ParameterError(msg) from None
-            node.declare_parameter(spec.name, default, descriptor(spec),
-                                   ignore_override=True)
-            value = Refused(msg)   # said by read()
+        if refusal is not None:
+            value = Refused(refusal)   # a managed node: said by read() on configure
         values[spec.name] = validated(spec, value) if check else value
     return values
 
 
+def _refusal(spec: Spec, override: Optional[Parameter]) -> Optional[str]:
+    """Return why an override is refused (as :func:`validated` says it), None if it is not."""
+    if override is None:
+        return None
+    try:
+        validated(spec, override.value)
+    except ParameterError as error:
+        return str(error)
+    return None
+
+
 @dataclass(frozen=True)
 class Refused:
-    """An override rclpy could not declare (a wrong type), kept to be said on configure."""
+    """An override that is refused, kept to be said on configure (a managed node)."""
 
     reason: str
 
