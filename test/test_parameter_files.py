@@ -14,51 +14,55 @@ pytestmark = pytest.mark.ros
 CONFIG = Path(__file__).resolve().parent.parent / 'config'
 
 
+def expected(name):
+    """Return what the node is to run with from the file: the schema's, SHIPPED's values."""
+    from diff_drive_tracking.boundary.parameter_files import SHIPPED
+    from diff_drive_tracking.core.parameters import SCHEMAS
+    values = {spec.name: list(spec.default) if isinstance(spec.default, tuple)
+              else spec.default for spec in SCHEMAS[name]}
+    values.update({key: value for key, (value, _) in SHIPPED.get(name, {}).items()})
+    return {key: value for key, value in values.items() if value != []}
+
+
 @pytest.mark.parametrize('namespace', ['', '/robot1'])
 @pytest.mark.parametrize('name, cls', [('controller', Controller), ('simulator', Simulator),
-                                       ('trajectory_publisher', TrajectoryPublisher)])
-def test_parameter_file_is_what_the_node_runs_with(name, cls, namespace):
+                                       ('trajectory_publisher', TrajectoryPublisher),
+                                       ('recorder', Recorder)])
+def test_parameter_file_is_what_the_node_runs_with(name, cls, namespace, tmp_path):
+    # the file says every parameter, at the schema's default or the value SHIPPED gives
+    # (a TurtleBot3 Burger); the node, given the file, runs with those values, which for
+    # the shipped ones are not the defaults, so a file the node did not read would fail
     path = CONFIG / f'{name}.yaml'
     written = yaml.safe_load(path.read_text())[f'/**/{name}']['ros__parameters']
+    assert written == expected(name)
     context = rclpy.Context()
     remap = ['-r', f'__ns:={namespace}'] if namespace else []
-    rclpy.init(args=['--ros-args', *remap, '--params-file', str(path)], context=context)
+    output = ['-p', f'output:={tmp_path / "bag"}'] if name == 'recorder' else []
+    rclpy.init(args=['--ros-args', *remap, '--params-file', str(path), *output],
+               context=context)
     try:
         node = cls(context=context)
         assert node.get_namespace() == (namespace or '/')
-        for key, value in written.items():
-            assert node.get_parameter(key).value == value, key
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
-
-
-def test_recorder_parameter_file_is_what_the_recorder_runs_with(tmp_path):
-    path = CONFIG / 'recorder.yaml'
-    written = yaml.safe_load(path.read_text())['/**/recorder']['ros__parameters']
-    context = rclpy.Context()
-    output = tmp_path / 'bag'   # instead of a new bag in the working directory
-    rclpy.init(args=['--ros-args', '--params-file', str(path), '-p', f'output:={output}'],
-               context=context)
-    try:
-        node = Recorder(context=context)
-        for key, value in written.items():
+        for key, value in expected(name).items():
             if key != 'output':
                 assert node.get_parameter(key).value == value, key
-        assert node.output == output
-        node.stop()
+        if name == 'recorder':
+            assert node.output == tmp_path / 'bag'
+            node.stop()
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
 
 
 @pytest.mark.parametrize('name, cls', [('controller', Controller), ('simulator', Simulator),
-                                       ('trajectory_publisher', TrajectoryPublisher)])
-def test_the_node_declares_its_schema(name, cls):
+                                       ('trajectory_publisher', TrajectoryPublisher),
+                                       ('recorder', Recorder)])
+def test_the_node_declares_its_schema(name, cls, tmp_path):
     from diff_drive_tracking.core.parameters import SCHEMAS
     from diff_drive_tracking.nodes.parameters import ROS_PARAMETERS
     context = rclpy.Context()
-    rclpy.init(args=['--ros-args'], context=context)
+    output = ['-p', f'output:={tmp_path / "bag"}'] if name == 'recorder' else []
+    rclpy.init(args=['--ros-args', *output], context=context)
     try:
         node = cls(context=context)
         specs = {spec.name: spec for spec in SCHEMAS[name]}
@@ -70,9 +74,11 @@ def test_the_node_declares_its_schema(name, cls):
             assert (described.description, described.read_only,
                     described.additional_constraints) == \
                 (spec.description, spec.read_only, spec.constraints), spec.name
-            if spec.default != ():
+            if spec.default != () and not output:
                 value = node.get_parameter(spec.name).value
                 assert (tuple(value) if isinstance(value, list) else value) == spec.default
+        if output:
+            node.stop()
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)

@@ -48,6 +48,10 @@ HEADERS = {
     'simulator': 'simulator: a kinematic stand-in for a TurtleBot3-sized base.',
     'trajectory_publisher': 'trajectory_publisher: the reference as a Path and as odometry '
                             'over time.',
+    'recorder': 'recorder: every topic of a run, to a rosbag2 MCAP bag under bags/ (give '
+                '-p output:=bags/my_run). For a lockstep run also set use_sim_time: true and '
+                'subscribe_last: [odom], and give the simulator lockstep_wait_for: '
+                '[recorder] (it then starts once the recorder hears everything).',
 }
 TABLE_START = '<!-- parameters:{node} -->'
 TABLE_END = '<!-- /parameters -->'
@@ -74,7 +78,8 @@ def _said(spec: Spec) -> str:
 def parameter_file(node: str) -> str:
     """Return the text of ``config/<node>.yaml``."""
     shipped = SHIPPED.get(node, {})
-    lines = [f'# {HEADERS[node]}',
+    lines = [*textwrap.wrap(HEADERS[node], WIDTH, initial_indent='# ',
+                            subsequent_indent='# '),
              f'#   ros2 run diff_drive_tracking {node} --ros-args --params-file '
              f'config/{node}.yaml',
              '# Generated from the schema (diff_drive_tracking/core/parameters) by '

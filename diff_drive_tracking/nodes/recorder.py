@@ -36,41 +36,15 @@ from rclpy.node import Node
 from . import parameters
 from . import qos
 from .node_main import run, WAKE_PERIOD
-from .parameters import ParameterError, Spec
+from .parameters import ParameterError
 from ..bags import bag
 from ..boundary.scenario_file import find_scenario, load_scenario
-from ..core.laws import Law
+from ..core.parameters.recorder import SPECS
 
-RUN_TOPICS = ('/clock', 'reference/path', 'reference/odom', 'reference/accel', 'odom',
-              'ground_truth', 'cmd_vel', 'tracking_error', 'joint_states')
-LAWS = ('',) + tuple(law.value for law in Law)
 RECORDED_BY = 'diff_drive_tracking recorder'   # custom_data 'recorded_by' of our bags
 # on a stop, the bag closes once this many spins in a row, over this long, wrote nothing
 DRAIN_IDLE, DRAIN_QUIET = 20, 0.005      # [spins], [s]
 DRAIN_LIMIT = 1.0    # [s] ... or after this long at most
-
-SPECS = (
-    Spec('topics', RUN_TOPICS, 'Topics to record; relative names follow the namespace and '
-         'remapping. A topic without publishers is recorded from when one appears.',
-         read_only=True),
-    Spec('output', '', 'Bag directory to create (must not exist); empty for '
-         'bags/rosbag2_<date>-<time> in the working directory.', read_only=True),
-    Spec('subscribe_last', (), 'Topics subscribed to only once every other listed topic is '
-         "(lockstep: the simulator's odom, so that it starts only when the recorder hears "
-         'everything).', read_only=True),
-    Spec('scenario', '', 'Scenario file or name of the run, kept in the bag (custom_data) '
-         'so that analysis can name the run and mark its disturbances.', read_only=True),
-    Spec('law', '', "The controller's law in this run, kept in the bag (ff, fb, ff_fb; "
-         'empty if unknown).', choices=LAWS, read_only=True),
-    Spec('queue_depth', 10_000, 'Subscription queue [messages]; too small loses messages, '
-         'unreported, when the recorder falls behind.', 1, 1_000_000, read_only=True),
-    Spec('flush_period', 0.2, 'Hand written data to the operating system this often [s, '
-         'wall time]; a SIGKILL loses at most this much.', 0.0, 60.0, read_only=True,
-         exclusive_minimum=True),
-    Spec('discovery_period', 0.1, 'Look for publishers of the listed topics this often '
-         '[s, wall time].', 0.0, 60.0, read_only=True, exclusive_minimum=True),
-)
-
 
 def default_output(now: Optional[datetime] = None) -> Path:
     """Return ``bags/rosbag2_YYYY_MM_DD-HH_MM_SS``, rosbag2's default name, under bags/."""

@@ -52,7 +52,7 @@ class Spec:
             bracket = '(' if self.exclusive_minimum else '['
             said.append(f'range {bracket}{low}, {high}]')
         if self.choices:
-            said.append('one of ' + ', '.join(self.choices))
+            said.append('one of ' + ', '.join(choice or "''" for choice in self.choices))
         return '; '.join(said)
 
 
