@@ -67,8 +67,12 @@ def test_runs_differing_in_seed_gains_magnitudes_and_start_each_equal_their_own_
         runs = [v.with_law(law) for v in variants]
         batch = simulate_batch(runs)
         assert batch.vectorized
-        rmse = {batch.metrics[i].rmse_x for i in range(len(runs))}
-        assert len(rmse) == len(runs) or law is Law.FF    # FF ignores the gains
+        rmse = [batch.metrics[i].rmse_x for i in range(len(runs))]
+        if law is Law.FF:
+            # FF ignores the gains: that variant runs as the base does, every other differs
+            assert rmse[2] == rmse[0] and len(set(rmse)) == len(runs) - 1
+        else:
+            assert len(set(rmse)) == len(runs)
         for index, run in enumerate(runs):
             assert_same_run(batch, index, simulate(run))
 

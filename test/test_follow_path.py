@@ -196,10 +196,12 @@ def test_replanning_at_5_hz_from_the_nearest_pose_keeps_the_speed_and_rests_quie
         x += v * 0.02
     assert rested is not None and rested < 9.0           # at rest after the 1 m, then quiet
     assert x == pytest.approx(1.0, abs=0.01)
-    cruise = [s for s in speeds if s > 0.15]
     # the time law cruises at path.max_speed (0.2 m/s): no dip and no surge at the replans
-    # (measured: 0.198 to 0.200 m/s)
+    # (measured: 0.198 to 0.200 m/s). The cruise is every command from the first at 0.19
+    # m/s to the last, so a dip at a replan, however deep, is inside it
+    reached = [i for i, s in enumerate(speeds) if s >= 0.19]
+    cruise = speeds[reached[0]:reached[-1] + 1]
     assert len(cruise) > 150
-    assert 0.19 < min(cruise[20:-20]) and max(cruise) < 0.21
+    assert 0.19 <= min(cruise) and max(speeds) < 0.21
     log = capfd.readouterr().err
     assert log.count('following a new plan') == 1 and log.count('goal reached') == 1, log

@@ -210,7 +210,8 @@ def test_it_recovers_from_a_kick_within_the_limits():
     error = np.hypot(log.x - log.x_ref, log.y - log.y_ref)
     assert error[log.t < 7.9].max() < 5e-3
     assert error[log.t > 8.0].max() == pytest.approx(0.2, abs=2e-3)
-    assert error[log.t > 20.0].max() < 5e-3
+    # measured: within 5 mm 1.44 s after the kick, 0.9 mm (the noise) from 2 s on
+    assert error[log.t > 10.0].max() < 3e-3
     c = result.scenario.controller
     assert np.abs(log.v_cmd).max() <= c.max_linear_speed
     assert np.abs(log.omega_cmd).max() <= c.max_angular_speed

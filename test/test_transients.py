@@ -72,7 +72,7 @@ def errors(scenario):
 
 
 def test_the_defaults_recover_from_a_kick_without_overshoot_or_windup():
-    """Back within 3x the noise 3 s after a 0.2 m kick; overshoot within 20 % of it."""
+    """Back within 3x the noise 3 s after a 0.2 m kick; overshoot within 1 % of it."""
     scenario = load_scenario('kicked_line')
     noise = scenario.noise.position_std
     t, ex, ey = errors(scenario)
@@ -82,7 +82,9 @@ def test_the_defaults_recover_from_a_kick_without_overshoot_or_windup():
     assert distance[after].max() <= 3.0 * noise
     # the kick moved the robot to the reference's left (+y): an overshoot is a -y error
     assert ey[t >= KICK_TIME].max() == pytest.approx(KICK, abs=0.01)
-    assert -ey[t >= KICK_TIME].min() <= 0.2 * KICK     # measured: 0.9 mm
+    # measured 0.89 mm on this seeded run: within 1 % of the kick (2 mm), where an
+    # underdamped loop or a wound-up integral overshoots by several
+    assert -ey[t >= KICK_TIME].min() <= 0.01 * KICK
 
 
 def test_an_unconditional_integral_winds_up_on_the_same_kick():

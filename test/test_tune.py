@@ -52,7 +52,8 @@ def test_the_best_gains_cost_what_a_scalar_run_says_and_beat_the_defaults(short_
     own = chosen.own(short_scenarios[0].controller)
     assert tuning.baseline.cost == pytest.approx(scalar_cost(short_scenarios, chosen, own),
                                                  rel=1e-9)
-    assert best.cost <= tuning.baseline.cost
+    # the defaults are no optimum: the search finds better gains (2.4 rad/s, 3.0 here)
+    assert best.cost < 0.9 * tuning.baseline.cost and best.parameters != own
     # the snippet is a parameter file of the controller node giving the same K
     values = yaml.safe_load(parameter_snippet(tuning))['/**/controller']['ros__parameters']
     assert set(values) <= {spec.name for spec in SPECS}
@@ -73,7 +74,10 @@ def test_the_peer_laws_are_tuned_by_the_same_procedure_in_their_own_gains(
         short_scenarios, law, names):
     tuning = tune(short_scenarios, law)
     best = tuning.best
-    assert best.admissible and best.cost <= tuning.baseline.cost
+    # the search moves off the defaults to a lower cost (the baseline is a candidate too,
+    # so returning it would pass a <= check)
+    assert best.admissible and best.cost < tuning.baseline.cost
+    assert best.parameters != tuning.baseline.parameters
     assert best.cost == pytest.approx(
         scalar_cost([s.with_law(law) for s in short_scenarios], tuning.space,
                     best.parameters), rel=1e-9)
