@@ -38,7 +38,7 @@ def test_the_held_out_family_varies_what_a_robot_meets(held_out):
                for s in held_out)
     localized = [s for s in held_out if s.controller.estimator.pose_source == 'localization']
     dead = [s for s in held_out if s.actuators.dead_time > 0.0]
-    late = [s for s in held_out if getattr(s.trajectory, 'phase', 0.0) > 0.0]
+    late = [s for s in held_out if getattr(s.trajectory, 'phase', 0.0) != 0.0]
     assert len(localized) >= 6 and len(dead) >= 6 and len(late) >= 8
     # the controller is told of none of the lag or the dead time
     assert all(s.controller.estimator.actuator_dead_time == 0.0 for s in held_out)
@@ -48,12 +48,23 @@ def test_the_held_out_family_varies_what_a_robot_meets(held_out):
 
 
 def test_a_late_start_puts_the_robot_where_the_reference_was_before_it_started(held_out):
-    late = next(s for s in held_out if getattr(s.trajectory, 'phase', 0.0) > 0.0)
-    start = late.initial_pose()
-    reference = late.trajectory.sample(0.0)
-    gap = np.hypot(start.x - float(reference.x), start.y - float(reference.y))
-    speed = float(late.trajectory.sample(5.0).speed)
-    assert 0.4 * speed <= gap <= 1.6 * speed       # 0.5 to 1.5 s of the reference's travel
+    lates = [s for s in held_out if getattr(s.trajectory, 'phase', 0.0) != 0.0]
+    assert {s.trajectory.direction for s in lates} == {'ccw', 'cw'}
+    for late in lates:
+        start = late.initial_pose()
+        # the reference has run 0.5 to 1.5 s: the robot is where it was then, facing its way
+        # (cw turns phi the other way: a positive phase would put the robot ahead)
+        behind = abs(late.trajectory.phase) * late.trajectory.period / (2.0 * np.pi)
+        assert 0.5 <= behind <= 1.5
+        then = late.trajectory.sample(-behind)
+        assert (start.x, start.y, start.theta) == pytest.approx(
+            (float(then.x), float(then.y), float(then.heading)), abs=1e-12)
+        # so the reference is ahead of it along its heading, not beside or behind it
+        now = late.trajectory.sample(0.0)
+        ahead = np.cos(start.theta) * (float(now.x) - start.x) + \
+            np.sin(start.theta) * (float(now.y) - start.y)
+        gap = np.hypot(start.x - float(now.x), start.y - float(now.y))
+        assert ahead > 0.9 * gap > 0.0
 
 
 def test_member_names_name_their_seed_and_index():
@@ -65,8 +76,8 @@ def test_member_names_name_their_seed_and_index():
 
 def test_the_robust_suite_is_the_held_out_family():
     suite = load_suite('robust')
-    assert len(suite.scenarios) >= 50
-    assert suite.scenarios[:2] == ('family_7919_000', 'family_7919_001')
+    # config/benchmark.yaml: family 60, seed 7919, every member in order
+    assert suite.scenarios == tuple(f'family_7919_{i:03d}' for i in range(60))
 
 
 def test_a_suite_that_is_neither_a_list_nor_a_family_is_refused(tmp_path):

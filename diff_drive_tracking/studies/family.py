@@ -201,7 +201,9 @@ def document(seed: int, index: int, kind: str = 'robust') -> Dict[str, object]:
         sample = scenario_from_dict({'name': 'x', 'trajectory': trajectory, 'duration': 1.0,
                                      'control_rate': CONTROL_RATE},
                                     source='family').trajectory.sample(0.0)
-        trajectory['phase'] = 2.0 * math.pi * late / trajectory['period']
+        # phi = phase + w t turns the way of ``direction``: the phase goes that way too
+        turn = -1.0 if trajectory.get('direction') == 'cw' else 1.0
+        trajectory['phase'] = turn * 2.0 * math.pi * late / trajectory['period']
         initial.update(x=float(sample.x), y=float(sample.y), theta=float(sample.heading))
     elif start < 2.0 / 3.0:
         distance = float(rng.uniform(0.1, 0.5))
