@@ -621,11 +621,8 @@ def run_bench_command(*, repeats: int, quick: bool, as_json: bool) -> str:
             f'{load:.1f} before, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} CPUs')
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the argument parser of ``ddt``."""
-    parser = argparse.ArgumentParser(prog='ddt', description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    commands = parser.add_subparsers(dest='command', required=True)
+def _add_simulate(commands) -> None:
+    """Add ``ddt simulate``."""
     sim = commands.add_parser('simulate', help='run one scenario offline and print metrics [m]')
     sim.set_defaults(func=lambda a: run_simulate(a.scenario, law=a.law, as_json=a.json))
     sim.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
@@ -633,15 +630,27 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override the scenario's law: ff, fb or ff_fb (eq. 12)")
     sim.add_argument('--json', action='store_true',
                      help='print one JSON object (rmse_x, rmse_y, ... in metres, radians)')
+
+
+def _add_table(commands) -> None:
+    """Add ``ddt table``."""
     table = commands.add_parser('table', help="print the paper's Table 1 beside ours [m]")
     table.set_defaults(func=lambda a: run_table(as_json=a.json))
     table.add_argument('--json', action='store_true', help='print the rows as JSON')
+
+
+def _add_calibrate(commands) -> None:
+    """Add ``ddt calibrate``."""
     cal = commands.add_parser('calibrate', help='grid-search disturbance magnitudes so that '
                               'FF matches the paper (576 runs as one batch, seconds)')
     cal.set_defaults(func=lambda a: run_calibrate(a.scenario, top=a.top))
     cal.add_argument('scenario', help='paper_circle or paper_infinity (or a file of that name)')
     cal.add_argument('--top', type=positive_integer, default=5,
                      help='how many candidates to print')
+
+
+def _add_montecarlo(commands) -> None:
+    """Add ``ddt montecarlo``."""
     carlo = commands.add_parser(
         'montecarlo', help='run N varied copies of a scenario at once and print the RMSE '
         'spread per law (mean, p50, p95, max) [mm]; run 0 is the scenario itself')
@@ -671,6 +680,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help='print {"runs": [{"seed", "law", "rmse_x", "rmse_y", ...}], '
                        '"summary": {law: {metric: {mean, p50, p95, max}}}, ...}')
     add_pool_arguments(carlo)
+
+
+def _add_benchmark(commands) -> None:
+    """Add ``ddt benchmark``."""
     bench_laws = commands.add_parser(
         'benchmark', help='race every law (ff, fb, ff_fb, kanayama, pure_pursuit, mpc, rpp) on '
         'a suite of scenarios with gains tuned beforehand on a training family; RMSE, '
@@ -698,6 +711,10 @@ def build_parser() -> argparse.ArgumentParser:
                             help='run the suite through the nodes in lockstep, recorded, and '
                             'measure from the bags (minutes)')
     add_pool_arguments(bench_laws)
+
+
+def _add_tune(commands) -> None:
+    """Add ``ddt tune``."""
     tune_parser = commands.add_parser(
         'tune', help="search a law's gains (the paper's: poles or LQR weights) that minimize "
         'rmse_position + effort_weight x effort over scenarios within the wheel limits; '
@@ -739,6 +756,10 @@ def build_parser() -> argparse.ArgumentParser:
     tune_parser.add_argument('--top', type=positive_integer, default=10,
                              help='candidates to print (default %(default)s)')
     tune_parser.add_argument('--json', action='store_true', help='print the search as JSON')
+
+
+def _add_nodes(commands) -> None:
+    """Add ``ddt nodes``."""
     nodes = commands.add_parser('nodes', help='run a scenario through the trajectory '
                                 'publisher, controller and simulator nodes (one process) '
                                 'and compare with the offline run [m]')
@@ -752,6 +773,10 @@ def build_parser() -> argparse.ArgumentParser:
     nodes.add_argument('--json', action='store_true', help='print one JSON object')
     nodes.add_argument('--record', metavar='BAG', help='record the run to this new bag '
                        '(then `ddt analyze BAG --plots DIR` draws it)')
+
+
+def _add_ablate(commands) -> None:
+    """Add ``ddt ablate``."""
     ablate = commands.add_parser(
         'ablate', help='run realistic bases with each real-base feature of the controller '
         'off in turn; print the RMSE, whole run and steady state [mm]')
@@ -762,6 +787,10 @@ def build_parser() -> argparse.ArgumentParser:
     ablate.add_argument('--nodes', action='store_true',
                         help='also run each variant through the nodes in lockstep')
     ablate.add_argument('--json', action='store_true', help='print the rows as JSON')
+
+
+def _add_experiment(commands) -> None:
+    """Add ``ddt experiment``."""
     experiment = commands.add_parser(
         'experiment', help="run the paper's six runs through the nodes in lockstep, record "
         'each to a bag, print Table 1 from the bags and write the figures')
@@ -772,6 +801,10 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument('--jobs', type=positive_integer, default=os.cpu_count() or 1,
                             help='runs at a time, each in a process and ROS domain of its own '
                             '(default: the number of CPUs, %(default)s here)')
+
+
+def _add_fleet(commands) -> None:
+    """Add ``ddt fleet``."""
     fleet = commands.add_parser(
         'fleet', help='run one robot per scenario in one graph, each in its namespace '
         "(robot1, robot2, ...), in lockstep under one /clock; print each robot's metrics [m]")
@@ -783,6 +816,10 @@ def build_parser() -> argparse.ArgumentParser:
     fleet.add_argument('--record', metavar='DIR', help='record each robot into DIR/robot<k> '
                        '(its own namespaced topics and /clock)')
     fleet.add_argument('--json', action='store_true', help='print the robots as JSON')
+
+
+def _add_record(commands) -> None:
+    """Add ``ddt record``."""
     record = commands.add_parser('record', help='record topics to a rosbag2 MCAP bag until '
                                  'Ctrl-C (the recorder node; ROS arguments after --ros-args)')
     record.set_defaults(func=run_record)
@@ -797,6 +834,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help='topics to subscribe to after all others (lockstep: odom)')
     record.add_argument('--sim-time', action='store_true',
                         help='stamp messages with /clock time (use_sim_time)')
+
+
+def _add_analyze(commands) -> None:
+    """Add ``ddt analyze``."""
     analyze = commands.add_parser('analyze', help='compute the metrics of recorded runs '
                                   '[m, rad]; several bags give a comparison table')
     analyze.set_defaults(func=lambda a: run_analyze(a.bags, as_json=a.json, plots=a.plots,
@@ -807,6 +848,10 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument('--tum', metavar='DIR', help="write each run's reference and driven "
                          'trajectory (ground truth where the bag has it) in TUM format '
                          'here, <bag>_reference.tum and <bag>_actual.tum, for evo_ape')
+
+
+def _add_identify(commands) -> None:
+    """Add ``ddt identify``."""
     identify = commands.add_parser('identify', help="fit the base's dead time, lag and gain "
                                    'per axis from a recorded run (cmd_vel and odom), and '
                                    'write them as controller parameters')
@@ -825,11 +870,19 @@ def build_parser() -> argparse.ArgumentParser:
     identify.add_argument('--window', type=positive_float, default=0.1,
                           help='the stretch each displacement is compared over [s] '
                           '(default %(default)s)')
+
+
+def _add_recover(commands) -> None:
+    """Add ``ddt recover``."""
     recover = commands.add_parser('recover', help='rebuild a complete bag from one whose '
                                   'recorder was killed (no metadata.yaml, no MCAP footer)')
     recover.set_defaults(func=lambda a: run_recover(a.bag, output=a.output))
     recover.add_argument('bag', help='the unfinished bag directory')
     recover.add_argument('--output', help='the new bag (default <bag>_recovered)')
+
+
+def _add_replay(commands) -> None:
+    """Add ``ddt replay``."""
     replay = commands.add_parser('replay', help='republish a bag on the ROS graph with its '
                                  'original timing (ROS arguments after --ros-args)')
     replay.set_defaults(func=run_replay)
@@ -841,6 +894,10 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--topics', nargs='+', help='play only these topics')
     replay.add_argument('--start-delay', type=float, default=1.0,
                         help='wait this long [s] before the first message (default 1.0)')
+
+
+def _add_bench(commands) -> None:
+    """Add ``ddt bench``."""
     bench = commands.add_parser('bench', help='measure the performance figures (analysis, '
                                 'lockstep, control cycle), each beside a floor measured in '
                                 'the same run (a few minutes)')
@@ -851,12 +908,28 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument('--quick', action='store_true',
                        help='small sizes: a smoke test, not the figures of docs/performance.md')
     bench.add_argument('--json', action='store_true', help='print the figures as JSON')
+
+
+def _add_parameters(commands) -> None:
+    """Add ``ddt parameters``."""
     params = commands.add_parser('parameters', help='check that config/*.yaml and the '
                                  "parameter tables are what the nodes' schemas give "
                                  '(exit 1 if not); --write regenerates them')
     params.add_argument('--write', action='store_true', help='regenerate what differs')
     params.add_argument('--root', default='.', help='the source tree (default: here)')
     params.set_defaults(func=run_parameters)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``ddt``."""
+    parser = argparse.ArgumentParser(prog='ddt', description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest='command', required=True)
+    for add in (_add_simulate, _add_table, _add_calibrate, _add_montecarlo, _add_benchmark,
+                _add_tune, _add_nodes, _add_ablate, _add_experiment, _add_fleet, _add_record,
+                _add_analyze, _add_identify, _add_recover, _add_replay, _add_bench,
+                _add_parameters):
+        add(commands)
     return parser
 
 

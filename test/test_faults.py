@@ -663,9 +663,13 @@ def test_missed_control_periods_are_counted_and_reported(make_rig, capfd):
     before = controller.overruns.total_missed
     harness.tick(1.2, controller.get_clock())     # ten periods pass, the timer runs once
     assert controller.overruns.total_missed - before == 9
-    time.sleep(controller.overruns.report_period)
-    harness.tick(1.22, controller.get_clock())    # the report comes with a later cycle
+    assert 'missed' not in capfd.readouterr().err
+    # the report comes with the first cycle a second (node clock) after the first one:
+    # stepped on time from here, no sleep
+    for k in range(1, 41):
+        harness.tick(round(1.2 + 0.02 * k, 6), controller.get_clock())
     assert 'missed 9 of ' in capfd.readouterr().err
+    assert controller.overruns.total_missed - before == 9
 
 
 # --- bags ----------------------------------------------------------------------------------

@@ -24,6 +24,7 @@ import math
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D
+from diff_drive_tracking.core.parameters.controller import plan_limits
 from diff_drive_tracking.core.supervision import Status
 from diff_drive_tracking.core.trajectories import Circle
 from diff_drive_tracking.nodes import controller as controller_node
@@ -186,7 +187,7 @@ def assert_in_force(controller):
     assert controller.settings == settings
     assert controller.tracker.in_force is controller.settings.law
     assert controller.tracker.timeout == settings.input_timeout
-    assert controller.plan.limits == controller_node.plan_limits(controller._values)
+    assert controller.plan.limits == plan_limits(controller._values)
     assert controller.plan.blend_time == controller._values['path.blend_time']
 
 

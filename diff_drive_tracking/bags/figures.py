@@ -80,72 +80,12 @@ def write_figures(runs: Sequence[BagRun], directory) -> List[Path]:
     for name, group in _group(runs).items():
         events = group[0].event_times
         reference = group[0].record.reference_samples()
-        ref_t = np.array([r.t for r in reference]) - reference[0].t
-
-        fig, ax = plt.subplots(figsize=(6.5, 6.5), layout='constrained')
-        ax.plot([r.x for r in reference], [r.y for r in reference], 'k--', linewidth=1.2,
-                label='reference')
-        ax.plot(reference[0].x, reference[0].y, 'ko', markersize=7, label='start')
-        ax.plot(reference[-1].x, reference[-1].y, 'ks', markersize=7, fillstyle='none',
-                label='end')
-        for run in group:
-            _, poses = run.record.actual()
-            ax.plot(poses[:, 0], poses[:, 1], linewidth=1.0, label=_rmse_label(run))
-        ax.set(xlabel='x [m]', ylabel='y [m]', title=f'{name}: trajectory')
-        ax.set_aspect('equal', adjustable='datalim')
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize='small')
-        written.append(_save(plt, fig, directory / f'{name}_trajectory.png'))
-
-        fig, (ax_x, ax_y) = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True,
-                                         layout='constrained')
-        for run in group:
-            t, error = run.record.errors_over_time()
-            ax_x.plot(t, error.x, linewidth=1.0, label=_curve_label(run))
-            ax_y.plot(t, error.y, linewidth=1.0, label=_curve_label(run))
-        for ax, axis in ((ax_x, 'x'), (ax_y, 'y')):
-            _mark_events(ax, events)
-            ax.set_ylabel(f'{axis} - {axis}_ref [m]')
-            ax.grid(True, alpha=0.3)
-        ax_x.set_title(f'{name}: tracking error')
-        ax_y.set_xlabel('t [s]')
-        ax_x.legend()
-        written.append(_save(plt, fig, directory / f'{name}_error.png'))
-
-        geometry = group[0].geometry
-        panels = 3 if geometry is not None else 2
-        fig, axes = plt.subplots(panels, 1, figsize=(8.0, 2.6 * panels + 0.8), sharex=True,
-                                 layout='constrained')
-        ax_v, ax_w = axes[0], axes[1]
-        ax_v.plot(ref_t, [r.speed for r in reference], 'k--', linewidth=1.2,
-                  label='reference')
-        ref_omega = np.array([r.angular_rate for r in reference])
-        ax_w.axhline(0.0, color='k', linestyle='--', linewidth=1.2, label='reference')
-        for run in group:
-            t, v, omega = run.record.commands_over_time()
-            ax_v.plot(t, v, linewidth=1.0, label=_curve_label(run))
-            ax_w.plot(t, omega - np.interp(t, ref_t, ref_omega), linewidth=1.0,
-                      label=_curve_label(run))
-            if geometry is not None:
-                wheels = [geometry.wheel_speeds(Twist2D(a, b)) for a, b in zip(v, omega)]
-                fastest = [max(abs(left), abs(right)) for left, right in wheels]
-                axes[2].plot(t, fastest, linewidth=1.0, label=_curve_label(run))
-        labels = [(ax_v, 'v [m/s]'), (ax_w, 'omega - omega_ref [rad/s]')]
-        if geometry is not None:
-            if np.isfinite(geometry.max_wheel_speed):
-                axes[2].axhline(geometry.max_wheel_speed, color='r', linestyle='--',
-                                linewidth=1.2, label='wheel limit')
-            labels.append((axes[2], 'faster wheel [rad/s]'))
-        for ax, label in labels:
-            _mark_events(ax, events)
-            ax.set_ylabel(label)
-            ax.grid(True, alpha=0.3)
-        ax_v.set_title(f'{name}: commanded velocity')
-        axes[-1].set_xlabel('t [s]')
-        ax_v.legend(fontsize='small')
-        if geometry is not None:
-            axes[2].legend(fontsize='small')
-        written.append(_save(plt, fig, directory / f'{name}_velocity.png'))
+        written.append(_trajectory_figure(plt, name, group, reference,
+                                          directory / f'{name}_trajectory.png'))
+        written.append(_error_figure(plt, name, group, events,
+                                     directory / f'{name}_error.png'))
+        written.append(_velocity_figure(plt, name, group, reference, events,
+                                        directory / f'{name}_velocity.png'))
         actuators = [(run, _actuators_over_time(run, reference[0].t)) for run in group]
         actuators = [(run, a) for run, a in actuators if a is not None]
         if actuators:
@@ -158,6 +98,82 @@ def write_figures(runs: Sequence[BagRun], directory) -> List[Path]:
             written.append(_wheel_figure(plt, name, wheels, events,
                                          directory / f'{name}_wheels.png'))
     return written
+
+
+def _trajectory_figure(plt, name: str, group: Sequence[BagRun], reference,
+                       path: Path) -> Path:
+    """Draw the reference and every run's path in the plane."""
+    fig, ax = plt.subplots(figsize=(6.5, 6.5), layout='constrained')
+    ax.plot([r.x for r in reference], [r.y for r in reference], 'k--', linewidth=1.2,
+            label='reference')
+    ax.plot(reference[0].x, reference[0].y, 'ko', markersize=7, label='start')
+    ax.plot(reference[-1].x, reference[-1].y, 'ks', markersize=7, fillstyle='none',
+            label='end')
+    for run in group:
+        _, poses = run.record.actual()
+        ax.plot(poses[:, 0], poses[:, 1], linewidth=1.0, label=_rmse_label(run))
+    ax.set(xlabel='x [m]', ylabel='y [m]', title=f'{name}: trajectory')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize='small')
+    return _save(plt, fig, path)
+
+
+def _error_figure(plt, name: str, group: Sequence[BagRun], events: Sequence[float],
+                  path: Path) -> Path:
+    """Draw each run's x and y error over time, the disturbances marked."""
+    fig, (ax_x, ax_y) = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True,
+                                     layout='constrained')
+    for run in group:
+        t, error = run.record.errors_over_time()
+        ax_x.plot(t, error.x, linewidth=1.0, label=_curve_label(run))
+        ax_y.plot(t, error.y, linewidth=1.0, label=_curve_label(run))
+    for ax, axis in ((ax_x, 'x'), (ax_y, 'y')):
+        _mark_events(ax, events)
+        ax.set_ylabel(f'{axis} - {axis}_ref [m]')
+        ax.grid(True, alpha=0.3)
+    ax_x.set_title(f'{name}: tracking error')
+    ax_y.set_xlabel('t [s]')
+    ax_x.legend()
+    return _save(plt, fig, path)
+
+
+def _velocity_figure(plt, name: str, group: Sequence[BagRun], reference,
+                     events: Sequence[float], path: Path) -> Path:
+    """Draw the commanded speed, the yaw rate off the reference's, and the faster wheel."""
+    ref_t = np.array([r.t for r in reference]) - reference[0].t
+    geometry = group[0].geometry
+    panels = 3 if geometry is not None else 2
+    fig, axes = plt.subplots(panels, 1, figsize=(8.0, 2.6 * panels + 0.8), sharex=True,
+                             layout='constrained')
+    ax_v, ax_w = axes[0], axes[1]
+    ax_v.plot(ref_t, [r.speed for r in reference], 'k--', linewidth=1.2, label='reference')
+    ref_omega = np.array([r.angular_rate for r in reference])
+    ax_w.axhline(0.0, color='k', linestyle='--', linewidth=1.2, label='reference')
+    for run in group:
+        t, v, omega = run.record.commands_over_time()
+        ax_v.plot(t, v, linewidth=1.0, label=_curve_label(run))
+        ax_w.plot(t, omega - np.interp(t, ref_t, ref_omega), linewidth=1.0,
+                  label=_curve_label(run))
+        if geometry is not None:
+            wheels = [geometry.wheel_speeds(Twist2D(a, b)) for a, b in zip(v, omega)]
+            fastest = [max(abs(left), abs(right)) for left, right in wheels]
+            axes[2].plot(t, fastest, linewidth=1.0, label=_curve_label(run))
+    labels = [(ax_v, 'v [m/s]'), (ax_w, 'omega - omega_ref [rad/s]')]
+    if geometry is not None:
+        if np.isfinite(geometry.max_wheel_speed):
+            axes[2].axhline(geometry.max_wheel_speed, color='r', linestyle='--',
+                            linewidth=1.2, label='wheel limit')
+        labels.append((axes[2], 'faster wheel [rad/s]'))
+    for ax, label in labels:
+        _mark_events(ax, events)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    ax_v.set_title(f'{name}: commanded velocity')
+    axes[-1].set_xlabel('t [s]')
+    for ax in axes[::2]:
+        ax.legend(fontsize='small')     # the speed's, and the wheels' when drawn
+    return _save(plt, fig, path)
 
 
 def _wheel_figure(plt, name: str, wheels, events: Sequence[float], path: Path) -> Path:

@@ -39,6 +39,7 @@ import numpy as np
 
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
+from .estimation import EstimatorConfig
 from .laws import ControllerConfig, Gains, kanayama, Law, looped, Preview, pure_pursuit
 from .laws import feedforward_feedback as paper
 from .metrics import tracking_metrics, TrackingMetrics
@@ -388,6 +389,76 @@ class _Filter:
 # --- the closed loop ------------------------------------------------------------------------
 
 
+def _odometry_noise(scenarios: Sequence[Scenario], steps: int):
+    """Return each run's odometry noise of every period (its own seed) and its stds."""
+    noise = np.stack([np.random.default_rng(run.seed).standard_normal((steps + 1, 5))
+                      for run in scenarios])
+    stds = np.array([[run.noise.position_std, run.noise.position_std, run.noise.heading_std,
+                      run.noise.linear_speed_std, run.noise.angular_speed_std]
+                     for run in scenarios])
+    return noise * stds[:, None, :], stds
+
+
+def _odometry(s: Scenario, plant, encoders, k: int, dt: float, drawn: np.ndarray):
+    """Return the odometry of t_k (pose, v, omega), as SimulatedRobot._sample_odometry."""
+    pose, v, omega = (plant.x, plant.y, plant.theta), plant.v, plant.omega
+    if encoders is not None:
+        if k == 0:
+            encoder_pose = (encoders.x, encoders.y, encoders.theta)
+            encoder_twist = s.robot.body_twist(*plant.wheels)
+        else:
+            encoder_pose, encoder_twist = encoders.read(plant.angles, dt)
+        if s.odometry.pose == 'encoders':
+            pose = encoder_pose
+        if s.odometry.twist == 'encoders':
+            v, omega = encoder_twist
+    pose = (pose[0] + drawn[:, 0], pose[1] + drawn[:, 1],
+            wrap_angle(pose[2] + drawn[:, 2]))
+    return pose, v + drawn[:, 3], omega + drawn[:, 4]
+
+
+def _hold(plant, v_cmd: np.ndarray, omega_cmd: np.ndarray, k: int, dt: float,
+          substeps: int) -> None:
+    """Integrate the plant over period k - 1 at the grid times of SimulatedRobot."""
+    h, base = dt / substeps, (k - 1) * dt
+    for j in range(substeps):
+        end = base + (j + 1) * h if j + 1 < substeps else k * dt
+        plant.step(v_cmd, omega_cmd, base + j * h, h, end)
+
+
+def _law_of(scenarios: Tuple[Scenario, ...], end: float):
+    """Return the law's batch start and step, each run's gains, and what it sees ahead."""
+    law = scenarios[0].controller.law
+    start_batch, step_batch, gains_of = _BATCH_LAWS[law]
+    # what a law that looks ahead sees, as in simulate: the trajectory over the run
+    ahead = {'preview': Preview(scenarios[0].trajectory.sample, 0.0, end)} \
+        if law in LOOPED_GAINS else {}
+    gains = tuple(np.array(column, dtype=float)
+                  for column in zip(*(gains_of(run.controller) for run in scenarios)))
+    return start_batch, step_batch, gains, ahead
+
+
+def _law_state(est: EstimatorConfig, estimator: Optional['_Filter'], t: float, pose, v,
+               omega, v_cmd):
+    """Return the pose and speed the law acts on (as the tracker does, without prediction)."""
+    law_pose, speed = pose, v
+    if estimator is not None:
+        estimator.add_odometry(t, pose, v, omega)
+        law_pose = tuple(estimator.state[:, i] for i in range(3))
+        if est.speed_source == 'estimate':
+            speed = estimator.state[:, 3] * v
+    if est.speed_source == 'commanded':
+        speed = v_cmd
+    return law_pose, speed
+
+
+def _restarted(memory, fresh: np.ndarray, start):
+    """Return the memories with the runs marked ``fresh`` started afresh."""
+    if memory is None:
+        return start
+    return type(start)(*(np.where(fresh, begun, kept) for begun, kept in zip(start, memory)))
+
+
 def simulate_batch(scenarios: Sequence[Scenario],
                    progress: Optional[Callable[[float], None]] = None) -> BatchResult:
     """
@@ -409,29 +480,14 @@ def simulate_batch(scenarios: Sequence[Scenario],
     dt = s.control_period
     steps = int(round(s.duration * s.control_rate))
     t = np.arange(steps + 1) * dt
-    h, substeps = dt / s.substeps, s.substeps
     reference = s.trajectory.sample(t)
     n = len(scenarios)
-    start_batch, step_batch, gains_of = _BATCH_LAWS[c.law]
-    # what a law that looks ahead sees, as in simulate: the trajectory over the run
-    ahead = {'preview': Preview(s.trajectory.sample, 0.0, float(t[-1]))} \
-        if c.law in LOOPED_GAINS else {}
-    gains = tuple(np.array(column, dtype=float)
-                  for column in zip(*(gains_of(run.controller) for run in scenarios)))
-    noise = np.stack([np.random.default_rng(run.seed).standard_normal((steps + 1, 5))
-                      for run in scenarios])
-    stds = np.array([[run.noise.position_std, run.noise.position_std, run.noise.heading_std,
-                      run.noise.linear_speed_std, run.noise.angular_speed_std]
-                     for run in scenarios])
-    noise = noise * stds[:, None, :]
+    start_batch, step_batch, gains, ahead = _law_of(scenarios, float(t[-1]))
+    noise, stds = _odometry_noise(scenarios, steps)
     plant = _Plant(scenarios)
     encoders = _Encoders(scenarios, plant, steps) if s.odometry.uses_encoders else None
-    filtered = est.filtered
-    if filtered:
-        floor = VARIANCE_FLOOR
-        pose_var = np.maximum(stds[:, :3] ** 2, floor)
-        twist_var = np.maximum(stds[:, 3:] ** 2, floor)
-        estimator = _Filter(est, pose_var, twist_var)
+    estimator = _Filter(est, np.maximum(stds[:, :3] ** 2, VARIANCE_FLOOR),
+                        np.maximum(stds[:, 3:] ** 2, VARIANCE_FLOOR)) if est.filtered else None
     rows = np.empty((5, n, steps + 1))
     memory = None
     fresh = np.ones(n, dtype=bool)
@@ -441,57 +497,31 @@ def simulate_batch(scenarios: Sequence[Scenario],
         if k % every == 0:
             report(k / (steps + 1))
         if k > 0:
-            base = (k - 1) * dt
-            for j in range(substeps):
-                # the grid times of SimulatedRobot: period k - 1 plus substep j
-                end = base + (j + 1) * h if j + 1 < substeps else k * dt
-                plant.step(v_cmd, omega_cmd, base + j * h, h, end)
-        # the odometry of t_k, as SimulatedRobot._sample_odometry
-        pose, v, omega = (plant.x, plant.y, plant.theta), plant.v, plant.omega
-        if encoders is not None:
-            if k == 0:
-                encoder_pose = (encoders.x, encoders.y, encoders.theta)
-                encoder_twist = s.robot.body_twist(*plant.wheels)
-            else:
-                encoder_pose, encoder_twist = encoders.read(plant.angles, dt)
-            if s.odometry.pose == 'encoders':
-                pose = encoder_pose
-            if s.odometry.twist == 'encoders':
-                v, omega = encoder_twist
-        drawn = noise[:, k]
-        pose = (pose[0] + drawn[:, 0], pose[1] + drawn[:, 1],
-                wrap_angle(pose[2] + drawn[:, 2]))
-        v, omega = v + drawn[:, 3], omega + drawn[:, 4]
-        # the law's state, as Tracker._law_state (no prediction: nothing acts later)
-        law_pose, speed = pose, v
-        if filtered:
-            estimator.add_odometry(t[k], pose, v, omega)
-            law_pose = tuple(estimator.state[:, i] for i in range(3))
-            if est.speed_source == 'estimate':
-                speed = estimator.state[:, 3] * v
-        if est.speed_source == 'commanded':
-            speed = v_cmd
+            _hold(plant, v_cmd, omega_cmd, k, dt, s.substeps)
+        pose, v, omega = _odometry(s, plant, encoders, k, dt, noise[:, k])
+        law_pose, speed = _law_state(est, estimator, t[k], pose, v, omega, v_cmd)
         # the law starts from the measured state, and again after it failed (memory None)
         if fresh.any():
-            start = start_batch(law_pose[0], law_pose[2], speed)
-            memory = start if memory is None else type(start)(
-                *(np.where(fresh, begun, kept) for begun, kept in zip(start, memory)))
-        sample = reference_sample(reference, k)
+            memory = _restarted(memory, fresh, start_batch(law_pose[0], law_pose[2], speed))
         with np.errstate(all='ignore'):
-            v_new, omega_new, stepped = step_batch(c, gains=gains, x=law_pose[0],
-                                                   y=law_pose[1], theta=law_pose[2], v=speed,
-                                                   reference=sample, memory=memory, dt=dt,
-                                                   **ahead)
+            v_new, omega_new, stepped = step_batch(
+                c, gains=gains, x=law_pose[0], y=law_pose[1], theta=law_pose[2], v=speed,
+                reference=reference_sample(reference, k), memory=memory, dt=dt, **ahead)
         # a run whose law fails stops and starts afresh next period (Status.LAW_FAILED)
         failed = ~(np.isfinite(v_new) & np.isfinite(omega_new))
         failed |= ~np.isfinite(np.stack([*law_pose, speed, memory[0]])).all(axis=0)
         v_cmd, omega_cmd = np.where(failed, 0.0, v_new), np.where(failed, 0.0, omega_new)
         memory, fresh = stepped, failed
         rows[:, :, k] = (plant.x, plant.y, plant.theta, v_cmd, omega_cmd)
-    log = BatchLog(t, *rows)
-    metrics = tuple(tracking_metrics(t, log.x[i], log.y[i], log.theta[i], reference.x,
-                                     reference.y, reference.heading) for i in range(n))
     report(1.0)
+    return _result(scenarios, BatchLog(t, *rows), reference)
+
+
+def _result(scenarios: Tuple[Scenario, ...], log: 'BatchLog', reference) -> 'BatchResult':
+    """Return the runs of a batch with each run's metrics."""
+    metrics = tuple(tracking_metrics(log.t, log.x[i], log.y[i], log.theta[i], reference.x,
+                                     reference.y, reference.heading)
+                    for i in range(len(scenarios)))
     return BatchResult(scenarios, log, metrics, vectorized=True)
 
 

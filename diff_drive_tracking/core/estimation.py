@@ -270,6 +270,18 @@ class CommandRecord(NamedTuple):
     command: Twist2D
 
 
+def _unseen(commands: Sequence[CommandRecord], dead: float,
+            t_from: float) -> List[CommandRecord]:
+    """Return the commands that act after t_from, oldest first (they are the last sent)."""
+    unseen = []
+    for record in reversed(commands):
+        if record.t + dead <= t_from + 1e-12:
+            break
+        unseen.append(record)
+    unseen.reverse()
+    return unseen
+
+
 def predict(pose: Pose2D, reported: Twist2D, t_from: float, t_to: float,
             commands: Sequence[CommandRecord], config: EstimatorConfig,
             scale: Tuple[float, float] = (1.0, 1.0),
@@ -304,12 +316,7 @@ def predict(pose: Pose2D, reported: Twist2D, t_from: float, t_to: float,
         tau, dead = config.actuator_time_constant, config.actuator_dead_time
     else:
         dead, tau = actuators
-    unseen = []
-    for record in reversed(commands):     # oldest first: the unseen ones are at the end
-        if record.t + dead <= t_from + 1e-12:
-            break
-        unseen.append(record)
-    unseen.reverse()
+    unseen = _unseen(commands, dead, t_from)
     times = [c.t + dead for c in unseen]     # when each acts, in order
     acting, index = None, 0     # the command acting at t; the next one to act
     while t < t_to - 1e-12:

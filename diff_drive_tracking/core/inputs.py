@@ -55,9 +55,47 @@ class Inputs:
         self._path: Tuple[TimedPoint, ...] = ()     # the Path's poses, for the preview
         self._preview: Optional[Preview] = None     # made of them when first asked for
 
-    def take_odometry(self, odometry: Odometry, stamp_ns: int) -> None:
-        """Keep the latest valid odometry (stamped ``stamp_ns``)."""
+    def take_odometry(self, odometry: Odometry, stamp_ns: int,
+                      pose_frame: Optional[str] = None) -> None:
+        """Keep the latest valid odometry (stamped ``stamp_ns``; the pose's frame if given)."""
         self.odometry, self.odometry_ns = odometry, stamp_ns
+        if pose_frame is not None:
+            self.frames['pose'] = pose_frame
+
+    def take_frame(self, which: str, frame: str) -> None:
+        """Note the frame_id of the ``'pose'`` or the ``'reference'``."""
+        self.frames[which] = frame
+
+    def await_answer(self, now: float) -> None:
+        """Odometry trigger: the latest odometry waits for its answer (since ``now`` [s])."""
+        if not self.pending:
+            self.pending, self.pending_since = True, now
+
+    def answer_now(self, now: float, timeout: float, *, follows_path: bool) -> bool:
+        """Return whether to answer the pending odometry now (then it is no longer pending)."""
+        if not self.answerable(now, timeout, follows_path=follows_path):
+            return False
+        self.pending = False
+        return True
+
+    def answered_with(self, answer: Any) -> None:
+        """Keep the answer to the latest odometry, to send again for a resend of it."""
+        self.answered = (self.odometry_ns, answer)
+
+    def answer_to(self, stamp_ns: int) -> Optional[Any]:
+        """Return the answer already sent to the odometry stamped ``stamp_ns``, if any."""
+        if self.answered is not None and self.answered[0] == stamp_ns:
+            return self.answered[1]
+        return None
+
+    def clock_read(self, now: float) -> None:
+        """Note a clock reading [s]: the first one is where missing odometry counts from."""
+        if self.clock_start is None:
+            self.clock_start = now
+
+    def restart(self) -> None:
+        """Start tracking afresh (an activation): nothing answered, not at rest."""
+        self.answered, self.rested = None, False
 
     def add_reference(self, sample: ReferenceSample) -> None:
         """Keep a reference sample; one not newer than the latest is dropped."""

@@ -386,23 +386,8 @@ def _positive(value: float, where: _Where, unit: str) -> float:
     return value
 
 
-def scenario_from_dict(data: Any, *, source: str) -> Scenario:
-    """
-    Validate a scenario mapping and return the :class:`Scenario`.
-
-    :param data: the mapping as read from a scenario file
-    :param source: the file name (or other origin) to name in error messages
-    :return: the scenario
-    :raises ScenarioError: naming the source, the key and what is allowed
-    """
-    where = _Where(source)
-    data = _mapping(data, where)
-    _check_keys(data, where, _TOP_KEYS)
-    for key in _REQUIRED_TOP:
-        if key not in data:
-            raise where.key(key).fail('is required')
-    name = _convert(str, data['name'], where.key('name'))
-    description = _convert(str, data.get('description', ''), where.key('description'))
+def _timing(data: Mapping, where: '_Where') -> Tuple[float, float, float]:
+    """Return the duration [s] and the control and physics rates [Hz], checked together."""
     duration = _positive(_number(data['duration'], where.key('duration')),
                          where.key('duration'), 's')
     control_rate = _positive(_number(data['control_rate'], where.key('control_rate')),
@@ -425,6 +410,27 @@ def scenario_from_dict(data: Any, *, source: str) -> Scenario:
         raise where.key('physics_rate').fail(
             f'must be an integer multiple of control_rate ({control_rate} Hz), '
             f'got {physics_rate}')
+    return duration, control_rate, physics_rate
+
+
+def scenario_from_dict(data: Any, *, source: str) -> Scenario:
+    """
+    Validate a scenario mapping and return the :class:`Scenario`.
+
+    :param data: the mapping as read from a scenario file
+    :param source: the file name (or other origin) to name in error messages
+    :return: the scenario
+    :raises ScenarioError: naming the source, the key and what is allowed
+    """
+    where = _Where(source)
+    data = _mapping(data, where)
+    _check_keys(data, where, _TOP_KEYS)
+    for key in _REQUIRED_TOP:
+        if key not in data:
+            raise where.key(key).fail('is required')
+    name = _convert(str, data['name'], where.key('name'))
+    description = _convert(str, data.get('description', ''), where.key('description'))
+    duration, control_rate, physics_rate = _timing(data, where)
     seed = _integer(data.get('seed', 0), where.key('seed'), MAX_SEED)
     if seed < 0:
         raise where.key('seed').fail(f'must be >= 0, got {seed}')

@@ -196,12 +196,12 @@ class Overruns:
 
     :meth:`tick` is called at every cycle with the clock it runs on; a gap of n periods
     counts n - 1 missed ones. :meth:`report` returns (missed, periods) once per
-    ``report_period`` of wall time when more than ``tolerated`` of the periods were missed
-    (a single late callback is no overload), and starts counting again.
+    ``report_period`` of the same clock when more than ``tolerated`` of the periods were
+    missed (a single late callback is no overload), and starts counting again.
     """
 
     period: float                 # [s] the nominal control period
-    report_period: float = 1.0    # [s] wall time between reports
+    report_period: float = 1.0    # [s] between reports, on the cycles' clock
     tolerated: float = 0.02       # share of missed periods that goes unreported
     missed: int = 0               # missed periods since the last report
     cycles: int = 0               # cycles run since the last report
@@ -226,14 +226,14 @@ class Overruns:
         """Return whether more than ``tolerated`` of all periods so far were missed."""
         return self.total_missed > self.tolerated * (self.total_missed + self.total_cycles)
 
-    def report(self, wall: float) -> Optional[Tuple[int, int]]:
+    def report(self, now: float) -> Optional[Tuple[int, int]]:
         """Return (missed, periods) over the last report period if too many were missed."""
         if self._since is None:
-            self._since = wall
-        if wall - self._since < self.report_period:
+            self._since = now
+        if now - self._since < self.report_period:
             return None
         missed, periods = self.missed, self.missed + self.cycles
-        self.missed, self.cycles, self._since = 0, 0, wall
+        self.missed, self.cycles, self._since = 0, 0, now
         return (missed, periods) if missed > self.tolerated * periods else None
 
 

@@ -289,19 +289,40 @@ class Tracker:
         if odometry is not None and ready.filtered:
             self.observe_odometry(odometry)
         self._identify(odometry)
-        if reference_fn is not None:
-            reference_stamp = now
+        status = self._status(ready, now, odometry, references, end_time, start_time,
+                              reference_fn is not None, trajectory_known)
+        dt = self._step_length(odometry, dt)
+        if status is Status.TRACKING:
+            return self._track(ready, now, odometry, references, reference_fn, preview, dt)
+        if status is Status.FINISHED:
+            self.command = ramp_to_rest(self.command.v, self.config.max_linear_acceleration,
+                                        dt)
+        else:
+            self.command = Twist2D(0.0, 0.0)
+        self.memory = None
+        self._remember(now, self.command)
+        return CycleOutput(self.command, status, None, None)
+
+    def _status(self, ready, now: float, odometry: Optional[Odometry],
+                references: Sequence[ReferenceSample], end_time: Optional[float],
+                start_time: Optional[float], followed: bool,
+                trajectory_known: bool) -> Status:
+        """Return what the inputs allow this cycle (:func:`.supervision.input_status`)."""
+        if followed:
+            reference_stamp = now     # a followed plan is never stale
         else:
             reference_stamp = references[-1].t if references else None
         status = input_status(now, odometry.stamp if odometry else None, reference_stamp,
                               self.timeout, end_time, start_time,
                               trajectory_known=trajectory_known)
-        tracking = status is Status.TRACKING
-        if tracking and ready.filtered and self._waiting_for_pose():
-            status, tracking = Status.NO_POSE, False
-        elif tracking and self.dead_reckoned > ready.max_dead_reckoning:
-            # the pose is odometry alone: it drifts unbounded
-            status, tracking = Status.STALE_POSE, False
+        if status is Status.TRACKING and ready.filtered and self._waiting_for_pose():
+            return Status.NO_POSE
+        if status is Status.TRACKING and self.dead_reckoned > ready.max_dead_reckoning:
+            return Status.STALE_POSE      # the pose is odometry alone: it drifts unbounded
+        return status
+
+    def _step_length(self, odometry: Optional[Odometry], dt: Optional[float]) -> float:
+        """Return the integration step: given, the odometry's stamp difference, or the period."""
         if dt is None:
             dt = self.period
             if odometry is not None and self.last_stamp is not None:
@@ -310,63 +331,64 @@ class Tracker:
                     dt = delta
         if odometry is not None:
             self.last_stamp = odometry.stamp
-        error = at_stamp = None
-        if tracking:
-            law = ready.law
-            try:
-                if ready.as_measured:
-                    measured, t_state = odometry.state, odometry.stamp
-                else:
-                    measured, t_state = self._law_state(now, odometry)
-                if reference_fn is None:
-                    reference = reference_at(references, t_state)
-                else:
-                    reference = reference_fn(t_state)
-                if self.memory is None:
-                    # the law starts from the measured state (the paper's: its speed)
-                    self.memory = law.start(measured)
-                if ready.previews:
-                    ahead = preview() if preview is not None else None
-                    with np.errstate(over='ignore', invalid='ignore'):
-                        out = law.step(measured, reference, self.memory, dt,
-                                       ahead or Preview.of_sample(reference))
-                elif type(reference.x) is float and type(measured.pose.x) is float:
-                    out = law.step(measured, reference, self.memory, dt)   # plain floats
-                else:
-                    # numpy scalars warn where floats overflow quietly; the check below
-                    # catches either
-                    with np.errstate(over='ignore', invalid='ignore'):
-                        out = law.step(measured, reference, self.memory, dt)
-                v, omega = out.command
-                finite = math.isfinite(v) and math.isfinite(omega)
-            except (ValueError, OverflowError, ZeroDivisionError):
-                finite = False      # a non-finite input, or arithmetic that overflowed
-            if not finite:
-                # the law checks what it produces: no NaN ever leaves, the robot stops
-                self.command, self.memory = Twist2D(0.0, 0.0), None
-                self._remember(now, self.command)
-                return CycleOutput(self.command, Status.LAW_FAILED, None)
-            self.memory = out.memory
-            self.command = out.command
-            pose = odometry.state.pose
-            if t_state == odometry.stamp:
-                at_stamp = reference
-            elif reference_fn is None:
-                at_stamp = reference_at(references, odometry.stamp)
+        return dt
+
+    def _track(self, ready, now: float, odometry: Odometry,
+               references: Sequence[ReferenceSample],
+               reference_fn: Optional[Callable[[float], ReferenceSample]],
+               preview: Optional[Callable[[], Optional[Preview]]], dt: float) -> CycleOutput:
+        """Run the law on the state and the reference, and measure the error at the stamp."""
+        try:
+            if ready.as_measured:
+                measured, t_state = odometry.state, odometry.stamp
             else:
-                at_stamp = reference_fn(odometry.stamp)
-            error = error_components(pose.x, pose.y, pose.theta, at_stamp.x, at_stamp.y,
-                                     at_stamp.heading)
-            self.rmse.add(float(error.x), float(error.y))
-        elif status is Status.FINISHED:
-            self.command = ramp_to_rest(self.command.v, self.config.max_linear_acceleration,
-                                        dt)
-            self.memory = None
+                measured, t_state = self._law_state(now, odometry)
+            if reference_fn is None:
+                reference = reference_at(references, t_state)
+            else:
+                reference = reference_fn(t_state)
+            out = self._law_step(ready, measured, reference, dt, preview)
+            v, omega = out.command
+            finite = math.isfinite(v) and math.isfinite(omega)
+        except (ValueError, OverflowError, ZeroDivisionError):
+            finite = False      # a non-finite input, or arithmetic that overflowed
+        if not finite:
+            # the law checks what it produces: no NaN ever leaves, the robot stops
+            self.command, self.memory = Twist2D(0.0, 0.0), None
+            self._remember(now, self.command)
+            return CycleOutput(self.command, Status.LAW_FAILED, None)
+        self.memory = out.memory
+        self.command = out.command
+        pose = odometry.state.pose
+        if t_state == odometry.stamp:
+            at_stamp = reference
+        elif reference_fn is None:
+            at_stamp = reference_at(references, odometry.stamp)
         else:
-            self.command = Twist2D(0.0, 0.0)
-            self.memory = None
+            at_stamp = reference_fn(odometry.stamp)
+        error = error_components(pose.x, pose.y, pose.theta, at_stamp.x, at_stamp.y,
+                                 at_stamp.heading)
+        self.rmse.add(float(error.x), float(error.y))
         self._remember(now, self.command)
-        return CycleOutput(self.command, status, error, at_stamp)
+        return CycleOutput(self.command, Status.TRACKING, error, at_stamp)
+
+    def _law_step(self, ready, measured: MeasuredState, reference: ReferenceSample,
+                  dt: float, preview: Optional[Callable[[], Optional[Preview]]]):
+        """Return the law's step from its memory (started from ``measured`` if it has none)."""
+        law = ready.law
+        if self.memory is None:
+            # the law starts from the measured state (the paper's: its speed)
+            self.memory = law.start(measured)
+        if ready.previews:
+            ahead = preview() if preview is not None else None
+            with np.errstate(over='ignore', invalid='ignore'):
+                return law.step(measured, reference, self.memory, dt,
+                                ahead or Preview.of_sample(reference))
+        if type(reference.x) is float and type(measured.pose.x) is float:
+            return law.step(measured, reference, self.memory, dt)   # plain floats
+        # numpy scalars warn where floats overflow quietly; the caller's check catches either
+        with np.errstate(over='ignore', invalid='ignore'):
+            return law.step(measured, reference, self.memory, dt)
 
     def reset(self) -> None:
         """

@@ -15,43 +15,35 @@ is in (lockstep). The managed node is :mod:`.lifecycle_controller`.
 import time
 from typing import Dict, Optional, Tuple
 
-from geometry_msgs.msg import AccelStamped, PoseWithCovarianceStamped, Twist, TwistStamped
-from nav_msgs.msg import Odometry as OdometryMsg, Path
-from rclpy.clock import Clock, ClockType
+from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy
 
 from . import parameters
-from . import qos
-from .guarded import (entities, FailSafe, guard_clock, remove_since, subscribe_decoded,
-                      warn_without_clock)
+from .controller_inputs import ControllerInputs
+from .guarded import entities, FailSafe, guard_clock, remove_since, warn_without_clock
 from .node_main import run
 from .parameters import ParameterError
 from .views import diagnostic_values, Views
 from ..boundary import conversions as conv
 from ..core.cycle import controller_cycle
 from ..core.inputs import Inputs
-from ..core.laws import MeasuredState
 from ..core.model import Twist2D
-from ..core.parameters.controller import plan_limits, Settings, settings_from, SPECS
-from ..core.plan import CANCELLED, Phase, PlanFollower, PlanPhases
+from ..core.parameters.controller import Settings, settings_from, SPECS
+from ..core.plan import Phase, PlanFollower, PlanPhases
 from ..core.supervision import CycleTimes, Overruns, Status
-from ..core.tracker import Odometry, Tracker
+from ..core.tracker import Tracker
 
-PLAN_DISCOVERY = 0.2    # [s] wall time between looks for a transient-local plan publisher
 UNPAIRED_LIMIT = 64     # reference halves waiting for their partner
 STOP_ACK_TIMEOUT = 1.0  # [s] how long shutdown waits for the final zero to be delivered
 NO_CLOCK_WARNING = 2.0  # [s] wall time without /clock (use_sim_time) before it is said
-ODOMETRY_GATE_PERIOD = 0.1    # [s, wall] odometry trigger: look for the reference stream
 WATCHDOG_PERIOD = 0.02  # [s] odometry trigger: the watchdog wakes at most this often ...
 WATCHDOG_SHARE = 0.1    # ... and at least every tenth of input_timeout
-WALL = ClockType.STEADY_TIME
 
 __all__ = ['Controller', 'main', 'NO_CLOCK_WARNING', 'SPECS']
 
 
-class Controller(FailSafe, Node):
+class Controller(FailSafe, ControllerInputs, Node):
     """
     The tracking controller node, configured and activated as it starts.
 
@@ -93,7 +85,8 @@ class Controller(FailSafe, Node):
         """Start tracking from a fresh law state."""
         self.tracker = Tracker(self.settings.law, self.tracker.period,
                                self.settings.input_timeout)
-        self.inputs.answered, self.inputs.rested, self._status = None, False, None
+        self.inputs.restart()
+        self._status = None
         self._active = True
 
     def deactivate(self) -> None:
@@ -119,8 +112,8 @@ class Controller(FailSafe, Node):
         self._cmd_type = TwistStamped if settings.cmd_vel_stamped else Twist
         self._cmd_pub = self.create_publisher(self._cmd_type, 'cmd_vel', 10)
         self._command_msg = self._cmd_type()   # filled anew each cycle (publish copies it)
-        self.follows_path = self._values['reference_source'] == 'path'
-        self.plan = PlanFollower(plan_limits(self._values), self._values['path.blend_time'])
+        self.follows_path = settings.follows_path
+        self.plan = PlanFollower(settings.plan, settings.blend_time)
         self.phases = PlanPhases(self.plan)
         self._subscribe()
         self.overruns = Overruns(period)
@@ -132,48 +125,11 @@ class Controller(FailSafe, Node):
             period, min(WATCHDOG_SHARE * settings.input_timeout, WATCHDOG_PERIOD))
         self.create_timer(timer_period, self.guard(self._on_timer))
         warn_without_clock(self, NO_CLOCK_WARNING, self.guard)
-        self.views = Views(self, self.guard, self._values, self.inputs)
-        self.create_timer(self._values['diagnostics_period'],
-                          self.guard(self._diagnose))
+        self.views = Views(self, self.guard, settings.views, self.inputs)
+        self.create_timer(settings.views.diagnostics_period, self.guard(self._diagnose))
         self.get_logger().info(
             f'law {settings.law.law.value}, trigger {settings.trigger}, '
             f'{settings.control_rate:g} Hz, input timeout {settings.input_timeout:g} s')
-
-    def _subscribe(self) -> None:
-        """Subscribe to the inputs the settings ask for."""
-        sensor_qos = qos.sensor_input(self._values['odometry_reliability'])
-        reference = [
-            self._decoded(OdometryMsg, 'reference/odom',
-                          lambda msg: self._on_reference_half('odom', msg)),
-            self._decoded(AccelStamped, 'reference/accel',
-                          lambda msg: self._on_reference_half('accel', msg))]
-        self.create_subscription(Path, 'reference/path', self.guard(self._on_path),
-                                 qos.LATCHED)
-        if self.settings.trigger == 'odometry' and not self.follows_path:
-            # each odometry message waits for its reference: hear odometry only once the
-            # reference stream is matched, or a lockstep simulator, which starts when odom
-            # has its subscribers, could send its first step before the reference of that
-            # step can reach us (a volatile sample sent before matching is lost, and the
-            # step then waited for the simulator's timeout)
-            self._odometry_gate = self.create_timer(
-                ODOMETRY_GATE_PERIOD, self.guard(
-                    lambda: self._subscribe_odometry_when_matched(reference, sensor_qos)),
-                clock=Clock(clock_type=WALL))
-        else:
-            self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
-        self._latched_plan = None
-        if self.follows_path:
-            # a volatile subscription hears every publisher; a transient-local one, added
-            # once such a publisher shows up, gets the plan it sent before we were there
-            # (asking for it from the start would warn of incompatible QoS with every
-            # volatile planner); a plan heard twice changes nothing
-            self._plan_sub = self.create_subscription(
-                Path, 'plan', self.guard(self._on_plan), 10)
-            self.create_timer(PLAN_DISCOVERY, self.guard(self._discover_latched_plan),
-                              clock=Clock(clock_type=WALL))
-        if self.settings.law.estimator.pose_source == 'localization':
-            self.create_subscription(PoseWithCovarianceStamped, 'localization',
-                                     self.guard(self._on_localization), sensor_qos)
 
     def _teardown(self) -> None:
         """Remove what _build created: topics, timers (a managed node's cleanup)."""
@@ -222,113 +178,6 @@ class Controller(FailSafe, Node):
         else:
             self.get_logger().debug(said.text)
 
-    # --- inputs ---------------------------------------------------------------------------
-
-    def _decoded(self, msg_type, topic: str, handler, qos_profile=10):
-        return subscribe_decoded(self, msg_type, topic, handler, self._refuse_input,
-                                 self.guard, qos_profile)
-
-    def _subscribe_odometry_when_matched(self, reference, sensor_qos) -> None:
-        if all(s.get_publisher_count() >= 1 for s in reference):
-            self.destroy_timer(self._odometry_gate)
-            self._decoded(OdometryMsg, 'odom', self._on_odometry, sensor_qos)
-
-    def _on_odometry(self, msg: OdometryMsg) -> None:
-        try:
-            pose, twist = conv.pose_from_odometry(msg), conv.twist_from_odometry(msg)
-        except conv.MessageError as error:
-            self._refuse_input('odometry', error)
-            return
-        stamp_ns, inputs = conv.header_stamp_nanoseconds(msg), self.inputs
-        if inputs.answered is not None and inputs.answered[0] == stamp_ns:
-            # the same odometry again (a lockstep resend): answer it the same way
-            if self._active:
-                self._cmd_pub.publish(inputs.answered[1])
-            return
-        if self.settings.law.estimator.pose_source == 'odometry':
-            inputs.frames['pose'] = conv.frame_of(msg)
-        inputs.take_odometry(Odometry(stamp_ns / conv.NANOSECONDS,
-                                      MeasuredState(pose, twist.v), twist.omega,
-                                      conv.pose_variance_from_odometry(msg),
-                                      conv.twist_variance_from_odometry(msg)), stamp_ns)
-        self.tracker.observe_odometry(inputs.odometry)
-        if self.settings.trigger == 'odometry':
-            if not inputs.pending:
-                inputs.pending, inputs.pending_since = True, self._now()
-            self._try_cycle()
-
-    def _on_reference_half(self, kind: str, msg) -> None:
-        try:
-            sample = self._assembler.add(kind, msg)
-        except conv.MessageError as error:
-            self._refuse_input('reference', error)
-            return
-        if sample is not None:
-            self.inputs.add_reference(sample)
-            if self.inputs.pending:
-                self._try_cycle()
-
-    def _on_localization(self, msg: PoseWithCovarianceStamped) -> None:
-        try:
-            pose = conv.pose_from_pose_with_covariance(msg)
-        except conv.MessageError as error:
-            self._refuse_input('localization', error)
-            return
-        self.inputs.frames['pose'] = conv.frame_of(msg)
-        self.tracker.observe_fix(conv.header_stamp_nanoseconds(msg) / conv.NANOSECONDS, pose,
-                                 conv.variance_from_pose_with_covariance(msg))
-
-    def _on_path(self, msg: Path) -> None:
-        span = conv.path_span_seconds(msg)
-        was_cancelled = self.inputs.cancelled or self.inputs.end_time is None
-        if span != (None, None) and not self.follows_path:
-            self.inputs.frames['reference'] = conv.frame_of(msg)
-            try:
-                self.inputs.take_path(conv.points_from_path(msg))   # what mpc, rpp look at
-            except conv.MessageError as error:
-                self._refuse_input('the poses of reference/path', error)
-                self.inputs.take_path(())
-        elif not self.follows_path:
-            self.inputs.take_path(())   # a cancel
-        if self.inputs.take_span(span):
-            if self.inputs.cancelled and not was_cancelled:
-                self.get_logger().info('an empty Path: the trajectory is cancelled, '
-                                       'ramping to rest')
-        if self.inputs.pending:
-            self._try_cycle()
-
-    def _discover_latched_plan(self) -> None:
-        if self._latched_plan is not None:
-            return
-        infos = self.get_publishers_info_by_topic(self._plan_sub.topic_name)
-        if any(info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-               for info in infos):
-            self._latched_plan = self.create_subscription(
-                Path, 'plan', self.guard(self._on_plan), qos.LATCHED)
-
-    def _on_plan(self, msg: Path) -> None:
-        odometry = self.inputs.odometry
-        try:
-            points = conv.points_from_path(msg)
-            event = self.plan.receive(points, self._now(), self.tracker.command.v,
-                                      frame=conv.frame_of(msg),
-                                      pose=odometry.state.pose if odometry else None,
-                                      tolerance=self._values['goal_tolerance'])
-        except (conv.MessageError, ValueError, ArithmeticError) as error:
-            # a SampleError (a ValueError) names what is wrong; whatever else a Path can
-            # make the numerics raise is refused the same way: a bad plan never ends the node
-            self.get_logger().warn(f'ignoring the plan: {error}')
-            return
-        if event is not CANCELLED:
-            # the same poses in another frame are another plan: take its frame either way
-            self.inputs.frames['reference'] = conv.frame_of(msg)
-        self._say(self.phases.received(event, len(points)))
-
-    def _refuse_input(self, what: str, error: Exception) -> None:
-        if what not in self._bad_inputs:
-            self._bad_inputs.add(what)
-            self.get_logger().warn(f'ignoring {what}: {error} (said once)')
-
     # --- cycles ---------------------------------------------------------------------------
 
     def _now(self) -> float:
@@ -337,16 +186,14 @@ class Controller(FailSafe, Node):
     def _try_cycle(self) -> None:
         """Odometry trigger: run the cycle for the pending odometry once it can be answered."""
         now = self._now()
-        if self.inputs.answerable(now, self.settings.input_timeout,
+        if self.inputs.answer_now(now, self.settings.input_timeout,
                                   follows_path=self.follows_path):
-            self.inputs.pending = False
             self._cycle(dt=None, stamp_ns=self.inputs.odometry_ns, now=now)
 
     def _on_timer(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
         now = now_ns / conv.NANOSECONDS
-        if self.inputs.clock_start is None:
-            self.inputs.clock_start = now
+        self.inputs.clock_read(now)
         if self.settings.trigger == 'timer':
             self._count_overruns(now)
             self._cycle(dt=self.tracker.period, stamp_ns=now_ns, now=now)
@@ -357,9 +204,9 @@ class Controller(FailSafe, Node):
             self._cycle(dt=self.tracker.period, stamp_ns=now_ns, now=now)
 
     def _count_overruns(self, now: float) -> None:
-        """Log, once a second, the control periods the timer missed (too high a rate)."""
+        """Log, once a second of the node clock, the periods the timer missed (too high a rate)."""
         self.overruns.tick(now)
-        missed = self.overruns.report(time.monotonic())
+        missed = self.overruns.report(now)
         if missed is not None:
             self.get_logger().warn(
                 f'missed {missed[0]} of {missed[1]} control periods in the last '
@@ -392,20 +239,19 @@ class Controller(FailSafe, Node):
         out, said = controller_cycle(self.tracker, inputs, self.phases, now, dt,
                                      follows_path=self.follows_path,
                                      frames_differ=self._frames_differ,
-                                     tolerance=self._values['goal_tolerance'],
+                                     tolerance=self.settings.goal_tolerance,
                                      once_at_rest=self.settings.trigger == 'timer')
         for line in said:
             self._say(line)
         answers = self.settings.trigger == 'odometry' and inputs.odometry_ns is not None
         if out is None:
             if answers:   # a lockstep simulator waits for an answer to every odometry message
-                inputs.answered = (inputs.odometry_ns,
-                                   self._publish_command(Twist2D(0.0, 0.0), stamp_ns))
+                inputs.answered_with(self._publish_command(Twist2D(0.0, 0.0), stamp_ns))
             return
         self._report(out.status)
         msg = self._publish_command(out.command, stamp_ns)
         if answers:
-            inputs.answered = (inputs.odometry_ns, msg)
+            inputs.answered_with(msg)
         if out.error is not None:
             self.views.tracked(out, inputs, self.tracker.rmse, self.tracker.actuators)
 
@@ -472,8 +318,8 @@ class Controller(FailSafe, Node):
         self._values, self.settings = values, settings
         # in force from the next cycle on; the tracker keeps what that cycle needs
         self.tracker.reconfigure(settings.law, settings.input_timeout)
-        self.plan.limits = plan_limits(values)          # from the next untimed plan on
-        self.plan.blend_time = values['path.blend_time']
+        self.plan.limits = settings.plan          # from the next untimed plan on
+        self.plan.blend_time = settings.blend_time
         return parameters.result(None)
 
     def stop(self) -> None:

@@ -46,6 +46,7 @@ RECORDED_BY = 'diff_drive_tracking recorder'   # custom_data 'recorded_by' of ou
 DRAIN_IDLE, DRAIN_QUIET = 20, 0.005      # [spins], [s]
 DRAIN_LIMIT = 1.0    # [s] ... or after this long at most
 
+
 def default_output(now: Optional[datetime] = None) -> Path:
     """Return ``bags/rosbag2_YYYY_MM_DD-HH_MM_SS``, rosbag2's default name, under bags/."""
     now = now or datetime.now()

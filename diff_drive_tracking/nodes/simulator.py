@@ -51,30 +51,26 @@ from dataclasses import replace
 import time
 from typing import Dict, List, Optional
 
-from geometry_msgs.msg import PoseWithCovarianceStamped, Twist, TwistStamped
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from . import parameters
 from .node_main import run
 from .parameters import ParameterError
+from .simulated_base import Base
 from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario
 from ..core.model import Pose2D, Twist2D
 from ..core.parameters import simulator as simulator_parameters
 from ..core.parameters.simulator import Settings, SPECS
 from ..core.physics import mujoco_version
-from ..core.robot import PoseFix, SimulatedRobot, VARIANCE_FLOOR
+from ..core.robot import PoseFix, SimulatedRobot
 
 SAME_INSTANT = 1e-9   # [s] a sample of step k describes k periods within this
-
-# a listener that falls behind a fast lockstep run (a loaded machine) loses nothing
-QUEUE = 100
 
 
 def fleet_settings(values: Dict) -> List[Settings]:
@@ -87,35 +83,6 @@ def engine_text(physics) -> str:
     if not physics.physical:
         return 'kinematic base'
     return f'MuJoCo {mujoco_version()} base ({physics.model})'
-
-
-class Base:
-    """One simulated robot on the graph: its robot, its topics and its lockstep step."""
-
-    def __init__(self, node: Node, namespace: str, settings: Settings, cmd_type):
-        self.namespace = namespace
-        self.settings = settings
-        prefix = f'{namespace}/' if namespace else ''
-        self.cmd_sub = node.create_subscription(
-            cmd_type, prefix + 'cmd_vel', lambda msg: node._on_command(self, msg), 10)
-        self.odom_pub = node.create_publisher(Odometry, prefix + 'odom', QUEUE)
-        self.truth_pub = node.create_publisher(Odometry, prefix + 'ground_truth', QUEUE)
-        self.joints_pub = node.create_publisher(JointState, prefix + 'joint_states', QUEUE)
-        physics = settings.robot.physics
-        self.joint_names = (physics.left_joint, physics.right_joint)
-        self.fix_pub = (node.create_publisher(PoseWithCovarianceStamped,
-                                              prefix + 'localization', 10)
-                        if settings.robot.localization.enabled else None)
-        # filled anew for every step (publish copies them out; a resend sends them again)
-        self.odom_msg, self.truth_msg, self.joints_msg = Odometry(), Odometry(), JointState()
-        self.steps = (int(round(settings.duration * settings.odom_rate))
-                      if settings.duration > 0.0 else None)
-        self.command_ns: Optional[int] = None   # real time: receive time of the last command
-        self.timed_out = True
-        self.robot: Optional[SimulatedRobot] = None
-        self.sent: list = []                 # lockstep: this step's messages
-        self.expected_ns: Optional[int] = None   # lockstep: stamp the answer must carry
-        self.answer: Optional[Twist2D] = None    # lockstep: the command for this step
 
 
 class Simulator(Node):
@@ -220,29 +187,11 @@ class Simulator(Node):
         """Return the (first) robot's true body twist."""
         return self.robot.state.twist
 
-    def _messages(self, base: Base, reading, origin_ns: int):
-        """Return (publisher, message) pairs for a reading delivered by ``base``."""
-        frames = {'frame_id': self._values['frame_id'],
-                  'child_frame_id': self._values['child_frame_id']}
-        if isinstance(reading, PoseFix):
-            fix = PoseWithCovarianceStamped()
-            conv.fill_pose_with_covariance(
-                fix, stamp_ns=origin_ns + conv.seconds_to_nanoseconds(reading.stamp),
-                frame_id=frames['frame_id'], pose=reading.pose, variance=reading.variance)
-            return [(base.fix_pub, fix)]
-        odom, truth, joints = base.odom_msg, base.truth_msg, base.joints_msg
-        sample_ns = origin_ns + conv.seconds_to_nanoseconds(reading.sample_time)
-        offset_ns = conv.seconds_to_nanoseconds(reading.stamp - reading.sample_time)
-        conv.fill_odometry(odom, stamp_ns=sample_ns + offset_ns, pose=reading.pose,
-                           twist=reading.twist, pose_variance=reading.pose_variance,
-                           twist_variance=reading.twist_variance, **frames)
-        conv.fill_odometry(truth, stamp_ns=sample_ns, pose=reading.truth.pose,
-                           twist=reading.truth.twist, pose_variance=(VARIANCE_FLOOR,) * 3,
-                           twist_variance=(VARIANCE_FLOOR,) * 2, **frames)
-        conv.fill_joint_state(joints, stamp_ns=sample_ns, names=base.joint_names,
-                              positions=reading.truth.angles, velocities=reading.truth.wheels,
-                              efforts=reading.truth.efforts)
-        return [(base.odom_pub, odom), (base.truth_pub, truth), (base.joints_pub, joints)]
+    @property
+    def _frames(self) -> Dict[str, str]:
+        """Return the odometry's frame_id and child_frame_id (REP 105)."""
+        return {'frame_id': self._values['frame_id'],
+                'child_frame_id': self._values['child_frame_id']}
 
     # --- lockstep -------------------------------------------------------------------------
 
@@ -268,7 +217,7 @@ class Simulator(Node):
             base.sent, base.answer = [], None
             for delivered in robot.deliveries(reading.delivery):
                 if isinstance(delivered, PoseFix) or delivered is reading:
-                    base.sent += self._messages(base, delivered, base_ns)
+                    base.sent += base.messages(delivered, base_ns, self._frames)
             base.expected_ns = sample_ns + conv.seconds_to_nanoseconds(
                 reading.stamp - reading.sample_time)
             # the stamps of odometry and truth are those of the integer step
@@ -381,7 +330,7 @@ class Simulator(Node):
             base.timed_out = stale
             base.robot.advance_to(t)
             for reading in base.robot.deliveries(t):
-                for publisher, msg in self._messages(base, reading, self._origin_ns):
+                for publisher, msg in base.messages(reading, self._origin_ns, self._frames):
                     publisher.publish(msg)
 
     # --- inputs ---------------------------------------------------------------------------

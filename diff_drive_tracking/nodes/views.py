@@ -27,6 +27,7 @@ from ..boundary import conversions as conv
 from ..core.inputs import Inputs
 from ..core.metrics import RunningRmse
 from ..core.model import Pose2D
+from ..core.parameters.controller import Views as ViewSettings
 from ..core.supervision import CycleTimes, Status
 from ..core.tracker import CycleOutput
 
@@ -34,14 +35,13 @@ from ..core.tracker import CycleOutput
 class Views:
     """The controller's views and diagnostics, on ``node``'s publishers and timers."""
 
-    def __init__(self, node: Node, guard: Callable, values: Dict, inputs: Inputs):
+    def __init__(self, node: Node, guard: Callable, settings: ViewSettings, inputs: Inputs):
         """
         Create the publishers and timers.
 
         :param guard: wraps each timer callback (the node's :meth:`~.guarded.FailSafe.guard`)
         :param inputs: the node's inputs, whose frames the views are drawn in
-        :param values: the node's parameter values (visualization_rate,
-            driven_path_length, diagnostics_period)
+        :param settings: how many poses the driven path keeps, and how often it is drawn
         """
         self._node = node
         self._error_pub = node.create_publisher(Float64MultiArray, 'tracking_error', 10)
@@ -50,13 +50,13 @@ class Views:
         self._error_pose = PoseStamped()
         self.last: Optional[Tuple[int, Pose2D, float, float]] = None   # last tracked cycle
         self._shown: Optional[int] = None                # stamp of the last one shown
-        self._driven: Deque[PoseStamped] = deque(maxlen=values['driven_path_length'])
+        self._driven: Deque[PoseStamped] = deque(maxlen=settings.driven_path_length)
         self._driven_pub = self._markers_pub = None
         self._frames = inputs.frames     # the node's, kept up to date by its callbacks
-        if values['visualization_rate'] > 0.0:
+        if settings.visualization_rate > 0.0:
             self._driven_pub = node.create_publisher(Path, 'driven_path', 1)
             self._markers_pub = node.create_publisher(MarkerArray, 'tracking_markers', 1)
-            node.create_timer(1.0 / values['visualization_rate'], guard(self.show))
+            node.create_timer(1.0 / settings.visualization_rate, guard(self.show))
         namespace = node.get_namespace().strip('/')
         self._marker_prefix = f'{namespace}/' if namespace else ''   # robot1/reference
         self._diagnostics_pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)

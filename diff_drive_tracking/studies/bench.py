@@ -341,24 +341,9 @@ def answers(answerer: str, rate: float, seconds: float,
     # the SingleThreadedExecutor hands a callback of two arguments the message's info
     executor = make_executor(context, events=False)
     executor.add_node(listener)
-    ros = ['--ros-args', '--log-level', 'error']
-    commands_line = {
-        'simulator': [*ros, '-p', f'physics_rate:={rate}', '-p', f'odom_rate:={rate}',
-                      '-p', 'cmd_vel_stamped:=true'],
-        'trajectory_publisher': [*ros, '-p', f'duration:={seconds + START_TIMEOUT}'],
-        'controller': [*ros, '-p', 'trigger:=odometry', '-p', 'reference_source:=path',
-                       '-p', 'cmd_vel_stamped:=true', '-p', f'control_rate:={rate}'],
-    }
-    names = ['simulator'] + (['trajectory_publisher', 'controller']
-                             if answerer == 'controller' else [])
     started = []
     try:
-        for name in names:
-            code = NODE.format(module=name)
-            started.append(_start(log_dir / f'{name}.log',
-                                  [sys.executable, '-c', code, *commands_line[name]]))
-        if answerer == 'relay':
-            started.append(_start(log_dir / 'relay.log', [sys.executable, '-c', RELAY, *ros]))
+        started = _start_answering(answerer, rate, seconds, log_dir)
         deadline = time.monotonic() + START_TIMEOUT
         while not heard['cmd_vel'] and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
@@ -377,6 +362,39 @@ def answers(answerer: str, rate: float, seconds: float,
         executor.shutdown()
         listener.destroy_node()
         end_context(context)
+    return _answered(heard, first, last)
+
+
+def _start_answering(answerer: str, rate: float, seconds: float,
+                     log_dir: Path) -> List[subprocess.Popen]:
+    """Start the base and the answerer (with its reference, for the controller)."""
+    ros = ['--ros-args', '--log-level', 'error']
+    commands_line = {
+        'simulator': [*ros, '-p', f'physics_rate:={rate}', '-p', f'odom_rate:={rate}',
+                      '-p', 'cmd_vel_stamped:=true'],
+        'trajectory_publisher': [*ros, '-p', f'duration:={seconds + START_TIMEOUT}'],
+        'controller': [*ros, '-p', 'trigger:=odometry', '-p', 'reference_source:=path',
+                       '-p', 'cmd_vel_stamped:=true', '-p', f'control_rate:={rate}'],
+    }
+    names = ['simulator'] + (['trajectory_publisher', 'controller']
+                             if answerer == 'controller' else [])
+    started = []
+    try:
+        for name in names:
+            code = NODE.format(module=name)
+            started.append(_start(log_dir / f'{name}.log',
+                                  [sys.executable, '-c', code, *commands_line[name]]))
+        if answerer == 'relay':
+            started.append(_start(log_dir / 'relay.log', [sys.executable, '-c', RELAY, *ros]))
+    except BaseException:
+        stop_processes(started)
+        raise
+    return started
+
+
+def _answered(heard: Dict[str, List[Tuple[int, bytes]]], first: int,
+              last: int) -> Tuple[float, List[float]]:
+    """Return the share of the odometry heard in [first, last) answered, and the latencies."""
     stamps = {topic: [(arrival, conv.header_stamp_nanoseconds(
                           bag.deserialize(data, bag.type_name(kind))))
                       for arrival, data in heard[topic]]
@@ -496,8 +514,6 @@ def run_bench(repeats: int = 3, quick: bool = False,
               progress: Optional[Callable[[str], None]] = None) -> List[Figure]:
     """Measure every figure ``repeats`` times; ``progress`` gets each line as it is done."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    short, long = (3.0, 30.0) if quick else (30.0, 600.0)
-    cycles = 200 if quick else 2000
     figures: List[Figure] = []
 
     def add(figure: Figure) -> None:
@@ -506,34 +522,53 @@ def run_bench(repeats: int = 3, quick: bool = False,
             progress(figure.line())
 
     with tempfile.TemporaryDirectory() as directory:
-        times = {}
-        for seconds in (short, long):
-            path = Path(directory) / f'run_{seconds:g}'
-            count = write_run(path, seconds)
-            analyze_bag(path)    # warm up: rosbags builds its decoders on first use
-            runs = repeated(repeats, lambda: seconds_of(lambda: analyze_bag(path)))
-            floors = repeated(repeats, lambda: seconds_of(lambda: mcap_floor(path)))
-            times[seconds] = statistics.median(runs)
-            add(Figure(f'analysis of a {seconds:g} s bag ({count} messages)', 'k msg/s',
-                       tuple(count / t / 1e3 for t in runs), 'mcap reader',
-                       tuple(count / t / 1e3 for t in floors)))
-        add(Figure(f'analysis: {long / short:g}x the bag takes', 'x the time',
-                   (times[long] / times[short],)))
-        scenario = lockstep_scenario(directory, 100.0, 3.0 if quick else None)
-        steps = int(round(load_scenario(scenario).duration * 100.0)) + 1
-        for record in (False, True):
-            rates = []
-            for k in range(repeats):
-                bag_path = Path(directory) / f'lockstep_{record}_{k}' if record else None
-                run = run_in_process(scenario, log_level='error', bag_path=bag_path)
-                rates.append(run.steps / run.wall_time)
-            floors = repeated(repeats, lambda: ping_pong(steps))
-            add(Figure(f'lockstep at 100 Hz, {steps} steps' + (', recorded' if record else ''),
-                       'steps/s', tuple(rates), 'ping-pong', floors))
-        scenario = lockstep_scenario(directory, 50.0, 3.0 if quick else None)
-        add(Figure('lockstep across processes, paper_circle at 50 Hz', 'steps/s',
-                   repeated(repeats, lambda: lockstep_across_processes(scenario,
-                                                                       Path(directory)))))
+        _analysis_figures(add, repeats, quick, Path(directory))
+        _lockstep_figures(add, repeats, quick, Path(directory))
+    _offline_figures(add, repeats, quick)
+    with tempfile.TemporaryDirectory() as directory:
+        _answer_figures(add, repeats, quick, Path(directory))
+    _node_figures(add, repeats, quick)
+    return figures
+
+
+def _analysis_figures(add, repeats: int, quick: bool, directory: Path) -> None:
+    """Measure the analysis of a short and a long bag, against the mcap library reading it."""
+    short, long = (3.0, 30.0) if quick else (30.0, 600.0)
+    times = {}
+    for seconds in (short, long):
+        path = directory / f'run_{seconds:g}'
+        count = write_run(path, seconds)
+        analyze_bag(path)    # warm up: rosbags builds its decoders on first use
+        runs = repeated(repeats, lambda: seconds_of(lambda: analyze_bag(path)))
+        floors = repeated(repeats, lambda: seconds_of(lambda: mcap_floor(path)))
+        times[seconds] = statistics.median(runs)
+        add(Figure(f'analysis of a {seconds:g} s bag ({count} messages)', 'k msg/s',
+                   tuple(count / t / 1e3 for t in runs), 'mcap reader',
+                   tuple(count / t / 1e3 for t in floors)))
+    add(Figure(f'analysis: {long / short:g}x the bag takes', 'x the time',
+               (times[long] / times[short],)))
+
+
+def _lockstep_figures(add, repeats: int, quick: bool, directory: Path) -> None:
+    """Measure lockstep in one process (with and without a recorder) and across processes."""
+    scenario = lockstep_scenario(str(directory), 100.0, 3.0 if quick else None)
+    steps = int(round(load_scenario(scenario).duration * 100.0)) + 1
+    for record in (False, True):
+        rates = []
+        for k in range(repeats):
+            bag_path = directory / f'lockstep_{record}_{k}' if record else None
+            run = run_in_process(scenario, log_level='error', bag_path=bag_path)
+            rates.append(run.steps / run.wall_time)
+        floors = repeated(repeats, lambda: ping_pong(steps))
+        add(Figure(f'lockstep at 100 Hz, {steps} steps' + (', recorded' if record else ''),
+                   'steps/s', tuple(rates), 'ping-pong', floors))
+    scenario = lockstep_scenario(str(directory), 50.0, 3.0 if quick else None)
+    add(Figure('lockstep across processes, paper_circle at 50 Hz', 'steps/s',
+               repeated(repeats, lambda: lockstep_across_processes(scenario, directory))))
+
+
+def _offline_figures(add, repeats: int, quick: bool) -> None:
+    """Measure the core's cycle, the offline and batch runners, and a physics base."""
     for name in ('paper_circle', 'slipping_base'):
         add(Figure(f'Tracker.step, {name}', 'us',
                    repeated(repeats, lambda: core_cycle(name) * 1e6)))
@@ -551,20 +586,27 @@ def run_bench(repeats: int = 3, quick: bool = False,
                f'{physical.physics_rate:g} Hz', 'k steps/s',
                repeated(repeats, lambda: offline_rate(physical, 1) / 1e3), 'mj_step alone',
                repeated(repeats, lambda: engine_rate(physical) / 1e3)))
-    with tempfile.TemporaryDirectory() as directory:
-        seconds = 2.0 if quick else 10.0
-        for rate in (ANSWER_RATE,):
-            runs = {who: [answers(who, rate, seconds, Path(directory)) for _ in range(repeats)]
-                    for who in ('controller', 'relay')}
-            shares = {who: tuple(100.0 * share for share, _ in found)
-                      for who, found in runs.items()}
-            add(Figure(f'odometry answered across processes, {rate:g} Hz', '%',
-                       shares['controller'], 'relay', shares['relay']))
-            for share in (0.5, 0.99):
-                late = {who: tuple(1e3 * nearest_rank(latencies, share) for _, latencies in found)
-                        for who, found in runs.items()}
-                add(Figure(f'answer latency, p{100 * share:g}, {rate:g} Hz', 'ms',
-                           late['controller'], 'relay', late['relay']))
+
+
+def _answer_figures(add, repeats: int, quick: bool, directory: Path) -> None:
+    """Measure the odometry answered and the latency across processes, against a relay."""
+    seconds = 2.0 if quick else 10.0
+    rate = ANSWER_RATE
+    runs = {who: [answers(who, rate, seconds, directory) for _ in range(repeats)]
+            for who in ('controller', 'relay')}
+    shares = {who: tuple(100.0 * share for share, _ in found) for who, found in runs.items()}
+    add(Figure(f'odometry answered across processes, {rate:g} Hz', '%',
+               shares['controller'], 'relay', shares['relay']))
+    for share in (0.5, 0.99):
+        late = {who: tuple(1e3 * nearest_rank(latencies, share) for _, latencies in found)
+                for who, found in runs.items()}
+        add(Figure(f'answer latency, p{100 * share:g}, {rate:g} Hz', 'ms',
+                   late['controller'], 'relay', late['relay']))
+
+
+def _node_figures(add, repeats: int, quick: bool) -> None:
+    """Measure the controller node's CPU per cycle, against a relay node's."""
+    cycles = 200 if quick else 2000
     context = init_context('error')
     try:
         relay = [node_cycle(context, lambda c: Relay(context=c), cycles)[0] * 1e6
@@ -576,4 +618,3 @@ def run_bench(repeats: int = 3, quick: bool = False,
             add(Figure(f'node cycle (CPU), {label}', 'us', tuple(cpu), 'relay', tuple(relay)))
     finally:
         end_context(context)
-    return figures

@@ -165,21 +165,7 @@ def document(seed: int, index: int, kind: str = 'robust') -> Dict[str, object]:
         raise ValueError(msg)
     rng = np.random.default_rng([seed, FAMILY_STREAM, index])
     trajectory, duration = _trajectory(rng)
-    disturbances: List[Dict[str, object]] = [
-        {'type': 'model_uncertainty', 'start': 0.0,
-         'wheel_radius_scale': float(rng.uniform(0.88, 1.08)),
-         'track_width_scale': float(rng.uniform(0.85, 1.15))}]
-    for _ in range(int(rng.integers(0, 3))):
-        size, bearing = float(rng.uniform(0.05, 0.3)), float(rng.uniform(-math.pi, math.pi))
-        disturbances.append({'type': 'pose_kick',
-                             'time': float(rng.uniform(0.2, 0.6)) * duration,
-                             'x': size * math.cos(bearing), 'y': size * math.sin(bearing),
-                             'theta': float(rng.uniform(-0.3, 0.3))})
-    if rng.uniform() < 0.5:
-        disturbances.append({'type': 'velocity', 'start': float(rng.uniform(0.2, 0.6)) * duration,
-                             'duration': float(rng.uniform(0.5, 1.0)),
-                             'linear': float(rng.uniform(-0.1, 0.1)),
-                             'angular': float(rng.uniform(-0.5, 0.5))})
+    disturbances = _robust_disturbances(rng, duration)
     actuators: Dict[str, float] = {'time_constant': float(rng.uniform(0.0, 0.1))}
     if rng.uniform() < 0.2:
         actuators['dead_time'] = float(rng.uniform(0.01, 0.05))
@@ -192,25 +178,7 @@ def document(seed: int, index: int, kind: str = 'robust') -> Dict[str, object]:
         data['localization'] = {'rate': float(rng.uniform(5.0, 20.0)),
                                 'latency': float(rng.uniform(0.0, 0.2)),
                                 'position_std': 0.003, 'heading_std': 0.003}
-    initial: Dict[str, float] = {'speed': 0.0}
-    start = rng.uniform()
-    if start < 1.0 / 3.0 and trajectory['type'] != 'line':
-        # a late start: the reference has run ``late`` seconds when the robot starts where
-        # it began (the phase moves the reference ahead, the robot stays at phase 0)
-        late = float(rng.uniform(0.5, 1.5))
-        sample = scenario_from_dict({'name': 'x', 'trajectory': trajectory, 'duration': 1.0,
-                                     'control_rate': CONTROL_RATE},
-                                    source='family').trajectory.sample(0.0)
-        # phi = phase + w t turns the way of ``direction``: the phase goes that way too
-        turn = -1.0 if trajectory.get('direction') == 'cw' else 1.0
-        trajectory['phase'] = turn * 2.0 * math.pi * late / trajectory['period']
-        initial.update(x=float(sample.x), y=float(sample.y), theta=float(sample.heading))
-    elif start < 2.0 / 3.0:
-        distance = float(rng.uniform(0.1, 0.5))
-        bearing = float(rng.uniform(-math.pi, math.pi))
-        initial.update(offset_x=distance * math.cos(bearing),
-                       offset_y=distance * math.sin(bearing),
-                       turn=float(rng.uniform(-math.pi, math.pi)))
+    initial = _robust_start(rng, trajectory)
     noise = {'position_std': float(rng.uniform(0.0005, 0.003)),
              'heading_std': float(rng.uniform(0.0005, 0.003))}
     name = member_name(seed, index)
@@ -231,6 +199,54 @@ def document(seed: int, index: int, kind: str = 'robust') -> Dict[str, object]:
                        theta=start_pose.theta + offset['turn'])
     data['initial'] = initial
     return data
+
+
+def _robust_disturbances(rng: np.random.Generator, duration: float) -> List[Dict[str, object]]:
+    """Return a wrong model, zero to two kicks and maybe a push, drawn from ``rng``."""
+    disturbances: List[Dict[str, object]] = [
+        {'type': 'model_uncertainty', 'start': 0.0,
+         'wheel_radius_scale': float(rng.uniform(0.88, 1.08)),
+         'track_width_scale': float(rng.uniform(0.85, 1.15))}]
+    for _ in range(int(rng.integers(0, 3))):
+        size, bearing = float(rng.uniform(0.05, 0.3)), float(rng.uniform(-math.pi, math.pi))
+        disturbances.append({'type': 'pose_kick',
+                             'time': float(rng.uniform(0.2, 0.6)) * duration,
+                             'x': size * math.cos(bearing), 'y': size * math.sin(bearing),
+                             'theta': float(rng.uniform(-0.3, 0.3))})
+    if rng.uniform() < 0.5:
+        disturbances.append({'type': 'velocity', 'start': float(rng.uniform(0.2, 0.6)) * duration,
+                             'duration': float(rng.uniform(0.5, 1.0)),
+                             'linear': float(rng.uniform(-0.1, 0.1)),
+                             'angular': float(rng.uniform(-0.5, 0.5))})
+    return disturbances
+
+
+def _robust_start(rng: np.random.Generator, trajectory: Dict[str, object]) -> Dict[str, float]:
+    """
+    Return how the robot starts: on the reference, late, or off it (offset and turn).
+
+    A late start sets the trajectory's phase: the reference has run 0.5 to 1.5 s when the
+    robot starts where it began.
+    """
+    initial: Dict[str, float] = {'speed': 0.0}
+    start = rng.uniform()
+    if start < 1.0 / 3.0 and trajectory['type'] != 'line':
+        # the phase moves the reference ahead, the robot stays at phase 0
+        late = float(rng.uniform(0.5, 1.5))
+        sample = scenario_from_dict({'name': 'x', 'trajectory': trajectory, 'duration': 1.0,
+                                     'control_rate': CONTROL_RATE},
+                                    source='family').trajectory.sample(0.0)
+        # phi = phase + w t turns the way of ``direction``: the phase goes that way too
+        turn = -1.0 if trajectory.get('direction') == 'cw' else 1.0
+        trajectory['phase'] = turn * 2.0 * math.pi * late / trajectory['period']
+        initial.update(x=float(sample.x), y=float(sample.y), theta=float(sample.heading))
+    elif start < 2.0 / 3.0:
+        distance = float(rng.uniform(0.1, 0.5))
+        bearing = float(rng.uniform(-math.pi, math.pi))
+        initial.update(offset_x=distance * math.cos(bearing),
+                       offset_y=distance * math.sin(bearing),
+                       turn=float(rng.uniform(-math.pi, math.pi)))
+    return initial
 
 
 def _lagging_document(seed: int, index: int) -> Dict[str, object]:

@@ -35,6 +35,29 @@ class FleetRun:
     wall_time: float    # [s] the lockstep loop, all robots together
 
 
+def _fleet_scenarios(scenarios: Sequence[Union[str, Path]]):
+    """Return the robots' scenario paths and scenarios (ScenarioError: rates differ)."""
+    if not scenarios:
+        raise ScenarioError('a fleet needs at least one scenario')
+    paths = [find_scenario(name) for name in scenarios]
+    loaded = [load_scenario(path) for path in paths]
+    rates = sorted({s.control_rate for s in loaded})
+    if len(rates) > 1:
+        msg = ('a fleet steps together under one clock: its scenarios need one control '
+               f'rate, got {", ".join(f"{r:g}" for r in rates)} Hz')
+        raise ScenarioError(msg)
+    return paths, loaded
+
+
+def _check_bags_free(directory: Path, namespaces: Sequence[str]) -> None:
+    """Raise BagError if a robot's bag exists already."""
+    for namespace in namespaces:
+        if (directory / namespace).exists():
+            msg = (f'bag {str(directory / namespace)!r} exists already; '
+                   'choose another directory or remove it')
+            raise BagError(msg)
+
+
 def run_fleet(scenarios: Sequence[Union[str, Path]], *, timeout: float = 600.0,
               bag_directory: Optional[Union[str, Path]] = None, events_executor: bool = True,
               should_stop: Optional[Callable[[], bool]] = None, log_level: str = 'warn',
@@ -50,23 +73,11 @@ def run_fleet(scenarios: Sequence[Union[str, Path]], *, timeout: float = 600.0,
     :raises ScenarioError: if a scenario cannot be loaded or the rates differ
     :raises BagError: if a robot's bag exists already
     """
-    if not scenarios:
-        raise ScenarioError('a fleet needs at least one scenario')
-    paths = [find_scenario(name) for name in scenarios]
-    loaded = [load_scenario(path) for path in paths]
-    rates = sorted({s.control_rate for s in loaded})
-    if len(rates) > 1:
-        msg = ('a fleet steps together under one clock: its scenarios need one control '
-               f'rate, got {", ".join(f"{r:g}" for r in rates)} Hz')
-        raise ScenarioError(msg)
+    paths, loaded = _fleet_scenarios(scenarios)
     namespaces = [robot_namespace(k) for k in range(len(paths))]
     recording = bag_directory is not None
     if recording:
-        for namespace in namespaces:
-            if (Path(bag_directory) / namespace).exists():
-                msg = (f'bag {str(Path(bag_directory) / namespace)!r} exists already; '
-                       'choose another directory or remove it')
-                raise BagError(msg)
+        _check_bags_free(Path(bag_directory), namespaces)
     with Graph(log_level=log_level, domain_id=domain_id,
                events_executor=events_executor) as graph:
         loops = [graph.add_loop(path, scenario, node_parameters(path, scenario, lockstep=True),

@@ -379,16 +379,9 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
     :return: the command to hold for the next period and the new integrator state
     :raises ValueError: on a non-finite input or a non-positive dt
     """
-    x, y, theta = pose = measured.pose
+    _check_step(measured, reference, v_integrated, dt)
+    x, y, theta = measured.pose
     v = measured.v
-    if not (all(map(math.isfinite, pose)) and all(map(math.isfinite, reference)) and
-            math.isfinite(v) and math.isfinite(v_integrated) and math.isfinite(dt)):
-        msg = 'control_step got a non-finite value in the state, reference or time step'
-        raise ValueError(msg)
-    if dt <= 0.0:
-        msg = f'dt must be > 0 s, got {dt!r}'
-        raise ValueError(msg)
-
     c, s = math.cos(theta), math.sin(theta)
     u1, u2 = _input(config, x, y, v, c, s, reference, extra)
     # zero-speed guard: eq. (16) divides by v; below the floor the inverse follows the
@@ -418,6 +411,28 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
             turn -= math.copysign(2.0 * math.pi, turn)           # the way U points
         omega = math.hypot(u1, u2) / floor * turn
         guarded = True
+    v, limited_omega, saturated = _limited(config, v, omega, guarded)
+    saturated = saturated or limited_vdot != vdot or v != unlimited_v
+    # back-calculation: the integrator holds what is sent, and vdot says how it moved
+    rate = limited_vdot if v == unlimited_v else (v - v_integrated) / dt
+    return ControlOutput(Twist2D(v, limited_omega), v, rate, (u1, u2), saturated)
+
+
+def _check_step(measured: MeasuredState, reference: ReferenceSample, v_integrated: float,
+                dt: float) -> None:
+    """Raise ValueError unless the state, the reference and dt are finite and dt > 0."""
+    if not (all(map(math.isfinite, measured.pose)) and all(map(math.isfinite, reference)) and
+            math.isfinite(measured.v) and math.isfinite(v_integrated) and math.isfinite(dt)):
+        msg = 'control_step got a non-finite value in the state, reference or time step'
+        raise ValueError(msg)
+    if dt <= 0.0:
+        msg = f'dt must be > 0 s, got {dt!r}'
+        raise ValueError(msg)
+
+
+def _limited(config: ControllerConfig, v: float, omega: float,
+             guarded: bool) -> Tuple[float, float, bool]:
+    """Return (v, omega) within the speed, yaw-rate and wheel limits, and whether cut."""
     if config.saturation == 'curvature':
         # one factor for v and omega keeps the curvature; the wheels' limit included.
         # Below the floor omega is the guard's heading loop, no arc: it and v are clamped
@@ -428,17 +443,12 @@ def control_step(config: ControllerConfig, measured: MeasuredState,
             turning = clamp(omega, config.max_angular_speed)
         scale = limit_scale(Twist2D(v, turning), config.max_linear_speed,
                             config.max_angular_speed, config.geometry)
-        v, limited_omega = v * scale, turning * scale
-        saturated = scale < 1.0 or turning != omega
-    else:
-        # the paper's: the integrated speed (anti-windup), then the yaw rate, each alone
-        v = clamp(v, config.max_linear_speed)
-        limited_omega = clamp(omega, config.max_angular_speed)
-        saturated = v != unlimited_v or limited_omega != omega
-    saturated = saturated or limited_vdot != vdot or v != unlimited_v
-    # back-calculation: the integrator holds what is sent, and vdot says how it moved
-    rate = limited_vdot if v == unlimited_v else (v - v_integrated) / dt
-    return ControlOutput(Twist2D(v, limited_omega), v, rate, (u1, u2), saturated)
+        return v * scale, turning * scale, scale < 1.0 or turning != omega
+    # the paper's: the integrated speed (anti-windup), then the yaw rate, each alone
+    unlimited_v = v
+    v = clamp(v, config.max_linear_speed)
+    limited_omega = clamp(omega, config.max_angular_speed)
+    return v, limited_omega, v != unlimited_v or limited_omega != omega
 
 
 class Memory(NamedTuple):
@@ -537,10 +547,9 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
 
     :param config: variant, guard, limits and integral time, shared by the runs
     :param gains: (k1, k2, k3, k4) of eq. (13), each a scalar or one entry per run
-    :param x: the law's state (pose and speed), one entry per run
+    :param x: the law's state (x, y, theta and v: pose and speed), one entry per run
     :param reference: the reference at the same instant, scalar fields (shared)
-    :param memory: the runs' memories
-    :param dt: the control period [s]
+    :param memory: the runs' memories; dt: the control period [s]
     :return: v [m/s], omega [rad/s] and the new memories
     """
     k1, k2, k3, k4 = gains
@@ -548,20 +557,8 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
     along, cross, heading = memory.integral_along, memory.integral_cross, memory.heading
     integral = config.integral_gain != 0.0 and config.law.uses_feedback
     if integral:
-        if math.hypot(reference.vx, reference.vy) > MOVING:
-            heading = np.full_like(x, math.atan2(reference.vy, reference.vx))
-        cos_h, sin_h = np.cos(heading), np.sin(heading)
-        ex, ey = reference.x - x, reference.y - y
-        rate = np.hypot(reference.vx - v * np.cos(theta), reference.vy - v * np.sin(theta))
-        near = np.hypot(ex, ey) + rate / np.sqrt(np.minimum(k1, k3)) <= config.integral_band
-        free = ~memory.saturated & near
-        along = np.where(free, along + (ex * cos_h + ey * sin_h) * dt, along)
-        cross = np.where(free, cross + (-ex * sin_h + ey * cos_h) * dt, cross)
-        ki = np.minimum(k1, k3) / config.integral_time     # integral_gain, per run
-        bound = config.integral_limit / ki
-        along, cross = clamp_batch(along, bound), clamp_batch(cross, bound)
-        a_along, a_cross = ki * along, ki * cross
-        extra = (a_along * cos_h - a_cross * sin_h, a_along * sin_h + a_cross * cos_h)
+        extra, along, cross, heading = _integral_batch(config, k1, k3, x, y, theta, v,
+                                                       reference, memory, dt)
     # U of eq. (12), as control_input
     u1 = u2 = 0.0
     if config.law.uses_feedforward:
@@ -594,19 +591,42 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x: np.nd
         turn = np.where(other_way, turn - np.copysign(2.0 * math.pi, turn), turn)
         omega = np.where(opposed, np.hypot(u1, u2) / floor * turn, omega)
         guarded = guarded | opposed
+    command_v, command_omega, saturated = _limited_batch(config, command_v, omega, guarded)
+    saturated = saturated | (limited_vdot != vdot) | (command_v != unlimited_v)
+    return command_v, command_omega, BatchMemory(command_v, along, cross, heading, saturated)
+
+
+def _integral_batch(config: ControllerConfig, k1, k3, x, y, theta, v,
+                    reference: ReferenceSample, memory: 'BatchMemory', dt: float):
+    """Return the integral action's term and its new state, as FeedforwardFeedback.step."""
+    along, cross, heading = memory.integral_along, memory.integral_cross, memory.heading
+    if math.hypot(reference.vx, reference.vy) > MOVING:
+        heading = np.full_like(x, math.atan2(reference.vy, reference.vx))
+    cos_h, sin_h = np.cos(heading), np.sin(heading)
+    ex, ey = reference.x - x, reference.y - y
+    rate = np.hypot(reference.vx - v * np.cos(theta), reference.vy - v * np.sin(theta))
+    near = np.hypot(ex, ey) + rate / np.sqrt(np.minimum(k1, k3)) <= config.integral_band
+    free = ~memory.saturated & near
+    along = np.where(free, along + (ex * cos_h + ey * sin_h) * dt, along)
+    cross = np.where(free, cross + (-ex * sin_h + ey * cos_h) * dt, cross)
+    ki = np.minimum(k1, k3) / config.integral_time     # integral_gain, per run
+    bound = config.integral_limit / ki
+    along, cross = clamp_batch(along, bound), clamp_batch(cross, bound)
+    a_along, a_cross = ki * along, ki * cross
+    extra = (a_along * cos_h - a_cross * sin_h, a_along * sin_h + a_cross * cos_h)
+    return extra, along, cross, heading
+
+
+def _limited_batch(config: ControllerConfig, command_v, omega, guarded):
+    """Return (v, omega) within the limits and whether cut, per run, as :func:`_limited`."""
     if config.saturation == 'curvature':
         command_v = np.where(guarded, clamp_batch(command_v, config.max_linear_speed),
                              command_v)
         turning = np.where(guarded, clamp_batch(omega, config.max_angular_speed), omega)
         scale = limit_scale_batch(command_v, turning, config.max_linear_speed,
                                   config.max_angular_speed, config.geometry)
-        command_v, command_omega = command_v * scale, turning * scale
-        saturated = (scale < 1.0) | (turning != omega)
-    else:
-        command_v = clamp_batch(command_v, config.max_linear_speed)
-        command_omega = clamp_batch(omega, config.max_angular_speed)
-        saturated = (command_v != unlimited_v) | (command_omega != omega)
-    saturated = saturated | (limited_vdot != vdot) | (command_v != unlimited_v)
-    if not integral:
-        along, cross, heading = memory.integral_along, memory.integral_cross, memory.heading
-    return command_v, command_omega, BatchMemory(command_v, along, cross, heading, saturated)
+        return command_v * scale, turning * scale, (scale < 1.0) | (turning != omega)
+    unlimited_v = command_v
+    command_v = clamp_batch(command_v, config.max_linear_speed)
+    command_omega = clamp_batch(omega, config.max_angular_speed)
+    return command_v, command_omega, (command_v != unlimited_v) | (command_omega != omega)

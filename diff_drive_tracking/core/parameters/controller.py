@@ -280,6 +280,15 @@ ESTIMATOR_TUNING = ('scale_drift', 'initial_scale_std', 'pose_std', 'heading_std
 
 
 @dataclass(frozen=True)
+class Views:
+    """What the node shows besides its command: its views and its diagnostics."""
+
+    visualization_rate: float    # [Hz] driven_path and tracking_markers; 0: off
+    driven_path_length: int      # poses kept in driven_path
+    diagnostics_period: float    # [s] the status on /diagnostics
+
+
+@dataclass(frozen=True)
 class Settings:
     """The controller node's parameters as one typed object."""
 
@@ -289,6 +298,12 @@ class Settings:
     input_timeout: float
     cmd_vel_stamped: bool
     base_frame_id: str
+    follows_path: bool            # reference_source path: follow a plan
+    plan: PlanLimits              # the time law of untimed plans
+    blend_time: float             # [s] a new plan takes over in this long
+    goal_tolerance: float         # [m] at rest within it: the goal
+    odometry_reliability: str     # QoS of the odometry readers
+    views: Views
 
 
 def settings_from(values: Dict) -> Settings:
@@ -330,7 +345,13 @@ def settings_from(values: Dict) -> Settings:
                f"{MIN_VISUALIZATION_RATE:g}, got {values['visualization_rate']!r}")
         raise ParameterError(msg)
     return Settings(law, values['control_rate'], values['trigger'], values['input_timeout'],
-                    values['cmd_vel_stamped'], values['base_frame_id'])
+                    values['cmd_vel_stamped'], values['base_frame_id'],
+                    follows_path=values['reference_source'] == 'path',
+                    plan=plan_limits(values), blend_time=values['path.blend_time'],
+                    goal_tolerance=values['goal_tolerance'],
+                    odometry_reliability=values['odometry_reliability'],
+                    views=Views(values['visualization_rate'], values['driven_path_length'],
+                                values['diagnostics_period']))
 
 
 def plan_limits(values: Dict) -> PlanLimits:

@@ -142,9 +142,8 @@ class Identification:
         # the yaw rate's steps and chirp about the loop's, at the middle speed
         cruise = centre
         base_rate = cruise * curvature
-        rate_room = MARGIN * min(self.max_yaw_rate, (self.max_speed - cruise) / half_track) \
-            - base_rate
-        rate_room = max(rate_room, 0.0)
+        rate_room = max(MARGIN * min(self.max_yaw_rate, (self.max_speed - cruise) / half_track)
+                        - base_rate, 0.0)
         yaw_accel = MARGIN * self.max_angular_acceleration
         extra = 0.0
         for level in YAW_LEVELS:

@@ -255,6 +255,47 @@ class SampledReference:
         return ReferenceSample(t, *values, direction, rest)
 
 
+def _distinct_places(points: List[TimedPoint], spacing: float) -> List[TimedPoint]:
+    """
+    Return the points without repeated places (a time law stops only at cusps and the end).
+
+    :raises SampleError: on too few points, all at one place, or a path too long to sample
+    """
+    _check_points(points, timed=False)
+    kept = [points[0]]
+    for p in points[1:]:
+        if math.hypot(p.x - kept[-1].x, p.y - kept[-1].y) > SAME_PLACE:
+            kept.append(p)
+    if len(kept) < 2:
+        msg = 'the poses do not go anywhere: every point is at the same place'
+        raise SampleError(msg)
+    length = sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in zip(kept, kept[1:]))
+    if length / spacing > MAX_PROFILE_POINTS:
+        msg = (f'the path is {length / 1e3:.3g} km long; a time law samples it every '
+               f'{spacing:g} m, so at most {MAX_PROFILE_POINTS * spacing / 1e3:g} km')
+        raise SampleError(msg)
+    return kept
+
+
+def _speed_profile(kappa: np.ndarray, ds: np.ndarray, speed0: float, max_speed: float,
+                   max_acceleration: float, max_lateral_acceleration: float,
+                   max_angular_speed: float) -> np.ndarray:
+    """Return the speed at each resampled point of one stretch: limits, then a_max both ways."""
+    limit = np.full(kappa.size, max_speed)
+    curved = np.abs(kappa) > 1e-12
+    limit[curved] = np.minimum(limit[curved], np.minimum(
+        np.sqrt(max_lateral_acceleration / np.abs(kappa[curved])),
+        max_angular_speed / np.abs(kappa[curved])))
+    v = limit.copy()
+    v[0] = min(speed0, limit[0])
+    for i in range(1, v.size):           # forward: accelerate within a_max
+        v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2.0 * max_acceleration * ds[i - 1]))
+    v[-1] = 0.0                          # rest at the end of every stretch
+    for i in reversed(range(v.size - 1)):  # backward: brake within a_max
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2.0 * max_acceleration * ds[i]))
+    return v
+
+
 def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration: float,
              max_lateral_acceleration: float, max_angular_speed: float,
              start_speed: float = 0.0, start_time: float = 0.0,
@@ -279,21 +320,7 @@ def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration
         if not (math.isfinite(value) and value > 0.0):
             msg = f'{name} must be a finite number > 0, got {value!r}'
             raise SampleError(msg)
-    points = [TimedPoint(*p) for p in points]
-    _check_points(points, timed=False)
-    # drop repeated places (a time law has no dwell: it stops only at cusps and the end)
-    kept = [points[0]]
-    for p in points[1:]:
-        if math.hypot(p.x - kept[-1].x, p.y - kept[-1].y) > SAME_PLACE:
-            kept.append(p)
-    if len(kept) < 2:
-        msg = 'the poses do not go anywhere: every point is at the same place'
-        raise SampleError(msg)
-    length = sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in zip(kept, kept[1:]))
-    if length / spacing > MAX_PROFILE_POINTS:
-        msg = (f'the path is {length / 1e3:.3g} km long; a time law samples it every '
-               f'{spacing:g} m, so at most {MAX_PROFILE_POINTS * spacing / 1e3:g} km')
-        raise SampleError(msg)
+    kept = _distinct_places([TimedPoint(*p) for p in points], spacing)
     stretches = _direction_stretches(kept)
     timed: List[TimedPoint] = []
     t = start_time
@@ -301,18 +328,8 @@ def time_law(points: Sequence[TimedPoint], *, max_speed: float, max_acceleration
     for stretch, reverse in stretches:
         xs, ys, kappa = _resample(stretch, spacing, reverse)
         ds = np.hypot(np.diff(xs), np.diff(ys))
-        limit = np.full(xs.size, max_speed)
-        curved = np.abs(kappa) > 1e-12
-        limit[curved] = np.minimum(limit[curved], np.minimum(
-            np.sqrt(max_lateral_acceleration / np.abs(kappa[curved])),
-            max_angular_speed / np.abs(kappa[curved])))
-        v = limit.copy()
-        v[0] = min(speed0, limit[0])
-        for i in range(1, v.size):           # forward: accelerate within a_max
-            v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2.0 * max_acceleration * ds[i - 1]))
-        v[-1] = 0.0                          # rest at the end of every stretch
-        for i in reversed(range(v.size - 1)):  # backward: brake within a_max
-            v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2.0 * max_acceleration * ds[i]))
+        v = _speed_profile(kappa, ds, speed0, max_speed, max_acceleration,
+                           max_lateral_acceleration, max_angular_speed)
         yaw_offset = math.pi if reverse else 0.0
         for i in range(xs.size):
             if i or not timed:
