@@ -13,12 +13,12 @@ laws:
        natural_frequency_y: 4.21784, damping_y: 1.16311}
   ff_fb: {gain_source: poles, natural_frequency_x: 3.77374, damping_x: 1.02005,
           natural_frequency_y: 3.77374, damping_y: 1.02005}
-  kanayama: {kanayama_kx: 4.61163, kanayama_ky: 38.8776, kanayama_kth: 11.0361}
-  pure_pursuit: {lookahead_time: 1.00191}
-  mpc: {mpc_position_weight: 9517.78, mpc_heading_weight: 0.945116,
-        mpc_yaw_rate_weight: 0.993303}
-  rpp: {rpp_desired_linear_vel: 0.275068, rpp_lookahead_time: 3.70112,
-        rpp_min_lookahead_dist: 0.142948}
+  kanayama: {kanayama.kx: 4.61163, kanayama.ky: 38.8776, kanayama.kth: 11.0361}
+  pure_pursuit: {pure_pursuit.lookahead_time: 1.00191}
+  mpc: {mpc.position_weight: 9517.78, mpc.heading_weight: 0.945116,
+        mpc.yaw_rate_weight: 0.993303}
+  rpp: {rpp.desired_linear_vel: 0.275068, rpp.lookahead_time: 3.70112,
+        rpp.min_lookahead_dist: 0.142948}
 suites:
   default:
     - paper_circle          # the paper's circle: pushes at 5 and 20 s, a wider track

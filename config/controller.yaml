@@ -4,10 +4,13 @@
 # edit the schema, not this file; a test holds the two equal.
 /**/controller:   # any namespace (-r __ns:=/robot1); a bare name applies only at the root
   ros__parameters:
-    # Which terms of eq. (12): ff (feedforward only), fb (feedback only) or ff_fb (both), or a peer
-    #   law: kanayama (Kanayama et al. 1990), pure_pursuit, mpc (linear time-varying MPC, OSQP),
-    #   rpp (Nav2 Regulated Pure Pursuit, follows the path and not the clock). ff cannot correct
-    #   any disturbance. (one of ff, fb, ff_fb, kanayama, pure_pursuit, mpc, rpp)
+    # Which law runs: ff (the paper, feedforward only (eq. 12 without K; cannot correct a
+    #   disturbance)); fb (the paper, feedback only); ff_fb (the paper, feedforward plus feedback
+    #   (eqs. 9-16)); kanayama (Kanayama et al. 1990, the classic stable tracking law);
+    #   pure_pursuit (pure pursuit on the timed reference); mpc (linear time-varying MPC about the
+    #   reference (OSQP)); rpp (Nav2's Regulated Pure Pursuit: follows the path and not the clock).
+    #   Each law's own parameters are <law>.<name>. (one of ff, fb, ff_fb, kanayama, pure_pursuit,
+    #   mpc, rpp)
     law: ff_fb
     # Take K (eq. 13) from the poles (natural_frequency_*, damping_*), from k1..k4 directly, or
     #   from the continuous LQR of each axis (lqr_*). (one of poles, gains, lqr)
@@ -43,80 +46,6 @@
     lqr_q_velocity_y: 0.0
     # LQR weight of the y acceleration [s^4/m^2]. (range (0, 1e+08])
     lqr_r_y: 1.0
-    # law kanayama: gain on the along-track error [1/s] (v = v_r cos e_th + kx e_x). (range (0,
-    #   1000])
-    kanayama_kx: 10.0
-    # law kanayama: gain on the cross-track error [1/m^2] (omega = omega_r + v_r (ky e_y + kth sin
-    #   e_th)). (range (0, 100000])
-    kanayama_ky: 64.0
-    # law kanayama: gain on the heading error [1/m]; 2 sqrt(ky) damps critically. (range (0, 1000])
-    kanayama_kth: 16.0
-    # law pure_pursuit: the goal point is the reference this far ahead [s]; short oscillates, long
-    #   cuts corners. (range (0, 10])
-    lookahead_time: 0.5
-    # law pure_pursuit: floor of the goal distance [m]; bounds the turn when the goal is on the
-    #   robot. (range (0, 10])
-    min_lookahead: 0.05
-    # law mpc: the prediction horizon [s]; longer sees the limits and the curves sooner and costs
-    #   more per cycle. (range [0.05, 5])
-    mpc_horizon: 1.5
-    # law mpc: the step of the prediction [s]; horizon / step steps (at most 100). (range [0.01,
-    #   1])
-    mpc_step: 0.1
-    # law mpc: weight of the position error (along and across) [1/m^2]; higher corrects faster (the
-    #   default is tuned as every law is). (range (0, 1e+08])
-    mpc_position_weight: 9520.0
-    # law mpc: weight of the heading error [1/rad^2]. (range [0, 1e+08])
-    mpc_heading_weight: 0.945
-    # law mpc: weight of the speed away from the reference's [s^2/m^2]; higher is gentler. (range
-    #   (0, 1e+08])
-    mpc_speed_weight: 1.0
-    # law mpc: weight of the yaw rate away from the reference's [s^2/rad^2]. (range (0, 1e+08])
-    mpc_yaw_rate_weight: 0.993
-    # law rpp: the speed it drives the path at [m/s] (Nav2 desired_linear_vel); it does not keep
-    #   the clock. (range (0, 20])
-    rpp_desired_linear_vel: 0.5
-    # law rpp: lookahead distance without velocity scaling [m]. (range (0, 10])
-    rpp_lookahead_dist: 0.6
-    # law rpp: floor of the velocity-scaled lookahead [m]. (range (0, 10])
-    rpp_min_lookahead_dist: 0.3
-    # law rpp: ceiling of the velocity-scaled lookahead [m]. (range (0, 10])
-    rpp_max_lookahead_dist: 0.9
-    # law rpp: the lookahead is the speed times this [s]. (range (0, 10])
-    rpp_lookahead_time: 1.5
-    # law rpp: scale the lookahead with the speed (Nav2's default is off; on is the adaptive
-    #   lookahead of its paper).
-    rpp_use_velocity_scaled_lookahead_dist: true
-    # law rpp: yaw rate of a turn on the spot [rad/s]. (range (0, 50])
-    rpp_rotate_to_heading_angular_vel: 1.8
-    # law rpp: turn on the spot towards a path far off the heading, and to the goal yaw at the
-    #   goal.
-    rpp_use_rotate_to_heading: true
-    # law rpp: a carrot further off the heading than this [rad] is turned to on the spot. (range
-    #   [0, 3.1416])
-    rpp_rotate_to_heading_min_angle: 0.785
-    # law rpp: bound of the yaw acceleration of a turn on the spot [rad/s^2]. (range (0, 100])
-    rpp_max_angular_accel: 3.2
-    # law rpp: slow down on tight curves.
-    rpp_use_regulated_linear_velocity_scaling: true
-    # law rpp: curves tighter than this radius [m] are taken slower. (range (0, 100])
-    rpp_regulated_linear_scaling_min_radius: 0.9
-    # law rpp: the curvature regulation slows down to no less than this [m/s]. (range [0, 20])
-    rpp_regulated_linear_scaling_min_speed: 0.25
-    # law rpp: with less path left than this [m] the speed scales with the distance to the goal.
-    #   (range [0, 100])
-    rpp_approach_velocity_scaling_dist: 0.6
-    # law rpp: floor of the approach speed [m/s]. (range [0, 20])
-    rpp_min_approach_linear_velocity: 0.05
-    # law rpp: drive backwards to a carrot behind the robot (needs rpp_use_rotate_to_heading
-    #   false).
-    rpp_allow_reversing: false
-    # law rpp: the goal checker's distance [m] (Nav2's xy_goal_tolerance is 0.25); within it the
-    #   robot turns to the goal yaw. (range (0, 100])
-    rpp_goal_tolerance: 0.05
-    # law rpp: the goal checker's yaw tolerance [rad]; then the law stops for good. (range (0,
-    #   3.1416])
-    rpp_yaw_goal_tolerance: 0.25
     # Zero-speed guard of eq. (16) [m/s]: the divisor of omega is never smaller; too small gives
     #   violent turns at standstill. (range (0, 10])
     min_speed: 0.05
@@ -247,3 +176,72 @@
     #   the last pose (localization stopped, or lost), it is stopped until a pose comes. AMCL
     #   publishes only after update_min_d of travel: keep this above it. (range (0, 1e+06])
     estimator.max_dead_reckoning: 1.0
+    # Gain on the along-track error [1/s] (v = v_r cos e_th + kx e_x). (range (0, 1000])
+    kanayama.kx: 10.0
+    # Gain on the cross-track error [1/m^2] (omega = omega_r + v_r (ky e_y + kth sin e_th)). (range
+    #   (0, 100000])
+    kanayama.ky: 64.0
+    # Gain on the heading error [1/m]; 2 sqrt(ky) damps critically. (range (0, 1000])
+    kanayama.kth: 16.0
+    # The goal point is the reference this far ahead [s]; short oscillates, long cuts corners.
+    #   (range (0, 10])
+    pure_pursuit.lookahead_time: 0.5
+    # Floor of the goal distance [m]; bounds the turn when the goal is on the robot. (range (0,
+    #   10])
+    pure_pursuit.min_lookahead: 0.05
+    # The prediction horizon [s]; longer sees the limits and the curves sooner and costs more per
+    #   cycle. (range [0.05, 5])
+    mpc.horizon: 1.5
+    # The step of the prediction [s]; horizon / step steps (at most 100). (range [0.01, 1])
+    mpc.step: 0.1
+    # Weight of the position error (along and across) [1/m^2]; higher corrects faster (the default
+    #   is tuned as every law is). (range (0, 1e+08])
+    mpc.position_weight: 9520.0
+    # Weight of the heading error [1/rad^2]. (range [0, 1e+08])
+    mpc.heading_weight: 0.945
+    # Weight of the speed away from the reference's [s^2/m^2]; higher is gentler. (range (0,
+    #   1e+08])
+    mpc.speed_weight: 1.0
+    # Weight of the yaw rate away from the reference's [s^2/rad^2]. (range (0, 1e+08])
+    mpc.yaw_rate_weight: 0.993
+    # The speed it drives the path at [m/s] (Nav2 desired_linear_vel); it does not keep the clock.
+    #   (range (0, 20])
+    rpp.desired_linear_vel: 0.5
+    # Lookahead distance without velocity scaling [m]. (range (0, 10])
+    rpp.lookahead_dist: 0.6
+    # Floor of the velocity-scaled lookahead [m]. (range (0, 10])
+    rpp.min_lookahead_dist: 0.3
+    # Ceiling of the velocity-scaled lookahead [m]. (range (0, 10])
+    rpp.max_lookahead_dist: 0.9
+    # The lookahead is the speed times this [s]. (range (0, 10])
+    rpp.lookahead_time: 1.5
+    # Scale the lookahead with the speed (Nav2's default is off; on is the adaptive lookahead of
+    #   its paper).
+    rpp.use_velocity_scaled_lookahead_dist: true
+    # Yaw rate of a turn on the spot [rad/s]. (range (0, 50])
+    rpp.rotate_to_heading_angular_vel: 1.8
+    # Turn on the spot towards a path far off the heading, and to the goal yaw at the goal.
+    rpp.use_rotate_to_heading: true
+    # A carrot further off the heading than this [rad] is turned to on the spot. (range [0,
+    #   3.1416])
+    rpp.rotate_to_heading_min_angle: 0.785
+    # Bound of the yaw acceleration of a turn on the spot [rad/s^2]. (range (0, 100])
+    rpp.max_angular_accel: 3.2
+    # Slow down on tight curves.
+    rpp.use_regulated_linear_velocity_scaling: true
+    # Curves tighter than this radius [m] are taken slower. (range (0, 100])
+    rpp.regulated_linear_scaling_min_radius: 0.9
+    # The curvature regulation slows down to no less than this [m/s]. (range [0, 20])
+    rpp.regulated_linear_scaling_min_speed: 0.25
+    # With less path left than this [m] the speed scales with the distance to the goal. (range [0,
+    #   100])
+    rpp.approach_velocity_scaling_dist: 0.6
+    # Floor of the approach speed [m/s]. (range [0, 20])
+    rpp.min_approach_linear_velocity: 0.05
+    # Drive backwards to a carrot behind the robot (needs rpp.use_rotate_to_heading false).
+    rpp.allow_reversing: false
+    # The goal checker's distance [m] (Nav2's xy_goal_tolerance is 0.25); within it the robot turns
+    #   to the goal yaw. (range (0, 100])
+    rpp.goal_tolerance: 0.05
+    # The goal checker's yaw tolerance [rad]; then the law stops for good. (range (0, 3.1416])
+    rpp.yaw_goal_tolerance: 0.25

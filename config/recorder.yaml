@@ -19,8 +19,7 @@
     #   run and mark its disturbances. (read-only)
     scenario: ''
     # The controller's law in this run, kept in the bag (the value of the controller's law
-    #   parameter; empty if unknown). (one of '', ff, fb, ff_fb, kanayama, pure_pursuit, mpc, rpp;
-    #   read-only)
+    #   parameter; empty if unknown). (read-only)
     law: ''
     # Subscription queue [messages]; too small loses messages, unreported, when the recorder falls
     #   behind. (range [1, 1e+06]; read-only)

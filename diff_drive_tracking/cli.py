@@ -48,8 +48,6 @@ from .studies.calibration import calibrate, format_calibration
 from .studies.family import HELD_OUT_SEED, TRAINING_SEED
 from .studies.table import format_table, PAPER_SCENARIOS, PAPER_TABLE_1
 
-LAWS = [law.value for law in Law]
-
 
 class CommandError(Exception):
     """A command that cannot go on; its message is printed as one line."""
@@ -621,12 +619,17 @@ def run_bench_command(*, repeats: int, quick: bool, as_json: bool) -> str:
             f'{load:.1f} before, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} CPUs')
 
 
+def _laws() -> List[str]:
+    """Return the names of the laws registered now (a test's law among them)."""
+    return [law.value for law in Law]
+
+
 def _add_simulate(commands) -> None:
     """Add ``ddt simulate``."""
     sim = commands.add_parser('simulate', help='run one scenario offline and print metrics [m]')
     sim.set_defaults(func=lambda a: run_simulate(a.scenario, law=a.law, as_json=a.json))
     sim.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
-    sim.add_argument('--law', choices=LAWS,
+    sim.add_argument('--law', choices=_laws(),
                      help="override the scenario's law: ff, fb or ff_fb (eq. 12)")
     sim.add_argument('--json', action='store_true',
                      help='print one JSON object (rmse_x, rmse_y, ... in metres, radians)')
@@ -658,7 +661,7 @@ def _add_montecarlo(commands) -> None:
     carlo.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
     carlo.add_argument('--runs', type=positive_integer, default=1000,
                        help='runs per law (default %(default)s)')
-    carlo.add_argument('--law', nargs='+', choices=LAWS,
+    carlo.add_argument('--law', nargs='+', choices=_laws(),
                        help="the laws to run (default: the scenario's)")
     carlo.add_argument('--fixed-seed', action='store_true',
                        help="every run with the scenario's noise seed (default: run i has "
@@ -715,6 +718,7 @@ def _add_benchmark(commands) -> None:
 
 def _add_tune(commands) -> None:
     """Add ``ddt tune``."""
+    from .studies.tune import spaces
     tune_parser = commands.add_parser(
         'tune', help="search a law's gains (the paper's: poles or LQR weights) that minimize "
         'rmse_position + effort_weight x effort over scenarios within the wheel limits; '
@@ -744,10 +748,9 @@ def _add_tune(commands) -> None:
                              help='processes that run the scenarios side by side (the same '
                              'numbers; default %(default)s)')
     add_pool_arguments(tune_parser)
-    tune_parser.add_argument('--law', choices=LAWS, required=True,
+    tune_parser.add_argument('--law', choices=_laws(), required=True,
                              help='the law whose gains are tuned (every law but ff)')
-    tune_parser.add_argument('--space',
-                             choices=('poles', 'lqr', 'kanayama', 'lookahead', 'mpc', 'rpp'),
+    tune_parser.add_argument('--space', choices=tuple(spaces()),
                              help="the paper's law: poles (default) or lqr; the peers are "
                              'tuned in their own gains (kanayama, lookahead, mpc, rpp)')
     tune_parser.add_argument('--effort-weight', type=float, default=1e-3, metavar='W',
@@ -766,7 +769,7 @@ def _add_nodes(commands) -> None:
     nodes.set_defaults(func=lambda a: run_nodes(a.scenario, law=a.law, real_time=a.real_time,
                                                 record=a.record, as_json=a.json))
     nodes.add_argument('scenario', help='scenario YAML file, or a name in config/scenarios')
-    nodes.add_argument('--law', choices=LAWS, help="override the scenario's law")
+    nodes.add_argument('--law', choices=_laws(), help="override the scenario's law")
     nodes.add_argument('--real-time', action='store_true',
                        help='run on the wall clock at the scenario rates (robot from rest) '
                             'instead of lockstep')
@@ -829,7 +832,7 @@ def _add_record(commands) -> None:
                         'topics: /clock, reference/*, odom, ground_truth, cmd_vel, '
                         'tracking_error)')
     record.add_argument('--scenario', help='scenario of the run, kept in the bag')
-    record.add_argument('--law', choices=LAWS, help="the controller's law, kept in the bag")
+    record.add_argument('--law', choices=_laws(), help="the controller's law, kept in the bag")
     record.add_argument('--subscribe-last', nargs='+',
                         help='topics to subscribe to after all others (lockstep: odom)')
     record.add_argument('--sim-time', action='store_true',

@@ -129,8 +129,8 @@ def test_turned_round_the_batch_brakes_and_turns_as_the_scalar_law_does():
 
 
 @pytest.mark.parametrize('law, changed', [
-    (Law.MPC, {'mpc_position_weight': 300.0, 'mpc_heading_weight': 3.0}),
-    (Law.RPP, {'rpp_desired_linear_vel': 0.3, 'rpp_lookahead_time': 2.0}),
+    (Law.MPC, {'position_weight': 300.0, 'heading_weight': 3.0}),
+    (Law.RPP, {'desired_linear_vel': 0.3, 'lookahead_time': 2.0}),
 ])
 def test_the_laws_run_step_by_step_equal_their_scalar_runs_to_the_bit(law, changed):
     # their batch form is their scalar step run by run (core/laws/looped.py); the MPC's
@@ -138,7 +138,7 @@ def test_the_laws_run_step_by_step_equal_their_scalar_runs_to_the_bit(law, chang
     base = replace(load_scenario('kicked_line').with_law(law).with_settings(
         actuator_identification=False), duration=10.0)  # kick at 8 s
     variants = [base, replace(base, seed=5),
-                replace(base, controller=replace(base.controller, **changed))]
+                replace(base, controller=base.controller.with_parameters(**changed))]
     batch = simulate_batch(variants)
     assert batch.vectorized
     assert len({batch.metrics[i].rmse_y for i in range(3)}) == 3

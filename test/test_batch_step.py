@@ -111,19 +111,20 @@ def test_the_array_start_is_the_scalar_start():
 def test_the_peer_laws_array_step_is_their_scalar_step(law, saturation, reference):
     ref = REFERENCES[reference]
     geometry = NARROW if saturation.endswith('wheels') else DiffDriveGeometry()
-    config = ControllerConfig(law=law, kanayama_kx=3.0, kanayama_ky=20.0, kanayama_kth=7.0,
-                              lookahead_time=0.7, min_lookahead=0.1,
-                              saturation=saturation.split(',')[0], geometry=geometry,
-                              max_linear_speed=0.5, max_angular_speed=1.5)
+    own = {Law.KANAYAMA: {'kx': 3.0, 'ky': 20.0, 'kth': 7.0},
+           Law.PURE_PURSUIT: {'lookahead_time': 0.7, 'min_lookahead': 0.1}}[law]
+    config = ControllerConfig(law=law, saturation=saturation.split(',')[0], geometry=geometry,
+                              max_linear_speed=0.5,
+                              max_angular_speed=1.5).with_parameters(**own)
     x, y, theta, v, v_sent, *_ = states(11)
     memory = kanayama.BatchPeerMemory(v_sent.copy(), np.zeros(RUNS, bool))
     if law == Law.KANAYAMA:
-        gains = (config.kanayama_kx, config.kanayama_ky, config.kanayama_kth)
+        gains = (config.parameters.kx, config.parameters.ky, config.parameters.kth)
         out_v, out_omega, out_memory = kanayama.step_batch(config, gains, x, y, theta, v, ref,
                                                            memory, DT)
     else:
         out_v, out_omega, out_memory = pure_pursuit.step_batch(
-            config, (config.lookahead_time,), x, y, theta, v, ref, memory, DT)
+            config, (config.parameters.lookahead_time,), x, y, theta, v, ref, memory, DT)
     np.testing.assert_array_equal(out_memory.v, out_v)     # the speed sent, remembered
     scalar = make_law(config)
     for i in range(RUNS):
@@ -153,9 +154,9 @@ def test_per_run_gains_are_each_runs_own():
 
 
 @pytest.mark.parametrize('law, names, values', [
-    (Law.MPC, ('mpc_position_weight', 'mpc_heading_weight', 'mpc_yaw_rate_weight'),
+    (Law.MPC, ('position_weight', 'heading_weight', 'yaw_rate_weight'),
      ((100.0, 9000.0, 500.0), (1.0, 0.5, 5.0), (1.0, 0.2, 2.0))),
-    (Law.RPP, ('rpp_desired_linear_vel', 'rpp_lookahead_time', 'rpp_min_lookahead_dist'),
+    (Law.RPP, ('desired_linear_vel', 'lookahead_time', 'min_lookahead_dist'),
      ((0.5, 0.2, 0.3), (1.5, 3.0, 0.5), (0.3, 0.1, 0.6))),
 ])
 def test_a_scalar_law_run_by_run_is_each_runs_own_scalar_step(law, names, values):
@@ -174,7 +175,7 @@ def test_a_scalar_law_run_by_run_is_each_runs_own_scalar_step(law, names, values
     out_v, out_omega, stepped = looped.step_batch(base, names, gains, x, y, theta, v,
                                                   reference, memory, DT, preview)
     for i in range(2):
-        scalar = make_law(replace(base, **{n: float(g[i]) for n, g in zip(names, gains)}))
+        scalar = make_law(base.with_parameters(**{n: float(g[i]) for n, g in zip(names, gains)}))
         measured = MeasuredState(Pose2D(float(x[i]), float(y[i]), float(theta[i])),
                                  float(v[i]))
         one = scalar.step(measured, reference, scalar.start(measured), DT, preview)
@@ -188,7 +189,7 @@ def test_a_scalar_law_run_by_run_is_each_runs_own_scalar_step(law, names, values
     again = looped.step_batch(base, names, gains, x, y, theta, v, reference, stepped, DT,
                               preview)
     i = 0
-    scalar = make_law(replace(base, **{n: float(g[i]) for n, g in zip(names, gains)}))
+    scalar = make_law(base.with_parameters(**{n: float(g[i]) for n, g in zip(names, gains)}))
     measured = MeasuredState(Pose2D(float(x[i]), float(y[i]), float(theta[i])), float(v[i]))
     first = scalar.step(measured, reference, scalar.start(measured), DT, preview)
     second = scalar.step(measured, reference, first.memory, DT, preview)

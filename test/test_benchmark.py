@@ -51,7 +51,7 @@ def test_the_suite_gains_replace_the_scenario_gains():
     suite = load_suite()
     scenario = load_scenario('paper_circle')
     kanayama = with_gains(scenario, Law.KANAYAMA, suite.parameters[Law.KANAYAMA])
-    assert kanayama.controller.kanayama_ky == suite.parameters[Law.KANAYAMA]['kanayama_ky']
+    assert kanayama.controller.parameters.ky == suite.parameters[Law.KANAYAMA]['kanayama.ky']
     ff_fb = with_gains(scenario, Law.FF_FB, suite.parameters[Law.FF_FB])
     wn = suite.parameters[Law.FF_FB]['natural_frequency_x']
     assert ff_fb.controller.gains.k1 == pytest.approx(wn ** 2)
@@ -87,7 +87,7 @@ def test_through_the_nodes_the_numbers_are_the_offline_ones(capsys, tmp_path):
         'training: benchmark_training\n'
         'laws:\n  ff_fb: {gain_source: poles, natural_frequency_x: 3.0, damping_x: 1.0,\n'
         '          natural_frequency_y: 3.0, damping_y: 1.0}\n'
-        '  kanayama: {kanayama_kx: 5.0, kanayama_ky: 100.0, kanayama_kth: 20.0}\n'
+        '  kanayama: {kanayama.kx: 5.0, kanayama.ky: 100.0, kanayama.kth: 20.0}\n'
         f'suites:\n  one: [{short}]\n')
     offline = benchmark(capsys, '--file', str(suite), '--suite', 'one')
     nodes = benchmark(capsys, '--file', str(suite), '--suite', 'one', '--nodes')
@@ -121,12 +121,14 @@ POLES = 'gain_source: poles, natural_frequency_x: 3, damping_x: 1, natural_frequ
     (f'laws: {{ff_fb: {{{POLES}}}}}', 'missing: damping_y'),
     (f'laws: {{ff_fb: {{{POLES}, damping_y: -1}}}}', 'k4 must be > 0'),
     ('laws: {ff_fb: {gain_source: nope}}', 'tuned in poles or lqr, not nope'),
-    ('laws: {kanayama: {kanayama_kx: abc, kanayama_ky: 1, kanayama_kth: 1}}',
-     "kanayama_kx must be a number, got 'abc'"),
-    ('laws: {kanayama: {kanayama_kx: true, kanayama_ky: 1, kanayama_kth: 1}}',
-     'kanayama_kx must be a number, got True'),
-    ('laws: {mpc: {mpc_position_weight: 1, mpc_heading_weight: 1, '
-     'mpc_yaw_rate_weight: .nan}}', 'mpc_yaw_rate_weight must be > 0, got nan'),
+    ('laws: {kanayama: {kanayama.kx: abc, kanayama.ky: 1, kanayama.kth: 1}}',
+     "kanayama.kx must be a number, got 'abc'"),
+    ('laws: {kanayama: {kanayama.kx: true, kanayama.ky: 1, kanayama.kth: 1}}',
+     'kanayama.kx must be a number, got True'),
+    ('laws: {mpc: {mpc.position_weight: 1, mpc.heading_weight: 1, '
+     'mpc.yaw_rate_weight: .nan}}', "'mpc.yaw_rate_weight' must be a number, got nan"),
+    ('laws: {kanayama: {kanayama_kx: 1, kanayama.ky: 1, kanayama.kth: 1}}',
+     'did you mean: kanayama_kx is now kanayama.kx?'),
     ('laws: {ff_fb: {gain_source: lqr, lqr_q_position_x: 1, lqr_q_velocity_x: 1, '
      'lqr_q_position_y: 1, lqr_q_velocity_y: 1, lqr_r_x: 2}}', 'lqr_r_x is 1.0 in its space'),
     ('laws: {ff: {kanayama_kx: 1}}', 'law ff has no gains'),

@@ -158,7 +158,7 @@ def test_non_finite_input_is_an_error_not_a_nan_command(field):
 
 
 def test_unknown_law_is_refused():
-    with pytest.raises(ValueError, match="'pid' is not a valid Law"):
+    with pytest.raises(ValueError, match="'pid' is not a known law \\(known: ff, fb, ff_fb"):
         ControllerConfig(law='pid')
 
 

@@ -11,8 +11,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from diff_drive_tracking.bags import bag
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
+from diff_drive_tracking.core.parameters.controller import specs
 from diff_drive_tracking.core.trajectories import Circle
-from diff_drive_tracking.nodes import controller as controller_node
 from diff_drive_tracking.nodes import recorder, simulator, trajectory_publisher
 from diff_drive_tracking.nodes.controller import Controller
 from diff_drive_tracking.nodes.lifecycle_controller import LifecycleController
@@ -382,7 +382,7 @@ def test_configure_refuses_a_bad_parameter_and_says_why(processes, ros_context):
 # --- launch files ---------------------------------------------------------------------------
 
 LAUNCH_FILES = sorted((ROOT / 'launch').glob('*.launch.xml'))
-NODE_SPECS = {'controller': controller_node.SPECS, 'lifecycle_controller': controller_node.SPECS,
+NODE_SPECS = {'controller': specs(), 'lifecycle_controller': specs(),
               'trajectory_publisher': trajectory_publisher.SPECS, 'simulator': simulator.SPECS,
               'recorder': recorder.SPECS}
 SHARE = '$(find-pkg-share diff_drive_tracking)/'

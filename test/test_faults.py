@@ -367,11 +367,11 @@ def declared_refusal(spec, value):
 @pytest.mark.ros
 def test_every_parameter_at_a_bad_value_is_refused_as_its_descriptor_says():
     """Validation (a pure function) refuses exactly what each parameter's declaration excludes."""
-    from diff_drive_tracking.nodes import controller, simulator, trajectory_publisher
+    from diff_drive_tracking.core.parameters import SCHEMAS
     from diff_drive_tracking.nodes.parameters import ParameterError, validated
     refused = accepted = 0
-    for module in (controller, simulator, trajectory_publisher):
-        for spec in module.SPECS:
+    for node in ('controller', 'simulator', 'trajectory_publisher', 'recorder'):
+        for spec in SCHEMAS[node]:
             for value in bad_values(spec):
                 if declared_refusal(spec, value):
                     with pytest.raises(ParameterError, match=f"^parameter '{spec.name}' ") as e:

@@ -6,8 +6,9 @@ import math
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.laws import ControllerConfig, Law, MeasuredState, Mpc, Preview
 from diff_drive_tracking.core.laws.kanayama import robot_frame_error
-from diff_drive_tracking.core.laws.mpc import (bounds, constraint_rows, MpcMemory, prediction,
-                                               steps_of)
+from diff_drive_tracking.core.laws.mpc import (bounds, constraint_rows, MpcMemory,
+                                               MpcParameters, prediction, steps_of)
+from diff_drive_tracking.core.laws.rpp import RppParameters
 from diff_drive_tracking.core.model import DiffDriveGeometry, Pose2D, Twist2D, unicycle_step
 from diff_drive_tracking.core.simulation import simulate
 from diff_drive_tracking.core.trajectories import Circle, ReferenceSample
@@ -70,7 +71,7 @@ def test_the_linear_error_model_is_the_unicycle_to_second_order():
 
 
 def test_the_constraints_hold_exactly_when_the_commands_are_within_every_limit():
-    n = steps_of(replace(CONFIG, mpc_horizon=0.5))
+    n = steps_of(CONFIG.with_parameters(horizon=0.5))
     rng = np.random.default_rng(5)
     v_r, omega_r = rng.uniform(-0.2, 0.2, n), rng.uniform(-1.0, 1.0, n)
     rows = constraint_rows(n, WHEELS.track_width / 2.0, True)
@@ -193,14 +194,15 @@ def test_non_finite_inputs_and_no_time_step_are_refused(bad):
 
 
 @pytest.mark.parametrize('change, said', [
-    ({'mpc_horizon': 2.0, 'mpc_step': 0.01}, '1 to 100 steps'),
-    ({'mpc_horizon': 0.1, 'mpc_step': 0.5}, '1 to 100 steps'),
-    ({'mpc_yaw_rate_weight': 0.0}, 'mpc_yaw_rate_weight must be > 0'),
-    ({'mpc_heading_weight': -1.0}, 'mpc_heading_weight must be >= 0'),
+    ({'horizon': 2.0, 'step': 0.01}, '1 to 100 steps'),
+    ({'horizon': 0.1, 'step': 0.5}, '1 to 100 steps'),
+    ({'yaw_rate_weight': 0.0}, "'mpc.yaw_rate_weight' must be > 0"),
+    ({'heading_weight': -1.0}, "'mpc.heading_weight' must be >= 0"),
+    ({'horizon': 10.0}, "'mpc.horizon' must be <= 5"),     # the node's range, the same
 ])
 def test_a_configuration_that_makes_no_qp_is_refused(change, said):
     with pytest.raises(ValueError, match=said):
-        ControllerConfig(law=Law.MPC, **change)
+        MpcParameters(**change)
 
 
 def test_it_recovers_from_a_kick_within_the_limits():
@@ -222,10 +224,10 @@ def test_it_recovers_from_a_kick_within_the_limits():
 def cost_gradient(config, v_r, omega_r, e0, inputs):
     """Return dJ/dU of the cost the module documents, at the inputs U (deviations)."""
     n = len(v_r)
-    phi, gamma = prediction(v_r, omega_r, config.mpc_step)
-    w = np.tile((config.mpc_position_weight, config.mpc_position_weight,
-                 config.mpc_heading_weight), n)
-    r = np.tile((config.mpc_speed_weight, config.mpc_yaw_rate_weight), n)
+    p = config.parameters
+    phi, gamma = prediction(v_r, omega_r, p.step)
+    w = np.tile((p.position_weight, p.position_weight, p.heading_weight), n)
+    r = np.tile((p.speed_weight, p.yaw_rate_weight), n)
     errors = phi @ e0 + gamma @ inputs
     return 2.0 * gamma.T @ (w * errors) + 2.0 * r * inputs
 
@@ -254,7 +256,7 @@ def test_the_plan_is_made_about_the_reference_ahead_and_the_present_sample_first
         reference = present._replace(t=1.0)
         here = MeasuredState(Pose2D(present.x, present.y, present.heading), present.speed)
         _, _, twist = Mpc(CONFIG).plan(here, reference, MpcMemory(present.speed), DT, preview)
-        ahead = trajectory.sample(1.0 + CONFIG.mpc_step * np.arange(1, 15))
+        ahead = trajectory.sample(1.0 + CONFIG.parameters.step * np.arange(1, 15))
         assert twist.shape == (2, 15)
         assert twist[:, 0] == pytest.approx((present.speed, present.angular_rate), abs=1e-12)
         assert twist[0, 1:] == pytest.approx(np.asarray(ahead.speed), abs=1e-12)
@@ -361,7 +363,7 @@ def test_refusals_say_what_they_refuse():
 
 
 def test_a_horizon_of_one_step_is_one_step():
-    one = replace(CONFIG, mpc_horizon=0.1, mpc_step=0.1)
+    one = CONFIG.with_parameters(horizon=0.1, step=0.1)
     assert steps_of(one) == 1
     preview, reference = circle_at(4.0)
     here = MeasuredState(Pose2D(reference.x, reference.y, reference.heading), reference.speed)
@@ -370,22 +372,22 @@ def test_a_horizon_of_one_step_is_one_step():
     assert solution.shape == (2,) and twist.shape == (2, 1)
 
 
-@pytest.mark.parametrize('change', [
-    {'mpc_heading_weight': 0.0},                     # a weight may be 0
-    {'rpp_min_approach_linear_velocity': 0.0},
-    {'mpc_horizon': 10.0, 'mpc_step': 0.1},          # 100 steps, the most
-    {'rpp_min_lookahead_dist': 0.6, 'rpp_max_lookahead_dist': 0.6},
+@pytest.mark.parametrize('law, change', [
+    (Law.MPC, {'heading_weight': 0.0}),                  # a weight may be 0
+    (Law.RPP, {'min_approach_linear_velocity': 0.0}),
+    (Law.MPC, {'horizon': 5.0, 'step': 0.05}),           # 100 steps, the most
+    (Law.RPP, {'min_lookahead_dist': 0.6, 'max_lookahead_dist': 0.6}),
 ])
-def test_the_peer_laws_settings_at_their_bounds_are_accepted(change):
-    config = ControllerConfig(law=Law.MPC, **change)
-    assert all(getattr(config, key) == value for key, value in change.items())
+def test_the_peer_laws_settings_at_their_bounds_are_accepted(law, change):
+    config = ControllerConfig(law=law).with_parameters(**change)
+    assert all(getattr(config.parameters, key) == value for key, value in change.items())
 
 
 def test_an_infinite_weight_and_reversing_with_rotating_are_refused_in_full():
-    with pytest.raises(ValueError, match='^mpc_heading_weight must be >= 0 and finite, got inf$'):
-        ControllerConfig(law=Law.MPC, mpc_heading_weight=math.inf)
+    with pytest.raises(ValueError, match="^parameter 'mpc.heading_weight' must be <= 1e"):
+        MpcParameters(heading_weight=math.inf)
     with pytest.raises(ValueError) as refused:
-        ControllerConfig(law=Law.RPP, rpp_allow_reversing=True)
+        RppParameters(allow_reversing=True)
     assert str(refused.value) == (
-        'rpp_allow_reversing and rpp_use_rotate_to_heading cannot both be true (as in '
+        'rpp.allow_reversing and rpp.use_rotate_to_heading cannot both be true (as in '
         'Nav2): a carrot behind the robot is either driven to backwards or turned to')

@@ -16,17 +16,19 @@ from diff_drive_tracking.boundary.parameter_files import stale, write
 from diff_drive_tracking.boundary.scenario_file import find_scenario, load_scenario
 from diff_drive_tracking.core.estimation import EstimatorConfig
 from diff_drive_tracking.core.laws import ControllerConfig, Gains, Law
+from diff_drive_tracking.core.laws.kanayama import KanayamaParameters
+from diff_drive_tracking.core.laws.pure_pursuit import PurePursuitParameters
 from diff_drive_tracking.core.model import DiffDriveGeometry
 from diff_drive_tracking.core.parameters import ParameterError, SCHEMAS, validated
-from diff_drive_tracking.core.parameters.controller import (plan_limits, SCENARIO_KEYS,
-                                                            settings_from, SPECS,
+from diff_drive_tracking.core.parameters.controller import (plan_limits, scenario_keys,
+                                                            settings_from, specs,
                                                             values_from)
 from diff_drive_tracking.core.scenario import scenario_from_dict, ScenarioError
 import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULTS = {spec.name: spec.default for spec in SPECS}
+DEFAULTS = {spec.name: spec.default for spec in specs()}
 # read by the node itself, not part of the core's configuration
 NODE_ONLY = ('odometry_reliability', 'reference_source', 'goal_tolerance', 'path.blend_time',
              'visualization_rate', 'driven_path_length', 'diagnostics_period')
@@ -52,12 +54,12 @@ def test_a_hand_edit_of_a_parameter_file_is_found_and_undone(tmp_path):
 
 
 def test_every_schema_row_is_a_parameter_of_its_file():
-    for node, specs in SCHEMAS.items():
+    for node, rows in SCHEMAS.items():
         text = (ROOT / 'config' / f'{node}.yaml').read_text()
         written = yaml.safe_load(text)[f'/**/{node}']['ros__parameters']
-        given = set(written) | {spec.name for spec in specs if spec.default == ()}
-        assert given == {spec.name for spec in specs}, node
-        for spec in specs:
+        given = set(written) | {spec.name for spec in rows if spec.default == ()}
+        assert given == {spec.name for spec in rows}, node
+        for spec in rows:
             if spec.name in written:
                 validated(spec, written[spec.name])     # every shipped value is valid
 
@@ -67,15 +69,17 @@ CONFIGS = [
     ControllerConfig(law=Law.FB, gains=Gains(9.0, 6.0, 2.0, 3.0), min_speed=0.2,
                      saturation='independent', direction='free', turn_gain=0.0,
                      integral_time=0.0, geometry=DiffDriveGeometry(0.05, 0.3, 20.0)),
-    ControllerConfig(law=Law.KANAYAMA, kanayama_kx=3.0, kanayama_ky=20.0, kanayama_kth=9.0,
+    ControllerConfig(law=Law.KANAYAMA,
                      estimator=EstimatorConfig(pose_source='localization',
                                                speed_source='estimate', gate=5.0,
-                                               max_dead_reckoning=0.4, slip_std=0.01)),
-    ControllerConfig(law=Law.PURE_PURSUIT, lookahead_time=0.8, min_lookahead=0.1,
+                                               max_dead_reckoning=0.4, slip_std=0.01),
+                     parameters=KanayamaParameters(3.0, 20.0, 9.0)),
+    ControllerConfig(law=Law.PURE_PURSUIT,
                      estimator=EstimatorConfig(latency_compensation=True,
                                                actuator_dead_time=0.05,
                                                actuator_time_constant=0.1,
-                                               speed_source='commanded')),
+                                               speed_source='commanded'),
+                     parameters=PurePursuitParameters(0.8, 0.1)),
 ]
 
 
@@ -112,7 +116,7 @@ def settings_for(values):
 GAIN_SOURCE = {'natural_frequency': 'poles', 'damping': 'poles', 'k': 'gains', 'lqr': 'lqr'}
 
 
-@pytest.mark.parametrize('spec', [spec for spec in SPECS if spec.name not in NODE_ONLY],
+@pytest.mark.parametrize('spec', [spec for spec in specs() if spec.name not in NODE_ONLY],
                          ids=lambda spec: spec.name)
 def test_every_controller_parameter_reaches_the_configuration(spec):
     base = dict(DEFAULTS)
@@ -121,39 +125,44 @@ def test_every_controller_parameter_reaches_the_configuration(spec):
             base['gain_source'] = source     # the gains this parameter gives
     if spec.name == 'estimator.max_dead_reckoning' or spec.name == 'estimator.gate':
         base['pose_source'] = 'localization'
-    if spec.name == 'rpp_allow_reversing':
-        base['rpp_use_rotate_to_heading'] = False   # both cannot be on (Nav2's rule)
+    if spec.name == 'rpp.allow_reversing':
+        base['rpp.use_rotate_to_heading'] = False   # both cannot be on (Nav2's rule)
+    if spec.name.split('.')[0] in Law:
+        base['law'] = spec.name.split('.')[0]     # a law's own parameter acts on that law
     changed = {**base, spec.name: another_value(spec)}
     assert settings_for(changed) != settings_for(base)
 
 
-def scenario_keys():
+def controller_keys():
     """Return the keys a scenario's controller section takes besides the gains' maps."""
-    given = {'law', 'gains', 'estimator', 'geometry'}
+    given = {'law', 'gains', 'estimator', 'geometry', 'parameters'}
     return ({f.name for f in fields(ControllerConfig)} - given) | \
         {f.name for f in fields(EstimatorConfig)}
 
 
 def test_every_scenario_controller_key_is_a_parameter_with_its_range():
-    assert set(SCENARIO_KEYS) == scenario_keys()
-    for key, spec in SCENARIO_KEYS.items():
+    keys = scenario_keys()
+    assert set(keys) == controller_keys()
+    for key, spec in keys.items():
         assert spec.name in (key, f'estimator.{key}')
 
 
 @pytest.mark.parametrize('key, value, said', [
-    ('max_linear_speed', 25.0, 'must be <= 20'),
-    ('lookahead_time', 0.0, 'must be > 0'),
-    ('actuator_dead_time', 1.5, 'must be <= 1'),
+    ('max_linear_speed', 25.0, 'controller.max_linear_speed must be <= 20'),
+    ('pure_pursuit.lookahead_time', 0.0,
+     "controller.pure_pursuit .*'pure_pursuit.lookahead_time' must be > 0"),
+    ('actuator_dead_time', 1.5, 'controller.actuator_dead_time must be <= 1'),
 ])
 def test_a_scenario_value_the_node_would_refuse_is_refused_where_it_stands(key, value, said):
     document = yaml.safe_load(find_scenario('paper_circle').read_text())
-    document['controller'] = {**document.get('controller', {}), key: value}
-    with pytest.raises(ScenarioError, match=f'controller.{key} {said}, got {value}'):
+    law = key.split('.')[0] if '.' in key else 'ff_fb'
+    document['controller'] = {**document.get('controller', {}), 'law': law, key: value}
+    with pytest.raises(ScenarioError, match=f'{said}, got {value}'):
         scenario_from_dict(document, source='test')
 
 
 def test_validation_is_the_schema_s_and_refuses_by_name():
-    spec = next(spec for spec in SPECS if spec.name == 'max_linear_speed')
+    spec = next(spec for spec in specs() if spec.name == 'max_linear_speed')
     assert validated(spec, 3) == 3.0 and type(validated(spec, 3)) is float
     with pytest.raises(ParameterError, match="'max_linear_speed' must be > 0, got 0.0"):
         validated(spec, 0.0)

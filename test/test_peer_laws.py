@@ -1,11 +1,10 @@
 """The peer laws: Kanayama et al. 1990 and pure pursuit, each against a case by hand."""
 
-from dataclasses import replace
 import math
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core.laws import ControllerConfig, Law, make_law, MeasuredState
-from diff_drive_tracking.core.laws.kanayama import robot_frame_error
+from diff_drive_tracking.core.laws.kanayama import KanayamaParameters, robot_frame_error
 from diff_drive_tracking.core.laws.pure_pursuit import goal_point, pursuit_curvature
 from diff_drive_tracking.core.model import DiffDriveGeometry, Pose2D, Twist2D, unicycle_step
 from diff_drive_tracking.core.simulation import simulate
@@ -60,7 +59,7 @@ def test_pure_pursuit_one_step_by_hand():
     # reference at (0.1, 0) moving along x at 0.5 m/s, accelerating to the left at
     # 0.5 m/s^2; lookahead 0.4 s: goal = (0.1 + 0.5 0.4, 0.5 0.5 0.4^2) = (0.3, 0.04)
     reference = ReferenceSample(0.0, 0.1, 0.0, 0.5, 0.0, 0.0, 0.5, 0.0, 0.0)
-    config = ControllerConfig(law=Law.PURE_PURSUIT, lookahead_time=0.4, **OPEN)
+    config = ControllerConfig(law=Law.PURE_PURSUIT, **OPEN).with_parameters(lookahead_time=0.4)
     assert goal_point(reference, 0.4) == pytest.approx((0.3, 0.04), abs=1e-12)
     # kappa = 2 y_l / L^2 = 0.08 / (0.09 + 0.0016) = 0.873362; omega = 0.5 kappa
     law = make_law(config)
@@ -97,10 +96,23 @@ def test_a_scenario_file_selects_a_peer_law_and_its_gains(tmp_path):
     path = tmp_path / 'peer.yaml'
     path.write_text('name: peer\ntrajectory: {type: circle, radius: 1.0, period: 20.0}\n'
                     'duration: 5.0\ncontrol_rate: 50.0\n'
-                    'controller: {law: kanayama, kanayama_kx: 3.0, kanayama_ky: 25.0, '
-                    'kanayama_kth: 10.0}\n')
+                    'controller: {law: kanayama, kanayama.kx: 3.0, kanayama.ky: 25.0, '
+                    'kanayama.kth: 10.0}\n')
     c = load_scenario(path).controller
-    assert c.law is Law.KANAYAMA and (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth) == \
-        (3.0, 25.0, 10.0)
-    with pytest.raises(ValueError, match='lookahead_time must be > 0'):
-        replace(c, lookahead_time=0.0)
+    assert c.law is Law.KANAYAMA and c.parameters == KanayamaParameters(3.0, 25.0, 10.0)
+    with pytest.raises(ValueError, match="'kanayama.kx' must be > 0"):
+        c.with_parameters(kx=0.0)
+    # a mapping under the law's name says the same; the names of before are refused
+    path.write_text(path.read_text().replace(
+        'kanayama.kx: 3.0, kanayama.ky: 25.0, kanayama.kth: 10.0',
+        'kanayama: {kx: 3.0, ky: 25.0, kth: 10.0}'))
+    assert load_scenario(path).controller.parameters == c.parameters
+    path.write_text(path.read_text().replace('kanayama: {kx: 3.0, ky: 25.0, kth: 10.0}',
+                                             'kanayama_kx: 3.0'))
+    with pytest.raises(ValueError, match='kanayama_kx is a name of before; did you mean '
+                                         "'kanayama.kx'"):
+        load_scenario(path)
+    # another law's parameters would not act: refused
+    path.write_text(path.read_text().replace('kanayama_kx: 3.0', 'mpc.horizon: 1.0'))
+    with pytest.raises(ValueError, match='is a parameter of law mpc, not of kanayama'):
+        load_scenario(path)

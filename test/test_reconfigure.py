@@ -73,7 +73,7 @@ RECONFIGURATIONS = [
     ('law pure_pursuit', lambda c: dataclasses.replace(c, law=Law.PURE_PURSUIT)),
     ('law mpc', lambda c: dataclasses.replace(c, law=Law.MPC)),
     ('law rpp', lambda c: dataclasses.replace(c, law=Law.RPP)),
-    ('mpc horizon', lambda c: dataclasses.replace(c, law=Law.MPC, mpc_horizon=1.0)),
+    ('mpc horizon', lambda c: dataclasses.replace(c, law=Law.MPC).with_parameters(horizon=1.0)),
     ('speed_source odometry',
      lambda c: dataclasses.replace(c, estimator=estimator(speed_source='odometry'))),
     ('speed_source commanded',

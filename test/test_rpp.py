@@ -10,6 +10,7 @@ from diff_drive_tracking.core.laws.rpp import (carrot, circle_crossing, curvatur
                                                LOCAL_EXTENT, local_path, path_of,
                                                PATH_SPACING, prune,
                                                regulated_speed, rotate_to, RppMemory,
+                                               RppParameters,
                                                RppPath, SEARCH_DISTANCE)
 from diff_drive_tracking.core.model import Pose2D, wrap_angle
 from diff_drive_tracking.core.path_metrics import path_metrics
@@ -147,7 +148,7 @@ def test_the_curvature_is_that_of_the_arc_through_the_carrot():
 def test_the_lookahead_scales_with_the_speed_within_its_bounds(speed, expected):
     assert RegulatedPurePursuit(CONFIG).lookahead(speed) == pytest.approx(expected)
     fixed = RegulatedPurePursuit(ControllerConfig(
-        law=Law.RPP, rpp_use_velocity_scaled_lookahead_dist=False))
+        law=Law.RPP).with_parameters(use_velocity_scaled_lookahead_dist=False))
     assert fixed.lookahead(speed) == 0.6
 
 
@@ -159,7 +160,8 @@ def test_tight_curves_and_the_approach_slow_it_down_to_their_floors():
     assert regulated_speed(c, 0.0, 0.3, 0.3) == pytest.approx(0.25)
     assert regulated_speed(c, 0.0, 0.5, 0.12) == pytest.approx(0.5 * 0.12 / 0.6)
     assert regulated_speed(c, 0.0, 0.5, 0.01) == 0.05               # the approach floor
-    off = ControllerConfig(law=Law.RPP, rpp_use_regulated_linear_velocity_scaling=False)
+    off = ControllerConfig(law=Law.RPP).with_parameters(
+        use_regulated_linear_velocity_scaling=False)
     assert regulated_speed(off, 10.0, math.inf, 5.0) == 0.5
 
 
@@ -209,20 +211,20 @@ def test_a_new_preview_is_a_new_path_from_its_start():
 
 
 @pytest.mark.parametrize('change, said', [
-    ({'rpp_allow_reversing': True}, 'cannot both be true'),
-    ({'rpp_min_lookahead_dist': 1.0}, 'must not exceed rpp_max_lookahead_dist'),
-    ({'rpp_desired_linear_vel': 0.0}, 'rpp_desired_linear_vel must be > 0'),
+    ({'allow_reversing': True}, 'cannot both be true'),
+    ({'min_lookahead_dist': 1.0}, 'must not exceed rpp.max_lookahead_dist'),
+    ({'desired_linear_vel': 0.0}, "'rpp.desired_linear_vel' must be > 0"),
 ])
 def test_settings_nav2_refuses_are_refused(change, said):
     with pytest.raises(ValueError, match=said):
-        ControllerConfig(law=Law.RPP, **change)
+        RppParameters(**change)
 
 
 def test_reversing_drives_backwards_to_a_carrot_behind():
     preview, _ = straight()
     law = RegulatedPurePursuit(ControllerConfig(
-        law=Law.RPP, rpp_allow_reversing=True, rpp_use_rotate_to_heading=False,
-        max_linear_acceleration=50.0))
+        law=Law.RPP, max_linear_acceleration=50.0).with_parameters(
+        allow_reversing=True, use_rotate_to_heading=False))
     out = step(law, Pose2D(0.0, 0.0, math.pi), RppMemory(0.0), preview)
     assert out.command.v < 0.0
 
@@ -255,8 +257,8 @@ def test_on_a_path_it_reaches_the_goal_within_the_goal_tolerance_and_its_yaw():
     # at rest at the end, within the goal checker's 5 cm and 0.25 rad (measured: 48 mm,
     # 0.14 rad)
     assert math.hypot(log.x[-1] - log.x_ref[-1], log.y[-1] - log.y_ref[-1]) < \
-        c.rpp_goal_tolerance
-    assert abs(wrap_angle(log.theta[-1] - log.theta_ref[-1])) <= c.rpp_yaw_goal_tolerance
+        c.parameters.goal_tolerance
+    assert abs(wrap_angle(log.theta[-1] - log.theta_ref[-1])) <= c.parameters.yaw_goal_tolerance
     assert log.v_cmd[-1] == log.omega_cmd[-1] == 0.0
     assert np.abs(log.v_cmd).max() <= c.max_linear_speed
 
@@ -293,8 +295,8 @@ def replace_config(**change):
     return replace(CONFIG, **change)
 
 
-REVERSING = ControllerConfig(law=Law.RPP, rpp_allow_reversing=True,
-                             rpp_use_rotate_to_heading=False)
+REVERSING = ControllerConfig(law=Law.RPP).with_parameters(allow_reversing=True,
+                                                          use_rotate_to_heading=False)
 
 
 def test_reversing_takes_the_sense_of_the_carrot_and_the_desired_speed():
@@ -330,14 +332,15 @@ LEFT = 0.3 + math.hypot(0.2, 0.25)
 ])
 def test_the_approach_is_gated_by_the_path_left_and_scaled_by_the_distance_to_its_end(
         approach, expected):
-    config = ControllerConfig(law=Law.RPP, rpp_approach_velocity_scaling_dist=approach)
+    config = ControllerConfig(law=Law.RPP).with_parameters(
+        approach_velocity_scaling_dist=approach)
     v, omega, _, _, _ = twist(config, CORNER, ELL)
     assert v == pytest.approx(expected, rel=1e-12) and omega == 0.0
 
 
 def test_on_a_path_cut_by_the_extent_there_is_no_approach_however_long_its_distance():
     _, path = straight(3.0)
-    config = ControllerConfig(law=Law.RPP, rpp_approach_velocity_scaling_dist=2.0)
+    config = ControllerConfig(law=Law.RPP).with_parameters(approach_velocity_scaling_dist=2.0)
     assert twist(config, Pose2D(0.0, 0.0, 0.0), path)[0] == 0.5
 
 
@@ -350,7 +353,7 @@ def test_on_a_path_cut_by_the_extent_there_is_no_approach_however_long_its_dista
 ])
 def test_without_rotating_to_the_heading_the_goal_is_reached_within_the_tolerance(pose, done):
     _, path = straight(3.0)
-    config = ControllerConfig(law=Law.RPP, rpp_use_rotate_to_heading=False)
+    config = ControllerConfig(law=Law.RPP).with_parameters(use_rotate_to_heading=False)
     assert twist(config, pose, path)[4] is done
 
 

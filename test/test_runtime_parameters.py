@@ -1,13 +1,13 @@
 """
 Every run-time parameter of the controller, set while it tracks, in every mode.
 
-The matrix is generated from the controller's parameter table (``controller.SPECS``): each
-parameter that is not read-only gets one valid value (another value in its range or
-choices) and one invalid value (below its range, not a choice, or of the wrong type), so a
-parameter added later is covered without a test of its own. Each mode is a running
-controller on sim time fed by a harness; for each parameter and value the test sets it
-through the node's parameter interface (what ``ros2 param set`` calls), runs one control
-period, and holds:
+The matrix is generated from the controller's parameter table
+(``core.parameters.controller.specs()``): each parameter that is not read-only gets one
+valid value (another value in its range or choices) and one invalid value (below its
+range, not a choice, or of the wrong type), so a parameter added later is covered without
+a test of its own. Each mode is a running controller on sim time fed by a harness; for
+each parameter and value the test sets it through the node's parameter interface (what
+``ros2 param set`` calls), runs one control period, and holds:
 
 - the node never raises;
 - the invalid value is refused with a reason, and nothing changes (the value, the settings
@@ -24,7 +24,7 @@ import math
 
 from diff_drive_tracking.boundary import conversions as conv
 from diff_drive_tracking.core.model import Pose2D
-from diff_drive_tracking.core.parameters.controller import plan_limits
+from diff_drive_tracking.core.parameters.controller import plan_limits, specs
 from diff_drive_tracking.core.supervision import Status
 from diff_drive_tracking.core.trajectories import Circle
 from diff_drive_tracking.nodes import controller as controller_node
@@ -45,11 +45,11 @@ BEHIND = 0.5          # [s] the robot is this far behind the reference, on its p
 PATH_SPEED = 0.2      # [m/s] the stamped plan's speed along +x
 WARM_UP = 25          # periods of tracking before the first change
 
-RUNTIME = [spec for spec in controller_node.SPECS if not spec.read_only]
+RUNTIME = [spec for spec in specs() if not spec.read_only]
 
 # a parameter whose other value the configuration refuses with another's default (Nav2's
 # rule: no reversing while rotating to heading), and the value of that other that allows it
-PAIRED = {'rpp_allow_reversing': ('rpp_use_rotate_to_heading', False)}
+PAIRED = {'rpp.allow_reversing': ('rpp.use_rotate_to_heading', False)}
 
 # each mode: the overrides that make it, and whether it is the managed node
 MODES = {

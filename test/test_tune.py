@@ -8,8 +8,8 @@ import re
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.cli import main
 from diff_drive_tracking.core.laws import Gains, Law
+from diff_drive_tracking.core.parameters.controller import specs
 from diff_drive_tracking.core.simulation import simulate
-from diff_drive_tracking.nodes.controller import SPECS
 from diff_drive_tracking.studies.tune import EFFORT_WEIGHT, parameter_snippet, tune
 import numpy as np
 import pytest
@@ -56,7 +56,7 @@ def test_the_best_gains_cost_what_a_scalar_run_says_and_beat_the_defaults(short_
     assert best.cost < 0.9 * tuning.baseline.cost and best.parameters != own
     # the snippet is a parameter file of the controller node giving the same K
     values = yaml.safe_load(parameter_snippet(tuning))['/**/controller']['ros__parameters']
-    assert set(values) <= {spec.name for spec in SPECS}
+    assert set(values) <= {spec.name for spec in specs()}
     assert values['gain_source'] == space and values['law'] == 'ff_fb'
     if space == 'poles':
         gains = Gains.from_poles(values['natural_frequency_x'], values['damping_x'],
@@ -68,8 +68,8 @@ def test_the_best_gains_cost_what_a_scalar_run_says_and_beat_the_defaults(short_
 
 
 @pytest.mark.parametrize('law, names', [
-    (Law.KANAYAMA, ('kanayama_kx', 'kanayama_ky', 'kanayama_kth')),
-    (Law.PURE_PURSUIT, ('lookahead_time',))])
+    (Law.KANAYAMA, ('kanayama.kx', 'kanayama.ky', 'kanayama.kth')),
+    (Law.PURE_PURSUIT, ('pure_pursuit.lookahead_time',))])
 def test_the_peer_laws_are_tuned_by_the_same_procedure_in_their_own_gains(
         short_scenarios, law, names):
     tuning = tune(short_scenarios, law)
@@ -83,7 +83,7 @@ def test_the_peer_laws_are_tuned_by_the_same_procedure_in_their_own_gains(
                     best.parameters), rel=1e-9)
     values = yaml.safe_load(parameter_snippet(tuning))['/**/controller']['ros__parameters']
     assert values['law'] == law.value and set(names) <= set(values)
-    assert set(values) <= {spec.name for spec in SPECS}
+    assert set(values) <= {spec.name for spec in specs()}
     assert tuple(values[n] for n in names) == pytest.approx(best.gains, rel=1e-5)
     with pytest.raises(ValueError, match=f'law {law.value} is tuned in'):
         tune(short_scenarios, law, 'poles')
@@ -142,13 +142,13 @@ def test_the_optimizer_is_seeded_keeps_its_budget_and_scores_as_the_grid_does(
 
 
 def test_scenarios_run_side_by_side_give_the_same_costs(short_scenarios):
-    from diff_drive_tracking.studies.tune import evaluate, SPACES
+    from diff_drive_tracking.studies.tune import evaluate, spaces
     points = [(2.0, 1.0, 2.0, 1.0), (3.0, 0.8, 3.0, 0.8)]
     runs = [s.with_law(Law.FF_FB) for s in short_scenarios]
     from diff_drive_tracking.studies.pool import Pool
-    alone = evaluate(runs, SPACES['poles'], points)
+    alone = evaluate(runs, spaces()['poles'], points)
     with Pool(jobs=2) as pool:
-        side_by_side = evaluate(runs, SPACES['poles'], points, pool=pool)
+        side_by_side = evaluate(runs, spaces()['poles'], points, pool=pool)
     assert [c.cost for c in alone] == [c.cost for c in side_by_side]
 
 

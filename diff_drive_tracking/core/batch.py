@@ -40,8 +40,7 @@ import numpy as np
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
 from .estimation import EstimatorConfig
-from .laws import ControllerConfig, Gains, kanayama, Law, looped, Preview, pure_pursuit
-from .laws import feedforward_feedback as paper
+from .laws import ControllerConfig, Gains, Law, looped, Preview, registry
 from .metrics import tracking_metrics, TrackingMetrics
 from .model import SMALL_TURN, Twist2D, wrap_angle
 from .robot import VARIANCE_FLOOR
@@ -99,30 +98,35 @@ def unsupported(scenario: Scenario) -> Optional[str]:
     return ', '.join(found) if found else None
 
 
-# per law: its start memory, its array step, and its gains as read from a config (those may
-# differ between the runs of a batch)
-_BATCH_LAWS = {
-    **{law: (paper.start_batch, paper.step_batch,
-             lambda c: (c.gains.k1, c.gains.k2, c.gains.k3, c.gains.k4))
-       for law in (Law.FF, Law.FB, Law.FF_FB)},
-    Law.KANAYAMA: (kanayama.start_peer_batch, kanayama.step_batch,
-                   lambda c: (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth)),
-    Law.PURE_PURSUIT: (kanayama.start_peer_batch, pure_pursuit.step_batch,
-                       lambda c: (c.lookahead_time,)),
-}
-# the laws whose batch form is their scalar step run by run (:mod:`.laws.looped`), with the
-# fields that may differ between the runs of a batch
-LOOPED_GAINS = {
-    Law.MPC: ('mpc_position_weight', 'mpc_heading_weight', 'mpc_yaw_rate_weight'),
-    Law.RPP: ('rpp_desired_linear_vel', 'rpp_lookahead_time', 'rpp_min_lookahead_dist'),
-}
-for _law, _names in LOOPED_GAINS.items():
-    _BATCH_LAWS[_law] = (looped.start_batch,
-                         functools.partial(looped.step_batch, names=_names),
-                         lambda c, names=_names: tuple(getattr(c, name) for name in names))
-_GAIN_FIELDS = ('kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
-                *(name for names in LOOPED_GAINS.values() for name in names))
-_DEFAULTS = ControllerConfig()
+def batch_form(law: Law) -> Tuple[Callable, Callable, Callable]:
+    """
+    Return the batch form of ``law``: its start memory, its array step, and its gains.
+
+    The gains are those of a config that may differ between the runs of a batch; a law
+    without an array form (its plugin's ``batch`` None) steps its scalar law run by run
+    (:mod:`.laws.looped`), over its ``tuned`` parameters.
+    """
+    plugin = registry.plugin(law)
+    if plugin.batch is not None:
+        return plugin.batch
+    names = plugin.tuned
+    return (looped.start_batch, functools.partial(looped.step_batch, names=names),
+            lambda c: tuple(getattr(c.parameters, name) for name in names))
+
+
+def looks_ahead(law: Law) -> bool:
+    """Return whether the batch steps ``law``'s scalar form, which is given a preview."""
+    return registry.plugin(law).batch is None
+
+
+def _without_gains(c: ControllerConfig) -> ControllerConfig:
+    """Return ``c`` with the gains a batch may vary at fixed values."""
+    tuned = registry.plugin(c.law).tuned
+    own = c.parameters
+    if own is not None:
+        defaults = type(own)()
+        own = replace(own, **{name: getattr(defaults, name) for name in tuned})
+    return replace(c, gains=Gains(1.0, 1.0, 1.0, 1.0), parameters=own)
 
 
 def _skeleton(scenario: Scenario) -> Scenario:
@@ -136,8 +140,7 @@ def _skeleton(scenario: Scenario) -> Scenario:
     events = tuple(event(e) for e in scenario.disturbances.events)
     return replace(scenario, name='', description='', seed=0, initial=InitialState(),
                    noise=OdometryNoise(), disturbances=DisturbanceSchedule(events),
-                   controller=replace(scenario.controller, gains=Gains(1.0, 1.0, 1.0, 1.0),
-                                      **{f: getattr(_DEFAULTS, f) for f in _GAIN_FIELDS}))
+                   controller=_without_gains(scenario.controller))
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -429,10 +432,10 @@ def _hold(plant, v_cmd: np.ndarray, omega_cmd: np.ndarray, k: int, dt: float,
 def _law_of(scenarios: Tuple[Scenario, ...], end: float):
     """Return the law's batch start and step, each run's gains, and what it sees ahead."""
     law = scenarios[0].controller.law
-    start_batch, step_batch, gains_of = _BATCH_LAWS[law]
+    start_batch, step_batch, gains_of = batch_form(law)
     # what a law that looks ahead sees, as in simulate: the trajectory over the run
     ahead = {'preview': Preview(scenarios[0].trajectory.sample, 0.0, end)} \
-        if law in LOOPED_GAINS else {}
+        if looks_ahead(law) else {}
     gains = tuple(np.array(column, dtype=float)
                   for column in zip(*(gains_of(run.controller) for run in scenarios)))
     return start_batch, step_batch, gains, ahead

@@ -11,19 +11,19 @@ The schema itself is documented in docs/scenarios.md.
 
 from dataclasses import asdict, dataclass, fields, MISSING, replace
 import math
-from typing import Any, Mapping, Optional, Tuple
+from typing import Any, Dict, Mapping, Optional, Tuple
 
 from .defaults import REAL_BASE, REAL_BASE_POLES
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           Push, VelocityDisturbance)
 from .estimation import EstimatorConfig
-from .laws import ControllerConfig, Gains, Law
+from .laws import ControllerConfig, Gains, Law, registry
 from .model import DiffDriveGeometry, Pose2D
-from .parameters.controller import SCENARIO_KEYS
-from .parameters.schema import ParameterError, validated
+from .parameters.controller import RENAMED, scenario_keys
 from .physics import check_model, PhysicsBase, PhysicsError, unsupported_events
 from .plant import Actuators
 from .robot import RobotSpec
+from .schema import ParameterError, validated
 from .sensors import Localization, OdometrySource
 from .trajectories import TimedPoint, Trajectory, TRAJECTORY_TYPES, Waypoints
 
@@ -172,6 +172,9 @@ class _Where:
 
 def _check_keys(data: Mapping[str, Any], where: _Where, allowed: Tuple[str, ...]) -> None:
     unknown = sorted(str(key) for key in set(data) - set(allowed))
+    if unknown and unknown[0] in RENAMED:
+        raise where.key(unknown[0]).fail(
+            f'is a name of before; did you mean {RENAMED[unknown[0]]!r}? (CHANGELOG)')
     if unknown:
         raise where.key(unknown[0]).fail(
             f'is not a known key (allowed here: {", ".join(allowed)})')
@@ -323,9 +326,10 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
     if sum(key in data for key in ('gains', 'poles', 'lqr')) > 1:
         raise where.fail('gives more than one of gains, poles and lqr; give one of them')
     law = data.pop('law', Law.FF_FB.value)
-    if law not in tuple(m.value for m in Law):
+    if law not in Law:
         allowed = ', '.join(m.value for m in Law)
         raise where.key('law').fail(f'must be one of {allowed}, got {law!r}')
+    own = _law_parameters(data, Law(law), where)
     # the file gives no gains: the real-base poles (core.defaults)
     gains = Gains.from_poles(**REAL_BASE_POLES)
     if 'gains' in data:
@@ -346,16 +350,42 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
     estimator = _build(EstimatorConfig, {key: data.pop(key) for key in _ESTIMATOR_KEYS
                                          if key in data}, where)
     given = {'law': Law(law), 'estimator': estimator, 'geometry': DiffDriveGeometry(),
-             'gains': gains}
+             'gains': gains, 'parameters': own}
     config = _build(ControllerConfig, data, where, given=given,
                     skip=('law', 'gains', 'poles', 'lqr') + _ESTIMATOR_KEYS)
     _within_the_node_ranges(config, where)
     return config
 
 
+def _law_parameters(data: Dict[str, Any], law: Law, where: _Where):
+    """
+    Take the law's own parameters out of ``data`` and return them (None: it has none).
+
+    They are keys by their node names (``kanayama.kx: 5.0``) or a mapping under the law's
+    name (``kanayama: {kx: 5.0}``); another law's are refused, since they would not act.
+    """
+    prefix, given = f'{law}.', {}
+    nested = data.pop(str(law), None)
+    if nested is not None:
+        given.update(_mapping(nested, where.key(str(law))))
+    for key in [k for k in data if isinstance(k, str) and k.startswith(prefix)]:
+        given[key[len(prefix):]] = data.pop(key)
+    for key in [k for k in data if isinstance(k, str)]:
+        other = key.split('.', 1)[0]
+        if other in Law and registry.plugin(other).parameters is not None:
+            raise where.key(key).fail(f'is a parameter of law {other}, not of {law}, '
+                                      'which this controller runs')
+    own = registry.plugin(law).parameters
+    if own is None:
+        if given:
+            raise where.key(str(law)).fail(f'law {law} has no parameters of its own')
+        return None
+    return _build(own, given, where.key(str(law)))
+
+
 def _within_the_node_ranges(config: ControllerConfig, where: _Where) -> None:
     """Refuse what the controller node would refuse: each key's range is its parameter's."""
-    for key, spec in SCENARIO_KEYS.items():
+    for key, spec in scenario_keys().items():
         owner = config.estimator if key in _ESTIMATOR_KEYS else config
         try:
             validated(spec, getattr(owner, key))

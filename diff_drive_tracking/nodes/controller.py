@@ -29,7 +29,7 @@ from ..boundary import conversions as conv
 from ..core.cycle import controller_cycle
 from ..core.inputs import Inputs
 from ..core.model import Twist2D
-from ..core.parameters.controller import Settings, settings_from, SPECS
+from ..core.parameters.controller import Settings, settings_from, specs
 from ..core.plan import Phase, PlanFollower, PlanPhases
 from ..core.supervision import CycleTimes, Overruns, Status
 from ..core.tracker import Tracker
@@ -40,7 +40,7 @@ NO_CLOCK_WARNING = 2.0  # [s] wall time without /clock (use_sim_time) before it 
 WATCHDOG_PERIOD = 0.02  # [s] odometry trigger: the watchdog wakes at most this often ...
 WATCHDOG_SHARE = 0.1    # ... and at least every tenth of input_timeout
 
-__all__ = ['Controller', 'main', 'NO_CLOCK_WARNING', 'SPECS']
+__all__ = ['Controller', 'main', 'NO_CLOCK_WARNING']
 
 
 class Controller(FailSafe, ControllerInputs, Node):
@@ -65,7 +65,8 @@ class Controller(FailSafe, ControllerInputs, Node):
 
         :param check: refuse a bad value now (False: a managed node says it on configure)
         """
-        self._values = parameters.declare(self, SPECS, check=check)
+        self._specs = specs()    # the laws registered now, each with its parameters
+        self._values = parameters.declare(self, self._specs, check=check)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(lambda parameters: guard_clock(self))
         guard_clock(self)
@@ -76,7 +77,7 @@ class Controller(FailSafe, ControllerInputs, Node):
 
     def configure(self) -> None:
         """Validate the parameters and build the controller; ParameterError if refused."""
-        self._values = parameters.read(self, SPECS, self._values)
+        self._values = parameters.read(self, self._specs, self._values)
         self.settings = settings_from(self._values)
         self._failure = None     # configured again after a fault: a fresh start
         self._build()
@@ -308,7 +309,7 @@ class Controller(FailSafe, ControllerInputs, Node):
 
     def _set_parameters(self, changes):
         try:
-            values = parameters.updated(SPECS, self._values, changes)
+            values = parameters.updated(self._specs, self._values, changes)
             settings = settings_from(values)
         except ParameterError as error:
             return parameters.result(error)

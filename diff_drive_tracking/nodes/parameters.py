@@ -20,7 +20,8 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..core.parameters.schema import ParameterError, Spec, validated
+from ..core.parameters.controller import RENAMED
+from ..core.schema import ParameterError, Spec, validated
 
 __all__ = ['as_declared', 'declare', 'descriptor', 'overrides', 'ParameterError', 'read',
            'refuse_unknown', 'result', 'Spec', 'updated', 'validated']
@@ -90,6 +91,8 @@ def refuse_unknown(node: Node, specs: Sequence[Spec]) -> None:
         if name in known or name in ROS_PARAMETERS or name.startswith(ROS_PARAMETER_PREFIXES):
             continue
         close = difflib.get_close_matches(name, known, n=1)
+        if RENAMED.get(name) in known:
+            close = [RENAMED[name]]    # a name of before (CHANGELOG)
         hint = f'; did you mean {close[0]!r}?' if close else ''
         msg = f'parameter {name!r} is not a parameter of node {node.get_name()!r}{hint}'
         raise ParameterError(msg)

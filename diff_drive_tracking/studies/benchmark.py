@@ -29,7 +29,7 @@ position RMSE, the steady RMSE, the largest error and the distance to the path: 
 suite of many randomized scenarios is read by.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -39,11 +39,11 @@ import yaml
 
 from .family import document, member, member_name, parse_name, PREFIXES
 from .pool import Pool
-from .tune import space_for, SPACES
+from .tune import space_for, spaces
 from ..boundary.scenario_file import find_scenario, load_scenario
 from ..core.laws import ControllerConfig, Law, MeasuredState, Preview
 from ..core.model import Pose2D, Twist2D
-from ..core.parameters.controller import PEER_GAINS
+from ..core.parameters.controller import RENAMED
 from ..core.path_metrics import path_metrics, PathMetrics
 from ..core.scenario import Scenario
 from ..core.simulation import INPUT_TIMEOUT, simulate
@@ -167,8 +167,10 @@ def _check_gains(law: Law, values: Dict[str, object], path: Path) -> None:
     unknown = sorted(set(values) - {*space.names, *dict(space.fixed)})
     missing = [key for key in space.names if key not in values]
     if unknown or missing:
+        renamed = [f'{key} is now {RENAMED[key]}' for key in unknown if key in RENAMED]
         msg = (f'{where}: its parameters are {", ".join(space.names)}'
                + (f'; unknown: {", ".join(unknown)}' if unknown else '')
+               + (f' (did you mean: {"; ".join(renamed)}?)' if renamed else '')
                + (f'; missing: {", ".join(missing)}' if missing else ''))
         raise BenchmarkError(msg)
     point = []
@@ -188,7 +190,7 @@ def with_gains(scenario: Scenario, law: Law, parameters: Dict[str, object]) -> S
     run = scenario.with_law(law)
     if not parameters:
         return run
-    space = SPACES[str(parameters.get('gain_source', space_for(law).name))]
+    space = spaces()[str(parameters.get('gain_source', space_for(law).name))]
     point = tuple(float(parameters[name]) for name in space.names)
     return replace(run, controller=space.config(run.controller, point))
 
@@ -297,9 +299,10 @@ def scenario_document(scenario: Scenario, entry: Optional[str] = None) -> Dict[s
     for key in ('gains', 'poles', 'lqr'):
         controller.pop(key, None)
     c = scenario.controller
-    controller.update(law=c.law.value, **{name: getattr(c, name) for name in PEER_GAINS},
-                      gains={'k1': c.gains.k1, 'k2': c.gains.k2, 'k3': c.gains.k3,
-                             'k4': c.gains.k4})
+    own = {} if c.parameters is None else \
+        {f'{c.law}.{f.name}': getattr(c.parameters, f.name) for f in fields(c.parameters)}
+    gains = {'k1': c.gains.k1, 'k2': c.gains.k2, 'k3': c.gains.k3, 'k4': c.gains.k4}
+    controller.update(law=c.law.value, **own, gains=gains)
     return {**source, 'controller': controller}
 
 

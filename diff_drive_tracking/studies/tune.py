@@ -1,7 +1,7 @@
 """
 Gain design by search: the gains of a law that track a set of scenarios best.
 
-Every law is tuned by the same procedure, in the space of its own gains (:data:`SPACES`):
+Every law is tuned by the same procedure, in the space of its own gains (:func:`spaces`):
 
 - ``poles``: the paper's law (``fb``, ``ff_fb``), K of eq. (13) from the closed-loop poles
   per axis (:meth:`..core.laws.Gains.from_poles`): natural frequency and damping;
@@ -51,8 +51,9 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .pool import chunks, Pool
-from ..core.batch import BatchResult, LOOPED_GAINS, simulate_batch
-from ..core.laws import ControllerConfig, Gains, Law
+from ..core.batch import BatchResult, simulate_batch
+from ..core.laws import ControllerConfig, Gains, Law, PAPER_LAWS, registry
+from ..core.laws.registry import geometric
 from ..core.scenario import Scenario
 
 EFFORT_WEIGHT = 1e-3       # [s^2] 1 m/s^2 of RMS wheel acceleration costs as much as 1 mm
@@ -65,17 +66,11 @@ TRIAL_BATCH = 12           # points it proposes at a time (one batch per scenari
 INADMISSIBLE = 1e3         # [m] the cost told to the optimizer of a point beyond a limit
 
 Point = Tuple[float, ...]
-MPC_TUNED = LOOPED_GAINS[Law.MPC]   # its cost's weights (the speed weight 1 sets the scale)
-RPP_TUNED = LOOPED_GAINS[Law.RPP]   # its speed and lookahead (the rest Nav2's defaults)
 # the paper's law: both axes alike, the position gains together, the damping (or velocity
 # weight) together. The x and y of the odom frame say nothing of the direction of travel:
 # gains that differ between them fit the training trajectory's orientation (tuned apart
 # on a figure-eight, a stiffer x than y made the paper's law diverge on turtlebot_encoders)
 BOTH_AXES = ((0, 2), (1, 3))
-
-
-def _geometric(low: float, high: float, count: int) -> Tuple[float, ...]:
-    return tuple(float(v) for v in np.geomspace(low, high, count))
 
 
 @dataclass(frozen=True)
@@ -121,57 +116,42 @@ def _lqr_of(c: ControllerConfig) -> Point:
     return (g.k1 ** 2, g.k2 ** 2 - 2.0 * g.k1, g.k3 ** 2, g.k4 ** 2 - 2.0 * g.k3)
 
 
-def _fields_space(name: str, names: Tuple[str, str, str], first: Tuple[float, ...],
-                  second: Tuple[float, ...], third: float,
-                  box: Tuple[Tuple[str, float, float], ...]) -> Space:
-    """
-    Return the space of three configuration fields set as they are (the MPC, RPP).
+def _law_space(plugin: registry.LawPlugin) -> Space:
+    """Return the space of a law's own parameters (its plugin's :attr:`tuned`)."""
+    names, own = plugin.tuned, plugin.space
 
-    The grid varies the first two with the third at ``third``; the local search and the
-    optimizer move each of the three alone.
-    """
-    return Space(name, names, first, second, lambda a, b: (a, b, third),
-                 lambda c, p: replace(c, **dict(zip(names, p))),
-                 lambda c: tuple(getattr(c, field) for field in names), ((0,), (1,), (2,)), (),
-                 box, lambda *point: point)
+    def configured(c: ControllerConfig, point: Point) -> ControllerConfig:
+        start = c.parameters if isinstance(c.parameters, plugin.parameters) \
+            else plugin.defaults()
+        return replace(c, parameters=replace(start, **dict(zip(names, point))))
+
+    return Space(own.name, tuple(f'{plugin.name}.{name}' for name in names), own.first,
+                 own.second, own.point, configured,
+                 lambda c: tuple(getattr(c.parameters, name) for name in names), own.moves,
+                 (), own.box, own.from_box)
 
 
-SPACES: Dict[str, Space] = {
+PAPER_SPACES: Dict[str, Space] = {
     'poles': Space(
         'poles', ('natural_frequency_x', 'damping_x', 'natural_frequency_y', 'damping_y'),
-        _geometric(0.5, 8.0, 9), (0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0),
+        geometric(0.5, 8.0, 9), (0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0),
         lambda a, b: (a, b, a, b), _poles_config, _poles_of, BOTH_AXES,
         (('gain_source', 'poles'),),
         (('natural_frequency', 0.5, 8.0), ('damping', 0.5, 5.0)), lambda a, b: (a, b, a, b)),
     'lqr': Space(
         'lqr', ('lqr_q_position_x', 'lqr_q_velocity_x', 'lqr_q_position_y',
                 'lqr_q_velocity_y'),
-        _geometric(0.1, 1000.0, 9), (0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0),
+        geometric(0.1, 1000.0, 9), (0.0, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0),
         lambda a, b: (a, b, a, b), _lqr_config, _lqr_of, BOTH_AXES,
         (('gain_source', 'lqr'), ('lqr_r_x', 1.0), ('lqr_r_y', 1.0)),
         (('q_position', 0.1, 1000.0), ('q_velocity', 0.01, 100.0)), lambda a, b: (a, b, a, b)),
-    'kanayama': Space(
-        'kanayama', ('kanayama_kx', 'kanayama_ky', 'kanayama_kth'),
-        _geometric(0.3, 30.0, 9), _geometric(1.0, 1000.0, 7),
-        lambda a, b: (a, b, 2.0 * math.sqrt(b)),
-        lambda c, p: replace(c, kanayama_kx=p[0], kanayama_ky=p[1], kanayama_kth=p[2]),
-        lambda c: (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth), ((2,), (0,), (1,)), (),
-        (('kx', 0.3, 30.0), ('ky', 1.0, 1000.0), ('kth_over_critical', 0.25, 4.0)),
-        lambda kx, ky, factor: (kx, ky, factor * 2.0 * math.sqrt(ky))),
-    'lookahead': Space(
-        'lookahead', ('lookahead_time',), _geometric(0.05, 3.0, 9), (None,),
-        lambda a, b: (a,), lambda c, p: replace(c, lookahead_time=p[0]),
-        lambda c: (c.lookahead_time,), ((0,),), (),
-        (('lookahead_time', 0.05, 3.0),), lambda a: (a,)),
-    'mpc': _fields_space(
-        'mpc', MPC_TUNED, _geometric(1.0, 1e4, 9), _geometric(0.1, 1000.0, 7), 1.0,
-        (('position_weight', 1.0, 1e4), ('heading_weight', 0.1, 1000.0),
-         ('yaw_rate_weight', 0.01, 100.0))),
-    'rpp': _fields_space(
-        'rpp', RPP_TUNED, _geometric(0.05, 1.0, 9), _geometric(0.3, 3.0, 7), 0.3,
-        (('desired_linear_vel', 0.05, 1.0), ('lookahead_time', 0.2, 4.0),
-         ('min_lookahead_dist', 0.05, 0.9))),
 }
+
+
+def spaces() -> Dict[str, Space]:
+    """Return every search space by name: the paper's law's two and each law's own."""
+    return {**PAPER_SPACES, **{p.space.name: _law_space(p) for p in registry.plugins()
+                               if p.space is not None}}
 
 
 def space_for(law: Law, requested: Optional[str] = None) -> Space:
@@ -180,17 +160,22 @@ def space_for(law: Law, requested: Optional[str] = None) -> Space:
 
     :raises ValueError: for a law without gains, or a space that is not the law's
     """
-    own = {Law.KANAYAMA: 'kanayama', Law.PURE_PURSUIT: 'lookahead', Law.MPC: 'mpc',
-           Law.RPP: 'rpp'}.get(law)
-    if not law.has_gains:
+    plugin = registry.plugin(law)
+    if law is Law.FF:
         msg = f'law {law.value} has no gains to tune (K of eq. 13 is feedback)'
         raise ValueError(msg)
-    allowed = (own,) if own else ('poles', 'lqr')
+    if law in PAPER_LAWS:
+        allowed: Tuple[str, ...] = tuple(PAPER_SPACES)
+    elif plugin.space is not None:
+        allowed = (plugin.space.name,)
+    else:
+        msg = f'law {law.value} has no tuning space'
+        raise ValueError(msg)
     name = requested or allowed[0]
     if name not in allowed:
         msg = f'law {law.value} is tuned in {" or ".join(allowed)}, not {name}'
         raise ValueError(msg)
-    return SPACES[name]
+    return spaces()[name]
 
 
 @dataclass(frozen=True)
@@ -209,13 +194,9 @@ class Candidate:
     def gains(self) -> Tuple[float, ...]:
         """Return the law's gains as it uses them (K of eq. 13 for the paper's law)."""
         c = self.config
-        if c.law is Law.KANAYAMA:
-            return (c.kanayama_kx, c.kanayama_ky, c.kanayama_kth)
-        if c.law is Law.PURE_PURSUIT:
-            return (c.lookahead_time,)
-        if c.law in LOOPED_GAINS:
-            return tuple(getattr(c, name) for name in LOOPED_GAINS[c.law])
-        return (c.gains.k1, c.gains.k2, c.gains.k3, c.gains.k4)
+        if c.law in PAPER_LAWS:
+            return (c.gains.k1, c.gains.k2, c.gains.k3, c.gains.k4)
+        return tuple(getattr(c.parameters, name) for name in registry.plugin(c.law).tuned)
 
     def as_dict(self, space: Space) -> Dict[str, object]:
         """Return the candidate as a flat dict (JSON)."""
@@ -250,7 +231,7 @@ def command_effort(batch: BatchResult, scenario: Scenario) -> Tuple[np.ndarray, 
 def _scores(job) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run the points of one scenario as one batch: RMSE, effort and share beyond a limit."""
     scenario, space_name, points = job
-    space = SPACES[space_name]
+    space = spaces()[space_name]
     batch = simulate_batch([replace(scenario, controller=space.config(scenario.controller, p))
                             for p in points])
     effort, share = command_effort(batch, scenario)

@@ -22,8 +22,7 @@ receives, or the plan it follows. Without one (a caller that has only the presen
 """
 
 import abc
-import enum
-from typing import Any, Callable, NamedTuple, Optional
+from typing import Any, Callable, Dict, Iterator, NamedTuple, Optional
 
 import numpy as np
 
@@ -31,16 +30,56 @@ from ..model import Pose2D, Twist2D
 from ..trajectories import ReferenceSample
 
 
-class Law(str, enum.Enum):
-    """Every law the controller can run; the first three are the paper's variants."""
+class _Laws(type):
+    """The class of :class:`Law`: iterating it gives every registered law, in order."""
 
-    FF = 'ff'         # U = u_inv: feedforward of the reference acceleration only (eq. 12)
-    FB = 'fb'         # U = K (X_d - X): state feedback only
-    FF_FB = 'ff_fb'   # U = K (X_d - X) + u_inv: the paper's combined law
-    KANAYAMA = 'kanayama'           # Kanayama et al. 1990 (:mod:`.kanayama`)
-    PURE_PURSUIT = 'pure_pursuit'   # pure pursuit on the timed reference (:mod:`.pure_pursuit`)
-    MPC = 'mpc'                     # linear time-varying MPC about the reference (:mod:`.mpc`)
-    RPP = 'rpp'                     # Nav2's Regulated Pure Pursuit on the path (:mod:`.rpp`)
+    def __iter__(cls) -> Iterator['Law']:
+        return iter(tuple(cls._known.values()))
+
+    def __len__(cls) -> int:
+        return len(cls._known)
+
+    def __contains__(cls, name: object) -> bool:
+        return name in cls._known
+
+
+class Law(str, metaclass=_Laws):
+    """
+    The name of a tracking law that the registry knows (:mod:`.registry`).
+
+    ``Law('kanayama')`` is the one object of that name (``is`` compares laws), and an
+    unknown name raises ValueError. The paper's three variants and the package's peers
+    have attributes (``Law.FF_FB``); a law registered later is known by its name only.
+    """
+
+    _known: Dict[str, 'Law'] = {}
+
+    def __new__(cls, name: str) -> 'Law':
+        """Return the law of ``name``; ValueError if no law of that name is registered."""
+        try:
+            return cls._known[str(name)]
+        except KeyError:
+            known = ', '.join(cls._known)
+            msg = f'{name!r} is not a known law (known: {known})'
+            raise ValueError(msg) from None
+
+    @classmethod
+    def _named(cls, name: str) -> 'Law':
+        """Return the law of ``name``, made known if it is new (the registry's)."""
+        if name not in cls._known:
+            cls._known[name] = str.__new__(cls, name)
+        return cls._known[name]
+
+    def __reduce__(self):
+        return Law, (str(self),)
+
+    def __repr__(self) -> str:
+        return f'Law({str(self)!r})'
+
+    @property
+    def value(self) -> str:
+        """Return the law's name as a parameter gives it."""
+        return str(self)
 
     @property
     def uses_feedforward(self) -> bool:
@@ -52,19 +91,18 @@ class Law(str, enum.Enum):
         """Return whether K (X_d - X) of eq. (12) is part of U (the paper's variants)."""
         return self in _FEEDBACK
 
-    @property
-    def has_gains(self) -> bool:
-        """Return whether the law has gains a search can tune."""
-        return self is not Law.FF
 
+for _attribute, _name in (('FF', 'ff'), ('FB', 'fb'), ('FF_FB', 'ff_fb'),
+                          ('KANAYAMA', 'kanayama'), ('PURE_PURSUIT', 'pure_pursuit'),
+                          ('MPC', 'mpc'), ('RPP', 'rpp')):
+    # the package's own laws, in the order the tables give them; their plugins register
+    # when the laws package is imported
+    setattr(Law, _attribute, Law._named(_name))
 
 PAPER_LAWS = (Law.FF, Law.FB, Law.FF_FB)   # the paper's comparison, Table 1
 _FEEDFORWARD = frozenset((Law.FF, Law.FF_FB))   # looked up every cycle: a set, built once
 _FEEDBACK = frozenset((Law.FB, Law.FF_FB))
 
-# how tables, figures and bag labels name each law
-LAW_LABELS = {Law.FF: 'FF', Law.FB: 'FB', Law.FF_FB: 'FF+FB', Law.KANAYAMA: 'Kanayama',
-              Law.PURE_PURSUIT: 'PP', Law.MPC: 'MPC', Law.RPP: 'RPP'}
 
 PREVIEW_SPAN = 5.0   # [s] how far :meth:`Preview.of_sample` extrapolates one sample
 

@@ -90,12 +90,13 @@ Corner cases handled here, not by the caller:
   ValueError instead of producing a NaN command.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
-from typing import NamedTuple, Optional, Tuple
+from typing import Any, NamedTuple, Optional, Tuple
 
 import numpy as np
 
+from . import registry
 from .base import Law, LawStep, MeasuredState, Preview, TrackingLaw
 from .limits import clamp, clamp_batch, limit_scale, limit_scale_batch, SATURATIONS
 from ..estimation import EstimatorConfig
@@ -189,21 +190,6 @@ class Gains:
                          [0.0, 0.0, self.k3, self.k4]])
 
 
-MAX_MPC_STEPS = 100     # steps of the MPC's horizon at most (its QP grows as their square)
-# the peer laws' parameters that must be > 0, and those that may be 0 (weights, speeds)
-POSITIVE_PEER_PARAMETERS = (
-    'mpc_horizon', 'mpc_step', 'mpc_position_weight', 'mpc_speed_weight',
-    'mpc_yaw_rate_weight', 'rpp_desired_linear_vel', 'rpp_lookahead_dist',
-    'rpp_min_lookahead_dist', 'rpp_max_lookahead_dist', 'rpp_lookahead_time',
-    'rpp_rotate_to_heading_angular_vel', 'rpp_max_angular_accel',
-    'rpp_regulated_linear_scaling_min_radius', 'rpp_goal_tolerance',
-    'rpp_yaw_goal_tolerance')
-NON_NEGATIVE_PEER_PARAMETERS = (
-    'mpc_heading_weight', 'rpp_rotate_to_heading_min_angle',
-    'rpp_regulated_linear_scaling_min_speed', 'rpp_approach_velocity_scaling_dist',
-    'rpp_min_approach_linear_velocity')
-
-
 @dataclass(frozen=True)
 class ControllerConfig:
     """Everything the law needs besides the state: variant, gains, guard and limits."""
@@ -220,70 +206,25 @@ class ControllerConfig:
     saturation: str = 'independent'            # independent | curvature
     turn_gain: float = 0.0                     # [1/s] bound of the heading loop at low speed
     direction: str = 'free'                    # free | reference: who decides the sense
-    # the peer laws' gains (:mod:`.kanayama`, :mod:`.pure_pursuit`)
-    kanayama_kx: float = 10.0                  # [1/s] along-track error
-    kanayama_ky: float = 64.0                  # [1/m^2] cross-track error
-    kanayama_kth: float = 16.0                 # [1/m] heading error (2 sqrt(ky): critical)
-    lookahead_time: float = 0.5                # [s] pure pursuit: point this far ahead
-    min_lookahead: float = 0.05                # [m] pure pursuit: distance floor
-    # the LTV-MPC (:mod:`.mpc`): horizon, step and the weights of its cost
-    mpc_horizon: float = 1.5                   # [s]
-    mpc_step: float = 0.1                      # [s]
-    # (the weights tuned as every law's gains: config/benchmark.yaml, docs/benchmark.md)
-    mpc_position_weight: float = 9520.0        # [1/m^2] on e_x and e_y
-    mpc_heading_weight: float = 0.945          # [1/rad^2] on e_th
-    mpc_speed_weight: float = 1.0              # [s^2/m^2] on v - v_r
-    mpc_yaw_rate_weight: float = 0.993         # [s^2/rad^2] on omega - omega_r
-    # Regulated Pure Pursuit (:mod:`.rpp`), Nav2's parameter names and defaults
-    rpp_desired_linear_vel: float = 0.5        # [m/s]
-    rpp_lookahead_dist: float = 0.6            # [m] without velocity scaling
-    rpp_min_lookahead_dist: float = 0.3        # [m]
-    rpp_max_lookahead_dist: float = 0.9        # [m]
-    rpp_lookahead_time: float = 1.5            # [s] lookahead = |v| times this
-    rpp_use_velocity_scaled_lookahead_dist: bool = True
-    rpp_rotate_to_heading_angular_vel: float = 1.8   # [rad/s]
-    rpp_use_rotate_to_heading: bool = True
-    rpp_rotate_to_heading_min_angle: float = 0.785   # [rad]
-    rpp_max_angular_accel: float = 3.2         # [rad/s^2]
-    rpp_use_regulated_linear_velocity_scaling: bool = True
-    rpp_regulated_linear_scaling_min_radius: float = 0.9    # [m]
-    rpp_regulated_linear_scaling_min_speed: float = 0.25    # [m/s]
-    rpp_approach_velocity_scaling_dist: float = 0.6         # [m]
-    rpp_min_approach_linear_velocity: float = 0.05          # [m/s]
-    rpp_allow_reversing: bool = False
-    rpp_goal_tolerance: float = 0.05           # [m] the goal checker's xy tolerance
-    rpp_yaw_goal_tolerance: float = 0.25       # [rad] and its yaw tolerance
     geometry: DiffDriveGeometry = DiffDriveGeometry()   # the base's wheels and limit
     estimator: EstimatorConfig = EstimatorConfig()      # where the law's state comes from
+    # the law's own parameters (a peer law's dataclass, :mod:`.registry`); None: its
+    # defaults. Those of another law (left from a change of law) give way to the defaults
+    parameters: Any = None
 
     def __post_init__(self):
         object.__setattr__(self, 'law', Law(self.law))
+        own = registry.plugin(self.law).parameters
+        if own is None:
+            object.__setattr__(self, 'parameters', None)
+        elif not isinstance(self.parameters, own):
+            object.__setattr__(self, 'parameters', own())
         for name in ('min_speed', 'max_linear_speed', 'max_angular_speed',
-                     'max_linear_acceleration', 'integral_limit', 'integral_band',
-                     'kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
-                     'min_lookahead', *POSITIVE_PEER_PARAMETERS):
+                     'max_linear_acceleration', 'integral_limit', 'integral_band'):
             value = getattr(self, name)
             if not value > 0.0 or math.isnan(value):
                 msg = f'{name} must be > 0, got {value!r}'
                 raise ValueError(msg)
-        for name in NON_NEGATIVE_PEER_PARAMETERS:
-            value = getattr(self, name)
-            if not 0.0 <= value < math.inf:
-                msg = f'{name} must be >= 0 and finite, got {value!r}'
-                raise ValueError(msg)
-        if not 1 <= round(self.mpc_horizon / self.mpc_step) <= MAX_MPC_STEPS:
-            msg = (f'mpc_horizon / mpc_step must make 1 to {MAX_MPC_STEPS} steps, got '
-                   f'{self.mpc_horizon!r} s / {self.mpc_step!r} s')
-            raise ValueError(msg)
-        if self.rpp_min_lookahead_dist > self.rpp_max_lookahead_dist:
-            msg = (f'rpp_min_lookahead_dist ({self.rpp_min_lookahead_dist!r} m) must not '
-                   f'exceed rpp_max_lookahead_dist ({self.rpp_max_lookahead_dist!r} m)')
-            raise ValueError(msg)
-        if self.rpp_allow_reversing and self.rpp_use_rotate_to_heading:
-            msg = ('rpp_allow_reversing and rpp_use_rotate_to_heading cannot both be true '
-                   '(as in Nav2): a carrot behind the robot is either driven to backwards or '
-                   'turned to')
-            raise ValueError(msg)
         if self.saturation not in SATURATIONS:
             msg = f'saturation must be one of {", ".join(SATURATIONS)}, got {self.saturation!r}'
             raise ValueError(msg)
@@ -298,6 +239,10 @@ class ControllerConfig:
             msg = (f'integral_time must be 0 (off) or in ({shortest:g}, 1e4] s (longer than '
                    f'1 / k2 and 1 / k4, or the loop is unstable), got {self.integral_time!r}')
             raise ValueError(msg)
+
+    def with_parameters(self, **changes) -> 'ControllerConfig':
+        """Return the same configuration with some of the law's own parameters changed."""
+        return replace(self, parameters=replace(self.parameters, **changes))
 
     @property
     def integral_gain(self) -> float:
@@ -630,3 +575,20 @@ def _limited_batch(config: ControllerConfig, command_v, omega, guarded):
     command_v = clamp_batch(command_v, config.max_linear_speed)
     command_omega = clamp_batch(omega, config.max_angular_speed)
     return command_v, command_omega, (command_v != unlimited_v) | (command_omega != omega)
+
+
+def _paper_gains(config: ControllerConfig) -> Tuple[float, float, float, float]:
+    """Return K of eq. (13) as the batch reads it per run: (k1, k2, k3, k4)."""
+    g = config.gains
+    return (g.k1, g.k2, g.k3, g.k4)
+
+
+# the paper's three variants; their gains are the controller's own (poles, gains, lqr)
+PLUGINS = tuple(
+    registry.LawPlugin(law, label, description, FeedforwardFeedback,
+                       batch=(start_batch, step_batch, _paper_gains))
+    for law, label, description in (
+        ('ff', 'FF', 'the paper, feedforward only (eq. 12 without K; cannot correct a '
+         'disturbance)'),
+        ('fb', 'FB', 'the paper, feedback only'),
+        ('ff_fb', 'FF+FB', 'the paper, feedforward plus feedback (eqs. 9-16)')))

@@ -24,6 +24,8 @@ up, the robot turns the other way to close a lateral gap), but the heading term 
 v_r >= 0 this is the paper's law unchanged.
 
 The command goes through the limits every law shares (:func:`.limits.limit_command`).
+The gains are the parameters ``kanayama.kx``, ``kanayama.ky`` and ``kanayama.kth``
+(:class:`KanayamaParameters`).
 """
 
 import abc
@@ -33,11 +35,29 @@ from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
+from . import registry
 from .base import LawStep, MeasuredState, Preview, TrackingLaw
 from .feedforward_feedback import ControllerConfig
 from .limits import limit_command, limit_command_batch
 from ..model import wrap_angle
+from ..schema import check_fields, parameter
 from ..trajectories import ReferenceSample
+
+
+@dataclass(frozen=True)
+class KanayamaParameters:
+    """The law's gains (Kanayama et al. 1990, eq. of the module doc)."""
+
+    kx: float = parameter(10.0, 'Gain on the along-track error [1/s] (v = v_r cos e_th + '
+                          'kx e_x).', 0.0, 1e3, exclusive_minimum=True, unit='1/s')
+    ky: float = parameter(64.0, 'Gain on the cross-track error [1/m^2] (omega = omega_r + '
+                          'v_r (ky e_y + kth sin e_th)).', 0.0, 1e5, exclusive_minimum=True,
+                          unit='1/m^2')
+    kth: float = parameter(16.0, 'Gain on the heading error [1/m]; 2 sqrt(ky) damps '
+                           'critically.', 0.0, 1e3, exclusive_minimum=True, unit='1/m')
+
+    def __post_init__(self):
+        check_fields(self, 'kanayama')
 
 
 class PeerMemory(NamedTuple):
@@ -87,9 +107,9 @@ def robot_frame_error(x: float, y: float, theta: float,
 def kanayama_twist(config: ControllerConfig, e_x: float, e_y: float, e_th: float,
                    v_r: float, omega_r: float) -> Tuple[float, float]:
     """Return (v, omega) of the law before the limits [m/s, rad/s]."""
-    v = v_r * math.cos(e_th) + config.kanayama_kx * e_x
-    omega = omega_r + v_r * config.kanayama_ky * e_y + \
-        abs(v_r) * config.kanayama_kth * math.sin(e_th)
+    k = config.parameters
+    v = v_r * math.cos(e_th) + k.kx * e_x
+    omega = omega_r + v_r * k.ky * e_y + abs(v_r) * k.kth * math.sin(e_th)
     return v, omega
 
 
@@ -138,3 +158,16 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x, y, th
         v_law, omega, memory.v, dt, config.max_linear_speed, config.max_angular_speed,
         config.max_linear_acceleration, config.saturation, config.geometry)
     return out_v, out_omega, BatchPeerMemory(out_v, cut)
+
+
+PLUGIN = registry.LawPlugin(
+    'kanayama', 'Kanayama', 'Kanayama et al. 1990, the classic stable tracking law',
+    Kanayama, KanayamaParameters,
+    batch=(start_peer_batch, step_batch, lambda c: (c.parameters.kx, c.parameters.ky,
+                                                    c.parameters.kth)),
+    tuned=('kx', 'ky', 'kth'),
+    space=registry.TuningSpace(
+        'kanayama', registry.geometric(0.3, 30.0, 9), registry.geometric(1.0, 1000.0, 7),
+        lambda a, b: (a, b, 2.0 * math.sqrt(b)), ((2,), (0,), (1,)),
+        (('kx', 0.3, 30.0), ('ky', 1.0, 1000.0), ('kth_over_critical', 0.25, 4.0)),
+        lambda kx, ky, factor: (kx, ky, factor * 2.0 * math.sqrt(ky))))

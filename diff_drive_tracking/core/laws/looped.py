@@ -42,7 +42,7 @@ def _law(config: ControllerConfig) -> TrackingLaw:
 @functools.lru_cache(maxsize=4096)
 def _configured(config: ControllerConfig, names: Tuple[str, ...],
                 values: Tuple[float, ...]) -> ControllerConfig:
-    return replace(config, **dict(zip(names, values)))
+    return replace(config, parameters=replace(config.parameters, **dict(zip(names, values))))
 
 
 def step_batch(config: ControllerConfig, names: Sequence[str],
@@ -51,7 +51,7 @@ def step_batch(config: ControllerConfig, names: Sequence[str],
     """
     Run the scalar law of ``config`` for each of N runs.
 
-    :param names: the configuration fields that ``gains`` give per run
+    :param names: the law's parameters that ``gains`` give per run
     :return: v [m/s], omega [rad/s] (NaN for a run whose law failed) and the new memories
     """
     n = len(x)

@@ -63,11 +63,13 @@ from typing import Any, Dict, NamedTuple, Optional, Tuple
 
 import numpy as np
 
+from . import registry
 from .base import LawStep, MeasuredState, Preview, TrackingLaw
 from .feedforward_feedback import ControllerConfig
 from .kanayama import robot_frame_error
 from .limits import limit_command
 from ..model import Twist2D
+from ..schema import check_fields, parameter, ParameterError
 from ..trajectories import ReferenceSample
 
 SOLVED = ('solved', 'solved inaccurate', 'maximum iterations reached')
@@ -75,6 +77,38 @@ EPSILON = 1e-6      # OSQP's absolute and relative tolerance
 MAX_ITER = 4000
 RHO = 0.1           # OSQP's ADMM step size at the start of every solve
 RHO_INTERVAL = 25   # iterations between its adaptations (fixed: OSQP's own choice is timed)
+MAX_STEPS = 100     # steps of the horizon at most (the QP grows as their square)
+
+
+@dataclass(frozen=True)
+class MpcParameters:
+    """The horizon and the weights of the cost (the parameters ``mpc.*``)."""
+
+    horizon: float = parameter(
+        1.5, 'The prediction horizon [s]; longer sees the limits and the curves sooner and '
+        'costs more per cycle.', 0.05, 5.0, unit='s')
+    step: float = parameter(
+        0.1, 'The step of the prediction [s]; horizon / step steps (at most 100).', 0.01,
+        1.0, unit='s')
+    position_weight: float = parameter(
+        9520.0, 'Weight of the position error (along and across) [1/m^2]; higher corrects '
+        'faster (the default is tuned as every law is).', 0.0, 1e8, exclusive_minimum=True,
+        unit='1/m^2')
+    heading_weight: float = parameter(
+        0.945, 'Weight of the heading error [1/rad^2].', 0.0, 1e8, unit='1/rad^2')
+    speed_weight: float = parameter(
+        1.0, "Weight of the speed away from the reference's [s^2/m^2]; higher is gentler.",
+        0.0, 1e8, exclusive_minimum=True, unit='s^2/m^2')
+    yaw_rate_weight: float = parameter(
+        0.993, "Weight of the yaw rate away from the reference's [s^2/rad^2].", 0.0, 1e8,
+        exclusive_minimum=True, unit='s^2/rad^2')
+
+    def __post_init__(self):
+        check_fields(self, 'mpc')
+        if not 1 <= round(self.horizon / self.step) <= MAX_STEPS:
+            msg = (f'mpc.horizon / mpc.step must make 1 to {MAX_STEPS} steps, got '
+                   f'{self.horizon!r} s / {self.step!r} s')
+            raise ParameterError(msg)
 
 
 class MpcMemory(NamedTuple):
@@ -88,7 +122,8 @@ class MpcMemory(NamedTuple):
 
 def steps_of(config: ControllerConfig) -> int:
     """Return N, the number of steps of the horizon (at least 1)."""
-    return max(1, int(round(config.mpc_horizon / config.mpc_step)))
+    p = config.parameters
+    return max(1, int(round(p.horizon / p.step)))
 
 
 def prediction(v_r: np.ndarray, omega_r: np.ndarray, h: float) -> Tuple[np.ndarray, np.ndarray]:
@@ -152,7 +187,7 @@ def bounds(config: ControllerConfig, v_r: np.ndarray, omega_r: np.ndarray, v_sen
     per_step = np.stack([np.stack((-limit - offset, limit - offset), axis=-1)
                          for offset, limit in limits], axis=1).reshape(n * len(limits), 2)
     previous = np.concatenate(([v_sent], v_r[:-1]))
-    change = c.max_linear_acceleration * np.concatenate(([dt], np.full(n - 1, c.mpc_step)))
+    change = c.max_linear_acceleration * np.concatenate(([dt], np.full(n - 1, c.parameters.step)))
     speed_change = np.stack((-change - (v_r - previous), change - (v_r - previous)), axis=-1)
     both = np.concatenate((per_step, speed_change))
     return both[:, 0], both[:, 1]
@@ -196,9 +231,9 @@ class Mpc(TrackingLaw):
                          verbose=False, warm_starting=True, polishing=False,
                          rho=RHO, adaptive_rho=True, adaptive_rho_interval=RHO_INTERVAL,
                          scaling=0, eps_abs=EPSILON, eps_rel=EPSILON, max_iter=MAX_ITER)
-            weights = np.tile((c.mpc_position_weight, c.mpc_position_weight,
-                               c.mpc_heading_weight), n)
-            inputs = np.tile((c.mpc_speed_weight, c.mpc_yaw_rate_weight), n)
+            p = c.parameters
+            weights = np.tile((p.position_weight, p.position_weight, p.heading_weight), n)
+            inputs = np.tile((p.speed_weight, p.yaw_rate_weight), n)
             self._solver.update(solver=solver, n=n, rows=r, cols=col, weights=weights,
                                 inputs=np.diag(inputs), constraints=len(rows))
         return self._solver
@@ -213,7 +248,7 @@ class Mpc(TrackingLaw):
         """
         c = self.config
         w = self._workspace()
-        n, h = w['n'], c.mpc_step
+        n, h = w['n'], c.parameters.step
         t = float(reference.t) + h * np.arange(n)
         ahead = preview.sample(t)
         v_r = np.broadcast_to(np.asarray(ahead.speed, dtype=float), t.shape).copy()
@@ -269,3 +304,13 @@ class Mpc(TrackingLaw):
             command, cut = Twist2D(command.v, math.copysign(room, command.omega)), True
         return LawStep(command, MpcMemory(command.v, cut or solution is None, solution,
                                           dual if solution is not None else None))
+
+
+PLUGIN = registry.LawPlugin(
+    'mpc', 'MPC', 'linear time-varying MPC about the reference (OSQP)', Mpc, MpcParameters,
+    tuned=('position_weight', 'heading_weight', 'yaw_rate_weight'),
+    space=registry.TuningSpace(
+        'mpc', registry.geometric(1.0, 1e4, 9), registry.geometric(0.1, 1000.0, 7),
+        lambda a, b: (a, b, 1.0), ((0,), (1,), (2,)),
+        (('position_weight', 1.0, 1e4), ('heading_weight', 0.1, 1000.0),
+         ('yaw_rate_weight', 0.01, 100.0)), lambda *point: point))

@@ -18,6 +18,7 @@ top of the robot gives no unbounded turn. Driven in reverse (v_r < 0) the goal p
 behind the robot, and the same curvature, driven backwards, reaches it.
 
 The command goes through the limits every law shares (:func:`.limits.limit_command`).
+Its parameters are ``pure_pursuit.lookahead_time`` and ``pure_pursuit.min_lookahead``.
 """
 
 from dataclasses import dataclass
@@ -26,11 +27,28 @@ from typing import Tuple
 
 import numpy as np
 
+from . import registry
 from .base import MeasuredState
 from .feedforward_feedback import ControllerConfig
-from .kanayama import BatchPeerMemory, TwistLaw
+from .kanayama import BatchPeerMemory, start_peer_batch, TwistLaw
 from .limits import limit_command_batch
+from ..schema import check_fields, parameter
 from ..trajectories import ReferenceSample
+
+
+@dataclass(frozen=True)
+class PurePursuitParameters:
+    """Where the goal point is, and how close it may be."""
+
+    lookahead_time: float = parameter(
+        0.5, 'The goal point is the reference this far ahead [s]; short oscillates, long '
+        'cuts corners.', 0.0, 10.0, exclusive_minimum=True, unit='s')
+    min_lookahead: float = parameter(
+        0.05, 'Floor of the goal distance [m]; bounds the turn when the goal is on the '
+        'robot.', 0.0, 10.0, exclusive_minimum=True, unit='m')
+
+    def __post_init__(self):
+        check_fields(self, 'pure_pursuit')
 
 
 def goal_point(reference: ReferenceSample, lookahead_time: float) -> Tuple[float, float]:
@@ -56,10 +74,10 @@ class PurePursuit(TwistLaw):
 
     def twist(self, measured: MeasuredState, reference: ReferenceSample) -> Tuple[float, float]:
         """Return the reference speed and the yaw rate that arcs to the goal point."""
-        c = self.config
-        goal = goal_point(reference, c.lookahead_time)
+        p = self.config.parameters
+        goal = goal_point(reference, p.lookahead_time)
         v = float(reference.speed)
-        return v, v * pursuit_curvature(*measured.pose, goal, c.min_lookahead)
+        return v, v * pursuit_curvature(*measured.pose, goal, p.min_lookahead)
 
 
 def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x, y, theta, v,
@@ -79,7 +97,7 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x, y, th
     dx, dy = goal_x - x, goal_y - y
     c, s = np.cos(theta), np.sin(theta)
     x_l, y_l = c * dx + s * dy, -s * dx + c * dy
-    floor = config.min_lookahead * config.min_lookahead
+    floor = config.parameters.min_lookahead * config.parameters.min_lookahead
     v_r = float(reference.speed)
     omega = v_r * (2.0 * y_l / np.maximum(x_l * x_l + y_l * y_l, floor))
     v_law = np.full_like(x, v_r)
@@ -87,3 +105,13 @@ def step_batch(config: ControllerConfig, gains: Tuple[np.ndarray, ...], x, y, th
         v_law, omega, memory.v, dt, config.max_linear_speed, config.max_angular_speed,
         config.max_linear_acceleration, config.saturation, config.geometry)
     return out_v, out_omega, BatchPeerMemory(out_v, cut)
+
+
+PLUGIN = registry.LawPlugin(
+    'pure_pursuit', 'PP', 'pure pursuit on the timed reference', PurePursuit,
+    PurePursuitParameters,
+    batch=(start_peer_batch, step_batch, lambda c: (c.parameters.lookahead_time,)),
+    tuned=('lookahead_time',),
+    space=registry.TuningSpace(
+        'lookahead', registry.geometric(0.05, 3.0, 9), (None,), lambda a, b: (a,), ((0,),),
+        (('lookahead_time', 0.05, 3.0),), lambda a: (a,)))

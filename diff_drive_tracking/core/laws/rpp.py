@@ -10,26 +10,26 @@ PATH_SPACING metres, as a planner would publish it. Each cycle:
 1. the path is pruned to the pose nearest the robot, searched for no further along the path
    than SEARCH_DISTANCE from the last one (progress is never lost to a crossing), and cut
    at the first pose more than LOCAL_EXTENT from the robot (Nav2's local costmap);
-2. the lookahead distance is |v| ``rpp_lookahead_time``, clamped to
-   [``rpp_min_lookahead_dist``, ``rpp_max_lookahead_dist``] (velocity-scaled), or
-   ``rpp_lookahead_dist`` when velocity scaling is off;
+2. the lookahead distance is |v| ``rpp.lookahead_time``, clamped to
+   [``rpp.min_lookahead_dist``, ``rpp.max_lookahead_dist``] (velocity-scaled), or
+   ``rpp.lookahead_dist`` when velocity scaling is off;
 3. the carrot is where the path first leaves the circle of that radius about the robot
    (interpolated on the segment that crosses it), or the path's last pose;
 4. kappa = 2 y_c / (x_c^2 + y_c^2), with the carrot (x_c, y_c) in the robot's frame;
 5. rotate to heading: with the carrot (the goal) within the goal tolerance, the robot turns
    on the spot to the goal's yaw, and once it got there it keeps doing so (Nav2's stateful
-   default); with the carrot more than ``rpp_rotate_to_heading_min_angle`` off the robot's
+   default); with the carrot more than ``rpp.rotate_to_heading_min_angle`` off the robot's
    heading it turns on the spot towards it. Turning on the spot is at
-   ``rpp_rotate_to_heading_angular_vel``, its change bounded by ``rpp_max_angular_accel``,
+   ``rpp.rotate_to_heading_angular_vel``, its change bounded by ``rpp.max_angular_accel``,
    and slowed so as to stop at the angle, sqrt(2 alpha |angle|);
-6. otherwise the speed is ``rpp_desired_linear_vel`` regulated: by curvature below the
-   radius ``rpp_regulated_linear_scaling_min_radius`` (v (1 - |R - R_min| / R_min)), never
-   below ``rpp_regulated_linear_scaling_min_speed``; then on approach, where less than
-   ``rpp_approach_velocity_scaling_dist`` of path is left, by the distance to its last pose
-   over that distance, never below ``rpp_min_approach_linear_velocity``; omega = v kappa.
+6. otherwise the speed is ``rpp.desired_linear_vel`` regulated: by curvature below the
+   radius ``rpp.regulated_linear_scaling_min_radius`` (v (1 - |R - R_min| / R_min)), never
+   below ``rpp.regulated_linear_scaling_min_speed``; then on approach, where less than
+   ``rpp.approach_velocity_scaling_dist`` of path is left, by the distance to its last pose
+   over that distance, never below ``rpp.min_approach_linear_velocity``; omega = v kappa.
 
 The goal checker that ends a Nav2 run (its SimpleGoalChecker) is part of the law here: at
-rest within ``rpp_goal_tolerance`` of the last pose and ``rpp_yaw_goal_tolerance`` of its
+rest within ``rpp.goal_tolerance`` of the last pose and ``rpp.yaw_goal_tolerance`` of its
 yaw, the law commands zero for good.
 
 The parameters default to Nav2's (Jazzy) values, with two exceptions said here once: the
@@ -50,10 +50,12 @@ from typing import NamedTuple, Optional, Tuple
 
 import numpy as np
 
+from . import registry
 from .base import LawStep, MeasuredState, Preview, TrackingLaw
 from .feedforward_feedback import ControllerConfig
 from .limits import limit_command
 from ..model import wrap_angle
+from ..schema import check_fields, parameter, ParameterError
 from ..trajectories import ReferenceSample
 
 PATH_SPACING = 0.05     # [m] between the poses of the path (a planner's 5 cm grid)
@@ -63,6 +65,98 @@ SEARCH_DISTANCE = 1.5   # [m] Nav2's max_robot_pose_search_dist (half its 3 m lo
 LOCAL_EXTENT = 1.5      # [m] the path is cut where it first leaves this far from the robot
 MIN_CARROT = 0.001      # [m^2] a carrot nearer than sqrt of this gives no curvature
 REST = 0.01             # [m/s] slower than this the robot is at rest (goal check)
+
+
+@dataclass(frozen=True)
+class RppParameters:
+    """Nav2's parameters of Regulated Pure Pursuit, by Nav2's names (``rpp.*``)."""
+
+    desired_linear_vel: float = parameter(
+        0.5,
+        'The speed it drives the path at [m/s] (Nav2 desired_linear_vel); it does not '
+        'keep the clock.',
+        0.0, 20.0, exclusive_minimum=True, unit='m/s')
+    lookahead_dist: float = parameter(
+        0.6,
+        'Lookahead distance without velocity scaling [m].',
+        0.0, 10.0, exclusive_minimum=True, unit='m')
+    min_lookahead_dist: float = parameter(
+        0.3,
+        'Floor of the velocity-scaled lookahead [m].',
+        0.0, 10.0, exclusive_minimum=True, unit='m')
+    max_lookahead_dist: float = parameter(
+        0.9,
+        'Ceiling of the velocity-scaled lookahead [m].',
+        0.0, 10.0, exclusive_minimum=True, unit='m')
+    lookahead_time: float = parameter(
+        1.5,
+        'The lookahead is the speed times this [s].',
+        0.0, 10.0, exclusive_minimum=True, unit='s')
+    use_velocity_scaled_lookahead_dist: bool = parameter(
+        True,
+        "Scale the lookahead with the speed (Nav2's default is off; on is the adaptive "
+        'lookahead of its paper).')
+    rotate_to_heading_angular_vel: float = parameter(
+        1.8,
+        'Yaw rate of a turn on the spot [rad/s].',
+        0.0, 50.0, exclusive_minimum=True, unit='rad/s')
+    use_rotate_to_heading: bool = parameter(
+        True,
+        'Turn on the spot towards a path far off the heading, and to the goal yaw at '
+        'the goal.')
+    rotate_to_heading_min_angle: float = parameter(
+        0.785,
+        'A carrot further off the heading than this [rad] is turned to on the spot.',
+        0.0, 3.1416, unit='rad')
+    max_angular_accel: float = parameter(
+        3.2,
+        'Bound of the yaw acceleration of a turn on the spot [rad/s^2].',
+        0.0, 100.0, exclusive_minimum=True, unit='rad/s^2')
+    use_regulated_linear_velocity_scaling: bool = parameter(
+        True,
+        'Slow down on tight curves.')
+    regulated_linear_scaling_min_radius: float = parameter(
+        0.9,
+        'Curves tighter than this radius [m] are taken slower.',
+        0.0, 100.0, exclusive_minimum=True, unit='m')
+    regulated_linear_scaling_min_speed: float = parameter(
+        0.25,
+        'The curvature regulation slows down to no less than this [m/s].',
+        0.0, 20.0, unit='m/s')
+    approach_velocity_scaling_dist: float = parameter(
+        0.6,
+        'With less path left than this [m] the speed scales with the distance to the '
+        'goal.',
+        0.0, 100.0, unit='m')
+    min_approach_linear_velocity: float = parameter(
+        0.05,
+        'Floor of the approach speed [m/s].',
+        0.0, 20.0, unit='m/s')
+    allow_reversing: bool = parameter(
+        False,
+        'Drive backwards to a carrot behind the robot (needs rpp.use_rotate_to_heading '
+        'false).')
+    goal_tolerance: float = parameter(
+        0.05,
+        "The goal checker's distance [m] (Nav2's xy_goal_tolerance is 0.25); within it "
+        'the robot turns to the goal yaw.',
+        0.0, 100.0, exclusive_minimum=True, unit='m')
+    yaw_goal_tolerance: float = parameter(
+        0.25,
+        "The goal checker's yaw tolerance [rad]; then the law stops for good.",
+        0.0, 3.1416, exclusive_minimum=True, unit='rad')
+
+    def __post_init__(self):
+        check_fields(self, 'rpp')
+        if self.min_lookahead_dist > self.max_lookahead_dist:
+            msg = (f'rpp.min_lookahead_dist ({self.min_lookahead_dist!r} m) must not exceed '
+                   f'rpp.max_lookahead_dist ({self.max_lookahead_dist!r} m)')
+            raise ParameterError(msg)
+        if self.allow_reversing and self.use_rotate_to_heading:
+            msg = ('rpp.allow_reversing and rpp.use_rotate_to_heading cannot both be true '
+                   '(as in Nav2): a carrot behind the robot is either driven to backwards or '
+                   'turned to')
+            raise ParameterError(msg)
 
 
 class RppPath(NamedTuple):
@@ -168,10 +262,10 @@ def rotate_to(angle: float, omega_now: float, config: ControllerConfig, dt: floa
     """Return the yaw rate that turns on the spot by ``angle`` [rad] (Nav2's rotateToHeading)."""
     c = config
     sign = 1.0 if angle > 0.0 else -1.0
-    omega = sign * c.rpp_rotate_to_heading_angular_vel
-    step = c.rpp_max_angular_accel * dt
+    omega = sign * c.parameters.rotate_to_heading_angular_vel
+    step = c.parameters.max_angular_accel * dt
     omega = min(max(omega, omega_now - step), omega_now + step)
-    stop = math.sqrt(2.0 * c.rpp_max_angular_accel * abs(angle))
+    stop = math.sqrt(2.0 * c.parameters.max_angular_accel * abs(angle))
     return sign * stop if abs(omega) > stop else omega
 
 
@@ -179,17 +273,17 @@ def regulated_speed(config: ControllerConfig, kappa: float, remaining: float,
                     goal_distance: float) -> float:
     """Return the speed after the curvature and approach regulation (Nav2's applyConstraints)."""
     c = config
-    v = c.rpp_desired_linear_vel
-    if c.rpp_use_regulated_linear_velocity_scaling and kappa != 0.0:
+    v = c.parameters.desired_linear_vel
+    if c.parameters.use_regulated_linear_velocity_scaling and kappa != 0.0:
         radius = abs(1.0 / kappa)
-        if radius < c.rpp_regulated_linear_scaling_min_radius:
-            minimum = c.rpp_regulated_linear_scaling_min_radius
+        if radius < c.parameters.regulated_linear_scaling_min_radius:
+            minimum = c.parameters.regulated_linear_scaling_min_radius
             v *= 1.0 - abs(radius - minimum) / minimum
-    v = max(v, c.rpp_regulated_linear_scaling_min_speed)
-    if remaining < c.rpp_approach_velocity_scaling_dist:
-        approach = v * goal_distance / c.rpp_approach_velocity_scaling_dist
-        v = min(v, max(approach, c.rpp_min_approach_linear_velocity))
-    return min(abs(v), c.rpp_desired_linear_vel)
+    v = max(v, c.parameters.regulated_linear_scaling_min_speed)
+    if remaining < c.parameters.approach_velocity_scaling_dist:
+        approach = v * goal_distance / c.parameters.approach_velocity_scaling_dist
+        v = min(v, max(approach, c.parameters.min_approach_linear_velocity))
+    return min(abs(v), c.parameters.desired_linear_vel)
 
 
 @dataclass(frozen=True)
@@ -207,10 +301,10 @@ class RegulatedPurePursuit(TrackingLaw):
     def lookahead(self, speed: float) -> float:
         """Return the lookahead distance at the measured speed [m]."""
         c = self.config
-        if not c.rpp_use_velocity_scaled_lookahead_dist:
-            return c.rpp_lookahead_dist
-        return min(max(abs(speed) * c.rpp_lookahead_time, c.rpp_min_lookahead_dist),
-                   c.rpp_max_lookahead_dist)
+        if not c.parameters.use_velocity_scaled_lookahead_dist:
+            return c.parameters.lookahead_dist
+        return min(max(abs(speed) * c.parameters.lookahead_time, c.parameters.min_lookahead_dist),
+                   c.parameters.max_lookahead_dist)
 
     def twist(self, measured: MeasuredState, path: RppPath, memory: RppMemory,
               dt: float) -> Tuple[float, float, int, bool, bool]:
@@ -222,15 +316,16 @@ class RegulatedPurePursuit(TrackingLaw):
         goal_x, goal_y = carrot(local_x, local_y, self.lookahead(measured.v))
         kappa = curvature(goal_x, goal_y)
         sign = 1.0
-        if c.rpp_allow_reversing and goal_x < 0.0:
+        if c.parameters.allow_reversing and goal_x < 0.0:
             sign = -1.0
         at_goal = memory.at_goal
-        if c.rpp_use_rotate_to_heading and math.hypot(goal_x, goal_y) < c.rpp_goal_tolerance:
+        p = c.parameters
+        if p.use_rotate_to_heading and math.hypot(goal_x, goal_y) < p.goal_tolerance:
             at_goal = True
         last = index + len(local_x) - 1 == len(path.x) - 1
-        if at_goal and c.rpp_use_rotate_to_heading:
+        if at_goal and c.parameters.use_rotate_to_heading:
             angle = wrap_angle(path.goal_yaw - theta)
-            done = last and abs(angle) <= c.rpp_yaw_goal_tolerance and \
+            done = last and abs(angle) <= c.parameters.yaw_goal_tolerance and \
                 abs(measured.v) <= REST
             if done:
                 return 0.0, 0.0, index, at_goal, True
@@ -238,12 +333,12 @@ class RegulatedPurePursuit(TrackingLaw):
         # (Nav2 turns the angle by pi when reversing; reversing excludes rotating to the
         # heading here as there, so the angle is never read then)
         angle = math.atan2(goal_y, goal_x)
-        if c.rpp_use_rotate_to_heading and abs(angle) > c.rpp_rotate_to_heading_min_angle:
+        if p.use_rotate_to_heading and abs(angle) > p.rotate_to_heading_min_angle:
             return 0.0, rotate_to(angle, memory.omega, c, dt), index, at_goal, False
         remaining = float(length[-1] - length[0]) if last else math.inf
         v = sign * regulated_speed(c, kappa, remaining, math.hypot(local_x[-1], local_y[-1]))
-        done = not c.rpp_use_rotate_to_heading and last and \
-            math.hypot(local_x[-1], local_y[-1]) < c.rpp_goal_tolerance
+        done = not c.parameters.use_rotate_to_heading and last and \
+            math.hypot(local_x[-1], local_y[-1]) < c.parameters.goal_tolerance
         return v, v * kappa, index, at_goal, done
 
     def step(self, measured: MeasuredState, reference: ReferenceSample, memory: RppMemory,
@@ -271,3 +366,14 @@ class RegulatedPurePursuit(TrackingLaw):
         return LawStep(command, memory._replace(v=command.v, omega=command.omega,
                                                 saturated=cut, index=index,
                                                 at_goal=at_goal, done=done))
+
+
+PLUGIN = registry.LawPlugin(
+    'rpp', 'RPP', "Nav2's Regulated Pure Pursuit: follows the path and not the clock",
+    RegulatedPurePursuit, RppParameters,
+    tuned=('desired_linear_vel', 'lookahead_time', 'min_lookahead_dist'),
+    space=registry.TuningSpace(
+        'rpp', registry.geometric(0.05, 1.0, 9), registry.geometric(0.3, 3.0, 7),
+        lambda a, b: (a, b, 0.3), ((0,), (1,), (2,)),
+        (('desired_linear_vel', 0.05, 1.0), ('lookahead_time', 0.2, 4.0),
+         ('min_lookahead_dist', 0.05, 0.9)), lambda *point: point))

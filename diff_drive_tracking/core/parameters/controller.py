@@ -1,7 +1,8 @@
 """
 The controller node's parameters: the schema, and the mapping to the core's configuration.
 
-:data:`SPECS` is the one table of the controller's parameters. :func:`settings_from` turns
+:func:`specs` is the one table of the controller's parameters (the node's own and every
+registered law's, :mod:`..laws.registry`). :func:`settings_from` turns
 parameter values into the core's configuration (:class:`~..laws.ControllerConfig` with its
 :class:`~..estimation.EstimatorConfig` and :class:`~..model.DiffDriveGeometry`, plus the
 node's own settings), and :func:`values_from` turns a configuration back into parameter
@@ -9,42 +10,56 @@ values (what the studies give the node to run a scenario). :func:`plan_limits` g
 time law's limits for untimed plans (:class:`~..plan.PlanLimits`).
 """
 
-from dataclasses import dataclass
-from typing import Any, Dict
+from dataclasses import dataclass, fields
+from typing import Any, Dict, Tuple
 
-from .schema import ParameterError, Spec
 from ..defaults import REAL_BASE, REAL_BASE_POLES
 from ..estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
-from ..laws import ControllerConfig, Gains, Law
+from ..laws import ControllerConfig, Gains, Law, registry
 from ..laws.feedforward_feedback import DIRECTIONS
 from ..laws.limits import SATURATIONS
 from ..model import DiffDriveGeometry
 from ..plan import PlanLimits
+from ..schema import ParameterError, Spec
 
 MIN_VISUALIZATION_RATE = 0.1   # [Hz] below it (but 0, off) rclpy's timer cannot be made
 RELIABILITIES = ('best_effort', 'reliable')   # QoS reliability of the odometry readers
-LAWS = tuple(law.value for law in Law)
-MPC_PARAMETERS = ('mpc_horizon', 'mpc_step', 'mpc_position_weight', 'mpc_heading_weight',
-                  'mpc_speed_weight', 'mpc_yaw_rate_weight')
-RPP_PARAMETERS = (
-    'rpp_desired_linear_vel', 'rpp_lookahead_dist', 'rpp_min_lookahead_dist',
-    'rpp_max_lookahead_dist', 'rpp_lookahead_time', 'rpp_use_velocity_scaled_lookahead_dist',
-    'rpp_rotate_to_heading_angular_vel', 'rpp_use_rotate_to_heading',
-    'rpp_rotate_to_heading_min_angle', 'rpp_max_angular_accel',
-    'rpp_use_regulated_linear_velocity_scaling', 'rpp_regulated_linear_scaling_min_radius',
-    'rpp_regulated_linear_scaling_min_speed', 'rpp_approach_velocity_scaling_dist',
-    'rpp_min_approach_linear_velocity', 'rpp_allow_reversing', 'rpp_goal_tolerance',
-    'rpp_yaw_goal_tolerance')
-PEER_GAINS = ('kanayama_kx', 'kanayama_ky', 'kanayama_kth', 'lookahead_time',
-              'min_lookahead', *MPC_PARAMETERS, *RPP_PARAMETERS)
 LQR_WEIGHTS = ('q_position_x', 'q_velocity_x', 'r_x', 'q_position_y', 'q_velocity_y', 'r_y')
 
-SPECS = (
-    Spec('law', 'ff_fb', 'Which terms of eq. (12): ff (feedforward only), fb (feedback '
-         'only) or ff_fb (both), or a peer law: kanayama (Kanayama et al. 1990), '
-         'pure_pursuit, mpc (linear time-varying MPC, OSQP), rpp (Nav2 Regulated Pure '
-         'Pursuit, follows the path and not the clock). ff cannot correct any '
-         'disturbance.', choices=LAWS),
+# the names of the peer laws' parameters before they were namespaced by their law (the
+# CHANGELOG, 0.2.0): a file or a scenario that gives one is told the new name
+RENAMED = {
+    'kanayama_kx': 'kanayama.kx', 'kanayama_ky': 'kanayama.ky', 'kanayama_kth': 'kanayama.kth',
+    'lookahead_time': 'pure_pursuit.lookahead_time',
+    'min_lookahead': 'pure_pursuit.min_lookahead',
+    **{f'mpc_{name}': f'mpc.{name}' for name in (
+        'horizon', 'step', 'position_weight', 'heading_weight', 'speed_weight',
+        'yaw_rate_weight')},
+    **{f'rpp_{name}': f'rpp.{name}' for name in (
+        'desired_linear_vel', 'lookahead_dist', 'min_lookahead_dist', 'max_lookahead_dist',
+        'lookahead_time', 'use_velocity_scaled_lookahead_dist',
+        'rotate_to_heading_angular_vel', 'use_rotate_to_heading',
+        'rotate_to_heading_min_angle', 'max_angular_accel',
+        'use_regulated_linear_velocity_scaling', 'regulated_linear_scaling_min_radius',
+        'regulated_linear_scaling_min_speed', 'approach_velocity_scaling_dist',
+        'min_approach_linear_velocity', 'allow_reversing', 'goal_tolerance',
+        'yaw_goal_tolerance')},
+}
+
+
+def law_spec() -> Spec:
+    """Return the row of the ``law`` parameter: one of the registered laws."""
+    said = '; '.join(f'{p.name} ({p.description})' for p in registry.plugins())
+    return Spec('law', 'ff_fb', f"Which law runs: {said}. Each law's own parameters are "
+                '<law>.<name>.', choices=tuple(law.value for law in Law))
+
+
+def specs() -> Tuple[Spec, ...]:
+    """Return the controller's parameters: the law, the node's own, every law's own."""
+    return (law_spec(), *_NODE_SPECS, *registry.law_specs())
+
+
+_NODE_SPECS = (
     Spec('gain_source', 'poles', 'Take K (eq. 13) from the poles (natural_frequency_*, '
          'damping_*), from k1..k4 directly, or from the continuous LQR of each axis '
          '(lqr_*).', choices=('poles', 'gains', 'lqr')),
@@ -78,72 +93,6 @@ SPECS = (
          1e8, unit='s^2/m^2'),
     Spec('lqr_r_y', 1.0, 'LQR weight of the y acceleration [s^4/m^2].', 0.0, 1e8,
          exclusive_minimum=True, unit='s^4/m^2'),
-    Spec('kanayama_kx', 10.0, 'law kanayama: gain on the along-track error [1/s] '
-         '(v = v_r cos e_th + kx e_x).', 0.0, 1e3, exclusive_minimum=True, unit='1/s'),
-    Spec('kanayama_ky', 64.0, 'law kanayama: gain on the cross-track error [1/m^2] '
-         '(omega = omega_r + v_r (ky e_y + kth sin e_th)).', 0.0, 1e5,
-         exclusive_minimum=True, unit='1/m^2'),
-    Spec('kanayama_kth', 16.0, 'law kanayama: gain on the heading error [1/m]; '
-         '2 sqrt(ky) damps critically.', 0.0, 1e3, exclusive_minimum=True, unit='1/m'),
-    Spec('lookahead_time', 0.5, 'law pure_pursuit: the goal point is the reference this '
-         'far ahead [s]; short oscillates, long cuts corners.', 0.0, 10.0,
-         exclusive_minimum=True, unit='s'),
-    Spec('min_lookahead', 0.05, 'law pure_pursuit: floor of the goal distance [m]; bounds '
-         'the turn when the goal is on the robot.', 0.0, 10.0, exclusive_minimum=True, unit='m'),
-    Spec('mpc_horizon', 1.5, 'law mpc: the prediction horizon [s]; longer sees the limits '
-         'and the curves sooner and costs more per cycle.', 0.05, 5.0, unit='s'),
-    Spec('mpc_step', 0.1, 'law mpc: the step of the prediction [s]; horizon / step steps '
-         '(at most 100).', 0.01, 1.0, unit='s'),
-    Spec('mpc_position_weight', 9520.0, 'law mpc: weight of the position error (along and '
-         'across) [1/m^2]; higher corrects faster (the default is tuned as every law is).',
-         0.0, 1e8, exclusive_minimum=True, unit='1/m^2'),
-    Spec('mpc_heading_weight', 0.945, 'law mpc: weight of the heading error [1/rad^2].',
-         0.0, 1e8, unit='1/rad^2'),
-    Spec('mpc_speed_weight', 1.0, 'law mpc: weight of the speed away from the '
-         "reference's [s^2/m^2]; higher is gentler.", 0.0, 1e8, exclusive_minimum=True,
-         unit='s^2/m^2'),
-    Spec('mpc_yaw_rate_weight', 0.993, 'law mpc: weight of the yaw rate away from the '
-         "reference's [s^2/rad^2].", 0.0, 1e8, exclusive_minimum=True, unit='s^2/rad^2'),
-    Spec('rpp_desired_linear_vel', 0.5, 'law rpp: the speed it drives the path at [m/s] '
-         '(Nav2 desired_linear_vel); it does not keep the clock.', 0.0, 20.0,
-         exclusive_minimum=True, unit='m/s'),
-    Spec('rpp_lookahead_dist', 0.6, 'law rpp: lookahead distance without velocity scaling '
-         '[m].', 0.0, 10.0, exclusive_minimum=True, unit='m'),
-    Spec('rpp_min_lookahead_dist', 0.3, 'law rpp: floor of the velocity-scaled lookahead '
-         '[m].', 0.0, 10.0, exclusive_minimum=True, unit='m'),
-    Spec('rpp_max_lookahead_dist', 0.9, 'law rpp: ceiling of the velocity-scaled lookahead '
-         '[m].', 0.0, 10.0, exclusive_minimum=True, unit='m'),
-    Spec('rpp_lookahead_time', 1.5, 'law rpp: the lookahead is the speed times this [s].',
-         0.0, 10.0, exclusive_minimum=True, unit='s'),
-    Spec('rpp_use_velocity_scaled_lookahead_dist', True, 'law rpp: scale the lookahead '
-         "with the speed (Nav2's default is off; on is the adaptive lookahead of its "
-         'paper).'),
-    Spec('rpp_rotate_to_heading_angular_vel', 1.8, 'law rpp: yaw rate of a turn on the '
-         'spot [rad/s].', 0.0, 50.0, exclusive_minimum=True, unit='rad/s'),
-    Spec('rpp_use_rotate_to_heading', True, 'law rpp: turn on the spot towards a path far '
-         'off the heading, and to the goal yaw at the goal.'),
-    Spec('rpp_rotate_to_heading_min_angle', 0.785, 'law rpp: a carrot further off the '
-         'heading than this [rad] is turned to on the spot.', 0.0, 3.1416, unit='rad'),
-    Spec('rpp_max_angular_accel', 3.2, 'law rpp: bound of the yaw acceleration of a turn on '
-         'the spot [rad/s^2].', 0.0, 100.0, exclusive_minimum=True, unit='rad/s^2'),
-    Spec('rpp_use_regulated_linear_velocity_scaling', True, 'law rpp: slow down on tight '
-         'curves.'),
-    Spec('rpp_regulated_linear_scaling_min_radius', 0.9, 'law rpp: curves tighter than this '
-         'radius [m] are taken slower.', 0.0, 100.0, exclusive_minimum=True, unit='m'),
-    Spec('rpp_regulated_linear_scaling_min_speed', 0.25, 'law rpp: the curvature regulation '
-         'slows down to no less than this [m/s].', 0.0, 20.0, unit='m/s'),
-    Spec('rpp_approach_velocity_scaling_dist', 0.6, 'law rpp: with less path left than this '
-         '[m] the speed scales with the distance to the goal.', 0.0, 100.0, unit='m'),
-    Spec('rpp_min_approach_linear_velocity', 0.05, 'law rpp: floor of the approach speed '
-         '[m/s].', 0.0, 20.0, unit='m/s'),
-    Spec('rpp_allow_reversing', False, 'law rpp: drive backwards to a carrot behind the '
-         'robot (needs rpp_use_rotate_to_heading false).'),
-    Spec('rpp_goal_tolerance', 0.05, "law rpp: the goal checker's distance [m] (Nav2's "
-         'xy_goal_tolerance is 0.25); within it the robot turns to the goal yaw.', 0.0,
-         100.0, exclusive_minimum=True, unit='m'),
-    Spec('rpp_yaw_goal_tolerance', 0.25, "law rpp: the goal checker's yaw tolerance "
-         '[rad]; then the law stops for good.', 0.0, 3.1416, exclusive_minimum=True,
-         unit='rad'),
     Spec('min_speed', 0.05, 'Zero-speed guard of eq. (16) [m/s]: the divisor of omega is '
          'never smaller; too small gives violent turns at standstill.', 0.0, 10.0,
          exclusive_minimum=True, unit='m/s'),
@@ -306,6 +255,28 @@ class Settings:
     views: Views
 
 
+def law_parameters(law: str, values: Dict[str, Any]):
+    """Return the own parameters of ``law`` from parameter values (None if it has none)."""
+    own = registry.plugin(law).parameters
+    if own is None:
+        return None
+    prefix = f'{law}.'
+    return own(**{f.name: values[prefix + f.name] for f in fields(own)
+                  if prefix + f.name in values})
+
+
+def own_values(config: ControllerConfig) -> Dict[str, Any]:
+    """Return every law's own parameters as values: the config's law's, the rest defaults."""
+    values = {}
+    for plugin in registry.plugins():
+        if plugin.parameters is None:
+            continue
+        own = config.parameters if plugin.name == config.law else plugin.defaults()
+        values.update({f'{plugin.name}.{f.name}': getattr(own, f.name)
+                       for f in fields(own)})
+    return values
+
+
 def settings_from(values: Dict) -> Settings:
     """Build the typed settings from parameter values; ParameterError if inconsistent."""
     try:
@@ -336,7 +307,7 @@ def settings_from(values: Dict) -> Settings:
                                saturation=values['saturation'], geometry=geometry,
                                turn_gain=values['turn_gain'],
                                direction=values['direction'],
-                               **{name: values[name] for name in PEER_GAINS},
+                               parameters=law_parameters(values['law'], values),
                                estimator=estimator)
     except ValueError as error:
         raise ParameterError(str(error)) from None
@@ -378,7 +349,7 @@ def values_from(config: ControllerConfig) -> Dict[str, Any]:
         'integral_time': c.integral_time, 'integral_limit': c.integral_limit,
         'integral_band': c.integral_band, 'saturation': c.saturation,
         'turn_gain': c.turn_gain, 'direction': c.direction,
-        **{name: getattr(c, name) for name in PEER_GAINS},
+        **own_values(c),
         'wheel_radius': c.geometry.wheel_radius, 'track_width': c.geometry.track_width,
         'max_wheel_speed': 0.0 if wheel_limit == float('inf') else wheel_limit,
         'speed_source': est.speed_source, 'pose_source': est.pose_source,
@@ -395,8 +366,18 @@ def values_from(config: ControllerConfig) -> Dict[str, Any]:
 # the node's own plumbing
 _NOT_SCENARIO_KEYS = ('law', 'gain_source', 'k1', 'k2', 'k3', 'k4', 'wheel_radius',
                       'track_width', 'max_wheel_speed')
-# the scenario file's controller keys and the parameter each is: the estimator's keys are
-# flat in a scenario (``scale_drift``), under ``estimator.`` on the node
-SCENARIO_KEYS = {spec.name.split('.', 1)[-1]: spec for spec in SPECS
-                 if spec.name in values_from(ControllerConfig()) and
-                 spec.name not in _NOT_SCENARIO_KEYS}
+
+
+def scenario_keys() -> Dict[str, Spec]:
+    """
+    Return the scenario file's controller keys and the parameter each is.
+
+    The estimator's keys are flat in a scenario (``scale_drift``), under ``estimator.`` on
+    the node; a law's own parameters are keys by their node names (``kanayama.kx``), checked
+    by the law's parameters themselves.
+    """
+    own = {spec.name for spec in registry.law_specs()}
+    known = values_from(ControllerConfig())
+    return {spec.name.split('.', 1)[-1]: spec for spec in specs()
+            if spec.name in known and spec.name not in own and
+            spec.name not in _NOT_SCENARIO_KEYS}

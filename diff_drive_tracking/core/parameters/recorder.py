@@ -5,12 +5,10 @@ The recorder's parameters (the schema): what it records, where, and how often it
 other nodes' are (:mod:`...boundary.parameter_files`).
 """
 
-from .schema import Spec
-from ..laws import Law
+from ..schema import Spec
 
 RUN_TOPICS = ('/clock', 'reference/path', 'reference/odom', 'reference/accel', 'odom',
               'ground_truth', 'cmd_vel', 'tracking_error', 'joint_states')
-LAWS = ('',) + tuple(law.value for law in Law)
 
 # Every parameter is read once at start-up, so all are read-only.
 SPECS = (
@@ -25,7 +23,7 @@ SPECS = (
     Spec('scenario', '', 'Scenario file or name of the run, kept in the bag (custom_data) '
          'so that analysis can name the run and mark its disturbances.', read_only=True),
     Spec('law', '', "The controller's law in this run, kept in the bag (the value of the "
-         "controller's law parameter; empty if unknown).", choices=LAWS, read_only=True),
+         "controller's law parameter; empty if unknown).", read_only=True),
     Spec('queue_depth', 10_000, 'Subscription queue [messages]; too small loses messages, '
          'unreported, when the recorder falls behind.', 1, 1_000_000, read_only=True,
          unit='messages'),

@@ -11,12 +11,12 @@ from dataclasses import dataclass, fields
 import math
 from typing import Callable, Dict, List, Optional, TYPE_CHECKING
 
-from .schema import ParameterError, Spec
 from ..disturbance import DisturbanceSchedule, ModelUncertainty, OdometryNoise
 from ..model import DiffDriveGeometry, Pose2D
 from ..physics import check_model, PhysicsBase, PhysicsError, SETTINGS as PHYSICS_SETTINGS
 from ..plant import Actuators
 from ..robot import RobotSpec
+from ..schema import ParameterError, Spec
 from ..sensors import Localization, OdometrySource, SOURCES
 
 if TYPE_CHECKING:     # the scenario module imports the controller's schema

@@ -8,7 +8,7 @@ scenario (waypoints, path files and all the rest) replaces them.
 
 from dataclasses import fields, MISSING
 
-from .schema import Spec
+from ..schema import Spec
 from ..trajectories import TRAJECTORY_TYPES
 
 # the analytic types take their fields as parameters; waypoints come from a scenario

@@ -1,18 +1,23 @@
 """
-A node's parameters as data: one :class:`Spec` row per parameter, and one check of a value.
+A parameter as data: one :class:`Spec` row per parameter, and one check of a value.
 
 The rows are the one source of each parameter's name, type (that of its default),
 default, unit, range or choices, whether it may change at run time, and a one-line
 description. Everything else is derived from them: the ROS declarations and descriptors
-(:mod:`...nodes.parameters`), the shipped parameter files and the README's tables
-(:mod:`...boundary.parameter_files`), and the mapping to the core's configuration
-(:mod:`.controller`). :func:`validated` is the one check of a value, used at start-up, by
-the set-parameters callbacks and for the scenario file's controller section, so a value is
-refused the same way wherever it comes from. A float parameter accepts an integer and
-stores it as a float.
+(:mod:`..nodes.parameters`), the shipped parameter files and the README's tables
+(:mod:`..boundary.parameter_files`), and the mapping to the core's configuration
+(:mod:`.parameters.controller`). :func:`validated` is the one check of a value, used at
+start-up, by the set-parameters callbacks and for the scenario file's controller section,
+so a value is refused the same way wherever it comes from. A float parameter accepts an
+integer and stores it as a float.
+
+A configuration dataclass can hold its rows itself: each field made by :func:`parameter`
+carries its description, range and unit, :func:`specs_of` gives its rows under a prefix
+(``kanayama.kx``), and :func:`check_fields` checks an instance against them, so the
+default, the range and the name are stated once, in the field.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 import math
 from typing import Any, Optional, Tuple
 
@@ -89,3 +94,31 @@ def validated(spec: Spec, value: Any) -> Any:
                f'got {value!r}')
         raise ParameterError(msg)
     return value
+
+
+def parameter(default: Any, description: str, minimum: Optional[float] = None,
+              maximum: Optional[float] = None, *, exclusive_minimum: bool = False,
+              unit: str = '', choices: Tuple[str, ...] = ()):
+    """Return a dataclass field whose default and row (:class:`Spec`) are stated here."""
+    row = {'description': description, 'minimum': minimum, 'maximum': maximum,
+           'exclusive_minimum': exclusive_minimum, 'unit': unit, 'choices': choices}
+    return field(default=default, metadata={'spec': row})
+
+
+def specs_of(cls, prefix: str) -> Tuple[Spec, ...]:
+    """Return the rows of the :func:`parameter` fields of ``cls``, named ``prefix.field``."""
+    return tuple(Spec(f'{prefix}.{f.name}', f.default, **f.metadata['spec'])
+                 for f in fields(cls) if 'spec' in f.metadata)
+
+
+def check_fields(instance, prefix: str) -> None:
+    """
+    Check each :func:`parameter` field of a frozen dataclass against its row.
+
+    An integer given for a float field is stored as that float.
+
+    :raises ParameterError: naming ``prefix.field``, what is allowed and what was given
+    """
+    for spec in specs_of(type(instance), prefix):
+        name = spec.name.rsplit('.', 1)[1]
+        object.__setattr__(instance, name, validated(spec, getattr(instance, name)))
