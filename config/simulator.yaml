@@ -110,7 +110,7 @@
     localization_latency: 0.0
     # Localization noise on x and y [m] (without a scenario). (range [0, 10]; read-only)
     localization_position_std: 0.0
-    # Localization noise on heading [rad] (without a scenario). (range [0, 3.2]; read-only)
+    # Localization noise on heading [rad] (without a scenario). (range [0, 3.14159]; read-only)
     localization_heading_std: 0.0
     # What moves the base: kinematic (the unicycle with its lag, scale and noise: the paper's
     #   model) or mujoco (a body with mass on tyres, wheel servos with a torque limit). (without a

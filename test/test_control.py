@@ -127,7 +127,7 @@ def test_transform_inverts_eqs_14_and_15():
 @pytest.mark.parametrize('v', [0.0, -0.0, 1e-12, -1e-9])
 def test_zero_speed_guard_keeps_the_command_finite(v):
     ref = Circle().sample(1.0)
-    config = ControllerConfig(min_speed=0.05, max_angular_speed=100.0)
+    config = ControllerConfig(min_speed=0.05, max_angular_speed=50.0)
     out = control_step(config, MeasuredState(Pose2D(0.0, 0.0, 0.0), v), ref, v, DT)
     assert all(math.isfinite(c) for c in out.command)
     assert abs(out.command.omega) <= np.linalg.norm(out.u) / 0.05 + EXACT
@@ -165,8 +165,8 @@ def test_unknown_law_is_refused():
 def test_the_turn_gain_bounds_the_heading_loop_at_rest_to_turn_gain_sin_of_the_angle():
     ref = Circle().sample(1.0)    # moving forward, sigma = 1
     robot = MeasuredState(Pose2D(ref.x - 0.5, ref.y + 0.3, 0.4), 0.0)
-    plain = control_step(ControllerConfig(max_angular_speed=100.0), robot, ref, 0.0, DT)
-    bounded = control_step(ControllerConfig(max_angular_speed=100.0, turn_gain=5.0),
+    plain = control_step(ControllerConfig(max_angular_speed=50.0), robot, ref, 0.0, DT)
+    bounded = control_step(ControllerConfig(max_angular_speed=50.0, turn_gain=5.0),
                            robot, ref, 0.0, DT)
     u1, u2 = plain.u
     angle = math.atan2(u2, u1) - 0.4     # from the heading to U
@@ -278,10 +278,10 @@ def test_a_robot_facing_the_reference_way_may_still_back_off_a_little():
 
 
 @pytest.mark.parametrize('key, value, message', [
-    ('turn_gain', -1.0, 'turn_gain must be 0 (off) or a finite gain > 0'),
-    ('turn_gain', math.inf, 'turn_gain must be 0 (off) or a finite gain > 0'),
-    ('turn_gain', math.nan, 'turn_gain must be 0 (off) or a finite gain > 0'),
-    ('direction', 'sideways', 'direction must be one of free, reference'),
+    ('turn_gain', -1.0, "parameter 'turn_gain' must be >= 0, got -1.0"),
+    ('turn_gain', math.inf, "parameter 'turn_gain' must be <= 1000, got inf"),
+    ('turn_gain', math.nan, "parameter 'turn_gain' must be a number, got nan"),
+    ('direction', 'sideways', "parameter 'direction' must be one of free, reference"),
 ])
 def test_a_bad_turn_gain_or_direction_is_refused(key, value, message):
     with pytest.raises(ValueError, match=re.escape(message)):
@@ -293,11 +293,11 @@ def test_a_law_given_by_name_becomes_the_law():
 
 
 @pytest.mark.parametrize('settings, message', [
-    ({'saturation': 'soft'}, 'saturation must be one of independent, curvature, got '
-                             "'soft'"),
+    ({'saturation': 'soft'}, "parameter 'saturation' must be one of independent, "
+                             "curvature, got 'soft'"),
     # 1 / k2 = 0.25 s with wn 2, zeta 1: the bound itself is unstable, 1e4 s the longest
     ({'integral_time': 0.25}, 'integral_time must be 0 (off) or in (0.25, 1e4] s'),
-    ({'integral_time': 10000.5}, 'integral_time must be 0 (off) or in (0.25, 1e4] s'),
+    ({'integral_time': 10000.5}, "parameter 'integral_time' must be <= 10000"),
 ])
 def test_a_bad_saturation_or_integral_time_is_refused_and_named(settings, message):
     with pytest.raises(ValueError, match=re.escape(message)):

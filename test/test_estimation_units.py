@@ -200,7 +200,9 @@ def test_the_prediction_scales_the_speed_by_the_estimate():
 
 # --- the configuration ---------------------------------------------------------------------
 
-BOUNDED = [('actuator_dead_time', 5.0), ('actuator_time_constant', 5.0),
+# the ranges are the controller node's (each field's row, core.schema.parameter): the
+# node names the filter's under estimator.
+BOUNDED = [('actuator_dead_time', 1.0), ('actuator_time_constant', 2.0),
            ('scale_drift', 10.0), ('initial_scale_std', 10.0), ('pose_std', 100.0),
            ('heading_std', 10.0), ('twist_std', 100.0), ('slip_std', 10.0)]
 
@@ -209,24 +211,27 @@ BOUNDED = [('actuator_dead_time', 5.0), ('actuator_time_constant', 5.0),
 def test_each_noise_and_time_is_taken_within_its_bounds_and_refused_beyond(name, high):
     for value in (0.0, high):
         assert getattr(EstimatorConfig(**{name: value}), name) == value
-    for value in (-1e-9, math.nextafter(high, math.inf), math.nan):
-        with pytest.raises(ValueError, match=f'^{name} must be in \\[0, {high:g}\\], got'):
+    node_name = name if name.startswith('actuator') else f'estimator.{name}'
+    refused = ((-1e-9, 'must be >= 0'), (math.nextafter(high, math.inf), f'must be <= {high:g}'),
+               (math.nan, 'must be a number'))
+    for value, said in refused:
+        with pytest.raises(ValueError, match=f"^parameter '{node_name}' {said}, got"):
             EstimatorConfig(**{name: value})
 
 
 def test_the_gate_the_dead_reckoning_and_the_sources_are_refused_by_name():
     assert EstimatorConfig(gate=1.0).gate == 1.0 and EstimatorConfig(gate=1e3).gate == 1e3
     for gate in (math.nextafter(1.0, 0.0), 1000.5, math.nan):
-        with pytest.raises(ValueError, match=r'^gate must be in \[1, 1000\] standard'):
+        with pytest.raises(ValueError, match="^parameter 'estimator.gate' must be"):
             EstimatorConfig(gate=gate)
-    assert EstimatorConfig(max_dead_reckoning=math.inf).max_dead_reckoning == math.inf
-    for bound in (0.0, -1.0, math.nan):
-        with pytest.raises(ValueError, match='^max_dead_reckoning must be > 0 m'):
+    assert EstimatorConfig(max_dead_reckoning=1e6).max_dead_reckoning == 1e6
+    for bound in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match="^parameter 'estimator.max_dead_reckoning' must"):
             EstimatorConfig(max_dead_reckoning=bound)
-    with pytest.raises(ValueError, match='^speed_source must be one of odometry, estimate, '
-                                         "commanded, got 'wheels'"):
+    with pytest.raises(ValueError, match="^parameter 'speed_source' must be one of odometry, "
+                                         "estimate, commanded, got 'wheels'"):
         EstimatorConfig(speed_source='wheels')
-    with pytest.raises(ValueError, match='^pose_source must be one of odometry, '
+    with pytest.raises(ValueError, match="^parameter 'pose_source' must be one of odometry, "
                                          "localization, got 'gps'"):
         EstimatorConfig(pose_source='gps')
 

@@ -99,7 +99,7 @@ def test_the_import_reader_sees_the_known_edges():
     assert f'{PACKAGE}.core.laws' in {t for t, _ in imports(f'{PACKAGE}.core.tracker')}
     edges = {target for target, _ in imports(f'{PACKAGE}.nodes.controller')}
     assert {f'{PACKAGE}.boundary.conversions', f'{PACKAGE}.nodes.parameters',
-            f'{PACKAGE}.core.laws', 'rclpy.node'} <= edges
+            f'{PACKAGE}.core.tracker', 'rclpy.node'} <= edges
     lazy = {target for target, _ in imports(f'{PACKAGE}.cli')}
     assert f'{PACKAGE}.studies.experiment' in lazy      # imported inside a function
 

@@ -150,7 +150,7 @@ def test_every_scenario_controller_key_is_a_parameter_with_its_range():
 @pytest.mark.parametrize('key, value, said', [
     ('max_linear_speed', 25.0, 'controller.max_linear_speed must be <= 20'),
     ('pure_pursuit.lookahead_time', 0.0,
-     "controller.pure_pursuit .*'pure_pursuit.lookahead_time' must be > 0"),
+     'controller.pure_pursuit.lookahead_time must be > 0'),
     ('actuator_dead_time', 1.5, 'controller.actuator_dead_time must be <= 1'),
 ])
 def test_a_scenario_value_the_node_would_refuse_is_refused_where_it_stands(key, value, said):

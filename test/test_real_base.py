@@ -183,7 +183,7 @@ def test_latency_compensation_cancels_a_known_dead_time():
 def test_curvature_saturation_keeps_the_arc_and_the_integrator_does_not_wind_up():
     config = ControllerConfig(law=Law.FF_FB, saturation='curvature', max_linear_speed=0.22,
                               max_angular_speed=2.84, geometry=GEOMETRY)
-    unlimited = replace(config, max_linear_speed=100.0, max_angular_speed=100.0,
+    unlimited = replace(config, max_linear_speed=20.0, max_angular_speed=50.0,
                         geometry=DiffDriveGeometry(0.033, 0.160))
     # far behind a fast reference: the law asks for more than the wheels give
     reference = Line(speed=1.0).sample(2.0)

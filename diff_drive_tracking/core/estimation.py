@@ -32,6 +32,7 @@ from typing import Deque, List, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from .model import Pose2D, Twist2D, unicycle_step, wrap_angle
+from .schema import check_fields, parameter
 
 SPEED_SOURCES = ('odometry', 'estimate', 'commanded')
 POSE_SOURCES = ('odometry', 'localization')
@@ -43,46 +44,65 @@ PREDICTION_STEP = 0.005  # [s] longest integration step of the latency predictio
 class EstimatorConfig:
     """What the law's state is made of; the defaults are the paper's (raw odometry)."""
 
-    speed_source: str = 'odometry'        # odometry | estimate | commanded
-    pose_source: str = 'odometry'         # odometry | localization (then: the filter)
-    latency_compensation: bool = False    # predict the state to when the command acts
-    actuator_dead_time: float = 0.0       # [s] from command to effect (compensated)
-    actuator_time_constant: float = 0.0   # [s] first-order lag of the base's speed
-    actuator_identification: bool = False  # identify the two above while tracking
-    scale_drift: float = 0.01             # [1/sqrt(s)] random walk of the speed scales
-    initial_scale_std: float = 0.2        # prior spread of the scales around 1
-    pose_std: float = 0.01                # [m] pose noise when a message gives none
-    heading_std: float = 0.01             # [rad] likewise
-    twist_std: float = 0.01               # [m/s] and [rad/s] twist noise when none given
-    slip_std: float = 0.002               # [m/sqrt(s)] unmodelled pose wander
-    gate: float = 8.0                     # innovation gate [standard deviations]
-    max_dead_reckoning: float = 1.0       # [m] travel on odometry alone since the last
-    #                                       localization pose before the robot is stopped
+    # the paper's state (raw odometry); the node's defaults for a real base are
+    # core.defaults' REAL_BASE. Each field states its range and meaning once
+    speed_source: str = parameter(
+        'odometry', 'Where the speed in X (eq. 9) comes from: estimate (a filter that makes '
+        'it agree with the pose; wheel odometry that slips or has a wrong wheel radius '
+        'otherwise holds a steady position error), odometry (the raw twist, the paper) or '
+        'commanded (the last command).', choices=SPEED_SOURCES)
+    pose_source: str = parameter(
+        'odometry', 'Where the pose comes from: odometry, or localization '
+        '(geometry_msgs/PoseWithCovarianceStamped on "localization", e.g. AMCL or motion '
+        'capture, fused with the odometry twist, late poses at their own stamp). With '
+        'localization the robot holds still until the first pose.', choices=POSE_SOURCES,
+        read_only=True)
+    latency_compensation: bool = parameter(
+        False, 'Predict the state from the odometry stamp to when the new command acts '
+        '(now plus actuator_dead_time) with the commands already sent; off, the command '
+        'answers a state that is already old.')
+    actuator_dead_time: float = parameter(
+        0.0, 'Command dead time of the base [s] (bus, firmware); the prediction looks this '
+        'far ahead. Too large overshoots.', 0.0, 1.0, unit='s')
+    actuator_time_constant: float = parameter(
+        0.0, "First-order lag of the base's speed [s], as the prediction models it.", 0.0,
+        2.0, unit='s')
+    actuator_identification: bool = parameter(
+        False, 'With latency_compensation: identify the dead time and the lag from the '
+        'commands sent and the odometry while tracking, starting from actuator_dead_time '
+        'and actuator_time_constant and moving from them at most 50 ms/s and 100 ms/s, '
+        'within [0, 0.3] s and [0, 0.5] s (the values in force are on /diagnostics and '
+        'tracking_error); off, the configured values hold.')
+    # the speed-scale filter (speed_source estimate, pose_source localization)
+    scale_drift: float = parameter(
+        0.01, 'How fast the speed scales may change [1/sqrt(s)]; too small and a changing '
+        'slip is followed slowly, too large and noise moves them.', 0.0, 10.0,
+        unit='1/sqrt(s)', group='estimator')
+    initial_scale_std: float = parameter(
+        0.2, 'Prior spread of the speed scales around 1.', 0.0, 10.0, group='estimator')
+    pose_std: float = parameter(
+        0.01, 'Pose noise [m] assumed when a message has no covariance.', 0.0, 100.0,
+        unit='m', group='estimator')
+    heading_std: float = parameter(
+        0.01, 'Heading noise [rad] assumed when a message has no covariance.', 0.0, 10.0,
+        unit='rad', group='estimator')
+    twist_std: float = parameter(
+        0.01, 'Twist noise [m/s, rad/s] assumed when a message has no covariance.', 0.0,
+        100.0, unit='m/s, rad/s', group='estimator')
+    slip_std: float = parameter(
+        0.002, 'Unmodelled pose wander [m/sqrt(s)].', 0.0, 10.0, unit='m/sqrt(s)',
+        group='estimator')
+    gate: float = parameter(
+        8.0, 'A pose further than this many standard deviations from the prediction resets '
+        'the pose (a push, a re-localization).', 1.0, 1e3, group='estimator')
+    max_dead_reckoning: float = parameter(
+        1.0, 'pose_source localization: once the robot has travelled this far [m] on '
+        'odometry alone since the last pose (localization stopped, or lost), it is stopped '
+        'until a pose comes. AMCL publishes only after update_min_d of travel: keep this '
+        'above it.', 0.0, 1e6, exclusive_minimum=True, unit='m', group='estimator')
 
     def __post_init__(self):
-        if self.speed_source not in SPEED_SOURCES:
-            msg = (f'speed_source must be one of {", ".join(SPEED_SOURCES)}, got '
-                   f'{self.speed_source!r}')
-            raise ValueError(msg)
-        if self.pose_source not in POSE_SOURCES:
-            msg = (f'pose_source must be one of {", ".join(POSE_SOURCES)}, got '
-                   f'{self.pose_source!r}')
-            raise ValueError(msg)
-        for name, high in (('actuator_dead_time', 5.0), ('actuator_time_constant', 5.0),
-                           ('scale_drift', 10.0), ('initial_scale_std', 10.0),
-                           ('pose_std', 100.0), ('heading_std', 10.0), ('twist_std', 100.0),
-                           ('slip_std', 10.0)):
-            value = getattr(self, name)
-            if not (0.0 <= value <= high):
-                msg = f'{name} must be in [0, {high:g}], got {value!r}'
-                raise ValueError(msg)
-        if not self.max_dead_reckoning > 0.0:
-            msg = (f'max_dead_reckoning must be > 0 m (inf for no bound), got '
-                   f'{self.max_dead_reckoning!r}')
-            raise ValueError(msg)
-        if not (1.0 <= self.gate <= 1e3):
-            msg = f'gate must be in [1, 1000] standard deviations, got {self.gate!r}'
-            raise ValueError(msg)
+        check_fields(self)
 
     @property
     def filtered(self) -> bool:

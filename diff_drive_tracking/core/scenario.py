@@ -19,11 +19,11 @@ from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, 
 from .estimation import EstimatorConfig
 from .laws import ControllerConfig, Gains, Law, registry
 from .model import DiffDriveGeometry, Pose2D
-from .parameters.controller import RENAMED, scenario_keys
+from .parameters.controller import RENAMED
 from .physics import check_model, PhysicsBase, PhysicsError, unsupported_events
 from .plant import Actuators
 from .robot import RobotSpec
-from .schema import ParameterError, validated
+from .schema import ParameterError
 from .sensors import Localization, OdometrySource
 from .trajectories import TimedPoint, Trajectory, TRAJECTORY_TYPES, Waypoints
 
@@ -266,8 +266,12 @@ def _build(cls: type, data: Any, where: _Where, *, skip: Tuple[str, ...] = (),
     try:
         return cls(**kwargs)
     except ValueError as error:
-        # the value types say 'name must be ...': locate it under this section
+        # the value types say 'name must be ...', the checks of a parameter field say
+        # "parameter 'group.name' must be ...": locate it under this section
         text = str(error)
+        if isinstance(error, ParameterError):
+            parameter, rest = text.split("'")[1], text.split("' ", 1)[1]
+            text = f"{parameter.rsplit('.', 1)[-1]} {rest}"
         name = text.split(' ', 1)[0]
         if name in names:
             raise where.key(name).fail(text.split(' ', 1)[1]) from None
@@ -353,7 +357,6 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
              'gains': gains, 'parameters': own}
     config = _build(ControllerConfig, data, where, given=given,
                     skip=('law', 'gains', 'poles', 'lqr') + _ESTIMATOR_KEYS)
-    _within_the_node_ranges(config, where)
     return config
 
 
@@ -381,16 +384,6 @@ def _law_parameters(data: Dict[str, Any], law: Law, where: _Where):
             raise where.key(str(law)).fail(f'law {law} has no parameters of its own')
         return None
     return _build(own, given, where.key(str(law)))
-
-
-def _within_the_node_ranges(config: ControllerConfig, where: _Where) -> None:
-    """Refuse what the controller node would refuse: each key's range is its parameter's."""
-    for key, spec in scenario_keys().items():
-        owner = config.estimator if key in _ESTIMATOR_KEYS else config
-        try:
-            validated(spec, getattr(owner, key))
-        except ParameterError as error:
-            raise where.key(key).fail(str(error).split(' ', 2)[2]) from None
 
 
 def _disturbances(data: Any, where: _Where) -> DisturbanceSchedule:

@@ -19,6 +19,7 @@ default, the range and the name are stated once, in the field.
 
 from dataclasses import dataclass, field, fields
 import math
+import numbers
 from typing import Any, Optional, Tuple
 
 
@@ -98,27 +99,45 @@ def validated(spec: Spec, value: Any) -> Any:
 
 def parameter(default: Any, description: str, minimum: Optional[float] = None,
               maximum: Optional[float] = None, *, exclusive_minimum: bool = False,
-              unit: str = '', choices: Tuple[str, ...] = ()):
-    """Return a dataclass field whose default and row (:class:`Spec`) are stated here."""
+              unit: str = '', choices: Tuple[str, ...] = (), read_only: bool = False,
+              group: str = ''):
+    """
+    Return a dataclass field whose default and row (:class:`Spec`) are stated here.
+
+    :param group: the namespace of its parameter on the node (``estimator``:
+        ``estimator.scale_drift``), empty for none
+    """
     row = {'description': description, 'minimum': minimum, 'maximum': maximum,
-           'exclusive_minimum': exclusive_minimum, 'unit': unit, 'choices': choices}
-    return field(default=default, metadata={'spec': row})
+           'exclusive_minimum': exclusive_minimum, 'unit': unit, 'choices': choices,
+           'read_only': read_only}
+    return field(default=default, metadata={'spec': row, 'group': group})
 
 
-def specs_of(cls, prefix: str) -> Tuple[Spec, ...]:
-    """Return the rows of the :func:`parameter` fields of ``cls``, named ``prefix.field``."""
-    return tuple(Spec(f'{prefix}.{f.name}', f.default, **f.metadata['spec'])
+def specs_of(cls, prefix: str = '') -> Tuple[Spec, ...]:
+    """
+    Return the rows of the :func:`parameter` fields of ``cls``.
+
+    Each is named ``prefix.group.field`` with the empty parts left out: ``kanayama.kx``
+    (prefix ``kanayama``), ``estimator.scale_drift`` (group ``estimator``), ``min_speed``.
+    """
+    return tuple(Spec('.'.join(part for part in (prefix, f.metadata['group'], f.name)
+                               if part), f.default, **f.metadata['spec'])
                  for f in fields(cls) if 'spec' in f.metadata)
 
 
-def check_fields(instance, prefix: str) -> None:
+def check_fields(instance, prefix: str = '') -> None:
     """
     Check each :func:`parameter` field of a frozen dataclass against its row.
 
-    An integer given for a float field is stored as that float.
+    Any real number given for a float field (an integer, a numpy float) is stored as that
+    float.
 
-    :raises ParameterError: naming ``prefix.field``, what is allowed and what was given
+    :raises ParameterError: naming the parameter, what is allowed and what was given
     """
     for spec in specs_of(type(instance), prefix):
-        name = spec.name.rsplit('.', 1)[1]
-        object.__setattr__(instance, name, validated(spec, getattr(instance, name)))
+        name = spec.name.rsplit('.', 1)[-1]
+        value = getattr(instance, name)
+        if isinstance(spec.default, float) and isinstance(value, numbers.Real) and \
+                not isinstance(value, bool):
+            value = float(value)
+        object.__setattr__(instance, name, validated(spec, value))

@@ -40,7 +40,7 @@ class _Laws(type):
         return len(cls._known)
 
     def __contains__(cls, name: object) -> bool:
-        return name in cls._known
+        return isinstance(name, str) and name in cls._known
 
 
 class Law(str, metaclass=_Laws):

@@ -101,6 +101,7 @@ from .base import Law, LawStep, MeasuredState, Preview, TrackingLaw
 from .limits import clamp, clamp_batch, limit_scale, limit_scale_batch, SATURATIONS
 from ..estimation import EstimatorConfig
 from ..model import DiffDriveGeometry, Twist2D, wrap_angle
+from ..schema import check_fields, parameter
 from ..trajectories import ReferenceSample
 from ..trajectories.reference import MOVING
 
@@ -196,16 +197,52 @@ class ControllerConfig:
 
     law: Law = Law.FF_FB
     gains: Gains = Gains.from_poles(2.0, 1.0, 2.0, 1.0)
-    min_speed: float = 0.05                    # [m/s] divisor floor of eq. (16)
-    max_linear_speed: float = 1.0              # [m/s]
-    max_angular_speed: float = 3.0             # [rad/s]
-    max_linear_acceleration: float = 2.0       # [m/s^2]
-    integral_time: float = 0.0                 # [s] T_i; 0: no integral action
-    integral_limit: float = 0.5                # [m/s^2] bound of the integral term per axis
-    integral_band: float = 0.02                # [m] integrate only while |e| + |e'| / w_n <= it
-    saturation: str = 'independent'            # independent | curvature
-    turn_gain: float = 0.0                     # [1/s] bound of the heading loop at low speed
-    direction: str = 'free'                    # free | reference: who decides the sense
+    # the paper's law as written; the node's defaults for a real base are core.defaults'
+    # REAL_BASE. Each field states its range and meaning once (the node's rows come from
+    # them, core.parameters.controller)
+    min_speed: float = parameter(
+        0.05, 'Zero-speed guard of eq. (16) [m/s]: the divisor of omega is never smaller; '
+        'too small gives violent turns at standstill.', 0.0, 10.0, exclusive_minimum=True,
+        unit='m/s')
+    max_linear_speed: float = parameter(
+        1.0, 'Commanded speed limit [m/s]; above the base limit the base saturates '
+        'instead.', 0.0, 20.0, exclusive_minimum=True, unit='m/s')
+    max_angular_speed: float = parameter(
+        3.0, 'Commanded yaw rate limit [rad/s].', 0.0, 50.0, exclusive_minimum=True,
+        unit='rad/s')
+    max_linear_acceleration: float = parameter(
+        2.0, 'Limit of vdot [m/s^2], also the deceleration used to bring the robot to '
+        'rest.', 0.0, 50.0, exclusive_minimum=True, unit='m/s^2')
+    integral_time: float = parameter(
+        0.0, 'Integral time T_i of the integral action on the position error [s] (ki = k1 '
+        '/ T_i); 0 switches it off and a persistent disturbance then leaves a steady '
+        'error; must exceed 1 / k2 and 1 / k4, or the loop is unstable.', 0.0, 1e4,
+        unit='s')
+    integral_limit: float = parameter(
+        0.5, 'Bound of the integral term [m/s^2] (anti-windup).', 0.0, 50.0,
+        exclusive_minimum=True, unit='m/s^2')
+    integral_band: float = parameter(
+        0.02, 'The integral action integrates only while the position error plus its rate '
+        'over the loop frequency is within this [m] (conditional integration); too large '
+        'and a kick or a late start winds it up for tens of seconds, too small and a slip '
+        'larger than it is left to the speed estimate.', 0.0, 100.0,
+        exclusive_minimum=True, unit='m')
+    saturation: str = parameter(
+        'independent', 'curvature: scale v and omega together so that no limit (wheels '
+        'included) is passed and the robot stays on the commanded arc (laws ff, fb, ff_fb: '
+        'below the floor of eq. (16), where omega is the turn of the zero-speed guard and '
+        'no arc, each is clamped alone and only the wheels scale both); independent: clamp '
+        'each alone (the paper), which bends the path.', choices=SATURATIONS)
+    turn_gain: float = parameter(
+        0.0, 'laws ff, fb, ff_fb: bound of the heading loop at low speed [1/s]: the divisor '
+        'of eq. (16) is floored at |U| / turn_gain too, so a robot at rest turns at '
+        'turn_gain sin(angle to U) at most, which late localization or a lagging base can '
+        'follow; 0 leaves only min_speed (the paper).', 0.0, 1e3, unit='1/s')
+    direction: str = parameter(
+        'free', 'laws ff, fb, ff_fb: reference: a robot driving the reference backwards '
+        '(facing away from it) backs on while it turns to the reference heading, then '
+        'drives its way; free: either sense, as eq. (16) allows (the paper).',
+        choices=DIRECTIONS)
     geometry: DiffDriveGeometry = DiffDriveGeometry()   # the base's wheels and limit
     estimator: EstimatorConfig = EstimatorConfig()      # where the law's state comes from
     # the law's own parameters (a peer law's dataclass, :mod:`.registry`); None: its
@@ -219,21 +256,7 @@ class ControllerConfig:
             object.__setattr__(self, 'parameters', None)
         elif not isinstance(self.parameters, own):
             object.__setattr__(self, 'parameters', own())
-        for name in ('min_speed', 'max_linear_speed', 'max_angular_speed',
-                     'max_linear_acceleration', 'integral_limit', 'integral_band'):
-            value = getattr(self, name)
-            if not value > 0.0 or math.isnan(value):
-                msg = f'{name} must be > 0, got {value!r}'
-                raise ValueError(msg)
-        if self.saturation not in SATURATIONS:
-            msg = f'saturation must be one of {", ".join(SATURATIONS)}, got {self.saturation!r}'
-            raise ValueError(msg)
-        if self.direction not in DIRECTIONS:
-            msg = f'direction must be one of {", ".join(DIRECTIONS)}, got {self.direction!r}'
-            raise ValueError(msg)
-        if not (0.0 <= self.turn_gain < math.inf):
-            msg = f'turn_gain must be 0 (off) or a finite gain > 0 [1/s], got {self.turn_gain!r}'
-            raise ValueError(msg)
+        check_fields(self, '')
         shortest = 1.0 / min(self.gains.k2, self.gains.k4)
         if not (self.integral_time == 0.0 or shortest < self.integral_time <= 1e4):
             msg = (f'integral_time must be 0 (off) or in ({shortest:g}, 1e4] s (longer than '

@@ -10,17 +10,15 @@ values (what the studies give the node to run a scenario). :func:`plan_limits` g
 time law's limits for untimed plans (:class:`~..plan.PlanLimits`).
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any, Dict, Tuple
 
 from ..defaults import REAL_BASE, REAL_BASE_POLES
-from ..estimation import EstimatorConfig, POSE_SOURCES, SPEED_SOURCES
+from ..estimation import EstimatorConfig
 from ..laws import ControllerConfig, Gains, Law, registry
-from ..laws.feedforward_feedback import DIRECTIONS
-from ..laws.limits import SATURATIONS
 from ..model import DiffDriveGeometry
 from ..plan import PlanLimits
-from ..schema import ParameterError, Spec
+from ..schema import ParameterError, Spec, specs_of
 
 MIN_VISUALIZATION_RATE = 0.1   # [Hz] below it (but 0, off) rclpy's timer cannot be made
 RELIABILITIES = ('best_effort', 'reliable')   # QoS reliability of the odometry readers
@@ -59,6 +57,15 @@ def specs() -> Tuple[Spec, ...]:
     return (law_spec(), *_NODE_SPECS, *registry.law_specs())
 
 
+def _node_rows(cls) -> Dict[str, Spec]:
+    """Return the rows of a configuration's fields, at the node's defaults (REAL_BASE)."""
+    return {spec.name: replace(spec, default=REAL_BASE.get(spec.name, spec.default))
+            for spec in specs_of(cls)}
+
+
+# the rows whose default, range and meaning the core's dataclasses state
+_FIELD = {**_node_rows(ControllerConfig), **_node_rows(EstimatorConfig)}
+
 _NODE_SPECS = (
     Spec('gain_source', 'poles', 'Take K (eq. 13) from the poles (natural_frequency_*, '
          'damping_*), from k1..k4 directly, or from the continuous LQR of each axis '
@@ -93,15 +100,8 @@ _NODE_SPECS = (
          1e8, unit='s^2/m^2'),
     Spec('lqr_r_y', 1.0, 'LQR weight of the y acceleration [s^4/m^2].', 0.0, 1e8,
          exclusive_minimum=True, unit='s^4/m^2'),
-    Spec('min_speed', 0.05, 'Zero-speed guard of eq. (16) [m/s]: the divisor of omega is '
-         'never smaller; too small gives violent turns at standstill.', 0.0, 10.0,
-         exclusive_minimum=True, unit='m/s'),
-    Spec('max_linear_speed', 1.0, 'Commanded speed limit [m/s]; above the base limit the '
-         'base saturates instead.', 0.0, 20.0, exclusive_minimum=True, unit='m/s'),
-    Spec('max_angular_speed', 3.0, 'Commanded yaw rate limit [rad/s].', 0.0, 50.0,
-         exclusive_minimum=True, unit='rad/s'),
-    Spec('max_linear_acceleration', 2.0, 'Limit of vdot [m/s^2], also the deceleration '
-         'used to bring the robot to rest.', 0.0, 50.0, exclusive_minimum=True, unit='m/s^2'),
+    *(_FIELD[name] for name in ('min_speed', 'max_linear_speed', 'max_angular_speed',
+                                'max_linear_acceleration')),
     Spec('control_rate', 50.0, 'Control cycles per second [Hz] (timer trigger; also the '
          'watchdog rate).', 0.1, 1000.0, read_only=True, unit='Hz'),
     Spec('trigger', 'timer', 'timer: one cycle per control period; odometry: one cycle per '
@@ -117,56 +117,11 @@ _NODE_SPECS = (
          'data) publishers alike; reliable hears only reliable ones.',
          choices=RELIABILITIES, read_only=True),
     # --- a real base (docs/real_base.md) ---
-    Spec('speed_source', REAL_BASE['speed_source'], 'Where the speed in X (eq. 9) comes '
-         'from: estimate (a filter that makes it agree with the pose; wheel odometry that '
-         'slips or has a wrong wheel radius otherwise holds a steady position error), '
-         'odometry (the raw twist, the paper) or commanded (the last command).',
-         choices=SPEED_SOURCES),
-    Spec('pose_source', 'odometry', 'Where the pose comes from: odometry, or localization '
-         '(geometry_msgs/PoseWithCovarianceStamped on "localization", e.g. AMCL or motion '
-         'capture, fused with the odometry twist, late poses at their own stamp). With '
-         'localization the robot holds still until the first pose.', choices=POSE_SOURCES,
-         read_only=True),
-    Spec('latency_compensation', REAL_BASE['latency_compensation'], 'Predict the state '
-         'from the odometry stamp to when the new command acts (now plus '
-         'actuator_dead_time) with the commands already sent; off, the command answers a '
-         'state that is already old.'),
-    Spec('actuator_dead_time', 0.0, 'Command dead time of the base [s] (bus, firmware); '
-         'the prediction looks this far ahead. Too large overshoots.', 0.0, 1.0, unit='s'),
-    Spec('actuator_time_constant', 0.0, "First-order lag of the base's speed [s], as the "
-         'prediction models it.', 0.0, 2.0, unit='s'),
-    Spec('actuator_identification', REAL_BASE['actuator_identification'], 'With '
-         'latency_compensation: identify the dead time and the lag from the commands sent '
-         'and the odometry while tracking, starting from actuator_dead_time and '
-         'actuator_time_constant and moving from them at most 50 ms/s and 100 ms/s, '
-         'within [0, 0.3] s and [0, 0.5] s (the values in force are on /diagnostics and '
-         'tracking_error); off, the configured values hold.'),
-    Spec('integral_time', REAL_BASE['integral_time'], 'Integral time T_i of the integral '
-         'action on the position error [s] (ki = k1 / T_i); 0 switches it off and a '
-         'persistent disturbance then leaves a steady error; must exceed 1 / k2 and '
-         '1 / k4, or the loop is unstable.', 0.0, 1e4, unit='s'),
-    Spec('integral_limit', 0.5, 'Bound of the integral term [m/s^2] (anti-windup).', 0.0,
-         50.0, exclusive_minimum=True, unit='m/s^2'),
-    Spec('integral_band', 0.02, 'The integral action integrates only while the position '
-         'error plus its rate over the loop frequency is within this [m] (conditional '
-         'integration); too large and a kick or a late start winds it up for tens of '
-         'seconds, too small and a slip larger than it is left to the speed estimate.',
-         0.0, 100.0, exclusive_minimum=True, unit='m'),
-    Spec('saturation', REAL_BASE['saturation'], 'curvature: scale v and omega together so '
-         'that no limit (wheels included) is passed and the robot stays on the commanded '
-         'arc (laws ff, fb, ff_fb: below the floor of eq. (16), where omega is the turn of '
-         'the zero-speed guard and no arc, each is clamped alone and only the wheels scale '
-         'both); independent: clamp each alone (the paper), which bends the path.',
-         choices=SATURATIONS),
-    Spec('turn_gain', REAL_BASE['turn_gain'], 'laws ff, fb, ff_fb: bound of the heading '
-         'loop at low speed [1/s]: the divisor of eq. (16) is floored at |U| / turn_gain '
-         'too, so a robot at rest turns at turn_gain sin(angle to U) at most, which late '
-         'localization or a lagging base can follow; 0 leaves only min_speed (the '
-         'paper).', 0.0, 1e3, unit='1/s'),
-    Spec('direction', REAL_BASE['direction'], 'laws ff, fb, ff_fb: reference: a robot '
-         'driving the reference backwards (facing away from it) backs on while it turns '
-         'to the reference heading, then drives its way; free: either sense, as eq. (16) '
-         'allows (the paper).', choices=DIRECTIONS),
+    *(_FIELD[name] for name in ('speed_source', 'pose_source', 'latency_compensation',
+                                'actuator_dead_time', 'actuator_time_constant',
+                                'actuator_identification', 'integral_time',
+                                'integral_limit', 'integral_band', 'saturation',
+                                'turn_gain', 'direction')),
     Spec('wheel_radius', 0.033, 'Wheel radius of the base [m], for the wheel limit.', 0.0,
          10.0, exclusive_minimum=True, unit='m'),
     Spec('track_width', 0.160, 'Distance between the wheels [m], for the wheel limit.', 0.0,
@@ -175,19 +130,9 @@ _NODE_SPECS = (
          'With saturation curvature the command is scaled to stay within it.', 0.0, 1e4,
          unit='rad/s'),
     # --- the speed-scale filter (speed_source estimate, pose_source localization) ---
-    Spec('estimator.scale_drift', 0.01, 'How fast the speed scales may change '
-         '[1/sqrt(s)]; too small and a changing slip is followed slowly, too large and '
-         'noise moves them.', 0.0, 10.0, unit='1/sqrt(s)'),
-    Spec('estimator.initial_scale_std', 0.2, 'Prior spread of the speed scales around 1.',
-         0.0, 10.0),
-    Spec('estimator.pose_std', 0.01, 'Pose noise [m] assumed when a message has no '
-         'covariance.', 0.0, 100.0, unit='m'),
-    Spec('estimator.heading_std', 0.01, 'Heading noise [rad] assumed when a message has no '
-         'covariance.', 0.0, 10.0, unit='rad'),
-    Spec('estimator.twist_std', 0.01, 'Twist noise [m/s, rad/s] assumed when a message has '
-         'no covariance.', 0.0, 100.0, unit='m/s, rad/s'),
-    Spec('estimator.slip_std', 0.002, 'Unmodelled pose wander [m/sqrt(s)].', 0.0, 10.0,
-         unit='m/sqrt(s)'),
+    *(_FIELD[f'estimator.{name}'] for name in ('scale_drift', 'initial_scale_std',
+                                               'pose_std', 'heading_std', 'twist_std',
+                                               'slip_std')),
     # --- following any Path (docs/following_a_path.md) ---
     Spec('reference_source', 'stream', 'path: follow the nav_msgs/Path on "plan" (stamped '
          "poses by their stamps, all-zero stamps timed from the robot's state, volatile and "
@@ -208,8 +153,7 @@ _NODE_SPECS = (
     Spec('path.blend_time', 1.0, 'Path: a new plan mid-run takes over from the old one '
          'over this long [s], so the command does not jump; 0 switches at once.', 0.0,
          60.0, unit='s'),
-    Spec('estimator.gate', 8.0, 'A pose further than this many standard deviations from '
-         'the prediction resets the pose (a push, a re-localization).', 1.0, 1e3),
+    _FIELD['estimator.gate'],
     # --- what the standard tools show (docs/nodes.md, "See it live") ---
     Spec('visualization_rate', 10.0, 'driven_path and tracking_markers per second [Hz, node '
          'clock]; 0 switches both off, else at least 0.1.', 0.0, 100.0, read_only=True, unit='Hz'),
@@ -217,11 +161,7 @@ _NODE_SPECS = (
          100_000, read_only=True),
     Spec('diagnostics_period', 1.0, 'Period of the status on /diagnostics [s, node clock].',
          0.01, 3600.0, read_only=True, unit='s'),
-    Spec('estimator.max_dead_reckoning', 1.0, 'pose_source localization: once the robot '
-         'has travelled this far [m] on odometry alone since the last pose (localization '
-         'stopped, or lost), it is stopped until a pose comes. AMCL publishes only after '
-         'update_min_d of travel: keep this above it.', 0.0, 1e6, exclusive_minimum=True,
-         unit='m'),
+    _FIELD['estimator.max_dead_reckoning'],
 )
 
 ESTIMATOR_TUNING = ('scale_drift', 'initial_scale_std', 'pose_std', 'heading_std',
@@ -309,6 +249,8 @@ def settings_from(values: Dict) -> Settings:
                                direction=values['direction'],
                                parameters=law_parameters(values['law'], values),
                                estimator=estimator)
+        for plugin in registry.plugins():    # the others' too: a change of law takes them
+            law_parameters(plugin.name, values)
     except ValueError as error:
         raise ParameterError(str(error)) from None
     if 0.0 < values['visualization_rate'] < MIN_VISUALIZATION_RATE:

@@ -115,7 +115,7 @@ SPECS = (
     Spec('localization_position_std', 0.0, 'Localization noise on x and y [m] (without a '
          'scenario).', 0.0, 10.0, read_only=True, unit='m'),
     Spec('localization_heading_std', 0.0, 'Localization noise on heading [rad] (without a '
-         'scenario).', 0.0, 3.2, read_only=True, unit='rad'),
+         'scenario).', 0.0, math.pi, read_only=True, unit='rad'),
     # --- a base with mass, torque and friction (without a scenario: its physics section) ---
     *(Spec(f'physics.{setting.name}', field.default, setting.description + ' (without a '
            'scenario)', setting.minimum, setting.maximum, setting.choices, read_only=True,
