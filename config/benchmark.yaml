@@ -1,24 +1,16 @@
-# ddt benchmark: the suites, and the gains of every law, fixed for all of them.
-# Every law was tuned by the same procedure and budget on the training family of
-# randomized scenarios (studies/family.py), which no suite holds:
-#   ddt tune --family 16 --law L --optimizer tpe --trials 48 --jobs 2
-#     (L = fb, ff_fb, kanayama, pure_pursuit, mpc, rpp; ff has no gains)
-# and its best parameters were copied here (mpc: the weights of its cost; rpp: Nav2's
-# desired_linear_vel, lookahead_time and min_lookahead_dist, the rest Nav2's defaults).
+# ddt benchmark: the suites, and the laws they race, each with its tuned parameters
+# (tuned: core/defaults.py TUNED, where the tuning command is; the same for every suite).
+# A law's entry may instead give its parameters, or be {} for its scenario's own.
 # docs/benchmark.md.
 training: the training family (16 scenarios, seed 2025)
 laws:
   ff: {}
-  fb: {gain_source: poles, natural_frequency_x: 4.21784, damping_x: 1.16311,
-       natural_frequency_y: 4.21784, damping_y: 1.16311}
-  ff_fb: {gain_source: poles, natural_frequency_x: 3.77374, damping_x: 1.02005,
-          natural_frequency_y: 3.77374, damping_y: 1.02005}
-  kanayama: {kanayama.kx: 4.61163, kanayama.ky: 38.8776, kanayama.kth: 11.0361}
-  pure_pursuit: {pure_pursuit.lookahead_time: 1.00191}
-  mpc: {mpc.position_weight: 9517.78, mpc.heading_weight: 0.945116,
-        mpc.yaw_rate_weight: 0.993303}
-  rpp: {rpp.desired_linear_vel: 0.275068, rpp.lookahead_time: 3.70112,
-        rpp.min_lookahead_dist: 0.142948}
+  fb: tuned
+  ff_fb: tuned
+  kanayama: tuned
+  pure_pursuit: tuned
+  mpc: tuned
+  rpp: tuned
 suites:
   default:
     - paper_circle          # the paper's circle: pushes at 5 and 20 s, a wider track

@@ -140,7 +140,7 @@ def test_per_run_gains_are_each_runs_own():
     ref = Circle().sample(0.7)
     x, y, theta, v, v_int, *_ = states(5)
     k = np.linspace(1.0, 16.0, RUNS)
-    config = ControllerConfig(max_angular_speed=50.0, max_linear_speed=50.0,
+    config = ControllerConfig(max_angular_speed=50.0, max_linear_speed=20.0,
                               max_linear_acceleration=50.0)
     memory = paper.start_batch(x, theta, v_int)
     out_v, out_omega, _ = paper.step_batch(config, (k, 2.0 * np.sqrt(k), k / 2.0, np.sqrt(k)),

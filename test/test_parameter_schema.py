@@ -24,6 +24,7 @@ from diff_drive_tracking.core.parameters.controller import (plan_limits, scenari
                                                             settings_from, specs,
                                                             values_from)
 from diff_drive_tracking.core.scenario import scenario_from_dict, ScenarioError
+from diff_drive_tracking.core.schema import specs_of
 import pytest
 import yaml
 
@@ -137,14 +138,40 @@ def controller_keys():
     """Return the keys a scenario's controller section takes besides the gains' maps."""
     given = {'law', 'gains', 'estimator', 'geometry', 'parameters'}
     return ({f.name for f in fields(ControllerConfig)} - given) | \
-        {f.name for f in fields(EstimatorConfig)}
+        {spec.name for spec in specs_of(EstimatorConfig)}
 
 
-def test_every_scenario_controller_key_is_a_parameter_with_its_range():
+def test_every_scenario_controller_key_is_the_node_parameter_of_its_name():
     keys = scenario_keys()
     assert set(keys) == controller_keys()
-    for key, spec in keys.items():
-        assert spec.name in (key, f'estimator.{key}')
+    assert all(spec.name == key for key, spec in keys.items())
+    assert 'estimator.scale_drift' in keys and 'scale_drift' not in keys
+
+
+def with_controller(**keys):
+    """Return the paper's circle as a document with these controller keys added."""
+    document = yaml.safe_load(find_scenario('paper_circle').read_text())
+    document['controller'] = {**document.get('controller', {}), **keys}
+    return document
+
+
+@pytest.mark.parametrize('keys', [
+    {'estimator.scale_drift': 0.05, 'estimator.gate': 4.0},
+    {'estimator': {'scale_drift': 0.05, 'gate': 4.0}},
+])
+def test_a_scenario_gives_the_filter_by_its_node_names(keys):
+    estimator = scenario_from_dict(with_controller(**keys), source='test').controller.estimator
+    assert (estimator.scale_drift, estimator.gate) == (0.05, 4.0)
+
+
+def test_a_filter_key_by_its_old_flat_name_is_refused_with_the_node_name():
+    with pytest.raises(ScenarioError, match='controller.scale_drift is a name of before; '
+                                            "did you mean 'estimator.scale_drift'"):
+        scenario_from_dict(with_controller(scale_drift=0.05), source='test')
+    with pytest.raises(ScenarioError, match=r'controller.estimator.gate must be >= 1, got 0.5'):
+        scenario_from_dict(with_controller(**{'estimator.gate': 0.5}), source='test')
+    with pytest.raises(ScenarioError, match='controller.estimator.bogus is not a known key'):
+        scenario_from_dict(with_controller(estimator={'bogus': 1.0}), source='test')
 
 
 @pytest.mark.parametrize('key, value, said', [

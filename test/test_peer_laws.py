@@ -12,9 +12,10 @@ from diff_drive_tracking.core.trajectories import ReferenceSample
 import pytest
 
 HAND = 1e-6     # the hand computations below carry six decimals
-OPEN = {'max_linear_speed': 100.0, 'max_angular_speed': 100.0,
-        'max_linear_acceleration': 1e6,
-        'geometry': DiffDriveGeometry(0.05, 0.3)}     # no limit cuts the laws' output
+# the widest limits the controller takes: none of them cuts the laws' output below
+OPEN = {'max_linear_speed': 20.0, 'max_angular_speed': 50.0,
+        'max_linear_acceleration': 50.0,
+        'geometry': DiffDriveGeometry(0.05, 0.3)}
 
 
 def sample(x, y, heading, speed, yaw_rate, t=0.0):
@@ -34,7 +35,8 @@ def test_kanayama_one_step_by_hand():
     assert (e_x, e_y, e_th) == pytest.approx((0.989721, 0.143009, -0.2), abs=HAND)
     law = make_law(ControllerConfig(law=Law.KANAYAMA, **OPEN))
     step = law.step(MeasuredState(Pose2D(0.2, -0.1, 0.5), 0.4), reference,
-                    law.start(MeasuredState(Pose2D(0.2, -0.1, 0.5), 0.4)), 0.02)
+                    law.start(MeasuredState(Pose2D(0.2, -0.1, 0.5), 0.4)), 1.0)
+    # (a step of 1 s: the acceleration limit, 50 m/s^2 at most, lets v reach it)
     # v = 0.5 cos(-0.2) + 10 e_x = 0.4900333 + 9.8972137
     # omega = 0.2 + 0.5 (64 e_y + 16 sin(-0.2)) = 0.2 + 4.5762915 - 1.5893546
     assert step.command.v == pytest.approx(10.387247, abs=HAND)

@@ -159,7 +159,7 @@ BAD = [
      "scenario 'case.yaml': control_rate must be <= 1000 Hz (the controller node's limit)"),
     ('initial.x .inf', MINIMAL + 'initial: {x: .inf}\n',
      "scenario 'case.yaml': initial.x must be a finite number, got inf (.inf is allowed only "
-     'for max_wheel_speed, max_wheel_acceleration, end, max_dead_reckoning)'),
+     'for max_wheel_speed, max_wheel_acceleration, end)'),
     ('robot.track_width .inf', MINIMAL + 'robot: {track_width: .inf}\n',
      "scenario 'case.yaml': robot.track_width must be a finite number, got inf"),
     ('radius 1e300', MINIMAL.replace('radius: 1.0', 'radius: 1.0e+300'),

@@ -23,7 +23,7 @@ from .parameters.controller import RENAMED
 from .physics import check_model, PhysicsBase, PhysicsError, unsupported_events
 from .plant import Actuators
 from .robot import RobotSpec
-from .schema import ParameterError
+from .schema import ParameterError, specs_of
 from .sensors import Localization, OdometrySource
 from .trajectories import TimedPoint, Trajectory, TRAJECTORY_TYPES, Waypoints
 
@@ -39,7 +39,7 @@ MAX_CONTROL_RATE = 1000.0     # [Hz] the controller node's control_rate limit
 MAX_PHYSICS_RATE = 100_000.0  # [Hz]
 MAX_PLANT_STEPS = 10_000_000  # duration x physics_rate: about 1 GB of run records
 # the keys where .inf is meant: no limit, or for the rest of the run
-UNBOUNDED_KEYS = ('max_wheel_speed', 'max_wheel_acceleration', 'end', 'max_dead_reckoning')
+UNBOUNDED_KEYS = ('max_wheel_speed', 'max_wheel_acceleration', 'end')
 
 
 @dataclass(frozen=True)
@@ -172,9 +172,9 @@ class _Where:
 
 def _check_keys(data: Mapping[str, Any], where: _Where, allowed: Tuple[str, ...]) -> None:
     unknown = sorted(str(key) for key in set(data) - set(allowed))
-    if unknown and unknown[0] in RENAMED:
+    if unknown and unknown[0] in RENAMED_KEYS:
         raise where.key(unknown[0]).fail(
-            f'is a name of before; did you mean {RENAMED[unknown[0]]!r}? (CHANGELOG)')
+            f'is a name of before; did you mean {RENAMED_KEYS[unknown[0]]!r}? (CHANGELOG)')
     if unknown:
         raise where.key(unknown[0]).fail(
             f'is not a known key (allowed here: {", ".join(allowed)})')
@@ -241,27 +241,31 @@ def _convert(expected: Any, value: Any, where: _Where) -> Any:
 
 
 def _build(cls: type, data: Any, where: _Where, *, skip: Tuple[str, ...] = (),
-           given: Optional[Mapping[str, Any]] = None) -> Any:
+           given: Optional[Mapping[str, Any]] = None,
+           keys: Optional[Mapping[str, str]] = None) -> Any:
     """
     Construct the frozen dataclass ``cls`` from a mapping, with located errors.
 
     :param skip: keys read elsewhere: allowed in ``data``, not converted here
     :param given: field values built elsewhere (nested values), passed on as they are;
         they are no keys of the file
+    :param keys: the key of a field in the file where it is not the field's name
+        (``estimator.scale_drift``)
     """
     data = _mapping(data, where)
     given = dict(given or {})
-    names = tuple(f.name for f in fields(cls) if f.name not in skip and f.name not in given)
-    _check_keys(data, where, names + skip)
+    key_of = dict(keys or {})
+    wanted = [f for f in fields(cls) if f.name not in skip and f.name not in given]
+    names = {key_of.get(f.name, f.name): f.name for f in wanted}
+    _check_keys(data, where, tuple(names) + skip)
     kwargs = {}
-    for f in fields(cls):
-        if f.name in skip or f.name in given:
-            continue
-        if f.name not in data:
+    for key, name in names.items():
+        f = next(f for f in wanted if f.name == name)
+        if key not in data:
             if f.default is MISSING and f.default_factory is MISSING:
-                raise where.key(f.name).fail('is required')
+                raise where.key(key).fail('is required')
             continue
-        kwargs[f.name] = _convert(f.type, data[f.name], where.key(f.name))
+        kwargs[name] = _convert(f.type, data[key], where.key(key))
     kwargs.update(given)
     try:
         return cls(**kwargs)
@@ -272,9 +276,10 @@ def _build(cls: type, data: Any, where: _Where, *, skip: Tuple[str, ...] = (),
         if isinstance(error, ParameterError):
             parameter, rest = text.split("'")[1], text.split("' ", 1)[1]
             text = f"{parameter.rsplit('.', 1)[-1]} {rest}"
-        name = text.split(' ', 1)[0]
-        if name in names:
-            raise where.key(name).fail(text.split(' ', 1)[1]) from None
+        name, said = (text.split(' ', 1) + [''])[:2]
+        key = key_of.get(name, name)
+        if key in names:
+            raise where.key(key).fail(said) from None
         raise where.fail(text) from None
 
 
@@ -322,6 +327,12 @@ def _trajectory(data: Any, where: _Where) -> Trajectory:
 
 
 _ESTIMATOR_KEYS = tuple(f.name for f in fields(EstimatorConfig))
+# the filter's keys are named as on the node: estimator.scale_drift (or a mapping
+# estimator: {scale_drift: ...}); the rest of the estimator's are flat there too
+FILTER_KEYS = {spec.name.split('.', 1)[1]: spec.name for spec in specs_of(EstimatorConfig)
+               if spec.name.startswith('estimator.')}
+# the filter's keys as a scenario gave them before they took the node's names
+RENAMED_KEYS = {**RENAMED, **FILTER_KEYS}
 
 
 def _controller(data: Any, where: _Where) -> ControllerConfig:
@@ -351,13 +362,25 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
             gains = Gains.from_lqr(**asdict(weights))
         except ValueError as error:
             raise where.key('lqr').fail(f'give no gains: {error}') from None
-    estimator = _build(EstimatorConfig, {key: data.pop(key) for key in _ESTIMATOR_KEYS
-                                         if key in data}, where)
+    estimator = _build(EstimatorConfig, _estimator_keys(data, where), where, keys=FILTER_KEYS)
     given = {'law': Law(law), 'estimator': estimator, 'geometry': DiffDriveGeometry(),
              'gains': gains, 'parameters': own}
     config = _build(ControllerConfig, data, where, given=given,
-                    skip=('law', 'gains', 'poles', 'lqr') + _ESTIMATOR_KEYS)
+                    skip=('law', 'gains', 'poles', 'lqr'))
     return config
+
+
+def _estimator_keys(data: Dict[str, Any], where: _Where) -> Dict[str, Any]:
+    """Take the estimator's keys out of ``data``: flat ones, estimator.<name>, a mapping."""
+    taken = {key: data.pop(key) for key in _ESTIMATOR_KEYS
+             if key in data and key not in FILTER_KEYS}
+    nested = data.pop('estimator', None)
+    if nested is not None:
+        for name, value in _mapping(nested, where.key('estimator')).items():
+            taken[f'estimator.{name}'] = value
+    for key in [k for k in data if isinstance(k, str) and k.startswith('estimator.')]:
+        taken[key] = data.pop(key)
+    return taken
 
 
 def _law_parameters(data: Dict[str, Any], law: Law, where: _Where):

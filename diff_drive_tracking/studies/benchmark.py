@@ -41,6 +41,7 @@ from .family import document, member, member_name, parse_name, PREFIXES
 from .pool import Pool
 from .tune import space_for, spaces
 from ..boundary.scenario_file import find_scenario, load_scenario
+from ..core.defaults import TUNED
 from ..core.laws import ControllerConfig, Law, MeasuredState, Preview
 from ..core.model import Pose2D, Twist2D
 from ..core.parameters.controller import RENAMED
@@ -127,9 +128,10 @@ def _suite_laws(entry, path: Path) -> Dict[Law, Dict[str, object]]:
     """
     Return the laws of a benchmark file and their parameters, each checked.
 
-    Each law's entry is empty (its scenario's gains, or none for ``ff``) or sets every
-    parameter of its gain space (:mod:`.tune`), ``gain_source`` choosing the space of the
-    paper's law; the values make a valid controller, as ``ddt tune`` would write them.
+    Each law's entry is empty (its scenario's gains, or none for ``ff``), ``tuned`` (its
+    parameters in ``core.defaults.TUNED``) or sets every parameter of its gain space
+    (:mod:`.tune`), ``gain_source`` choosing the space of the paper's law; the values make
+    a valid controller, as ``ddt tune`` would write them.
 
     :raises BenchmarkError: naming the law and what is wrong with its entry
     """
@@ -144,6 +146,11 @@ def _suite_laws(entry, path: Path) -> Dict[Law, Dict[str, object]]:
         except ValueError:
             raise BenchmarkError(f'{path}: no law {name!r} (laws: {known})') from None
         values = {} if values is None else values
+        if values == 'tuned':
+            if law.value not in TUNED:
+                raise BenchmarkError(f'{path}: law {name} has no tuned parameters '
+                                     '(core/defaults.py TUNED); give them or {}')
+            values = TUNED[law.value]
         if not isinstance(values, dict):
             msg = f'{path}: law {name}: give its parameters as a mapping, got {values!r}'
             raise BenchmarkError(msg)

@@ -444,7 +444,7 @@ def format_tuning(tuning: Tuning, scenarios: Sequence[Scenario], *, effort_weigh
     """Return the tuning as the text ``ddt tune`` prints: ranked candidates, the snippet."""
     space, law = tuning.space, tuning.law
     names = [name.replace('natural_frequency', 'wn').replace('damping', 'zeta')
-             .replace('lqr_q_', 'q').replace('kanayama_', '').replace('_time', '')
+             .replace('lqr_q_', 'q').replace('kanayama.', '').replace('_time', '')
              for name in space.names]
     width = max(10, *(len(n) + 2 for n in names))
     on = (f'{len(scenarios)} scenarios ({", ".join(s.name for s in scenarios[:3])}, ...)'

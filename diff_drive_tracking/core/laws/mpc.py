@@ -68,6 +68,7 @@ from .base import LawStep, MeasuredState, Preview, TrackingLaw
 from .feedforward_feedback import ControllerConfig
 from .kanayama import robot_frame_error
 from .limits import limit_command
+from ..defaults import shipped, TUNED
 from ..model import Twist2D
 from ..schema import check_fields, parameter, ParameterError
 from ..trajectories import ReferenceSample
@@ -78,6 +79,11 @@ MAX_ITER = 4000
 RHO = 0.1           # OSQP's ADMM step size at the start of every solve
 RHO_INTERVAL = 25   # iterations between its adaptations (fixed: OSQP's own choice is timed)
 MAX_STEPS = 100     # steps of the horizon at most (the QP grows as their square)
+
+
+def _tuned(name: str) -> float:
+    """Return the default of a weight: its tuned value as shipped (core.defaults)."""
+    return shipped(TUNED['mpc'][name])
 
 
 @dataclass(frozen=True)
@@ -91,17 +97,18 @@ class MpcParameters:
         0.1, 'The step of the prediction [s]; horizon / step steps (at most 100).', 0.01,
         1.0, unit='s')
     position_weight: float = parameter(
-        9520.0, 'Weight of the position error (along and across) [1/m^2]; higher corrects '
-        'faster (the default is tuned as every law is).', 0.0, 1e8, exclusive_minimum=True,
-        unit='1/m^2')
+        _tuned('mpc.position_weight'), 'Weight of the position error (along and across) '
+        '[1/m^2]; higher corrects faster (the default is tuned as every law is).', 0.0, 1e8,
+        exclusive_minimum=True, unit='1/m^2')
     heading_weight: float = parameter(
-        0.945, 'Weight of the heading error [1/rad^2].', 0.0, 1e8, unit='1/rad^2')
+        _tuned('mpc.heading_weight'), 'Weight of the heading error [1/rad^2].', 0.0, 1e8,
+        unit='1/rad^2')
     speed_weight: float = parameter(
         1.0, "Weight of the speed away from the reference's [s^2/m^2]; higher is gentler.",
         0.0, 1e8, exclusive_minimum=True, unit='s^2/m^2')
     yaw_rate_weight: float = parameter(
-        0.993, "Weight of the yaw rate away from the reference's [s^2/rad^2].", 0.0, 1e8,
-        exclusive_minimum=True, unit='s^2/rad^2')
+        _tuned('mpc.yaw_rate_weight'), "Weight of the yaw rate away from the reference's "
+        '[s^2/rad^2].', 0.0, 1e8, exclusive_minimum=True, unit='s^2/rad^2')
 
     def __post_init__(self):
         check_fields(self, 'mpc')

@@ -314,12 +314,12 @@ def scenario_keys() -> Dict[str, Spec]:
     """
     Return the scenario file's controller keys and the parameter each is.
 
-    The estimator's keys are flat in a scenario (``scale_drift``), under ``estimator.`` on
-    the node; a law's own parameters are keys by their node names (``kanayama.kx``), checked
-    by the law's parameters themselves.
+    Each key is the node's name of the parameter (``estimator.scale_drift``); a law's own
+    parameters (``kanayama.kx``) are keys too, checked by the law's parameters themselves,
+    and not listed here.
     """
     own = {spec.name for spec in registry.law_specs()}
     known = values_from(ControllerConfig())
-    return {spec.name.split('.', 1)[-1]: spec for spec in specs()
+    return {spec.name: spec for spec in specs()
             if spec.name in known and spec.name not in own and
             spec.name not in _NOT_SCENARIO_KEYS}
