@@ -6,7 +6,8 @@ description, unit and range, at the schema's default unless :data:`SHIPPED` give
 value the shipped file runs with (a TurtleBot3 Burger, the robot whose geometry the
 defaults already describe) and why. The tables of the README and of
 ``docs/parameters.md`` are markdown, between ``<!-- parameters:<node> -->`` and
-``<!-- /parameters -->``. :func:`stale` says which of them differ from what the schemas
+``<!-- /parameters -->``; ``docs/scenarios.md`` holds the scenario file's reference
+(:mod:`.scenario_reference`). :func:`stale` says which of them differ from what the schemas
 give, and :func:`write` makes them agree (``ddt parameters --write``).
 """
 
@@ -16,6 +17,7 @@ from typing import Any, Dict, List, Tuple
 
 import yaml
 
+from .scenario_reference import with_reference
 from ..core.parameters import SCHEMAS, Spec
 
 WIDTH = 99
@@ -133,12 +135,13 @@ def _with_table(text: str, node: str) -> str:
 def generated(root: Path) -> Dict[Path, str]:
     """Return every generated file under ``root`` (the package's source tree) and its text."""
     files = {root / 'config' / f'{node}.yaml': parameter_file(node) for node in SCHEMAS}
-    for document in (root / 'README.md', root / 'docs' / 'parameters.md'):
+    for document in (root / 'README.md', root / 'docs' / 'parameters.md',
+                     root / 'docs' / 'scenarios.md'):
         if document.exists():
             text = document.read_text()
             for node in SCHEMAS:
                 text = _with_table(text, node)
-            files[document] = text
+            files[document] = with_reference(text)
     return files
 
 

@@ -139,17 +139,28 @@ class Scenario:
         return replace(self, controller=replace(self.controller, law=Law(law)))
 
 
-_DISTURBANCE_TYPES = {
+DISTURBANCE_TYPES = {
     'velocity': VelocityDisturbance,
     'pose_kick': PoseKick,
     'model_uncertainty': ModelUncertainty,
     'push': Push,
 }
-
+# the sections that fill one dataclass each, its fields their keys (docs/scenarios.md's
+# reference is made from these tables, :mod:`..boundary.scenario_reference`)
+SECTIONS = {
+    'initial': InitialState, 'robot': DiffDriveGeometry, 'actuators': Actuators,
+    'odometry': OdometrySource, 'localization': Localization, 'noise': OdometryNoise,
+    'physics': PhysicsBase,
+}
+# the top-level keys that are one value each, and their defaults (REQUIRED: none)
+REQUIRED = object()
+TOP_LEVEL = {'name': REQUIRED, 'description': '', 'duration': REQUIRED,
+             'control_rate': REQUIRED, 'physics_rate': 'control_rate', 'seed': 0}
 _TOP_KEYS = ('name', 'description', 'trajectory', 'duration', 'control_rate', 'physics_rate',
              'initial', 'controller', 'robot', 'actuators', 'odometry', 'localization',
-             'physics', 'disturbances', 'noise', 'seed')
-_REQUIRED_TOP = ('name', 'trajectory', 'duration', 'control_rate')
+             'physics', 'disturbances', 'noise', 'seed')   # every key of those and the rest
+_REQUIRED_TOP = (*(key for key, default in TOP_LEVEL.items() if default is REQUIRED),
+                 'trajectory')
 
 
 @dataclass(frozen=True)
@@ -419,10 +430,10 @@ def _disturbances(data: Any, where: _Where) -> DisturbanceSchedule:
         at = where.index(i)
         item = _mapping(item, at)
         kind = item.get('type')
-        if not isinstance(kind, str) or kind not in _DISTURBANCE_TYPES:
-            allowed = ', '.join(_DISTURBANCE_TYPES)
+        if not isinstance(kind, str) or kind not in DISTURBANCE_TYPES:
+            allowed = ', '.join(DISTURBANCE_TYPES)
             raise at.key('type').fail(f'must be one of {allowed}, got {kind!r}')
-        events.append(_build(_DISTURBANCE_TYPES[kind], item, at, skip=('type',)))
+        events.append(_build(DISTURBANCE_TYPES[kind], item, at, skip=('type',)))
     return DisturbanceSchedule(tuple(events))
 
 
@@ -459,6 +470,11 @@ def _timing(data: Mapping, where: '_Where') -> Tuple[float, float, float]:
     return duration, control_rate, physics_rate
 
 
+def _section(data: Mapping[str, Any], name: str, where: _Where) -> Any:
+    """Return the dataclass of one section of :data:`SECTIONS`, its defaults if absent."""
+    return _build(SECTIONS[name], data.get(name, {}), where.key(name))
+
+
 def scenario_from_dict(data: Any, *, source: str) -> Scenario:
     """
     Validate a scenario mapping and return the :class:`Scenario`.
@@ -475,15 +491,16 @@ def scenario_from_dict(data: Any, *, source: str) -> Scenario:
         if key not in data:
             raise where.key(key).fail('is required')
     name = _convert(str, data['name'], where.key('name'))
-    description = _convert(str, data.get('description', ''), where.key('description'))
+    description = _convert(str, data.get('description', TOP_LEVEL['description']),
+                           where.key('description'))
     duration, control_rate, physics_rate = _timing(data, where)
-    seed = _integer(data.get('seed', 0), where.key('seed'), MAX_SEED)
+    seed = _integer(data.get('seed', TOP_LEVEL['seed']), where.key('seed'), MAX_SEED)
     if seed < 0:
         raise where.key('seed').fail(f'must be >= 0, got {seed}')
-    robot = _build(DiffDriveGeometry, data.get('robot', {}), where.key('robot'))
+    robot = _section(data, 'robot', where)
     controller = replace(_controller(data.get('controller', {}), where.key('controller')),
                          geometry=robot)
-    physics = _build(PhysicsBase, data.get('physics', {}), where.key('physics'))
+    physics = _section(data, 'physics', where)
     disturbances = _disturbances(data.get('disturbances'), where.key('disturbances'))
     refused = unsupported_events(physics, disturbances.events)
     if refused is not None:
@@ -500,15 +517,14 @@ def scenario_from_dict(data: Any, *, source: str) -> Scenario:
         duration=duration,
         control_rate=control_rate,
         physics_rate=physics_rate,
-        initial=_build(InitialState, data.get('initial', {}), where.key('initial')),
+        initial=_section(data, 'initial', where),
         controller=controller,
         robot=robot,
         disturbances=disturbances,
         physics=physics,
-        noise=_build(OdometryNoise, data.get('noise', {}), where.key('noise')),
+        noise=_section(data, 'noise', where),
         seed=seed,
-        actuators=_build(Actuators, data.get('actuators', {}), where.key('actuators')),
-        odometry=_build(OdometrySource, data.get('odometry', {}), where.key('odometry')),
-        localization=_build(Localization, data.get('localization', {}),
-                            where.key('localization')),
+        actuators=_section(data, 'actuators', where),
+        odometry=_section(data, 'odometry', where),
+        localization=_section(data, 'localization', where),
     )

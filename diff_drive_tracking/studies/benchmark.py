@@ -527,7 +527,7 @@ def format_benchmark(result: Benchmark, *, rows_shown: Optional[int] = None,
     suite, rows = result.suite, result.rows()
     mode = 'through the nodes in lockstep' if result.nodes else 'offline'
     lines = [f'suite {suite.name}: {len(suite.scenarios)} scenarios x {len(suite.laws)} laws '
-             f'{mode}; gains tuned on {suite.training} (config/benchmark.yaml)']
+             f'{mode}; gains tuned on {suite.training} (core/defaults.py TUNED)']
     if rows_shown is None or len(suite.scenarios) <= rows_shown:
         lines.append(format_rows(rows))
     lines += ['', 'over the scenarios, per law: median (p50) and 90th percentile (p90); '
