@@ -1,12 +1,13 @@
 """
-Offline: the tuning cost J of every law's tuned parameters, and of its first guess.
+Offline: the tuning cost J of every law's tuned parameters, and of the family's settings.
 
 ``ddt tune --family 16 --law L --optimizer tpe --trials 48 --held-out 20`` found the
 parameters of ``core/defaults.TUNED``; this prints what they cost now, without searching
 again: J (mean RMS position error + the effort weight times the RMS wheel acceleration,
-``studies/tune.py``) of the tuned point and of the law's first guess (the family's own
-controller settings, as ``ddt tune`` scores its baseline), on the first 16 members of the
-training family and on 20 members of the held-out family.
+``studies/tune.py``) of the tuned point and of the family's own settings (the real-base
+poles for the paper's law, each peer's node defaults: what ``ddt tune`` scores as its
+baseline), on the first 16 members of the training family and on 20 members of the
+held-out family.
 
     .venv/bin/python test/bench_tuned_costs.py [--jobs J] [LAW ...]
 """
@@ -23,7 +24,7 @@ TRAINING, HELD_OUT = 16, 20     # members, as the tuning command has them
 
 
 def costs(law: Law, seed: int, count: int, pool) -> tuple:
-    """Return J [m] of the tuned point and of the first guess on ``count`` members."""
+    """Return J [m] of the tuned point and of the family's own on ``count`` members."""
     values = TUNED[law.value]
     space = space_for(law, values.get('gain_source'))
     runs = [member(seed, i).with_law(law) for i in range(count)]
@@ -33,12 +34,12 @@ def costs(law: Law, seed: int, count: int, pool) -> tuple:
 
 
 def main() -> None:
-    """Print one row per law: J tuned / first guess on the training and held-out members."""
+    """Print one row per law: J tuned / the family's own, on training and held-out members."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('laws', nargs='*', default=list(TUNED))
     parser.add_argument('--jobs', type=int, default=1)
     args = parser.parse_args()
-    print(f'J [mm]: tuned / first guess, on {TRAINING} training members (seed '
+    print(f'J [mm]: tuned / the family settings, on {TRAINING} training members (seed '
           f'{TRAINING_SEED}) and {HELD_OUT} held-out members (seed {HELD_OUT_SEED})')
     print(f'{"law":<14}{"training":>22}{"held-out":>22}')
     with Pool(jobs=args.jobs) as pool:
