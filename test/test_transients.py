@@ -134,7 +134,7 @@ def test_a_start_turned_off_the_path_drives_while_it_turns_at_the_yaw_rate_limit
     # held-out member 51: a figure-eight, the robot at rest 0.23 m off its start and turned
     # 1 rad; below the divisor's floor curvature saturation once scaled v down with the
     # yaw rate (0.035 m/s at -2.84 rad/s 0.2 s in); now each is clamped alone and only the
-    # wheels' limit scales both (docs/robustness.md, section 5)
+    # wheels' limit scales both (docs/robustness.md, section 4)
     scenario = replace(member(HELD_OUT_SEED, 51), duration=1.0)
     run = with_gains(scenario, Law.FF_FB, load_suite('robust').parameters[Law.FF_FB])
     assert run.controller.saturation == 'curvature'

@@ -56,7 +56,7 @@ Corner cases handled here, not by the caller:
   the reference does with Kanayama's law; once it faces the reference's way
   (|theta_d - theta| < pi / 2) the rule ends, v passes through zero where U asks, and it
   drives the reference's way. Braking to rest first and turning on the spot instead
-  leaves the robot standing while the reference runs on (docs/robustness.md, section 6).
+  leaves the robot standing while the reference runs on (docs/robustness.md, section 4).
   A robot facing the reference's way may still back off (it is ahead of the reference,
   say); ``free`` (the paper's) allows either sense always.
 - **Saturation.** vdot is clamped to max_linear_acceleration. Then, with ``saturation:
