@@ -8,19 +8,25 @@ Jacobian or a wrong constant shows as a number, not only as a slower convergence
 
 import math
 
-from diff_drive_tracking.core.estimation import (CommandRecord, EstimatorConfig, predict,
-                                                 SpeedScaleFilter)
-from diff_drive_tracking.core.model import Pose2D, Twist2D
+from diff_drive_tracking.core.estimation import (CommandRecord, corrected, EstimatorConfig,
+                                                 predict, predicted, SpeedScaleFilter)
+from diff_drive_tracking.core.model import Pose2D, Twist2D, wrap_angle
 import numpy as np
 import pytest
 
 QUIET = EstimatorConfig(speed_source='estimate', scale_drift=0.0, slip_std=0.0)
 
 
+def predict_step(config, state, cov, twist, twist_var, dt):
+    """Return the filter's prediction (state, covariance) as arrays."""
+    new, moved = SpeedScaleFilter(config)._predict(state, cov, twist, twist_var, dt)
+    return np.asarray(new), np.asarray(moved)
+
+
 def motion(state, twist, dt):
     """Return the filter's motion step of ``state`` (no covariance)."""
-    new, _ = SpeedScaleFilter(QUIET)._predict(np.asarray(state, dtype=float),
-                                              np.zeros((5, 5)), twist, np.zeros(2), dt)
+    new, _ = predict_step(QUIET, np.asarray(state, dtype=float), np.zeros((5, 5)), twist,
+                          np.zeros(2), dt)
     return new
 
 
@@ -51,7 +57,7 @@ def test_the_covariance_moves_with_the_jacobian_of_the_motion_step(spread, bound
         cov = root @ root.T + 0.1 * np.eye(5)
     else:
         cov = np.diag([1e-6, 1e-6, 0.5, 0.3, 0.3])
-    _, moved = SpeedScaleFilter(QUIET)._predict(STATE, cov, TWIST, np.zeros(2), DT)
+    _, moved = predict_step(QUIET, STATE, cov, TWIST, np.zeros(2), DT)
     j = jacobian(STATE, TWIST, DT)
     expected = j @ cov @ j.T
     error = np.abs(moved - expected)
@@ -61,7 +67,7 @@ def test_the_covariance_moves_with_the_jacobian_of_the_motion_step(spread, bound
 
 def test_the_twist_noise_enters_the_pose_as_the_motion_step_says():
     twist_var = np.array([4e-2, 9e-2])
-    _, q = SpeedScaleFilter(QUIET)._predict(STATE, np.zeros((5, 5)), TWIST, twist_var, DT)
+    _, q = predict_step(QUIET, STATE, np.zeros((5, 5)), TWIST, twist_var, DT)
     h = 1e-7
     by_twist = []
     for k in range(2):
@@ -80,8 +86,7 @@ def test_the_twist_noise_enters_the_pose_as_the_motion_step_says():
 
 def test_the_scales_drift_and_the_pose_wanders_by_their_configured_rates():
     config = EstimatorConfig(speed_source='estimate', scale_drift=0.03, slip_std=0.004)
-    _, q = SpeedScaleFilter(config)._predict(STATE, np.zeros((5, 5)), TWIST, np.zeros(2),
-                                             0.5)
+    _, q = predict_step(config, STATE, np.zeros((5, 5)), TWIST, np.zeros(2), 0.5)
     assert q[3, 3] == pytest.approx(0.03 ** 2 * 0.5) and q[4, 4] == pytest.approx(q[3, 3])
     assert q[0, 0] == pytest.approx(0.004 ** 2 * 0.5) and q[1, 1] == pytest.approx(q[0, 0])
     assert q[2, 2] == 0.0
@@ -99,7 +104,7 @@ def test_the_filter_starts_at_the_first_pose_with_unit_scales_and_their_prior():
         e = f.estimate
         assert (e.t, tuple(e.pose), e.scale_v, e.scale_omega) == (1.0, (0.1, 0.2, 0.3), 1.0,
                                                                   1.0)
-        cov = f._history[-1].cov
+        cov = np.asarray(f._history[-1].cov)
         assert np.allclose(np.diag(cov), [0.02 ** 2, 0.02 ** 2, 0.05 ** 2, 0.09, 0.09])
 
 
@@ -113,7 +118,7 @@ def test_a_message_variance_is_used_only_when_every_one_is_a_positive_number():
                             ((1e-4, 2e-4, -1.0), configured), (None, configured)):
         f = SpeedScaleFilter(config)
         f.add_pose(1.0, Pose2D(0.0, 0.0, 0.0), given)
-        cov = f._history[-1].cov
+        cov = np.asarray(f._history[-1].cov)
         assert cov.dtype == float and np.allclose(np.diag(cov)[:3], expected), given
 
 
@@ -143,14 +148,14 @@ def test_the_gate_resets_a_pose_beyond_it_and_keeps_the_scales_uncertainty(sigma
                              pose_std=0.01, heading_std=0.01, initial_scale_std=0.2)
     f = SpeedScaleFilter(config)
     f.add_pose(0.0, Pose2D(0.0, 0.0, 0.0), (1e-8, 1e-8, 1e-8))
-    scales_before = f._history[-1].cov[3:, 3:].copy()
+    scales_before = np.asarray(f._history[-1].cov)[3:, 3:]
     # the innovation's spread is sqrt(1e-8 + 1e-4) in x: a jump of ``sigmas`` of it
     jump = sigmas * math.sqrt(1e-8 + 1e-4)
     f.add_pose(0.0 + 1e-9, Pose2D(jump, 0.0, 0.0))
     assert f.resets == resets
     if resets:
         assert f.estimate.pose.x == jump
-        cov = f._history[-1].cov
+        cov = np.asarray(f._history[-1].cov)
         assert np.allclose(cov[:3, :3], np.diag([1e-4, 1e-4, 1e-4]))
         assert np.allclose(cov[3:, 3:], scales_before) and np.allclose(cov[:3, 3:], 0.0)
         f.add_pose(2e-9, Pose2D(2 * jump + 1.0, 0.0, 0.0))
@@ -253,7 +258,7 @@ def test_the_first_odometry_and_the_first_pose_start_with_their_own_variances():
     f.add_odometry(1.0, Pose2D(0.0, 0.0, 0.0), Twist2D(0.5, 0.0), (1e-6, 2e-6, 3e-6),
                    (4e-6, 5e-6))
     first = f._history[0]
-    assert np.allclose(np.diag(first.cov)[:3], [1e-6, 2e-6, 3e-6])
+    assert np.allclose(np.diag(np.asarray(first.cov))[:3], [1e-6, 2e-6, 3e-6])
     assert np.allclose(first.twist_var, [4e-6, 5e-6]) and first.twist == Twist2D(0.5, 0.0)
     f.add_odometry(1.1, Pose2D(0.05, 0.0, 0.0), Twist2D(0.5, 0.0), (1e-6, 2e-6, 3e-6))
     g = SpeedScaleFilter(config)
@@ -292,3 +297,57 @@ def test_a_late_pose_rebuilds_the_states_after_it_with_their_own_twists():
     f.add_pose(0.62, Pose2D(0.19, 0.01, 0.02))
     assert [e.t for e in f._history][-5:] == [0.62] + [e.t for e in before[7:]]
     assert np.isfinite(f.estimate.pose.x)
+
+
+# --- the closed form against the matrix form ----------------------------------------------
+
+def matrix_predict(state, cov, twist, twist_var, dt, drift, slip):
+    """Return the prediction in the textbook matrix form (J P J^T + Q, numpy)."""
+    x, y, theta, sv, sw = state
+    v, w = twist
+    mid = theta + 0.5 * sw * w * dt
+    c, s = math.cos(mid), math.sin(mid)
+    jac = np.eye(5)
+    jac[0, 2], jac[1, 2] = -sv * v * dt * s, sv * v * dt * c
+    jac[0, 3], jac[1, 3] = v * dt * c, v * dt * s
+    jac[0, 4], jac[1, 4] = -sv * v * dt * s * 0.5 * w * dt, sv * v * dt * c * 0.5 * w * dt
+    jac[2, 4] = w * dt
+    noise_in = np.array([[sv * dt * c, 0.0], [sv * dt * s, 0.0], [0.0, sw * dt],
+                         [0.0, 0.0], [0.0, 0.0]])
+    q = noise_in @ np.diag(twist_var) @ noise_in.T + np.diag(
+        [slip * dt, slip * dt, 0.0, drift * dt, drift * dt])
+    return jac @ cov @ jac.T + q
+
+
+def matrix_correct(state, cov, pose, var):
+    """Return the correction in the matrix form (Kalman gain, Joseph form, numpy)."""
+    innovation = np.array([pose.x - state[0], pose.y - state[1],
+                           wrap_angle(pose.theta - state[2])])
+    s_inv = np.linalg.inv(cov[:3, :3] + np.diag(var))
+    gain = cov[:, :3] @ s_inv
+    keep = np.eye(5)
+    keep[:, :3] -= gain
+    return (np.asarray(state) + gain @ innovation,
+            keep @ cov @ keep.T + gain @ np.diag(var) @ gain.T)
+
+
+def test_the_closed_form_steps_are_the_matrix_form_to_rounding():
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        state = np.array([*rng.normal(size=3), *rng.uniform(0.8, 1.2, size=2)])
+        root = rng.normal(size=(5, 5)) * rng.uniform(1e-3, 1e-1)
+        cov = root @ root.T + 1e-6 * np.eye(5)
+        twist, dt = Twist2D(*rng.normal(scale=0.5, size=2)), rng.uniform(0.005, 0.1)
+        twist_var = rng.uniform(1e-6, 1e-2, size=2)
+        _, moved = predicted(state.tolist(), cov.tolist(), twist, tuple(twist_var), dt,
+                             1e-4, 4e-6)
+        expected = matrix_predict(state, cov, twist, twist_var, dt, 1e-4, 4e-6)
+        assert np.max(np.abs(np.asarray(moved) - expected)) <= 1e-12 * np.max(np.abs(expected))
+        pose = Pose2D(*(state[:3] + rng.normal(scale=1e-3, size=3)))
+        var = tuple(rng.uniform(1e-6, 1e-3, size=3))
+        new, new_cov, jumped = corrected(state.tolist(), cov.tolist(), pose, var, math.inf)
+        want, want_cov = matrix_correct(state, cov, pose, var)
+        assert not jumped
+        assert np.max(np.abs(np.asarray(new) - want)) <= 1e-12
+        assert np.max(np.abs(np.asarray(new_cov) - want_cov)) <= \
+            1e-12 * np.max(np.abs(want_cov))

@@ -39,7 +39,7 @@ import numpy as np
 
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
-from .estimation import EstimatorConfig
+from .estimation import EstimatorConfig, motion_terms, moved_covariance, pose_update
 from .laws import ControllerConfig, Gains, Law, looped, Preview, registry
 from .metrics import tracking_metrics, TrackingMetrics
 from .model import SMALL_TURN, Twist2D, wrap_angle
@@ -318,11 +318,19 @@ class _Encoders:
 
 
 class _Filter:
-    """:class:`.estimation.SpeedScaleFilter` of N runs fed with odometry poses."""
+    """
+    :class:`.estimation.SpeedScaleFilter` of N runs fed with odometry poses.
+
+    The state is five arrays (x, y, theta, s_v, s_w) and the covariance 5x5 arrays, each
+    of N runs, moved and corrected by the scalar filter's own expressions
+    (:func:`.estimation.moved_covariance`, :func:`.estimation.pose_update`) applied
+    elementwise: each run's numbers are the scalar filter's to the bit.
+    """
 
     def __init__(self, config, pose_var, twist_var):
         self.config = config
-        self.pose_var, self.twist_var = pose_var, twist_var   # (N, 3) and (N, 2)
+        self.pose_var = [pose_var[:, i] for i in range(3)]      # of (N, 3)
+        self.twist_var = (twist_var[:, 0], twist_var[:, 1])     # of (N, 2)
         self.t = None
         self.state = self.cov = None
 
@@ -331,10 +339,12 @@ class _Filter:
         c = self.config
         if self.state is None:
             n = len(pose[0])
-            self.state = np.stack([*pose, np.ones(n), np.ones(n)], axis=1)
-            diagonal = np.concatenate(
-                [self.pose_var, np.full((n, 2), c.initial_scale_std ** 2)], axis=1)
-            self.cov = diagonal[:, :, None] * np.eye(5)
+            self.state = [np.array(pose[0], dtype=float), np.array(pose[1], dtype=float),
+                          np.array(pose[2], dtype=float), np.ones(n), np.ones(n)]
+            diagonal = [*self.pose_var, np.full(n, c.initial_scale_std ** 2),
+                        np.full(n, c.initial_scale_std ** 2)]
+            self.cov = [[diagonal[i] if i == j else np.zeros(n) for j in range(5)]
+                        for i in range(5)]
             self.t = t
             return
         if t <= self.t:
@@ -345,47 +355,28 @@ class _Filter:
 
     def _predict(self, v, w, dt: float) -> None:
         c = self.config
-        x, y, theta, sv, sw = self.state.T
+        x, y, theta, sv, sw = self.state
         px, py, _ = _arc(x, y, theta, sv * v, sw * w, dt)
         mid = theta + 0.5 * sw * w * dt
-        cos_m, sin_m = np.cos(mid), np.sin(mid)
-        n = len(x)
-        jac = np.broadcast_to(np.eye(5), (n, 5, 5)).copy()
-        jac[:, 0, 2], jac[:, 1, 2] = -sv * v * dt * sin_m, sv * v * dt * cos_m
-        jac[:, 0, 3], jac[:, 1, 3] = v * dt * cos_m, v * dt * sin_m
-        jac[:, 0, 4] = -sv * v * dt * sin_m * 0.5 * w * dt
-        jac[:, 1, 4] = sv * v * dt * cos_m * 0.5 * w * dt
-        jac[:, 2, 4] = w * dt
-        noise_in = np.zeros((n, 5, 2))
-        noise_in[:, 0, 0], noise_in[:, 1, 0] = sv * dt * cos_m, sv * dt * sin_m
-        noise_in[:, 2, 1] = sw * dt
-        q = (noise_in * self.twist_var[:, None, :]) @ noise_in.transpose(0, 2, 1)
-        drift, slip = c.scale_drift ** 2 * dt, c.slip_std ** 2 * dt
-        q = q + np.diag([slip, slip, 0.0, drift, drift])
-        self.state = np.stack([px, py, theta + sw * w * dt, sv, sw], axis=1)
-        self.cov = jac @ self.cov @ jac.transpose(0, 2, 1) + q
+        jacobian, noise = motion_terms(sv, sw, v, w, dt, np.cos(mid), np.sin(mid))
+        self.cov = moved_covariance(self.cov, jacobian, noise, self.twist_var,
+                                    c.slip_std ** 2 * dt, c.scale_drift ** 2 * dt)
+        self.state = [px, py, theta + sw * w * dt, sv, sw]
 
     def _correct(self, pose) -> None:
         state, cov, var = self.state, self.cov, self.pose_var
-        innovation = np.stack([pose[0] - state[:, 0], pose[1] - state[:, 1],
-                               wrap_angle(pose[2] - state[:, 2])], axis=1)
-        s_inv = np.linalg.inv(cov[:, :3, :3] + var[:, :, None] * np.eye(3))
-        distance = np.einsum('ni,nij,nj->n', innovation, s_inv, innovation)
-        gain = cov[:, :, :3] @ s_inv
-        new = state + (gain @ innovation[:, :, None])[:, :, 0]
-        keep = np.broadcast_to(np.eye(5), cov.shape).copy()
-        keep[:, :, :3] -= gain
-        new_cov = (keep @ cov @ keep.transpose(0, 2, 1) +
-                   (gain * var[:, None, :]) @ gain.transpose(0, 2, 1))
+        innovation = (pose[0] - state[0], pose[1] - state[1], wrap_angle(pose[2] - state[2]))
+        new, new_cov, distance = pose_update(state, cov, innovation, var)
         jump = distance > self.config.gate ** 2
         if jump.any():
-            # a jump: take the pose, keep the scales (as SpeedScaleFilter._correct)
-            new[jump] = state[jump]
-            new[jump, :3] = np.stack(pose, axis=1)[jump]
-            fresh = np.zeros((int(jump.sum()), 5, 5))
-            fresh[:, :3, :3] = var[jump][:, :, None] * np.eye(3)
-            fresh[:, 3:, 3:] = cov[jump, 3:, 3:]
-            new_cov[jump] = fresh
+            # a jump: take the pose, keep the scales (as estimation.corrected)
+            taken = [*pose, state[3], state[4]]
+            new = [np.where(jump, taken[i], new[i]) for i in range(5)]
+            fresh = [[var[i] if i == j and i < 3 else
+                      (cov[i][j] if i >= 3 and j >= 3 else 0.0) for j in range(5)]
+                     for i in range(5)]
+            new_cov = [[np.where(jump, fresh[i][j], new_cov[i][j]) for j in range(5)]
+                       for i in range(5)]
         self.state, self.cov = new, new_cov
 
 
@@ -447,9 +438,9 @@ def _law_state(est: EstimatorConfig, estimator: Optional['_Filter'], t: float, p
     law_pose, speed = pose, v
     if estimator is not None:
         estimator.add_odometry(t, pose, v, omega)
-        law_pose = tuple(estimator.state[:, i] for i in range(3))
+        law_pose = tuple(estimator.state[i] for i in range(3))
         if est.speed_source == 'estimate':
-            speed = estimator.state[:, 3] * v
+            speed = estimator.state[3] * v
     if est.speed_source == 'commanded':
         speed = v_cmd
     return law_pose, speed

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 import math
 from typing import Deque, List, NamedTuple, Optional, Sequence, Tuple
 
-import numpy as np
 
 from .model import Pose2D, Twist2D, unicycle_step, wrap_angle
 from .schema import check_fields, parameter
@@ -119,19 +118,158 @@ class Estimate(NamedTuple):
     scale_omega: float    # true yaw rate / reported yaw rate
 
 
-def _variances(given: Optional[Sequence[float]], stds: Sequence[float]) -> np.ndarray:
+def _variances(given: Optional[Sequence[float]],
+               configured: Tuple[float, ...]) -> Tuple[float, ...]:
     """Use a message's variances when it gives usable ones, else the configured ones."""
     if given is not None and all(math.isfinite(v) and v > 0.0 for v in given):
-        return np.array(given, dtype=float)
-    return np.array(stds, dtype=float) ** 2
+        return tuple(float(v) for v in given)
+    return configured
+
+
+def _started(pose: Pose2D, variances: Sequence[float],
+             scale_std: float) -> Tuple[List[float], List[List[float]]]:
+    """Return the first state (the pose, scales 1) and its diagonal covariance."""
+    diagonal = [*variances, scale_std ** 2, scale_std ** 2]
+    cov = [[diagonal[i] if i == j else 0.0 for j in range(5)] for i in range(5)]
+    return [float(pose.x), float(pose.y), float(pose.theta), 1.0, 1.0], cov
 
 
 class _Entry(NamedTuple):
     t: float
-    state: np.ndarray      # [x, y, theta, s_v, s_w]
-    cov: np.ndarray        # 5x5
-    twist: Twist2D         # reported twist used from this instant on
-    twist_var: np.ndarray  # (2,)
+    state: List[float]       # [x, y, theta, s_v, s_w]
+    cov: List[List[float]]   # 5x5, rows
+    twist: Twist2D           # reported twist used from this instant on
+    twist_var: Tuple[float, float]
+
+
+# The filter's two steps are written out entry by entry: a 5x5 state is too small for
+# numpy's matrix products to pay in the scalar filter, and the same expressions, applied
+# elementwise to arrays, are the batch runner's filter of N runs (core/batch.py), to the
+# bit. The cores below take each entry as a float or as an array of N runs.
+
+def moved_covariance(cov, jacobian, noise, twist_var, slip: float, drift: float):
+    """
+    Return J P J^T + Q, entry by entry (rows of floats or of arrays).
+
+    ``jacobian`` is (a02, a12, a03, a13, a04, a14, a24), the entries of J besides its unit
+    diagonal (rows 3 and 4 of J are those of I); ``noise`` is (n0, n1, n2), how the twist's
+    noise enters x, y (the speed's) and theta (the yaw rate's); ``slip`` and ``drift`` the
+    pose's wander and the scales' drift over the step (variances).
+    """
+    a02, a12, a03, a13, a04, a14, a24 = jacobian
+    p0, p1, p2, p3, p4 = cov
+    # M = J P, row by row
+    m0 = [p0[j] + a02 * p2[j] + a03 * p3[j] + a04 * p4[j] for j in range(5)]
+    m1 = [p1[j] + a12 * p2[j] + a13 * p3[j] + a14 * p4[j] for j in range(5)]
+    m2 = [p2[j] + a24 * p4[j] for j in range(5)]
+    # J P J^T = M J^T, column by column; then Q
+    out = [[m[0] + a02 * m[2] + a03 * m[3] + a04 * m[4],
+            m[1] + a12 * m[2] + a13 * m[3] + a14 * m[4],
+            m[2] + a24 * m[4], m[3], m[4]] for m in (m0, m1, m2, p3, p4)]
+    n0, n1, n2 = noise
+    tv, tw = twist_var
+    out[0][0] = out[0][0] + (n0 * tv * n0 + slip)
+    out[0][1] = out[0][1] + n0 * tv * n1
+    out[1][0] = out[1][0] + n1 * tv * n0
+    out[1][1] = out[1][1] + (n1 * tv * n1 + slip)
+    out[2][2] = out[2][2] + n2 * tw * n2
+    out[3][3] = out[3][3] + drift
+    out[4][4] = out[4][4] + drift
+    return out
+
+
+def motion_terms(sv, sw, v, w, dt: float, cos_mid, sin_mid):
+    """Return the Jacobian's entries and the noise's of :func:`moved_covariance`."""
+    jacobian = (-sv * v * dt * sin_mid, sv * v * dt * cos_mid,
+                v * dt * cos_mid, v * dt * sin_mid,
+                -sv * v * dt * sin_mid * 0.5 * w * dt, sv * v * dt * cos_mid * 0.5 * w * dt,
+                w * dt)
+    return jacobian, (sv * dt * cos_mid, sv * dt * sin_mid, sw * dt)
+
+
+def predicted(state: Sequence[float], cov: Sequence[Sequence[float]], twist: Twist2D,
+              twist_var: Sequence[float], dt: float, drift: float,
+              slip: float) -> Tuple[List[float], List[List[float]]]:
+    """
+    Return the filter's state and covariance moved on by one twist over ``dt``.
+
+    The unicycle step with the twist scaled by (s_v, s_w), and P' = J P J^T + Q with J its
+    Jacobian about the step's mid heading and Q the twist's noise through the scales plus
+    the slip (x, y) and the scales' drift (``drift``, ``slip``: variances per second).
+    """
+    x, y, theta, sv, sw = state
+    v, w = twist
+    pose = unicycle_step(Pose2D(x, y, theta), Twist2D(sv * v, sw * w), dt)
+    mid = theta + 0.5 * sw * w * dt
+    jacobian, noise = motion_terms(sv, sw, v, w, dt, math.cos(mid), math.sin(mid))
+    out = moved_covariance(cov, jacobian, noise, twist_var, slip * dt, drift * dt)
+    return [pose.x, pose.y, theta + sw * w * dt, sv, sw], out
+
+
+def _inverse3(s):
+    """Return the inverse of a 3x3 matrix by its cofactors (floats or arrays)."""
+    (a, b, c), (d, e, f), (g, h, i) = s
+    co = [[e * i - f * h, c * h - b * i, b * f - c * e],
+          [f * g - d * i, a * i - c * g, c * d - a * f],
+          [d * h - e * g, b * g - a * h, a * e - b * d]]
+    det = a * co[0][0] + b * co[1][0] + c * co[2][0]
+    return [[value / det for value in row] for row in co]
+
+
+def pose_update(state, cov, innovation, var):
+    """
+    Return the state and covariance a pose corrects them to, and the squared distance.
+
+    The measured part is the pose (H = [I 0]): S = P[:3, :3] + R, K = P[:, :3] S^-1, and
+    the covariance in the Joseph form (I - K H) P (I - K H)^T + K R K^T, which stays
+    symmetric and positive (its upper triangle, mirrored). The distance is the
+    innovation's, e^T S^-1 e, in squared standard deviations. Entries are floats or arrays.
+    """
+    e0, e1, e2 = innovation
+    p = cov
+    r0, r1, r2 = var
+    (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = _inverse3(
+        ((p[0][0] + r0, p[0][1], p[0][2]), (p[1][0], p[1][1] + r1, p[1][2]),
+         (p[2][0], p[2][1], p[2][2] + r2)))
+    w0 = i00 * e0 + i01 * e1 + i02 * e2
+    w1 = i10 * e0 + i11 * e1 + i12 * e2
+    w2 = i20 * e0 + i21 * e1 + i22 * e2
+    gain = [(q0 * i00 + q1 * i10 + q2 * i20, q0 * i01 + q1 * i11 + q2 * i21,
+             q0 * i02 + q1 * i12 + q2 * i22) for q0, q1, q2, _, _ in p]
+    new = [state[i] + (k0 * e0 + k1 * e1 + k2 * e2) for i, (k0, k1, k2) in enumerate(gain)]
+    top = p[0], p[1], p[2]
+    ap = [[row[j] - (k0 * top[0][j] + k1 * top[1][j] + k2 * top[2][j]) for j in range(5)]
+          for row, (k0, k1, k2) in zip(p, gain)]
+    out = [[0.0] * 5 for _ in range(5)]
+    for i in range(5):
+        a, (k0, k1, k2) = ap[i], gain[i]
+        a0, a1, a2, kr0, kr1, kr2 = a[0], a[1], a[2], k0 * r0, k1 * r1, k2 * r2
+        for j in range(i, 5):
+            g0, g1, g2 = gain[j]
+            out[i][j] = out[j][i] = (a[j] - (a0 * g0 + a1 * g1 + a2 * g2)
+                                     + (kr0 * g0 + kr1 * g1 + kr2 * g2))
+    return new, out, e0 * w0 + e1 * w1 + e2 * w2
+
+
+def corrected(state: Sequence[float], cov: Sequence[Sequence[float]], pose: Pose2D,
+              var: Sequence[float], gate: float) -> Tuple[List[float], List[List[float]], int]:
+    """
+    Return the state and covariance corrected by a pose, and 1 if it jumped the gate.
+
+    :func:`pose_update`; a pose further than the gate (``gate``: squared standard
+    deviations) is taken as it is, the scales kept (a push, a re-localization).
+    """
+    pose = Pose2D(float(pose.x), float(pose.y), float(pose.theta))   # plain floats
+    innovation = (pose.x - state[0], pose.y - state[1], wrap_angle(pose.theta - state[2]))
+    new, out, distance = pose_update(state, cov, innovation, var)
+    if distance > gate:
+        fresh = [[0.0] * 5 for _ in range(5)]
+        for i in range(3):
+            fresh[i][i] = float(var[i])
+        for i in (3, 4):
+            fresh[i][3], fresh[i][4] = cov[i][3], cov[i][4]
+        return [pose.x, pose.y, pose.theta, state[3], state[4]], fresh, 1
+    return new, out, 0
 
 
 class SpeedScaleFilter:
@@ -141,6 +279,10 @@ class SpeedScaleFilter:
         self.config = config
         self._history: Deque[_Entry] = deque(maxlen=HISTORY)
         self.resets = 0     # poses that jumped beyond the gate
+        # the configured variances, for messages that give none
+        self._twist_var = (float(config.twist_std) ** 2,) * 2
+        self._pose_var = (float(config.pose_std) ** 2, float(config.pose_std) ** 2,
+                          float(config.heading_std) ** 2)
 
     @property
     def started(self) -> bool:
@@ -151,7 +293,8 @@ class SpeedScaleFilter:
     def finite(self) -> bool:
         """Return whether the newest state and its covariance are finite numbers."""
         e = self._history[-1]
-        return bool(np.isfinite(e.state).all() and np.isfinite(e.cov).all())
+        return all(map(math.isfinite, e.state)) and \
+            all(math.isfinite(value) for row in e.cov for value in row)
 
     @property
     def estimate(self) -> Estimate:
@@ -167,48 +310,16 @@ class SpeedScaleFilter:
 
     # --- the filter steps -----------------------------------------------------------------
 
-    def _predict(self, state: np.ndarray, cov: np.ndarray, twist: Twist2D,
-                 twist_var: np.ndarray, dt: float) -> Tuple[np.ndarray, np.ndarray]:
-        x, y, theta, sv, sw = state
-        v, w = twist
-        pose = unicycle_step(Pose2D(x, y, theta), Twist2D(sv * v, sw * w), dt)
-        mid = theta + 0.5 * sw * w * dt
-        c, s = math.cos(mid), math.sin(mid)
-        jac = np.eye(5)
-        jac[0, 2], jac[1, 2] = -sv * v * dt * s, sv * v * dt * c
-        jac[0, 3], jac[1, 3] = v * dt * c, v * dt * s
-        jac[0, 4], jac[1, 4] = (-sv * v * dt * s * 0.5 * w * dt, sv * v * dt * c * 0.5 * w * dt)
-        jac[2, 4] = w * dt
-        noise_in = np.array([[sv * dt * c, 0.0], [sv * dt * s, 0.0], [0.0, sw * dt],
-                             [0.0, 0.0], [0.0, 0.0]])
-        q = noise_in @ np.diag(twist_var) @ noise_in.T
-        drift = self.config.scale_drift ** 2 * dt
-        slip = self.config.slip_std ** 2 * dt
-        q += np.diag([slip, slip, 0.0, drift, drift])
-        new = np.array([pose.x, pose.y, theta + sw * w * dt, sv, sw])
-        return new, jac @ cov @ jac.T + q
+    def _predict(self, state: Sequence[float], cov: Sequence[Sequence[float]],
+                 twist: Twist2D, twist_var: Sequence[float],
+                 dt: float) -> Tuple[List[float], List[List[float]]]:
+        return predicted(state, cov, twist, twist_var, dt, self.config.scale_drift ** 2,
+                         self.config.slip_std ** 2)
 
-    def _correct(self, state: np.ndarray, cov: np.ndarray, pose: Pose2D,
-                 var: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        innovation = np.array([pose.x - state[0], pose.y - state[1],
-                               wrap_angle(pose.theta - state[2])])
-        s = cov[:3, :3] + np.diag(var)
-        s_inv = np.linalg.inv(s)
-        if float(innovation @ s_inv @ innovation) > self.config.gate ** 2:
-            # a jump (a push, a re-localization): take the pose, keep the scales
-            self.resets += 1
-            new = state.copy()
-            new[:3] = (pose.x, pose.y, pose.theta)
-            fresh = np.zeros((5, 5))
-            fresh[:3, :3] = np.diag(var)
-            fresh[3:, 3:] = cov[3:, 3:]
-            return new, fresh
-        gain = cov[:, :3] @ s_inv
-        new = state + gain @ innovation
-        keep = np.eye(5)
-        keep[:, :3] -= gain
-        # Joseph form: stays symmetric and positive
-        new_cov = keep @ cov @ keep.T + gain @ np.diag(var) @ gain.T
+    def _correct(self, state: Sequence[float], cov: Sequence[Sequence[float]], pose: Pose2D,
+                 var: Sequence[float]) -> Tuple[List[float], List[List[float]]]:
+        new, new_cov, jumped = corrected(state, cov, pose, var, self.config.gate ** 2)
+        self.resets += jumped
         return new, new_cov
 
     # --- inputs ---------------------------------------------------------------------------
@@ -225,14 +336,13 @@ class SpeedScaleFilter:
         :param pose_var: its pose variances (x, y, yaw), None or non-positive: configured
         :param twist_var: its twist variances (v, omega), likewise
         """
-        c = self.config
-        t_var = _variances(twist_var, (c.twist_std, c.twist_std))
+        t_var = _variances(twist_var, self._twist_var)
+        twist = Twist2D(float(twist.v), float(twist.omega))    # plain floats: the fast kind
         if not self._history:
             if pose is None:
                 return      # nothing to start from until a first pose arrives
-            state = np.array([pose.x, pose.y, pose.theta, 1.0, 1.0])
-            cov = np.diag([*_variances(pose_var, (c.pose_std, c.pose_std, c.heading_std)),
-                           c.initial_scale_std ** 2, c.initial_scale_std ** 2])
+            state, cov = _started(pose, _variances(pose_var, self._pose_var),
+                                  self.config.initial_scale_std)
             self._history.append(_Entry(t, state, cov, twist, t_var))
             return
         last = self._history[-1]
@@ -241,8 +351,7 @@ class SpeedScaleFilter:
         # the twist of a message describes the period that led to it
         state, cov = self._predict(last.state, last.cov, twist, t_var, t - last.t)
         if pose is not None:
-            p_var = _variances(pose_var, (c.pose_std, c.pose_std, c.heading_std))
-            state, cov = self._correct(state, cov, pose, p_var)
+            state, cov = self._correct(state, cov, pose, _variances(pose_var, self._pose_var))
         self._history.append(_Entry(t, state, cov, twist, t_var))
 
     def add_pose(self, t: float, pose: Pose2D,
@@ -252,12 +361,10 @@ class SpeedScaleFilter:
 
         The states since t are recomputed from the twists they were predicted with.
         """
-        c = self.config
-        var = _variances(variance, (c.pose_std, c.pose_std, c.heading_std))
+        var = _variances(variance, self._pose_var)
         if not self._history:
-            state = np.array([pose.x, pose.y, pose.theta, 1.0, 1.0])
-            cov = np.diag([*var, c.initial_scale_std ** 2, c.initial_scale_std ** 2])
-            self._history.append(_Entry(t, state, cov, Twist2D(0.0, 0.0), var[:2] * 0.0))
+            state, cov = _started(pose, var, self.config.initial_scale_std)
+            self._history.append(_Entry(t, state, cov, Twist2D(0.0, 0.0), (0.0, 0.0)))
             return
         entries = list(self._history)
         index = next((i for i in range(len(entries) - 1, -1, -1) if entries[i].t <= t), None)
