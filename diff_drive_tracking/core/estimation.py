@@ -237,8 +237,8 @@ def pose_update(state, cov, innovation, var):
     gain = [(q0 * i00 + q1 * i10 + q2 * i20, q0 * i01 + q1 * i11 + q2 * i21,
              q0 * i02 + q1 * i12 + q2 * i22) for q0, q1, q2, _, _ in p]
     new = [state[i] + (k0 * e0 + k1 * e1 + k2 * e2) for i, (k0, k1, k2) in enumerate(gain)]
-    top = p[0], p[1], p[2]
-    ap = [[row[j] - (k0 * top[0][j] + k1 * top[1][j] + k2 * top[2][j]) for j in range(5)]
+    t0, t1, t2 = p[0], p[1], p[2]
+    ap = [[r - (k0 * a + k1 * b + k2 * c) for r, a, b, c in zip(row, t0, t1, t2)]
           for row, (k0, k1, k2) in zip(p, gain)]
     out = [[0.0] * 5 for _ in range(5)]
     for i in range(5):
@@ -294,7 +294,7 @@ class SpeedScaleFilter:
         """Return whether the newest state and its covariance are finite numbers."""
         e = self._history[-1]
         return all(map(math.isfinite, e.state)) and \
-            all(math.isfinite(value) for row in e.cov for value in row)
+            all(all(map(math.isfinite, row)) for row in e.cov)
 
     @property
     def estimate(self) -> Estimate:

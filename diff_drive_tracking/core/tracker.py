@@ -41,7 +41,7 @@ COMMAND_HISTORY = 2.0   # [s] commands kept for the latency prediction
 
 def _finite(*values: float) -> bool:
     """Return whether every value is a finite number."""
-    return all(math.isfinite(value) for value in values)
+    return all(map(math.isfinite, values))
 
 
 class Odometry(NamedTuple):
