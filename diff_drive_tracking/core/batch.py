@@ -39,7 +39,8 @@ import numpy as np
 
 from .disturbance import (DisturbanceSchedule, ModelUncertainty, OdometryNoise, PoseKick,
                           VelocityDisturbance)
-from .estimation import EstimatorConfig, motion_terms, moved_covariance, pose_update
+from .estimation import (EstimatorConfig, jumped, motion_terms, moved_covariance,
+                         pose_update)
 from .laws import ControllerConfig, Gains, Law, looped, Preview, registry
 from .metrics import tracking_metrics, TrackingMetrics
 from .model import SMALL_TURN, Twist2D, wrap_angle
@@ -370,11 +371,8 @@ class _Filter:
         jump = distance > self.config.gate ** 2
         if jump.any():
             # a jump: take the pose, keep the scales (as estimation.corrected)
-            taken = [*pose, state[3], state[4]]
+            taken, fresh = jumped(pose, state, cov, var)
             new = [np.where(jump, taken[i], new[i]) for i in range(5)]
-            fresh = [[var[i] if i == j and i < 3 else
-                      (cov[i][j] if i >= 3 and j >= 3 else 0.0) for j in range(5)]
-                     for i in range(5)]
             new_cov = [[np.where(jump, fresh[i][j], new_cov[i][j]) for j in range(5)]
                        for i in range(5)]
         self.state, self.cov = new, new_cov

@@ -251,24 +251,31 @@ def pose_update(state, cov, innovation, var):
     return new, out, e0 * w0 + e1 * w1 + e2 * w2
 
 
+def jumped(pose, state, cov, var):
+    """
+    Return the state and covariance of a pose taken as it is (a jump beyond the gate).
+
+    The pose with its own variances, the scales and their covariance kept: a push or a
+    re-localization moves the robot, not the base's wheels. Entries are floats or arrays.
+    """
+    fresh = [[var[i] if i == j and i < 3 else (cov[i][j] if i >= 3 and j >= 3 else 0.0)
+              for j in range(5)] for i in range(5)]
+    return [pose[0], pose[1], pose[2], state[3], state[4]], fresh
+
+
 def corrected(state: Sequence[float], cov: Sequence[Sequence[float]], pose: Pose2D,
               var: Sequence[float], gate: float) -> Tuple[List[float], List[List[float]], int]:
     """
     Return the state and covariance corrected by a pose, and 1 if it jumped the gate.
 
     :func:`pose_update`; a pose further than the gate (``gate``: squared standard
-    deviations) is taken as it is, the scales kept (a push, a re-localization).
+    deviations) is taken as it is (:func:`jumped`).
     """
     pose = Pose2D(float(pose.x), float(pose.y), float(pose.theta))   # plain floats
     innovation = (pose.x - state[0], pose.y - state[1], wrap_angle(pose.theta - state[2]))
     new, out, distance = pose_update(state, cov, innovation, var)
     if distance > gate:
-        fresh = [[0.0] * 5 for _ in range(5)]
-        for i in range(3):
-            fresh[i][i] = float(var[i])
-        for i in (3, 4):
-            fresh[i][3], fresh[i][4] = cov[i][3], cov[i][4]
-        return [pose.x, pose.y, pose.theta, state[3], state[4]], fresh, 1
+        return (*jumped(pose, state, cov, var), 1)
     return new, out, 0
 
 
@@ -318,8 +325,8 @@ class SpeedScaleFilter:
 
     def _correct(self, state: Sequence[float], cov: Sequence[Sequence[float]], pose: Pose2D,
                  var: Sequence[float]) -> Tuple[List[float], List[List[float]]]:
-        new, new_cov, jumped = corrected(state, cov, pose, var, self.config.gate ** 2)
-        self.resets += jumped
+        new, new_cov, jumps = corrected(state, cov, pose, var, self.config.gate ** 2)
+        self.resets += jumps
         return new, new_cov
 
     # --- inputs ---------------------------------------------------------------------------
