@@ -164,8 +164,16 @@ _NODE_SPECS = (
     _FIELD['estimator.max_dead_reckoning'],
 )
 
-ESTIMATOR_TUNING = ('scale_drift', 'initial_scale_std', 'pose_std', 'heading_std',
-                    'twist_std', 'slip_std', 'gate', 'max_dead_reckoning')
+
+def _fields_from(cls, values: Dict[str, Any]) -> Dict[str, Any]:
+    """Return the parameter fields of ``cls`` (:data:`_FIELD`) from parameter values."""
+    return {spec.name.rsplit('.', 1)[-1]: values[spec.name] for spec in specs_of(cls)}
+
+
+def _values_of(instance) -> Dict[str, Any]:
+    """Return the parameter values of a configuration's parameter fields."""
+    return {spec.name: getattr(instance, spec.name.rsplit('.', 1)[-1])
+            for spec in specs_of(type(instance))}
 
 
 @dataclass(frozen=True)
@@ -220,13 +228,7 @@ def own_values(config: ControllerConfig) -> Dict[str, Any]:
 def settings_from(values: Dict) -> Settings:
     """Build the typed settings from parameter values; ParameterError if inconsistent."""
     try:
-        estimator = EstimatorConfig(
-            speed_source=values['speed_source'], pose_source=values['pose_source'],
-            latency_compensation=values['latency_compensation'],
-            actuator_dead_time=values['actuator_dead_time'],
-            actuator_time_constant=values['actuator_time_constant'],
-            actuator_identification=values['actuator_identification'],
-            **{name: values[f'estimator.{name}'] for name in ESTIMATOR_TUNING})
+        estimator = EstimatorConfig(**_fields_from(EstimatorConfig, values))
         geometry = DiffDriveGeometry(values['wheel_radius'], values['track_width'],
                                      values['max_wheel_speed'] or float('inf'))
         if values['gain_source'] == 'poles':
@@ -236,19 +238,10 @@ def settings_from(values: Dict) -> Settings:
             gains = Gains.from_lqr(*(values[f'lqr_{name}'] for name in LQR_WEIGHTS))
         else:
             gains = Gains(values['k1'], values['k2'], values['k3'], values['k4'])
-        law = ControllerConfig(law=Law(values['law']), gains=gains,
-                               min_speed=values['min_speed'],
-                               max_linear_speed=values['max_linear_speed'],
-                               max_angular_speed=values['max_angular_speed'],
-                               max_linear_acceleration=values['max_linear_acceleration'],
-                               integral_time=values['integral_time'],
-                               integral_limit=values['integral_limit'],
-                               integral_band=values['integral_band'],
-                               saturation=values['saturation'], geometry=geometry,
-                               turn_gain=values['turn_gain'],
-                               direction=values['direction'],
+        law = ControllerConfig(law=Law(values['law']), gains=gains, geometry=geometry,
                                parameters=law_parameters(values['law'], values),
-                               estimator=estimator)
+                               estimator=estimator,
+                               **_fields_from(ControllerConfig, values))
         for plugin in registry.plugins():    # the others' too: a change of law takes them
             law_parameters(plugin.name, values)
     except ValueError as error:
@@ -280,26 +273,15 @@ def values_from(config: ControllerConfig) -> Dict[str, Any]:
     The gains are given as k1..k4 (``gain_source`` gains); the node's own settings (rate,
     trigger, topics' QoS, views) are not part of ``config`` and are left to the caller.
     """
-    c, est = config, config.estimator
+    c = config
     wheel_limit = c.geometry.max_wheel_speed
     return {
         'law': c.law.value, 'gain_source': 'gains',
         'k1': c.gains.k1, 'k2': c.gains.k2, 'k3': c.gains.k3, 'k4': c.gains.k4,
-        'min_speed': c.min_speed, 'max_linear_speed': c.max_linear_speed,
-        'max_angular_speed': c.max_angular_speed,
-        'max_linear_acceleration': c.max_linear_acceleration,
-        'integral_time': c.integral_time, 'integral_limit': c.integral_limit,
-        'integral_band': c.integral_band, 'saturation': c.saturation,
-        'turn_gain': c.turn_gain, 'direction': c.direction,
-        **own_values(c),
+        **_values_of(c), **own_values(c),
         'wheel_radius': c.geometry.wheel_radius, 'track_width': c.geometry.track_width,
         'max_wheel_speed': 0.0 if wheel_limit == float('inf') else wheel_limit,
-        'speed_source': est.speed_source, 'pose_source': est.pose_source,
-        'latency_compensation': est.latency_compensation,
-        'actuator_dead_time': est.actuator_dead_time,
-        'actuator_time_constant': est.actuator_time_constant,
-        'actuator_identification': est.actuator_identification,
-        **{f'estimator.{name}': getattr(est, name) for name in ESTIMATOR_TUNING},
+        **_values_of(c.estimator),
     }
 
 
