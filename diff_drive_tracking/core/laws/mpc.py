@@ -316,8 +316,7 @@ class Mpc(TrackingLaw):
 PLUGIN = registry.LawPlugin(
     'mpc', 'MPC', 'linear time-varying MPC about the reference (OSQP)', Mpc, MpcParameters,
     tuned=('position_weight', 'heading_weight', 'yaw_rate_weight'),
-    space=registry.TuningSpace(
-        'mpc', registry.geometric(1.0, 1e4, 9), registry.geometric(0.1, 1000.0, 7),
-        lambda a, b: (a, b, 1.0), ((0,), (1,), (2,)),
+    space=registry.each_alone(
+        'mpc', registry.geometric(1.0, 1e4, 9), registry.geometric(0.1, 1000.0, 7), 1.0,
         (('position_weight', 1.0, 1e4), ('heading_weight', 0.1, 1000.0),
-         ('yaw_rate_weight', 0.01, 100.0)), lambda *point: point))
+         ('yaw_rate_weight', 0.01, 100.0))))

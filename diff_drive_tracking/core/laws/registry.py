@@ -54,6 +54,18 @@ class TuningSpace:
     from_box: Callable[..., Tuple[float, ...]]
 
 
+def each_alone(name: str, first: Tuple[float, ...], second: Tuple[float, ...], third: float,
+               box: Tuple[Tuple[str, float, float], ...]) -> TuningSpace:
+    """
+    Return the space of three parameters set as they are (the MPC's weights, RPP's).
+
+    The grid varies the first two with the third at ``third``; the local search and the
+    optimizer move each of the three alone.
+    """
+    return TuningSpace(name, first, second, lambda a, b: (a, b, third), ((0,), (1,), (2,)),
+                       box, lambda *point: point)
+
+
 @dataclass(frozen=True)
 class LawPlugin:
     """One law: how to build it, its own parameters, its batch form and its search space."""

@@ -372,8 +372,7 @@ PLUGIN = registry.LawPlugin(
     'rpp', 'RPP', "Nav2's Regulated Pure Pursuit: follows the path and not the clock",
     RegulatedPurePursuit, RppParameters,
     tuned=('desired_linear_vel', 'lookahead_time', 'min_lookahead_dist'),
-    space=registry.TuningSpace(
-        'rpp', registry.geometric(0.05, 1.0, 9), registry.geometric(0.3, 3.0, 7),
-        lambda a, b: (a, b, 0.3), ((0,), (1,), (2,)),
+    space=registry.each_alone(
+        'rpp', registry.geometric(0.05, 1.0, 9), registry.geometric(0.3, 3.0, 7), 0.3,
         (('desired_linear_vel', 0.05, 1.0), ('lookahead_time', 0.2, 4.0),
-         ('min_lookahead_dist', 0.05, 0.9)), lambda *point: point))
+         ('min_lookahead_dist', 0.05, 0.9))))
