@@ -381,16 +381,22 @@ def _controller(data: Any, where: _Where) -> ControllerConfig:
     return config
 
 
+def _namespace(data: Dict[str, Any], name: str, where: _Where) -> Dict[str, Any]:
+    """Take the keys of namespace ``name`` out of ``data``: ``name.key`` or ``name: {key}``."""
+    nested = data.pop(name, None)
+    given = {} if nested is None else dict(_mapping(nested, where.key(name)))
+    prefix = f'{name}.'
+    for key in [k for k in data if isinstance(k, str) and k.startswith(prefix)]:
+        given[key[len(prefix):]] = data.pop(key)
+    return given
+
+
 def _estimator_keys(data: Dict[str, Any], where: _Where) -> Dict[str, Any]:
-    """Take the estimator's keys out of ``data``: flat ones, estimator.<name>, a mapping."""
+    """Take the estimator's keys out of ``data``: flat ones, and the filter's namespace."""
     taken = {key: data.pop(key) for key in _ESTIMATOR_KEYS
              if key in data and key not in FILTER_KEYS}
-    nested = data.pop('estimator', None)
-    if nested is not None:
-        for name, value in _mapping(nested, where.key('estimator')).items():
-            taken[f'estimator.{name}'] = value
-    for key in [k for k in data if isinstance(k, str) and k.startswith('estimator.')]:
-        taken[key] = data.pop(key)
+    taken.update({f'estimator.{key}': value
+                  for key, value in _namespace(data, 'estimator', where).items()})
     return taken
 
 
@@ -401,12 +407,7 @@ def _law_parameters(data: Dict[str, Any], law: Law, where: _Where):
     They are keys by their node names (``kanayama.kx: 5.0``) or a mapping under the law's
     name (``kanayama: {kx: 5.0}``); another law's are refused, since they would not act.
     """
-    prefix, given = f'{law}.', {}
-    nested = data.pop(str(law), None)
-    if nested is not None:
-        given.update(_mapping(nested, where.key(str(law))))
-    for key in [k for k in data if isinstance(k, str) and k.startswith(prefix)]:
-        given[key[len(prefix):]] = data.pop(key)
+    given = _namespace(data, str(law), where)
     for key in [k for k in data if isinstance(k, str)]:
         other = key.split('.', 1)[0]
         if other in Law and registry.plugin(other).parameters is not None:
