@@ -90,11 +90,14 @@ def test_the_node_default_gains_poles_and_geometry_are_the_core_ones():
     assert defaults['max_wheel_speed'] == 0.0 and geometry.max_wheel_speed == math.inf
 
 
-@pytest.mark.parametrize('plugin', [p for p in registry.plugins() if p.parameters],
-                         ids=lambda p: p.name)
-def test_every_law_row_is_its_parameter_field(plugin):
-    for row in specs_of(plugin.parameters, plugin.name):
-        assert CONTROLLER[row.name] == row
+def test_every_row_is_stated_once_and_every_law_parameter_is_one_of_them():
+    names = [spec.name for spec in specs()]
+    assert len(names) == len(set(names))      # no row twice (a hand-written copy of a field)
+    for plugin in (p for p in registry.plugins() if p.parameters):
+        rows = specs_of(plugin.parameters, plugin.name)
+        assert [r.name for r in rows] == [f'{plugin.name}.{f.name}'
+                                          for f in fields(plugin.parameters)]
+        assert all(CONTROLLER[row.name] == row for row in rows)
 
 
 def test_the_trajectory_publisher_rows_are_the_trajectory_types_fields():

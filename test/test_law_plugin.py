@@ -137,3 +137,22 @@ def test_the_old_names_of_a_law_parameter_are_refused_with_the_new_one(ros_conte
                                              "'controller'; did you mean 'kanayama.kx'"):
         Controller(context=ros_context, parameter_overrides=[Parameter('kanayama_kx',
                                                                        value=3.0)])
+
+
+def test_an_installed_package_adds_its_law_through_the_entry_point_group(monkeypatch):
+    class Entry:
+        """An entry point of group diff_drive_tracking.laws, as importlib gives it."""
+
+        def load(self):
+            return PLUGIN
+
+    offered = []
+    monkeypatch.setattr(registry.metadata, 'entry_points',
+                        lambda group: offered.append(group) or [Entry()])
+    assert 'samson' not in Law
+    try:
+        registry.load_entry_points()
+        assert offered == [registry.ENTRY_POINTS] and registry.plugin('samson') is PLUGIN
+    finally:
+        registry.unregister('samson')
+    assert 'samson' not in Law
