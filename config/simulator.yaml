@@ -53,6 +53,10 @@
     #   /ns/name) has subscribed to odom; with subscribe_last [odom] it then hears every topic from
     #   the first step, and need not be counted in the two numbers above. (read-only)
     # lockstep_wait_for: []   # give a list of strings, or leave it out
+    # Real time: start (time, odometry, everything published) only once each node named here has
+    #   subscribed to odom: a recorder with subscribe_last [odom] then holds the run from its first
+    #   message. (read-only)
+    # start_wait_for: []   # give a list of strings, or leave it out
     # Lockstep: once the subscribers are there, wait this long [s, wall time] before the first
     #   step, so that their other subscriptions match too. (range [0, 60]; read-only)
     lockstep_settle: 0.5

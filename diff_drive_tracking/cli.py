@@ -25,6 +25,7 @@ ddt: run diff_drive_tracking experiments from the command line.
   ddt recover BAG [--output NEW]                       rebuild a bag whose recorder was killed
   ddt replay BAG [--rate F] [--clock] [--topics T ...] republish a bag with its timing
   ddt bench [--repeats N] [--quick] [--json]           performance figures beside floors
+  ddt bench --soak SECONDS [--output DIR] [--json]     the four nodes for a long run
 
 A SCENARIO is a YAML file or the name of one in config/scenarios (e.g. paper_circle).
 All distances are in metres, angles in radians, times in seconds.
@@ -37,6 +38,7 @@ import math
 import os
 from pathlib import Path
 import sys
+import tempfile
 from typing import Dict, List, Optional
 
 from .boundary.scenario_file import load_scenario
@@ -619,6 +621,21 @@ def run_bench_command(*, repeats: int, quick: bool, as_json: bool) -> str:
             f'{load:.1f} before, {os.getloadavg()[0]:.1f} after, {os.cpu_count()} CPUs')
 
 
+def run_soak_command(args) -> str:
+    """Run the soak; return its tables (or JSON)."""
+    from .studies.soak import format_soak, run_soak, SoakError
+    confine_to_this_machine()
+    directory = Path(args.output) if args.output else Path(tempfile.mkdtemp(prefix='ddt_soak_'))
+    if args.output and directory.exists() and any(directory.iterdir()):
+        raise CommandError(f'--output {args.output}: exists and is not empty')
+    try:
+        result = run_soak(args.soak, directory,
+                          progress=None if args.json else lambda line: print(line, flush=True))
+    except SoakError as error:
+        raise CommandError(f'soak: {error}') from None
+    return json.dumps(result.as_dict(), indent=2) if args.json else format_soak(result)
+
+
 def _laws() -> List[str]:
     """Return the names of the laws registered now (a test's law among them)."""
     return [law.value for law in Law]
@@ -904,13 +921,20 @@ def _add_bench(commands) -> None:
     bench = commands.add_parser('bench', help='measure the performance figures (analysis, '
                                 'lockstep, control cycle), each beside a floor measured in '
                                 'the same run (a few minutes)')
-    bench.set_defaults(func=lambda a: run_bench_command(repeats=a.repeats, quick=a.quick,
-                                                        as_json=a.json))
+    bench.set_defaults(func=lambda a: run_soak_command(a) if a.soak is not None else
+                       run_bench_command(repeats=a.repeats, quick=a.quick, as_json=a.json))
     bench.add_argument('--repeats', type=positive_integer, default=3,
                        help='measurements per figure (default %(default)s)')
     bench.add_argument('--quick', action='store_true',
                        help='small sizes: a smoke test, not the figures of docs/performance.md')
     bench.add_argument('--json', action='store_true', help='print the figures as JSON')
+    bench.add_argument('--soak', type=positive_float, metavar='SECONDS',
+                       help='instead: run the four nodes as processes in real time for '
+                       'SECONDS of a repeating circle; report memory, missed periods, '
+                       'messages against the bag, RMSE per lap')
+    bench.add_argument('--output', metavar='DIR',
+                       help='--soak: where its logs and bag go (default: a new temporary '
+                       'directory, kept)')
 
 
 def _add_parameters(commands) -> None:

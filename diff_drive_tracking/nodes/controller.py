@@ -328,7 +328,7 @@ class Controller(FailSafe, ControllerInputs, Node):
         if not self._active or self.settings is None:
             return   # a managed node that is not active sends nothing
         o = self.overruns
-        if o.total_missed:
+        if o.total_cycles:   # the timer trigger's count (ddt bench --soak reads it)
             self.get_logger().info(f'missed {o.total_missed} of {o.total_missed + o.total_cycles}'
                                    ' control periods in all')
         if self.context.ok():

@@ -16,6 +16,11 @@ the handler only between bytecodes, and ``rclpy.spin`` can block in C for ever (
 timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bounded wait:
 ``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
 
+On the way out each node says what it published, one info line (:class:`Publications`):
+``published {"/odom": [9000, 0], ...}``, per topic the messages and, of those, the ones
+sent before any subscriber had matched (which no recorder could hold). ``ddt bench
+--soak`` holds them against the bag.
+
 The nodes spin rclpy's EventsExecutor: each wake-up of the SingleThreadedExecutor rebuilds
 its wait set in Python (two QoS event handlers for every publisher and subscription, besides
 the subscriptions, timers and services), and a lockstep run across processes went about
@@ -25,12 +30,13 @@ should the experimental executor misbehave on an install (docs/performance.md).
 """
 
 import io
+import json
 import os
 from pathlib import Path
 import signal
 import sys
 import threading
-from typing import Callable, List, Optional
+from typing import Callable, Dict, List, Optional
 
 import rclpy
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
@@ -124,6 +130,49 @@ def check_params_files(args: List[str]) -> None:
             raise ParameterError(msg) from None
 
 
+class Publications:
+    """
+    Count what each publisher of a node publishes, per topic.
+
+    Each publisher's ``publish`` is wrapped: one addition per message, and until the topic
+    has had a subscriber, one look at the match count (the messages nobody could hear).
+    Publishers the node creates later are not counted.
+    """
+
+    PREFIX = 'published '   # the closing line: PREFIX + JSON {topic: [messages, unheard]}
+
+    def __init__(self, node: Node):
+        self.counts: Dict[str, List[int]] = {}
+        for publisher in node.publishers:
+            self._wrap(publisher)
+
+    def _wrap(self, publisher) -> None:
+        count = self.counts.setdefault(publisher.topic_name, [0, 0])
+        publish = publisher.publish
+        heard = [False]
+
+        def counted(msg) -> None:
+            if not heard[0]:
+                heard[0] = publisher.get_subscription_count() > 0
+                count[1] += not heard[0]
+            count[0] += 1
+            publish(msg)
+
+        publisher.publish = counted
+
+    def line(self) -> str:
+        """Return the closing line."""
+        return self.PREFIX + json.dumps(self.counts, sort_keys=True)
+
+    @classmethod
+    def read(cls, text: str) -> Optional[Dict[str, List[int]]]:
+        """Return the counts of the last closing line in a node's log ``text`` (None if none)."""
+        lines = [line for line in text.splitlines() if cls.PREFIX + '{' in line]
+        if not lines:
+            return None
+        return json.loads(lines[-1][lines[-1].index(cls.PREFIX + '{') + len(cls.PREFIX):])
+
+
 def init(name: str, args: Optional[List[str]]) -> bool:
     """rclpy.init with the ROS arguments checked; False (after one line on stderr) if refused."""
     argv = list(sys.argv if args is None else args)
@@ -175,6 +224,7 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         return 2
     executor = make_executor(None, choice == 'events')
     executor.add_node(node)
+    publications = Publications(node)
     status = 0
     try:
         if loop is not None:
@@ -191,6 +241,7 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         stop = getattr(node, 'stop', None)
         if stop is not None:
             stop()      # the controller's final zero
+        node.get_logger().info(publications.line())
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()

@@ -24,6 +24,8 @@ Modes:
 
 - real time (default): integrates on a timer at ``physics_rate`` on the node clock and
   samples odometry at ``odom_rate``; a command older than ``cmd_timeout`` stops the robot.
+  With ``start_wait_for`` (node names) it starts only once each of them subscribes to
+  ``odom`` (a recorder that must hear the run from its first message).
 - lockstep (``lockstep: true``): the simulator owns time. Once ``odom`` has had
   ``lockstep_subscribers`` and /clock ``lockstep_clock_subscribers`` subscribers for
   ``lockstep_settle``, it publishes /clock at the arrival of the odometry of t_k (t_k
@@ -233,9 +235,9 @@ class Simulator(Node):
             self.finished = True
             self.get_logger().info(f'run complete after {self._step} steps')
 
-    def _awaited_are_there(self, base: Base) -> bool:
-        """Return whether every node of lockstep_wait_for subscribes to the base's odom."""
-        wanted = self._values['lockstep_wait_for']
+    def _awaited_are_there(self, base: Base, parameter: str = 'lockstep_wait_for') -> bool:
+        """Return whether every node named by ``parameter`` subscribes to the base's odom."""
+        wanted = self._values[parameter]
         if not wanted:
             return True
         there = set()
@@ -317,6 +319,8 @@ class Simulator(Node):
         if now_ns <= 0:
             return
         if self._origin_ns is None:
+            if not all(self._awaited_are_there(b, 'start_wait_for') for b in self.bases):
+                return   # the robot holds still, nothing is published, until they listen
             self._origin_ns = now_ns
         t = self._robot_time(now_ns)
         for base in self.bases:

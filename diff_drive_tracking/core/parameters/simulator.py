@@ -66,6 +66,9 @@ SPECS = (
          'recorder started by hand: [recorder]; or /ns/name) has subscribed to odom; with '
          'subscribe_last [odom] it then hears every topic from the first step, and need '
          'not be counted in the two numbers above.', read_only=True),
+    Spec('start_wait_for', (), 'Real time: start (time, odometry, everything published) '
+         'only once each node named here has subscribed to odom: a recorder with '
+         'subscribe_last [odom] then holds the run from its first message.', read_only=True),
     Spec('lockstep_settle', 0.5, 'Lockstep: once the subscribers are there, wait this long '
          '[s, wall time] before the first step, so that their other subscriptions match too.',
          0.0, 60.0, read_only=True, unit='s'),

@@ -1,0 +1,332 @@
+"""
+``ddt bench --soak SECONDS``: the four nodes as a robot runs them, for as long as asked.
+
+The simulator, the trajectory publisher, the controller and the recorder each run in a
+process of their own, in real time, from the shipped parameter files (config/*.yaml, as
+``ddt parameters`` writes them: the real-base defaults of the controller, a 1 m circle
+that repeats for ``SECONDS``). Four things are measured:
+
+- **memory**: each process's resident set (``VmRSS`` of ``/proc/PID/status``) every
+  ``SAMPLE_PERIOD``; its value once the run has warmed up (``WARM_UP``) and at the end, and
+  its growth per hour, the least-squares slope of the samples after the warm-up;
+- **missed control periods**: the controller's own count (its closing line), the timer
+  periods whose cycle came a period or more late;
+- **messages**: what each node says it published (:class:`~..nodes.node_main.Publications`)
+  against what the closed bag holds, per topic; the messages sent before any subscriber
+  had matched (the controller's first zero commands, before the recorder heard of it)
+  are counted apart, since no recorder can hold them;
+- **tracking**: the RMSE (eq. 17) of the ground truth against the reference, per lap of
+  the circle, from the bag.
+
+The recorder is started first and the simulator last, holding still until the recorder
+hears its odometry (``start_wait_for``; the recorder subscribes to ``odom`` last,
+``subscribe_last``), so the bag holds the run from its first message.
+"""
+
+from dataclasses import dataclass, field
+import math
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import yaml
+
+from ..bags import bag
+from ..bags.analysis import analyze_bag
+from ..boundary.parameter_files import parameter_file
+from ..core.parameters.recorder import RUN_TOPICS
+from ..nodes.node_main import end_context, init_context, Publications
+
+NODES = ('recorder', 'trajectory_publisher', 'controller', 'simulator')   # start order
+SAMPLE_PERIOD = 5.0     # [s] between memory samples
+WARM_UP = 60.0          # [s] from the start: memory "at the start" is taken after this
+START_TIMEOUT = 60.0    # [s] bound on each process appearing and on the run starting
+END_MARGIN = 5.0        # [s] after the reference's end, before the nodes are stopped
+NODE = ('from diff_drive_tracking.nodes.{module} import main; raise SystemExit(main())')
+MISSED = 'missed '      # the controller's closing line: missed M of P control periods
+
+
+@dataclass
+class Memory:
+    """One process's resident set [MB] over the run."""
+
+    name: str
+    samples: List[Tuple[float, float]] = field(default_factory=list)   # (s, MB)
+
+    def after(self, warm_up: float) -> List[Tuple[float, float]]:
+        """Return the samples from ``warm_up`` [s] on (all of them if none is that late)."""
+        late = [s for s in self.samples if s[0] >= warm_up]
+        return late if len(late) >= 2 else self.samples
+
+    def figures(self, warm_up: float) -> Dict[str, float]:
+        """Return start and end [MB] and the growth [MB/h] after ``warm_up``."""
+        kept = self.after(warm_up)
+        if not kept:
+            return {'start_mb': math.nan, 'end_mb': math.nan, 'growth_mb_per_h': math.nan}
+        t, mb = np.array(kept).T
+        slope = float(np.polyfit(t, mb, 1)[0]) if len(kept) >= 2 and np.ptp(t) > 0 else 0.0
+        return {'start_mb': float(mb[0]), 'end_mb': float(mb[-1]),
+                'growth_mb_per_h': 3600.0 * slope}
+
+
+@dataclass
+class SoakResult:
+    """What a soak measured."""
+
+    seconds: float
+    lap_period: float
+    memory: List[Memory]
+    warm_up: float
+    missed: Optional[Tuple[int, int]]          # (missed, periods), None if not said
+    published: Dict[str, List[int]]            # topic: [messages, before any subscriber]
+    in_bag: Dict[str, int]
+    laps: List[Tuple[int, float, float, int]]  # (lap, RMSE x [m], RMSE y [m], samples)
+    exit_codes: Dict[str, Optional[int]]
+    bag_path: str = ''
+    lost_messages: str = ''
+
+    def as_dict(self) -> Dict[str, object]:
+        """Return the result as JSON-ready values."""
+        return {
+            'seconds': self.seconds, 'lap_period': self.lap_period, 'warm_up': self.warm_up,
+            'memory': {m.name: m.figures(self.warm_up) for m in self.memory},
+            'missed_periods': None if self.missed is None else
+            {'missed': self.missed[0], 'periods': self.missed[1],
+             'share': self.missed[0] / self.missed[1] if self.missed[1] else 0.0},
+            'messages': {topic: {'published': counts[0], 'before_any_subscriber': counts[1],
+                                 'in_bag': self.in_bag.get(topic, 0),
+                                 'lost': counts[0] - counts[1] - self.in_bag.get(topic, 0)}
+                         for topic, counts in sorted(self.published.items())
+                         if topic in self.in_bag or topic in self.recorded_topics},
+            'laps': [{'lap': lap, 'rmse_x': x, 'rmse_y': y, 'samples': n}
+                     for lap, x, y, n in self.laps],
+            'exit_codes': self.exit_codes, 'bag': self.bag_path,
+            'lost_messages': self.lost_messages,
+        }
+
+    @property
+    def recorded_topics(self) -> List[str]:
+        """Return the recorded topics' full names."""
+        return ['/' + t.lstrip('/') for t in SOAK_TOPICS]
+
+
+SOAK_TOPICS = tuple(t for t in RUN_TOPICS if t != '/clock')   # real time: no /clock
+
+
+def shipped(node: str) -> Dict[str, object]:
+    """Return the parameters of a node's shipped file (config/<node>.yaml)."""
+    data = yaml.safe_load(parameter_file(node))
+    return data[f'/**/{node}']['ros__parameters']
+
+
+def commands(seconds: float, directory: Path) -> Dict[str, List[str]]:
+    """Return each node's command line: its shipped file, and what a soak changes."""
+    ros = ['--ros-args']
+    changes = {
+        'recorder': ['-p', f'output:={directory / "bag"}',
+                     '-p', f'topics:=[{", ".join(SOAK_TOPICS)}]', '-p', 'subscribe_last:=[odom]'],
+        'trajectory_publisher': ['-p', f'duration:={seconds}'],
+        'controller': [],
+        'simulator': ['-p', 'start_wait_for:=[recorder]'],
+    }
+    lines = {}
+    for node in NODES:
+        params = directory / f'{node}.yaml'
+        params.write_text(parameter_file(node))
+        lines[node] = [sys.executable, '-c', NODE.format(module=node), *ros,
+                       '--params-file', str(params), *changes[node]]
+    return lines
+
+
+def resident_mb(pid: int) -> Optional[float]:
+    """Return a process's resident set [MB] (VmRSS), None once it has gone."""
+    try:
+        text = Path(f'/proc/{pid}/status').read_text()
+    except OSError:
+        return None
+    for line in text.splitlines():
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1]) / 1024.0
+    return None
+
+
+def laps(bag_path: Path, period: float) -> List[Tuple[int, float, float, int]]:
+    """Return the RMSE per axis of each lap of ``period`` [s] in the bag (complete laps)."""
+    t, errors = analyze_bag(bag_path).record.errors_over_time()
+    rows = []
+    for lap in range(int(t[-1] // period) if len(t) else 0):
+        inside = (t >= lap * period) & (t < (lap + 1) * period)
+        if inside.any():
+            rows.append((lap + 1, float(np.sqrt(np.mean(errors.x[inside] ** 2))),
+                         float(np.sqrt(np.mean(errors.y[inside] ** 2))), int(inside.sum())))
+    return rows
+
+
+class Run:
+    """The four processes, their logs, and the memory samples."""
+
+    def __init__(self, seconds: float, directory: Path):
+        self.directory = directory
+        self.lines = commands(seconds, directory)
+        self.processes: Dict[str, subprocess.Popen] = {}
+        self.memory = {node: Memory(node) for node in NODES}
+        self.began = time.monotonic()
+
+    def start(self, node: str) -> None:
+        with (self.directory / f'{node}.log').open('w') as out:
+            self.processes[node] = subprocess.Popen(self.lines[node], stdout=out,
+                                                    stderr=subprocess.STDOUT)
+
+    def sample(self) -> None:
+        now = time.monotonic() - self.began
+        for node, process in self.processes.items():
+            mb = resident_mb(process.pid)
+            if mb is not None and process.poll() is None:
+                self.memory[node].samples.append((now, mb))
+
+    def log(self, node: str) -> str:
+        return (self.directory / f'{node}.log').read_text(errors='replace')
+
+    def stop(self, nodes: Sequence[str]) -> None:
+        """SIGINT, as a user stops a node; killed if it does not end in 20 s."""
+        for node in nodes:
+            if node in self.processes and self.processes[node].poll() is None:
+                self.processes[node].send_signal(2)
+        for node in nodes:
+            if node not in self.processes:
+                continue
+            try:
+                self.processes[node].wait(timeout=20.0)
+            except subprocess.TimeoutExpired:
+                self.processes[node].kill()
+                self.processes[node].wait()
+
+    def failed(self) -> Optional[str]:
+        ended = [n for n, p in self.processes.items() if p.poll() is not None]
+        return ended[0] if ended else None
+
+
+class SoakError(RuntimeError):
+    """A soak that could not run (a node that did not start, or ended early)."""
+
+
+def _wait(predicate: Callable[[], bool], run: Run, what: str, until: float,
+          pause: float = 0.1) -> None:
+    while not predicate():
+        if run.failed() is not None:
+            raise SoakError(f'{run.failed()} ended {what}: see {run.directory}/'
+                            f'{run.failed()}.log')
+        if time.monotonic() > until:
+            raise SoakError(f'timed out {what}: see the logs in {run.directory}')
+        time.sleep(pause)
+
+
+def _subscribed(graph, topic: str, node: str) -> bool:
+    return any(info.node_name == node for info in graph.get_subscriptions_info_by_topic(topic))
+
+
+def run_soak(seconds: float, directory: Path,
+             progress: Optional[Callable[[str], None]] = None) -> SoakResult:
+    """Run the four nodes for ``seconds`` of reference in real time; return the figures."""
+    from rclpy.node import Node
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    say = progress or (lambda line: None)
+    directory.mkdir(parents=True, exist_ok=True)
+    run = Run(seconds, directory)
+    warm_up = min(WARM_UP, 0.1 * seconds)
+    context = init_context('error')
+    graph = Node('soak_graph', context=context)
+    try:
+        run.start('recorder')
+        _wait(lambda: 'recorder' in graph.get_node_names(), run, 'before it was up',
+              time.monotonic() + START_TIMEOUT)
+        run.start('trajectory_publisher')
+        run.start('controller')
+        # the controller's first commands go to the recorder, not to a simulator alone
+        _wait(lambda: _subscribed(graph, '/cmd_vel', 'recorder'), run,
+              'before the recorder heard the controller', time.monotonic() + START_TIMEOUT)
+        run.start('simulator')
+        run.began = time.monotonic()
+        say(f'soak: the four nodes run for {seconds:g} s of reference; logs and bag in '
+            f'{directory}')
+        end = run.began + seconds + float(shipped('trajectory_publisher')['start_delay']) + \
+            END_MARGIN
+        next_sample, next_said = run.began, run.began + 600.0
+        while time.monotonic() < end:
+            if run.failed() is not None:
+                raise SoakError(f'{run.failed()} ended during the run: see '
+                                f'{directory}/{run.failed()}.log')
+            if time.monotonic() >= next_sample:
+                run.sample()
+                next_sample += SAMPLE_PERIOD
+            if time.monotonic() >= next_said:
+                say(f'soak: {time.monotonic() - run.began:.0f} s')
+                next_said += 600.0
+            time.sleep(min(0.5, max(0.0, next_sample - time.monotonic())))
+        run.sample()
+    finally:
+        run.stop(['simulator', 'controller', 'trajectory_publisher'])
+        run.stop(['recorder'])
+        graph.destroy_node()
+        end_context(context)
+    return _result(run, seconds, warm_up)
+
+
+def _result(run: Run, seconds: float, warm_up: float) -> SoakResult:
+    published: Dict[str, List[int]] = {}
+    for node in ('simulator', 'trajectory_publisher', 'controller'):
+        for topic, counts in (Publications.read(run.log(node)) or {}).items():
+            published[topic] = [a + b for a, b in zip(published.get(topic, [0, 0]), counts)]
+    missed = None
+    for line in run.log('controller').splitlines():
+        if MISSED in line and 'control periods in all' in line:
+            words = line[line.index(MISSED):].split()
+            missed = (int(words[1]), int(words[3]))
+    bag_path = run.directory / 'bag'
+    try:
+        info = bag.bag_info(bag_path)
+        in_bag = {name: topic.count for name, topic in info.topics.items()}
+        lost = info.custom_data.get('lost_messages', '')
+        period = float(shipped('trajectory_publisher')['trajectory.period'])
+        lap_rows = laps(bag_path, period)
+    except bag.BagError as error:
+        raise SoakError(f'the bag: {error}') from None
+    return SoakResult(seconds, period, [run.memory[n] for n in NODES], warm_up, missed,
+                      published, in_bag, lap_rows,
+                      {n: p.returncode for n, p in run.processes.items()}, str(bag_path), lost)
+
+
+def format_soak(result: SoakResult) -> str:
+    """Return the soak's figures as the tables of docs/performance.md."""
+    d = result.as_dict()
+    lines = [f'soak: {result.seconds:g} s of reference, laps of {result.lap_period:g} s; '
+             f'memory after a {result.warm_up:g} s warm-up', '',
+             '| process | RSS at the start [MB] | at the end [MB] | growth [MB/h] |',
+             '|---|---:|---:|---:|']
+    for name, m in d['memory'].items():
+        lines.append(f'| {name} | {m["start_mb"]:.1f} | {m["end_mb"]:.1f} | '
+                     f'{m["growth_mb_per_h"]:+.2f} |')
+    missed = d['missed_periods']
+    lines += ['', 'missed control periods: ' + (
+        'not said (see controller.log)' if missed is None else
+        f'{missed["missed"]} of {missed["periods"]} ({100 * missed["share"]:.3f} %)'), '',
+        '| topic | published | before any subscriber | in the bag | lost |',
+        '|---|---:|---:|---:|---:|']
+    for topic, m in d['messages'].items():
+        lines.append(f'| {topic} | {m["published"]} | {m["before_any_subscriber"]} | '
+                     f'{m["in_bag"]} | {m["lost"]} |')
+    if result.lost_messages:
+        lines.append(f'the recorder says the middleware lost: {result.lost_messages}')
+    lines += ['', '| lap | RMSE x [mm] | RMSE y [mm] | samples |', '|---:|---:|---:|---:|']
+    shown = result.laps if len(result.laps) <= 4 else [*result.laps[:2], *result.laps[-2:]]
+    for lap, x, y, n in shown:
+        lines.append(f'| {lap} | {1e3 * x:.2f} | {1e3 * y:.2f} | {n} |')
+    if not result.laps:
+        lines.append('| (no complete lap) | | | |')
+    codes = ', '.join(f'{n} {c}' for n, c in result.exit_codes.items())
+    lines += ['', f'exit codes: {codes}; bag {result.bag_path}']
+    return '\n'.join(lines)
