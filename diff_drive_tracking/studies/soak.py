@@ -18,6 +18,9 @@ that repeats for ``SECONDS``). Four things are measured:
 - **tracking**: the RMSE (eq. 17) of the ground truth against the reference, per lap of
   the circle, from the bag.
 
+Ctrl-C ends the soak early: the nodes are stopped as a user stops them, and the figures
+cover what ran.
+
 The recorder is started first and the simulator last, holding still until the recorder
 hears its odometry (``start_wait_for``; the recorder subscribes to ``odom`` last,
 ``subscribe_last``), so the bag holds the run from its first message.
@@ -214,9 +217,11 @@ class SoakError(RuntimeError):
     """A soak that could not run (a node that did not start, or ended early)."""
 
 
-def _wait(predicate: Callable[[], bool], run: Run, what: str, until: float,
+def _wait(predicate: Callable[[], bool], run: Run, what: str, until: float, context,
           pause: float = 0.1) -> None:
     while not predicate():
+        if not context.ok():
+            raise SoakError(f'interrupted {what}: the nodes were stopped')
         if run.failed() is not None:
             raise SoakError(f'{run.failed()} ended {what}: see {run.directory}/'
                             f'{run.failed()}.log')
@@ -243,23 +248,39 @@ def run_soak(seconds: float, directory: Path,
     try:
         run.start('recorder')
         _wait(lambda: 'recorder' in graph.get_node_names(), run, 'before it was up',
-              time.monotonic() + START_TIMEOUT)
+              time.monotonic() + START_TIMEOUT, context)
         run.start('trajectory_publisher')
         run.start('controller')
         # the controller's first commands go to the recorder, not to a simulator alone
         _wait(lambda: _subscribed(graph, '/cmd_vel', 'recorder'), run,
-              'before the recorder heard the controller', time.monotonic() + START_TIMEOUT)
+              'before the recorder heard the controller', time.monotonic() + START_TIMEOUT,
+              context)
         run.start('simulator')
         run.began = time.monotonic()
         say(f'soak: the four nodes run for {seconds:g} s of reference; logs and bag in '
             f'{directory}')
         end = run.began + seconds + float(shipped('trajectory_publisher')['start_delay']) + \
             END_MARGIN
-        next_sample, next_said = run.began, run.began + 600.0
-        while time.monotonic() < end:
+        ran = _watch(run, end, context, say) - float(
+            shipped('trajectory_publisher')['start_delay'])
+    except KeyboardInterrupt:
+        raise SoakError('interrupted before the run began: the nodes were stopped') from None
+    finally:
+        run.stop(['simulator', 'controller', 'trajectory_publisher'])
+        run.stop(['recorder'])
+        graph.destroy_node()
+        end_context(context)
+    return _result(run, max(0.0, min(seconds, ran)), warm_up)
+
+
+def _watch(run: Run, end: float, context, say: Callable[[str], None]) -> float:
+    """Sample the memory until ``end`` (or Ctrl-C); return the seconds the run ran."""
+    next_sample, next_said = run.began, run.began + 600.0
+    try:
+        while time.monotonic() < end and context.ok():
             if run.failed() is not None:
                 raise SoakError(f'{run.failed()} ended during the run: see '
-                                f'{directory}/{run.failed()}.log')
+                                f'{run.directory}/{run.failed()}.log')
             if time.monotonic() >= next_sample:
                 run.sample()
                 next_sample += SAMPLE_PERIOD
@@ -267,13 +288,10 @@ def run_soak(seconds: float, directory: Path,
                 say(f'soak: {time.monotonic() - run.began:.0f} s')
                 next_said += 600.0
             time.sleep(min(0.5, max(0.0, next_sample - time.monotonic())))
-        run.sample()
-    finally:
-        run.stop(['simulator', 'controller', 'trajectory_publisher'])
-        run.stop(['recorder'])
-        graph.destroy_node()
-        end_context(context)
-    return _result(run, seconds, warm_up)
+    except KeyboardInterrupt:
+        say('soak: interrupted; the figures cover what ran')
+    run.sample()
+    return time.monotonic() - run.began
 
 
 def _result(run: Run, seconds: float, warm_up: float) -> SoakResult:
