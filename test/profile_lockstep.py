@@ -10,16 +10,22 @@ trajectory publisher's timer, and the collector that hears the run (it decodes e
 message, as a recorder or a test does). cProfile slows the Python parts more than the
 C++ ones, so the shares are the order, not the measure; the rates are printed beside.
 
-    .venv/bin/python test/profile_lockstep.py [--top N]
+With ``--across``, the same run with each node in a process of its own (as ``ddt bench``'s
+cross-process figure runs it): each process's CPU time per step (``/proc``, user and
+system), against the wall time of a step, over ``--repeats`` runs (the median of each).
+
+    .venv/bin/python test/profile_lockstep.py [--top N] [--across [--repeats N]]
 """
 
 import argparse
 import cProfile
 import os
+from pathlib import Path
 import pstats
+import statistics
 import tempfile
 
-from diff_drive_tracking.studies.bench import lockstep_scenario
+from diff_drive_tracking.studies.bench import lockstep_across_processes, lockstep_scenario
 from diff_drive_tracking.studies.harness import run_in_process
 
 # the parts, by the function whose cumulative time is the part's
@@ -45,13 +51,36 @@ def _share(stats: pstats.Stats, where: str, column: str) -> float:
     return total
 
 
+def across(repeats: int) -> None:
+    """Print each process's CPU per step of lockstep runs across processes."""
+    directory = Path(tempfile.mkdtemp())
+    scenario = lockstep_scenario(str(directory), 100.0, None)
+    rates, runs = [], []
+    for _ in range(repeats):
+        cpu = {}
+        rates.append(lockstep_across_processes(scenario, directory, cpu))
+        runs.append(cpu)
+    rate = statistics.median(rates)
+    print(f'across processes: {rate:.0f} steps/s (median of {repeats}), a step '
+          f'{1e6 / rate:.0f} us of wall time')
+    for name in runs[0]:
+        per_step = statistics.median(run[name] for run in runs)
+        print(f'{name:<22} {1e6 * per_step:6.0f} us of CPU per step')
+
+
 def main() -> None:
     """Profile one lockstep run; print each part's share and the rates."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--top', type=int, default=0, help='also print the N costliest '
                         'functions by their own time')
+    parser.add_argument('--across', action='store_true', help='each node in its own '
+                        'process: CPU per step of each')
+    parser.add_argument('--repeats', type=int, default=3, help='--across: runs (default 3)')
     args = parser.parse_args()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if args.across:
+        across(args.repeats)
+        return
     scenario = lockstep_scenario(tempfile.mkdtemp(), 100.0, None)
     plain = run_in_process(scenario, log_level='error')
     profile = cProfile.Profile()

@@ -94,13 +94,17 @@ def test_bench_quick_prints_every_figure_beside_its_floor(capsys):
     assert main(['bench', '--quick', '--repeats', '1', '--json']) == 0
     report = json.loads(capsys.readouterr().out)
     names = [figure['what'] for figure in report['figures']]
-    assert len(names) == 16 and report['cpus'] >= 1
+    assert len(names) == 17 and report['cpus'] >= 1
     assert 'batch runner, paper_circle, 50 runs' in names
     assert 'offline runner, burger_circle on MuJoCo, 3 s at 1000 Hz' in names
     assert 'odometry answered across processes, 1000 Hz' in names
     assert 'answer latency, p99, 1000 Hz' in names
     across = report['figures'][names.index('lockstep across processes, paper_circle at 50 Hz')]
     assert across['min'] > 0.0     # the three processes ran the scenario to its end
+    fast = report['figures'][names.index('lockstep across processes, paper_circle at 100 Hz')]
+    assert fast['floor'] == 'ping-pong across processes' and fast['floor_median'] > 0.0
+    core = report['figures'][names.index('Tracker.step, real-base defaults (paper_circle)')]
+    assert core['floor'] == "the paper's law alone"
     assert any(name.startswith('lockstep at 100 Hz') and name.endswith('recorded')
                for name in names)
     for figure in report['figures']:

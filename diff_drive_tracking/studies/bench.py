@@ -57,7 +57,7 @@ from ..boundary import conversions as conv
 from ..boundary.scenario_file import load_scenario, write_variant
 from ..core.batch import simulate_batch
 from ..core.model import Pose2D, Twist2D
-from ..core.parameters.controller import values_from
+from ..core.parameters.controller import settings_from, specs, values_from
 from ..core.physics import MujocoPlant
 from ..core.scenario import Scenario
 from ..core.simulation import simulate
@@ -379,13 +379,15 @@ def _start_answering(answerer: str, rate: float, seconds: float,
     names = ['simulator'] + (['trajectory_publisher', 'controller']
                              if answerer == 'controller' else [])
     started = []
+    names = ('trajectory_publisher', 'controller', 'simulator')
     try:
         for name in names:
             code = NODE.format(module=name)
-            started.append(_start(log_dir / f'{name}.log',
-                                  [sys.executable, '-c', code, *commands_line[name]]))
+            started.append(start_process(log_dir / f'{name}.log',
+                                         [sys.executable, '-c', code, *commands_line[name]]))
         if answerer == 'relay':
-            started.append(_start(log_dir / 'relay.log', [sys.executable, '-c', RELAY, *ros]))
+            started.append(start_process(log_dir / 'relay.log',
+                                         [sys.executable, '-c', RELAY, *ros]))
     except BaseException:
         stop_processes(started)
         raise
@@ -408,7 +410,8 @@ def _answered(heard: Dict[str, List[Tuple[int, bytes]]], first: int,
     return (len(latencies) / len(sent) if sent else 0.0), latencies
 
 
-def _start(log: Path, command: List[str]) -> subprocess.Popen:
+def start_process(log: Path, command: List[str]) -> subprocess.Popen:
+    """Start ``command``, its output (and errors) to the file ``log``."""
     with log.open('w') as out:
         return subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
 
@@ -425,13 +428,21 @@ def stop_processes(started: List[subprocess.Popen]) -> None:
             process.wait()
 
 
-def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
+def cpu_seconds(pid: int) -> float:
+    """Return a process's CPU time so far [s] (user and system, ``/proc/PID/stat``)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rpartition(')')[2].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def lockstep_across_processes(scenario_path: Path, log_dir: Path,
+                              cpu: Optional[Dict[str, float]] = None) -> float:
     """
     Return the steps per second of a lockstep run with each node in its own process.
 
     The three nodes run from their parameter file as a user starts them
     (:func:`~.harness.node_parameters`), a :class:`~.harness.RunCollector` here
-    hears the run; the rate counts from the first ground truth to the last.
+    hears the run; the rate counts from the first ground truth to the last. ``cpu``, if
+    given, gets each process's CPU seconds per counted step (``collector``: this one).
     """
     scenario = load_scenario(scenario_path)
     params = write_parameter_file(log_dir / 'lockstep_parameters.yaml', node_parameters(
@@ -442,24 +453,65 @@ def lockstep_across_processes(scenario_path: Path, log_dir: Path) -> float:
     executor = make_executor(context, events=True)
     executor.add_node(collector)
     started = []
+    names = ('trajectory_publisher', 'controller', 'simulator')
     try:
-        for name in ('trajectory_publisher', 'controller', 'simulator'):
-            started.append(_start(log_dir / f'lockstep_{name}.log', [
+        for name in names:
+            started.append(start_process(log_dir / f'lockstep_{name}.log', [
                 sys.executable, '-c', NODE.format(module=name), '--ros-args',
                 '--log-level', 'error', '--params-file', str(params)]))
         deadline = time.monotonic() + START_TIMEOUT
         while not collector.record.truth and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         begin, first = time.monotonic(), len(collector.record.truth)
+        before = [cpu_seconds(p.pid) for p in started] + [time.process_time()]
         deadline = begin + START_TIMEOUT + 10.0 * scenario.duration
         while len(collector.record.truth) < expected and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         steps = len(collector.record.truth) - first
+        if cpu is not None and steps > 0:
+            after = [cpu_seconds(p.pid) for p in started] + [time.process_time()]
+            cpu.update(zip((*names, 'collector'),
+                           ((b - a) / steps for a, b in zip(before, after))))
         return steps / (time.monotonic() - begin) if steps > 0 else 0.0
     finally:
         stop_processes(started)
         executor.shutdown()
         collector.destroy_node()
+        end_context(context)
+
+
+def ping_pong_across(steps: int, log_dir: Path) -> float:
+    """
+    Return round trips per second between this process and a bare relay process.
+
+    The floor of a lockstep step across processes: Odometry out, the relay's TwistStamped
+    back (:class:`Relay`), nothing computed on either side.
+    """
+    context = init_context('error')
+    ping = Node('ping', context=context)
+    answers: List[object] = []
+    publisher = ping.create_publisher(Odometry, 'odom', 10)
+    ping.create_subscription(TwistStamped, 'cmd_vel', answers.append, 10)
+    executor = make_executor(context, events=True)
+    executor.add_node(ping)
+    started = [start_process(log_dir / 'ping_pong_relay.log',
+                             [sys.executable, '-c', RELAY, '--ros-args', '--log-level', 'error'])]
+    try:
+        deadline = time.monotonic() + START_TIMEOUT
+        while not answers and time.monotonic() < deadline:   # matched both ways
+            publisher.publish(Odometry())
+            executor.spin_once(timeout_sec=0.05)
+        answers.clear()
+        start = time.perf_counter()
+        for k in range(steps):
+            publisher.publish(Odometry())
+            while len(answers) <= k and time.perf_counter() - start < START_TIMEOUT:
+                executor.spin_once(timeout_sec=1.0)
+        return len(answers) / (time.perf_counter() - start)
+    finally:
+        stop_processes(started)
+        executor.shutdown()
+        ping.destroy_node()
         end_context(context)
 
 
@@ -474,9 +526,15 @@ def controller(values: Dict[str, object]):
     return make
 
 
-def core_cycle(scenario: str, cycles: int = 750) -> float:
+def core_cycle(scenario: Scenario, cycles: int = 750) -> float:
     """Return the mean seconds of one Tracker.step (supervision and law, no ROS) on a scenario."""
-    return statistics.fmean(step_times(load_scenario(scenario), cycles))
+    return statistics.fmean(step_times(scenario, cycles))
+
+
+def real_base(scenario: Scenario) -> Scenario:
+    """Return ``scenario`` with the controller node's defaults: the real-base defaults."""
+    values = {spec.name: spec.default for spec in specs()}
+    return replace(scenario, controller=settings_from(values).law)
 
 
 def engine_rate(scenario: Scenario) -> float:
@@ -562,6 +620,11 @@ def _lockstep_figures(add, repeats: int, quick: bool, directory: Path) -> None:
         floors = repeated(repeats, lambda: ping_pong(steps))
         add(Figure(f'lockstep at 100 Hz, {steps} steps' + (', recorded' if record else ''),
                    'steps/s', tuple(rates), 'ping-pong', floors))
+    scenario = lockstep_scenario(str(directory), 100.0, 3.0 if quick else None)
+    add(Figure('lockstep across processes, paper_circle at 100 Hz', 'steps/s',
+               repeated(repeats, lambda: lockstep_across_processes(scenario, directory)),
+               'ping-pong across processes',
+               repeated(repeats, lambda: ping_pong_across(steps, directory))))
     scenario = lockstep_scenario(str(directory), 50.0, 3.0 if quick else None)
     add(Figure('lockstep across processes, paper_circle at 50 Hz', 'steps/s',
                repeated(repeats, lambda: lockstep_across_processes(scenario, directory))))
@@ -569,9 +632,12 @@ def _lockstep_figures(add, repeats: int, quick: bool, directory: Path) -> None:
 
 def _offline_figures(add, repeats: int, quick: bool) -> None:
     """Measure the core's cycle, the offline and batch runners, and a physics base."""
-    for name in ('paper_circle', 'slipping_base'):
-        add(Figure(f'Tracker.step, {name}', 'us',
-                   repeated(repeats, lambda: core_cycle(name) * 1e6)))
+    paper = load_scenario(PAPER_SCENARIO)
+    alone = repeated(repeats, lambda: core_cycle(paper) * 1e6)
+    add(Figure(f"Tracker.step, the paper's law ({PAPER_SCENARIO})", 'us', alone))
+    add(Figure(f'Tracker.step, real-base defaults ({PAPER_SCENARIO})', 'us',
+               repeated(repeats, lambda: core_cycle(real_base(paper)) * 1e6),
+               "the paper's law alone", alone))
     offline = load_scenario('paper_circle')
     runs = 1000
     if quick:

@@ -38,6 +38,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
+from .bench import start_process, stop_processes
 from ..bags import bag
 from ..bags.analysis import analyze_bag
 from ..boundary.parameter_files import parameter_file
@@ -180,9 +181,7 @@ class Run:
         self.began = time.monotonic()
 
     def start(self, node: str) -> None:
-        with (self.directory / f'{node}.log').open('w') as out:
-            self.processes[node] = subprocess.Popen(self.lines[node], stdout=out,
-                                                    stderr=subprocess.STDOUT)
+        self.processes[node] = start_process(self.directory / f'{node}.log', self.lines[node])
 
     def sample(self) -> None:
         now = time.monotonic() - self.began
@@ -195,18 +194,8 @@ class Run:
         return (self.directory / f'{node}.log').read_text(errors='replace')
 
     def stop(self, nodes: Sequence[str]) -> None:
-        """SIGINT, as a user stops a node; killed if it does not end in 20 s."""
-        for node in nodes:
-            if node in self.processes and self.processes[node].poll() is None:
-                self.processes[node].send_signal(2)
-        for node in nodes:
-            if node not in self.processes:
-                continue
-            try:
-                self.processes[node].wait(timeout=20.0)
-            except subprocess.TimeoutExpired:
-                self.processes[node].kill()
-                self.processes[node].wait()
+        """Stop the nodes as a user does (SIGINT; killed if one does not end)."""
+        stop_processes([self.processes[n] for n in nodes if n in self.processes])
 
     def failed(self) -> Optional[str]:
         ended = [n for n, p in self.processes.items() if p.poll() is not None]
