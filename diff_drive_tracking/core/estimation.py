@@ -157,25 +157,56 @@ def moved_covariance(cov, jacobian, noise, twist_var, slip: float, drift: float)
     pose's wander and the scales' drift over the step (variances).
     """
     a02, a12, a03, a13, a04, a14, a24 = jacobian
-    p0, p1, p2, p3, p4 = cov
+    (p00, p01, p02, p03, p04), (p10, p11, p12, p13, p14), (p20, p21, p22, p23, p24), \
+        (p30, p31, p32, p33, p34), (p40, p41, p42, p43, p44) = cov
     # M = J P, row by row
-    m0 = [p0[j] + a02 * p2[j] + a03 * p3[j] + a04 * p4[j] for j in range(5)]
-    m1 = [p1[j] + a12 * p2[j] + a13 * p3[j] + a14 * p4[j] for j in range(5)]
-    m2 = [p2[j] + a24 * p4[j] for j in range(5)]
-    # J P J^T = M J^T, column by column; then Q
-    out = [[m[0] + a02 * m[2] + a03 * m[3] + a04 * m[4],
-            m[1] + a12 * m[2] + a13 * m[3] + a14 * m[4],
-            m[2] + a24 * m[4], m[3], m[4]] for m in (m0, m1, m2, p3, p4)]
-    n0, n1, n2 = noise
-    tv, tw = twist_var
-    out[0][0] = out[0][0] + (n0 * tv * n0 + slip)
-    out[0][1] = out[0][1] + n0 * tv * n1
-    out[1][0] = out[1][0] + n1 * tv * n0
-    out[1][1] = out[1][1] + (n1 * tv * n1 + slip)
-    out[2][2] = out[2][2] + n2 * tw * n2
-    out[3][3] = out[3][3] + drift
-    out[4][4] = out[4][4] + drift
-    return out
+    m00 = p00 + a02 * p20 + a03 * p30 + a04 * p40
+    m01 = p01 + a02 * p21 + a03 * p31 + a04 * p41
+    m02 = p02 + a02 * p22 + a03 * p32 + a04 * p42
+    m03 = p03 + a02 * p23 + a03 * p33 + a04 * p43
+    m04 = p04 + a02 * p24 + a03 * p34 + a04 * p44
+    m10 = p10 + a12 * p20 + a13 * p30 + a14 * p40
+    m11 = p11 + a12 * p21 + a13 * p31 + a14 * p41
+    m12 = p12 + a12 * p22 + a13 * p32 + a14 * p42
+    m13 = p13 + a12 * p23 + a13 * p33 + a14 * p43
+    m14 = p14 + a12 * p24 + a13 * p34 + a14 * p44
+    m20 = p20 + a24 * p40
+    m21 = p21 + a24 * p41
+    m22 = p22 + a24 * p42
+    m23 = p23 + a24 * p43
+    m24 = p24 + a24 * p44
+    (n0, n1, n2), (tv, tw) = noise, twist_var
+    # J P J^T = M J^T, and Q
+    o00 = (m00 + a02 * m02 + a03 * m03 + a04 * m04) + (n0 * tv * n0 + slip)
+    o01 = (m01 + a12 * m02 + a13 * m03 + a14 * m04) + n0 * tv * n1
+    o02 = m02 + a24 * m04
+    o03 = m03
+    o04 = m04
+    o10 = (m10 + a02 * m12 + a03 * m13 + a04 * m14) + n1 * tv * n0
+    o11 = (m11 + a12 * m12 + a13 * m13 + a14 * m14) + (n1 * tv * n1 + slip)
+    o12 = m12 + a24 * m14
+    o13 = m13
+    o14 = m14
+    o20 = m20 + a02 * m22 + a03 * m23 + a04 * m24
+    o21 = m21 + a12 * m22 + a13 * m23 + a14 * m24
+    o22 = (m22 + a24 * m24) + n2 * tw * n2
+    o23 = m23
+    o24 = m24
+    o30 = p30 + a02 * p32 + a03 * p33 + a04 * p34
+    o31 = p31 + a12 * p32 + a13 * p33 + a14 * p34
+    o32 = p32 + a24 * p34
+    o33 = p33 + drift
+    o34 = p34
+    o40 = p40 + a02 * p42 + a03 * p43 + a04 * p44
+    o41 = p41 + a12 * p42 + a13 * p43 + a14 * p44
+    o42 = p42 + a24 * p44
+    o43 = p43
+    o44 = p44 + drift
+    return [[o00, o01, o02, o03, o04],
+            [o10, o11, o12, o13, o14],
+            [o20, o21, o22, o23, o24],
+            [o30, o31, o32, o33, o34],
+            [o40, o41, o42, o43, o44]]
 
 
 def motion_terms(sv, sw, v, w, dt: float, cos_mid, sin_mid):
