@@ -398,5 +398,7 @@ def test_anchor_robot_starts_the_trajectory_at_the_first_odometry_pose(ros_conte
     assert (first.position.x, first.position.y) == pytest.approx((2.0, -1.0), abs=1e-9)
     assert conv.yaw_from_quaternion(first.orientation) == pytest.approx(2.0, abs=1e-9)
     assert conv.path_span_seconds(paths[0])[0] == pytest.approx(1.5)
+    # anchored, it listens to odometry no more (no message decoded for nothing)
+    assert [s.topic_name for s in publisher.subscriptions if s.topic_name == '/odom'] == []
     publisher.destroy_node()
     harness.destroy_node()

@@ -15,8 +15,8 @@ Publishes, in ``frame_id`` (default ``odom``):
 The trajectory comes from a scenario file (``scenario``) or from the ``trajectory.*``
 parameters. With ``anchor: robot`` (the default) the node waits for the first odometry on
 ``odom`` and moves and turns the whole trajectory to start at the robot's pose, heading
-included (:mod:`..core.trajectories.anchored`): put the robot anywhere and it starts from
-there; ``anchor: fixed`` keeps the trajectory where it is given, as a scenario run does.
+included (:mod:`..core.trajectories.anchored`), then unsubscribes: put the robot anywhere
+and it starts from there; ``anchor: fixed`` keeps the trajectory where it is given, as a scenario run does.
 Its time origin is ``start_time`` on the node clock, or, when that is negative, the first
 nonzero clock reading (with ``use_sim_time``: the first /clock received; with ``anchor:
 robot``: the first after the odometry) plus ``start_delay``. After ``duration`` (or the end
@@ -87,6 +87,7 @@ class TrajectoryPublisher(Node):
         self._odom_msg, self._accel_msg = Odometry(), AccelStamped()
         self._anchored = values['anchor'] == 'fixed'   # robot: once the odometry came
         self._waiting_said: Optional[float] = None     # wall time it last said it waits
+        self._odom_sub = None
         if not self._anchored:
             self._odom_sub = self.create_subscription(
                 Odometry, 'odom', self._on_odometry, qos.sensor_input('best_effort'))
@@ -116,6 +117,10 @@ class TrajectoryPublisher(Node):
         if not self._anchored:
             self._say_waiting()     # anchor robot: no odometry yet
             return
+        if self._odom_sub is not None:
+            # anchored: the odometry is not needed any more (nor its decoding, every sample)
+            self.destroy_subscription(self._odom_sub)
+            self._odom_sub = None
         now_ns = self.get_clock().now().nanoseconds
         if self._start_ns is None:
             if now_ns <= 0:
