@@ -16,7 +16,8 @@ The trajectory comes from a scenario file (``scenario``) or from the ``trajector
 parameters. With ``anchor: robot`` (the default) the node waits for the first odometry on
 ``odom`` and moves and turns the whole trajectory to start at the robot's pose, heading
 included (:mod:`..core.trajectories.anchored`), then unsubscribes: put the robot anywhere
-and it starts from there; ``anchor: fixed`` keeps the trajectory where it is given, as a scenario run does.
+and it starts from there; ``anchor: fixed`` keeps the trajectory where it is given, as a
+scenario run does.
 Its time origin is ``start_time`` on the node clock, or, when that is negative, the first
 nonzero clock reading (with ``use_sim_time``: the first /clock received; with ``anchor:
 robot``: the first after the odometry) plus ``start_delay``. After ``duration`` (or the end
