@@ -9,10 +9,10 @@ from diff_drive_tracking.studies.bench import write_run
 from diff_drive_tracking.studies.soak import laps, Memory
 import pytest
 
+pytestmark = pytest.mark.ros   # the nodes' module and the bench import the ROS stack
 SIMULATOR_TOPICS = ('/odom', '/ground_truth', '/joint_states')
 
 
-@pytest.mark.ros
 def test_a_short_soak_loses_nothing_and_reports_every_figure(tmp_path, capsys):
     """Every message published to a subscriber is in the bag; every process ends cleanly."""
     assert main(['bench', '--soak', '12', '--output', str(tmp_path / 'soak'), '--json']) == 0

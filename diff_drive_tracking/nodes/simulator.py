@@ -137,7 +137,9 @@ class Simulator(Node):
             f'{"lockstep" if self.lockstep else "real time"}, {fleet_text}'
             f'{engine_text(self.settings.robot.physics)}, odometry at '
             f'{self.settings.odom_rate:g} Hz, {self.settings.robot.substeps} integration '
-            f'steps each, {len(self.settings.robot.schedule.events)} scheduled disturbances')
+            f'steps each, {len(self.settings.robot.schedule.events)} scheduled disturbances'
+            + (f'; waits for {", ".join(self._values["start_wait_for"])} on odom to start'
+               if self._values['start_wait_for'] and not self.lockstep else ''))
 
     def _check_namespace(self, namespace: str) -> None:
         try:
