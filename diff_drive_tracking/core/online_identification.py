@@ -180,7 +180,8 @@ def lagged_states(times: np.ndarray, values: np.ndarray, x0: np.ndarray, i0: np.
     # command l acts on x at command k > l only
     weight = (decay[:, 1:, 1:] - decay[:, 1:, :-1]) * np.tri(len(times) - 1)   # (lags, B, B)
     x = decay[:, 1:, 0, None] * x0[:, None, :] + np.einsum('mkl,lc->mkc', weight, values[:-1])
-    x = x.transpose(1, 0, 2)                                       # (B, lags, 2)
+    # (B, lags, 2), in that order in memory: the rows are gathered by command later
+    x = np.ascontiguousarray(x.transpose(1, 0, 2))
     before = np.concatenate([x0[None], x[:-1]])                    # x at each interval's start
     steps = np.diff(times)[:, None, None]
     settled = TIME_CONSTANTS[None, :, None] * (1.0 - np.exp(-steps *
