@@ -89,6 +89,23 @@ def test_from_rest_copy_differs_only_in_the_initial_speed(tmp_path):
 
 
 @pytest.mark.ros
+def test_the_relay_floor_runs_the_base_and_the_relay_alone(tmp_path):
+    """The answers' floor: no controller (nor its reference) answers beside the relay."""
+    from diff_drive_tracking.studies.bench import _start_answering, stop_processes
+    for answerer, logs in (('relay', ['relay.log', 'simulator.log']),
+                           ('controller', ['controller.log', 'simulator.log',
+                                           'trajectory_publisher.log'])):
+        directory = tmp_path / answerer
+        directory.mkdir()
+        started = _start_answering(answerer, 50.0, 1.0, directory)
+        try:
+            assert sorted(p.name for p in directory.glob('*.log')) == logs
+            assert len(started) == len(logs)
+        finally:
+            stop_processes(started)
+
+
+@pytest.mark.ros
 def test_bench_quick_prints_every_figure_beside_its_floor(capsys):
     """A smoke test of `ddt bench` (its figures are measured, never asserted)."""
     assert main(['bench', '--quick', '--repeats', '1', '--json']) == 0

@@ -379,7 +379,6 @@ def _start_answering(answerer: str, rate: float, seconds: float,
     names = ['simulator'] + (['trajectory_publisher', 'controller']
                              if answerer == 'controller' else [])
     started = []
-    names = ('trajectory_publisher', 'controller', 'simulator')
     try:
         for name in names:
             code = NODE.format(module=name)
