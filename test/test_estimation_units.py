@@ -92,6 +92,22 @@ def test_the_scales_drift_and_the_pose_wanders_by_their_configured_rates():
     assert q[2, 2] == 0.0
 
 
+def test_a_retuned_pose_noise_acts_on_the_next_correction():
+    """A new config (a parameter set at run time) changes the variances a message lacks."""
+    def pulled(retuned_std):
+        f = SpeedScaleFilter(EstimatorConfig(speed_source='estimate', pose_std=0.01))
+        f.add_odometry(1.0, Pose2D(0.0, 0.0, 0.0), Twist2D(0.0, 0.0))
+        if retuned_std is not None:
+            f.config = EstimatorConfig(speed_source='estimate', pose_std=retuned_std)
+        f.add_odometry(1.02, Pose2D(0.05, 0.0, 0.0), Twist2D(0.0, 0.0))
+        return f.estimate.pose.x, np.asarray(f._history[-1].cov)[0, 0]
+
+    kept, retuned = pulled(None), pulled(1.0)
+    # a noisier pose pulls the estimate less towards the 5 cm step than the 1 cm one did,
+    # and leaves more variance
+    assert retuned[0] < kept[0] and retuned[1] > kept[1]
+
+
 def test_the_filter_starts_at_the_first_pose_with_unit_scales_and_their_prior():
     config = EstimatorConfig(speed_source='estimate', initial_scale_std=0.3, pose_std=0.02,
                              heading_std=0.05)

@@ -385,6 +385,15 @@ class SpeedScaleFilter:
         self.config = config
         self._history: Deque[_Entry] = deque(maxlen=HISTORY)
         self.resets = 0     # poses that jumped beyond the gate
+
+    @property
+    def config(self) -> EstimatorConfig:
+        """Return the settings in force; a new one (a retune) acts from the next message."""
+        return self._config
+
+    @config.setter
+    def config(self, config: EstimatorConfig) -> None:
+        self._config = config
         # the configured variances, for messages that give none
         self._twist_var = (float(config.twist_std) ** 2,) * 2
         self._pose_var = (float(config.pose_std) ** 2, float(config.pose_std) ** 2,
