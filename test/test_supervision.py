@@ -172,3 +172,14 @@ def test_cycle_times_keep_the_last_window_and_give_nearest_rank_quantiles():
     assert times.quantile(0.5) == 0.2
     assert times.quantile(0.99) == times.quantile(1.0) == 0.4
     assert times.quantile(0.0) == 0.1
+
+
+def test_the_closing_line_of_missed_periods_reads_back():
+    overruns = Overruns(0.02)
+    for now in (1.0, 1.02, 1.08, 1.10):   # the gap of 60 ms misses two periods
+        overruns.tick(now)
+    line = overruns.total_line()
+    assert line == 'missed 2 of 6 control periods in all'
+    log = f'[INFO] [1.0] [controller]: missed 0 of 1 control periods in all\n[INFO] {line}\n'
+    assert Overruns.read_total(log) == (2, 6)
+    assert Overruns.read_total('no closing line') is None

@@ -21,6 +21,7 @@ from collections import deque
 from dataclasses import dataclass, field
 import enum
 import math
+import re
 from typing import Deque, List, Optional, Sequence, Tuple
 
 from .model import Twist2D
@@ -235,6 +236,21 @@ class Overruns:
         missed, periods = self.missed, self.missed + self.cycles
         self.missed, self.cycles, self._since = 0, 0, now
         return (missed, periods) if missed > self.tolerated * periods else None
+
+    def total_line(self) -> str:
+        """Return the closing line: every period missed since the start, of all of them."""
+        return TOTAL_LINE.format(missed=self.total_missed,
+                                 periods=self.total_missed + self.total_cycles)
+
+    @staticmethod
+    def read_total(text: str) -> Optional[Tuple[int, int]]:
+        """Return (missed, periods) of the last closing line in ``text``, None if none."""
+        found = TOTAL_PATTERN.findall(text)
+        return (int(found[-1][0]), int(found[-1][1])) if found else None
+
+
+TOTAL_LINE = 'missed {missed} of {periods} control periods in all'
+TOTAL_PATTERN = re.compile(r'missed (\d+) of (\d+) control periods in all')
 
 
 CYCLE_WINDOW = 500   # cycles whose compute times are kept (10 s at 50 Hz)

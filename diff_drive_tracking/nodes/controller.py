@@ -329,8 +329,7 @@ class Controller(FailSafe, ControllerInputs, Node):
             return   # a managed node that is not active sends nothing
         o = self.overruns
         if o.total_cycles:   # the timer trigger's count (ddt bench --soak reads it)
-            self.get_logger().info(f'missed {o.total_missed} of {o.total_missed + o.total_cycles}'
-                                   ' control periods in all')
+            self.get_logger().info(o.total_line())
         if self.context.ok():
             self._send_zero()
 

@@ -38,11 +38,13 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
-from .bench import start_process, stop_processes
+from .bench import NODE, start_process, stop_processes
 from ..bags import bag
 from ..bags.analysis import analyze_bag
 from ..boundary.parameter_files import parameter_file
+from ..core.metrics import rmse
 from ..core.parameters.recorder import RUN_TOPICS
+from ..core.supervision import Overruns
 from ..nodes.node_main import end_context, init_context, Publications
 
 NODES = ('recorder', 'trajectory_publisher', 'controller', 'simulator')   # start order
@@ -50,8 +52,7 @@ SAMPLE_PERIOD = 5.0     # [s] between memory samples
 WARM_UP = 60.0          # [s] from the start: memory "at the start" is taken after this
 START_TIMEOUT = 60.0    # [s] bound on each process appearing and on the run starting
 END_MARGIN = 5.0        # [s] after the reference's end, before the nodes are stopped
-NODE = ('from diff_drive_tracking.nodes.{module} import main; raise SystemExit(main())')
-MISSED = 'missed '      # the controller's closing line: missed M of P control periods
+SOAK_TOPICS = tuple(t for t in RUN_TOPICS if t != '/clock')   # real time: no /clock
 
 
 @dataclass
@@ -105,20 +106,12 @@ class SoakResult:
                                  'in_bag': self.in_bag.get(topic, 0),
                                  'lost': counts[0] - counts[1] - self.in_bag.get(topic, 0)}
                          for topic, counts in sorted(self.published.items())
-                         if topic in self.in_bag or topic in self.recorded_topics},
+                         if topic.lstrip('/') in SOAK_TOPICS},
             'laps': [{'lap': lap, 'rmse_x': x, 'rmse_y': y, 'samples': n}
                      for lap, x, y, n in self.laps],
             'exit_codes': self.exit_codes, 'bag': self.bag_path,
             'lost_messages': self.lost_messages,
         }
-
-    @property
-    def recorded_topics(self) -> List[str]:
-        """Return the recorded topics' full names."""
-        return ['/' + t.lstrip('/') for t in SOAK_TOPICS]
-
-
-SOAK_TOPICS = tuple(t for t in RUN_TOPICS if t != '/clock')   # real time: no /clock
 
 
 def shipped(node: str) -> Dict[str, object]:
@@ -160,13 +153,13 @@ def resident_mb(pid: int) -> Optional[float]:
 
 def laps(bag_path: Path, period: float) -> List[Tuple[int, float, float, int]]:
     """Return the RMSE per axis of each lap of ``period`` [s] in the bag (complete laps)."""
-    t, errors = analyze_bag(bag_path).record.errors_over_time()
+    t, actual, reference = analyze_bag(bag_path).record.positions_over_time()
     rows = []
     for lap in range(int(t[-1] // period) if len(t) else 0):
         inside = (t >= lap * period) & (t < (lap + 1) * period)
         if inside.any():
-            rows.append((lap + 1, float(np.sqrt(np.mean(errors.x[inside] ** 2))),
-                         float(np.sqrt(np.mean(errors.y[inside] ** 2))), int(inside.sum())))
+            rows.append((lap + 1, rmse(actual[inside, 0], reference[inside, 0]),
+                         rmse(actual[inside, 1], reference[inside, 1]), int(inside.sum())))
     return rows
 
 
@@ -288,11 +281,7 @@ def _result(run: Run, seconds: float, warm_up: float) -> SoakResult:
     for node in ('simulator', 'trajectory_publisher', 'controller'):
         for topic, counts in (Publications.read(run.log(node)) or {}).items():
             published[topic] = [a + b for a, b in zip(published.get(topic, [0, 0]), counts)]
-    missed = None
-    for line in run.log('controller').splitlines():
-        if MISSED in line and 'control periods in all' in line:
-            words = line[line.index(MISSED):].split()
-            missed = (int(words[1]), int(words[3]))
+    missed = Overruns.read_total(run.log('controller'))
     bag_path = run.directory / 'bag'
     try:
         info = bag.bag_info(bag_path)
