@@ -16,7 +16,8 @@ ping-pong) measured in the same run, their ratio, and the load average:
   separate processes: the share of odometry answered and the answer latency, against a
   relay process;
 - **cycle**: Tracker.step alone (supervision and law, no ROS), and one node cycle,
-  odometry in to command out, in process CPU time, against a relay node;
+  odometry in to command out, in process CPU time, against a relay node (both on sim
+  time) and against a relay of the controller's own topics (:class:`TopicsRelay`);
 - **offline**: ``paper_circle`` (30 s, 200 Hz physics) through the scalar runner
   (:func:`~..core.simulation.simulate`) and 1000 seeds of it through the batch runner
   (:func:`~..core.batch.simulate_batch`), in plant robot-steps per second (physics steps
@@ -218,6 +219,26 @@ class Relay(Node):
         out.header.stamp = msg.header.stamp
         out.twist.linear.x = msg.twist.twist.linear.x
         self._pub.publish(out)
+
+
+class TopicsRelay(Node):
+    """
+    The floor of the controller's interface: its topics, and nothing computed.
+
+    Odometry, both reference halves and the latched Path in, as the controller hears them
+    (the first three as bytes, undecoded), one TwistStamped out for each odometry message.
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__('relay', **kwargs)
+        self._pub = self.create_publisher(TwistStamped, 'cmd_vel', 10)
+        self._out = TwistStamped()
+        for msg_type, topic in ((Odometry, 'reference/odom'),
+                                (AccelStamped, 'reference/accel')):
+            self.create_subscription(msg_type, topic, lambda data: None, 10, raw=True)
+        self.create_subscription(PathMsg, 'reference/path', lambda msg: None, qos.LATCHED)
+        self.create_subscription(Odometry, 'odom', lambda data: self._pub.publish(self._out),
+                                 10, raw=True)
 
 
 class Driver(Node):
@@ -514,6 +535,19 @@ def ping_pong_across(steps: int, log_dir: Path) -> float:
         end_context(context)
 
 
+def floor(node_class):
+    """
+    Return a factory of a floor node on sim time, as the controller of :func:`controller` is.
+
+    The same clock for both: rclpy's /clock subscription and its callback are then in the
+    floor too, not counted against the controller alone.
+    """
+    def make(context):
+        return node_class(context=context,
+                          parameter_overrides=[Parameter('use_sim_time', value=True)])
+    return make
+
+
 def controller(values: Dict[str, object]):
     """Return a factory of the controller on sim time, odometry trigger, with ``values``."""
     def make(context):
@@ -670,16 +704,19 @@ def _answer_figures(add, repeats: int, quick: bool, directory: Path) -> None:
 
 
 def _node_figures(add, repeats: int, quick: bool) -> None:
-    """Measure the controller node's CPU per cycle, against a relay node's."""
+    """Measure the controller node's CPU per cycle, against a relay's and its topics'."""
     cycles = 200 if quick else 2000
     context = init_context('error')
     try:
-        relay = [node_cycle(context, lambda c: Relay(context=c), cycles)[0] * 1e6
-                 for _ in range(repeats)]
+        relay = [node_cycle(context, floor(Relay), cycles)[0] * 1e6 for _ in range(repeats)]
+        topics = [node_cycle(context, floor(TopicsRelay), cycles)[0] * 1e6
+                  for _ in range(repeats)]
         paper = values_from(load_scenario(PAPER_SCENARIO).controller)
         for label, values in (('paper law', paper), ('real-base defaults', {})):
             cpu = [node_cycle(context, controller(values), cycles)[0] * 1e6
                    for _ in range(repeats)]
             add(Figure(f'node cycle (CPU), {label}', 'us', tuple(cpu), 'relay', tuple(relay)))
+        add(Figure('node cycle (CPU), real-base defaults, topics floor', 'us', tuple(cpu),
+                   'its topics relayed', tuple(topics)))
     finally:
         end_context(context)
