@@ -111,7 +111,7 @@ def test_bench_quick_prints_every_figure_beside_its_floor(capsys):
     assert main(['bench', '--quick', '--repeats', '1', '--json']) == 0
     report = json.loads(capsys.readouterr().out)
     names = [figure['what'] for figure in report['figures']]
-    assert len(names) == 18 and report['cpus'] >= 1
+    assert len(names) == 19 and report['cpus'] >= 1
     assert 'batch runner, paper_circle, 50 runs' in names
     assert 'offline runner, burger_circle on MuJoCo, 3 s at 1000 Hz' in names
     assert 'odometry answered across processes, 1000 Hz' in names
@@ -120,6 +120,8 @@ def test_bench_quick_prints_every_figure_beside_its_floor(capsys):
     assert across['min'] > 0.0     # the three processes ran the scenario to its end
     fast = report['figures'][names.index('lockstep across processes, paper_circle at 100 Hz')]
     assert fast['floor'] == 'ping-pong across processes' and fast['floor_median'] > 0.0
+    relayed = report['figures'][names.index('lockstep across processes, 100 Hz, topology floor')]
+    assert relayed['floor'] == 'its messages relayed' and relayed['floor_median'] > 0.0
     core = report['figures'][names.index('Tracker.step, real-base defaults (paper_circle)')]
     assert core['floor'] == "the paper's law alone"
     topics = report['figures'][names.index('node cycle (CPU), real-base defaults, topics floor')]

@@ -10,8 +10,10 @@ ping-pong) measured in the same run, their ratio, and the load average:
   the ``mcap`` reader iterating the same file; and how the time grows with the bag;
 - **lockstep**: ``paper_circle`` at 100 Hz through the nodes in this process
   (:func:`~.harness.run_in_process`), without and with the recorder, in steps per second,
-  against two bare nodes playing ping-pong on the same executor; and at its own 50 Hz with
-  each node in a process of its own (as the tests and a user run them);
+  against two bare nodes playing ping-pong on the same executor; and with each node in a
+  process of its own (as the tests and a user run them; at 100 Hz and 50 Hz), against a bare
+  ping-pong across processes and against the same step's messages relayed across
+  processes with nothing computed (:func:`lockstep_relays_across`);
 - **answers across processes**: a real-time simulator at 1 kHz and the controller in
   separate processes: the share of odometry answered and the answer latency, against a
   relay process;
@@ -326,6 +328,9 @@ NODE = ('import sys; from diff_drive_tracking.nodes.{module} import main; '
 RELAY = ('import sys; from diff_drive_tracking.nodes.node_main import run; '
          'from diff_drive_tracking.studies.bench import Relay; '
          "raise SystemExit(run('relay', Relay, sys.argv, events=True))")
+LOCKSTEP_RELAYS = ('import sys; from diff_drive_tracking.nodes.node_main import run; '
+                   'from diff_drive_tracking.studies.bench import {node}; '
+                   "raise SystemExit(run('{name}', {node}, sys.argv, events=True))")
 START_TIMEOUT = 60.0   # [s] bound on the processes starting and answering
 SETTLE = 1.0   # [s] from the first answer to the start of the count
 ANSWER_RATE = 1000.0   # [Hz] the base's odometry rate of the cross-process figures
@@ -548,6 +553,92 @@ def floor(node_class):
     return make
 
 
+class ReferenceRelay(Node):
+    """A lockstep step's reference, no trajectory: both halves, stamped as each /clock in."""
+
+    def __init__(self, **kwargs):
+        super().__init__('reference_relay', **kwargs)
+        halves = ((self.create_publisher(Odometry, 'reference/odom', 10), Odometry()),
+                  (self.create_publisher(AccelStamped, 'reference/accel', 10), AccelStamped()))
+
+        def on_clock(msg):
+            for publisher, half in halves:
+                half.header.stamp = msg.clock
+                publisher.publish(half)
+        self.create_subscription(Clock, '/clock', on_clock, 10)
+
+
+class StepRelay(Node):
+    """A lockstep step's answer, no law: once odometry and both halves of a stamp are in."""
+
+    def __init__(self, **kwargs):
+        super().__init__('step_relay', **kwargs)
+        self._pub = self.create_publisher(TwistStamped, 'cmd_vel', 10)
+        self._latest: Dict[str, Tuple[int, int]] = {}
+        self._answered: Optional[Tuple[int, int]] = None
+        for msg_type, topic in ((Odometry, 'odom'), (Odometry, 'reference/odom'),
+                                (AccelStamped, 'reference/accel')):
+            self.create_subscription(msg_type, topic,
+                                     lambda msg, topic=topic: self._take(topic, msg), 10)
+
+    def _take(self, topic: str, msg) -> None:
+        self._latest[topic] = stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if len(self._latest) == 3 and len(set(self._latest.values())) == 1 and \
+                stamp != self._answered:
+            self._answered = stamp
+            out = TwistStamped()
+            out.header.stamp = msg.header.stamp
+            self._pub.publish(out)
+
+
+def lockstep_relays_across(steps: int, log_dir: Path) -> float:
+    """
+    Return the lockstep steps per second of this process and two bare relay processes.
+
+    The floor of a lockstep step's messages across processes, nothing computed: this
+    process is the base (/clock and odometry of step k out, the step's command awaited),
+    :class:`ReferenceRelay` answers /clock with the reference halves, :class:`StepRelay`
+    answers once the odometry and both halves of the step are in.
+    """
+    context = init_context('error')
+    base = Node('lockstep_base', context=context)
+    clock, odom = (base.create_publisher(Clock, '/clock', 10),
+                   base.create_publisher(Odometry, 'odom', 10))
+    answered: List[int] = []
+    base.create_subscription(TwistStamped, 'cmd_vel',
+                             lambda msg: answered.append(msg.header.stamp.sec), 10)
+    executor = make_executor(context, events=True)
+    executor.add_node(base)
+    started = [start_process(log_dir / f'{name}.log', [
+        sys.executable, '-c', LOCKSTEP_RELAYS.format(node=node.__name__, name=name),
+        '--ros-args', '--log-level', 'error'])
+        for node, name in ((ReferenceRelay, 'reference_relay'), (StepRelay, 'step_relay'))]
+
+    def step(k: int, timeout: float) -> bool:
+        tick, robot = Clock(), Odometry()
+        tick.clock.sec = robot.header.stamp.sec = k
+        clock.publish(tick)
+        odom.publish(robot)
+        deadline = time.perf_counter() + timeout
+        while (not answered or answered[-1] != k) and time.perf_counter() < deadline:
+            executor.spin_once(timeout_sec=timeout)
+        return bool(answered) and answered[-1] == k
+    try:
+        deadline, k = time.monotonic() + START_TIMEOUT, 1
+        while not (step(k, 0.2) and step(k + 1, 1.0)) and time.monotonic() < deadline:
+            k += 2    # until two steps in a row are answered: every subscription matched
+        start, first = time.perf_counter(), k + 2
+        for k in range(first, first + steps):
+            if not step(k, START_TIMEOUT):
+                break
+        return (k - first) / (time.perf_counter() - start)
+    finally:
+        stop_processes(started)
+        executor.shutdown()
+        base.destroy_node()
+        end_context(context)
+
+
 def controller(values: Dict[str, object]):
     """Return a factory of the controller on sim time, odometry trigger, with ``values``."""
     def make(context):
@@ -654,10 +745,13 @@ def _lockstep_figures(add, repeats: int, quick: bool, directory: Path) -> None:
         add(Figure(f'lockstep at 100 Hz, {steps} steps' + (', recorded' if record else ''),
                    'steps/s', tuple(rates), 'ping-pong', floors))
     scenario = lockstep_scenario(str(directory), 100.0, 3.0 if quick else None)
-    add(Figure('lockstep across processes, paper_circle at 100 Hz', 'steps/s',
-               repeated(repeats, lambda: lockstep_across_processes(scenario, directory)),
+    across = repeated(repeats, lambda: lockstep_across_processes(scenario, directory))
+    add(Figure('lockstep across processes, paper_circle at 100 Hz', 'steps/s', across,
                'ping-pong across processes',
                repeated(repeats, lambda: ping_pong_across(steps, directory))))
+    add(Figure('lockstep across processes, 100 Hz, topology floor', 'steps/s', across,
+               'its messages relayed',
+               repeated(repeats, lambda: lockstep_relays_across(steps, directory))))
     scenario = lockstep_scenario(str(directory), 50.0, 3.0 if quick else None)
     add(Figure('lockstep across processes, paper_circle at 50 Hz', 'steps/s',
                repeated(repeats, lambda: lockstep_across_processes(scenario, directory))))
