@@ -20,6 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
 from shortened import short_scenario
+from std_msgs.msg import Int32
 
 pytestmark = pytest.mark.ros
 RUN_TIMEOUT = 180.0   # [s] bound on one lockstep run (measured: about 10 s)
@@ -208,6 +209,54 @@ def test_either_executor_choice_runs_the_node_and_stops_on_sigint(
     spin_until(executor, lambda: len(heard) >= 10, START_TIMEOUT,
                lambda: f'ten reference samples ({len(heard)} heard)', [process])
     assert processes.stop(process) == 0, Processes.log(process)
+    node.destroy_node()
+
+
+BURST = """
+import sys, time
+from rclpy.node import Node
+from std_msgs.msg import Int32
+from diff_drive_tracking.nodes.node_main import run
+
+class Burst(Node):
+    def __init__(self):
+        super().__init__('burst')
+        self.pub = self.create_publisher(Int32, 'burst', 100)
+
+def burst(node, executor, stop):
+    deadline = time.monotonic() + 60.0
+    while node.pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+    for k in range(50):       # at once, and the process ends
+        node.pub.publish(Int32(data=k))
+
+raise SystemExit(run('burst', Burst, sys.argv, loop=burst))
+"""
+
+
+def test_a_node_ending_right_after_it_publishes_delivers_its_last_messages(
+        processes, ros_context, tmp_path):
+    """
+    The last messages go out before the process ends (a recorder would miss them).
+
+    Published as soon as the publisher sees the subscriber, which may not have seen the
+    publisher yet, so that only a resend could bring them: without the wait for their
+    acknowledgement on the way out (node_main.deliver_last), this test failed once in five
+    runs of three bursts here with three busy loops beside it (and a burst lost all fifty
+    in two of four tries by hand); with it, none.
+    """
+    script = tmp_path / 'burst.py'
+    script.write_text(BURST)
+    heard, node, executor = hearing(ros_context, Int32, 'burst', 100, 'burst_listener')
+    for _ in range(3):
+        heard.clear()
+        process = processes.start_command('burst', [sys.executable, str(script)])
+        spin_until(executor, lambda: process.poll() is not None, START_TIMEOUT,
+                   'the burst process to end')
+        spin_until(executor, lambda: len(heard) >= 50, 5.0,
+                   lambda: f'all 50 messages ({len(heard)} heard)\n{Processes.log(process)}')
+        assert process.returncode == 0 and [m.data for m in heard] == list(range(50))
+        assert '"/burst": [50, 0]' in Processes.log(process)
     node.destroy_node()
 
 

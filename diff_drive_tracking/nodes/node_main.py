@@ -16,7 +16,9 @@ the handler only between bytecodes, and ``rclpy.spin`` can block in C for ever (
 timer whose clock has stopped), so the loop below is ``rclpy.spin`` with a bounded wait:
 ``spin_once(timeout_sec=WAKE_PERIOD)``, then a look at the flag.
 
-On the way out each node says what it published, one info line (:class:`Publications`):
+On the way out each node first waits (at most DELIVERY_TIMEOUT) until its reliable
+publishers' last messages are acknowledged (:func:`deliver_last`), then says what it
+published, one info line (:class:`Publications`):
 ``published {"/odom": [9000, 0], ...}``, per topic the messages and, of those, the ones
 sent before any subscriber had matched (which no recorder could hold). ``ddt bench
 --soak`` holds them against the bag.
@@ -36,12 +38,15 @@ from pathlib import Path
 import signal
 import sys
 import threading
+import time
 from typing import Callable, Dict, List, Optional
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.qos import ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 import yaml
 
@@ -49,6 +54,7 @@ from .parameters import ParameterError
 from ..core.scenario import ScenarioError
 
 WAKE_PERIOD = 0.1   # [s] longest time a signal waits to be seen
+DELIVERY_TIMEOUT = 1.0   # [s] at most this long on the way out for the last messages to go
 EXECUTOR_VARIABLE = 'DDT_EXECUTOR'   # events | single: overrides a node's executor
 
 
@@ -173,6 +179,26 @@ class Publications:
         return json.loads(lines[-1][lines[-1].index(cls.PREFIX + '{') + len(cls.PREFIX):])
 
 
+def deliver_last(node: Node, timeout: float = DELIVERY_TIMEOUT) -> bool:
+    """
+    Wait until the subscribers have every message the node's reliable publishers sent.
+
+    A process that ends right after a publish (a stop request between two steps of the
+    simulator) would take its last messages down with it, unsent: a recorder still running
+    would miss them. Bounded by ``timeout`` [s] in all (a subscriber gone without being
+    unmatched yet never acknowledges). Return whether every one was acknowledged.
+    """
+    deadline = time.monotonic() + timeout
+    delivered = True
+    for publisher in node.publishers:
+        if publisher.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
+            continue   # best effort: nothing is acknowledged, nothing to wait for
+        left = max(deadline - time.monotonic(), 0.0)
+        delivered = publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and \
+            delivered
+    return delivered
+
+
 def init(name: str, args: Optional[List[str]]) -> bool:
     """rclpy.init with the ROS arguments checked; False (after one line on stderr) if refused."""
     argv = list(sys.argv if args is None else args)
@@ -241,6 +267,9 @@ def run(name: str, factory: Callable[[], Node], args: Optional[List[str]] = None
         stop = getattr(node, 'stop', None)
         if stop is not None:
             stop()      # the controller's final zero
+        if rclpy.ok() and not deliver_last(node):
+            node.get_logger().warn(f'stopping with messages not yet acknowledged after '
+                                   f'{DELIVERY_TIMEOUT:g} s')
         node.get_logger().info(publications.line())
         executor.shutdown()
         node.destroy_node()
