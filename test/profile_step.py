@@ -6,7 +6,8 @@ Runs the bench's ``Tracker.step`` figure (the controller node's defaults on pape
 step (the filter's odometry, the identifier's odometry and its periodic update, the law's
 state and prediction, the law) and prints each part's mean per cycle, then the update's
 own parts per call. The timers add about 0.3 us a call, so the parts are the order of the
-costs; the plain step's mean is printed beside.
+costs; the plain step's mean and median are printed beside, with the paper's law alone and
+the filter's arithmetic alone (its two written-out steps on floats, timeit).
 
     .venv/bin/python test/profile_step.py [--cycles N]
 """
@@ -15,6 +16,8 @@ import argparse
 import collections
 import statistics
 import time
+import timeit
+from typing import Tuple
 
 from diff_drive_tracking.boundary.scenario_file import load_scenario
 from diff_drive_tracking.core import estimation, online_identification, tracker
@@ -45,19 +48,37 @@ def timed(owner, name: str, seconds: collections.Counter, calls: collections.Cou
     setattr(owner, name, wrapper)
 
 
+def filter_arithmetic(number: int = 20000) -> Tuple[float, float]:
+    """Return the seconds of the filter's two written-out steps alone (timeit, floats)."""
+    state = [0.1, 0.2, 0.3, 1.0, 1.0]
+    cov = [[1e-4 if i == j else 1e-6 for j in range(5)] for i in range(5)]
+    jacobian, noise = estimation.motion_terms(1.0, 1.0, 0.3, 0.2, 0.02, 0.9, 0.1)
+    move = timeit.timeit(lambda: estimation.moved_covariance(
+        cov, jacobian, noise, (1e-4, 1e-4), 1e-6, 1e-6), number=number)
+    correct = timeit.timeit(lambda: estimation.pose_update(
+        state, cov, (0.01, 0.02, 0.003), (1e-4, 1e-4, 1e-4)), number=number)
+    return move / number, correct / number
+
+
 def main() -> None:
     """Time the parts of the real-base Tracker.step; print them per cycle and per call."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--cycles', type=int, default=3000, help='cycles timed (default 3000)')
     args = parser.parse_args()
     scenario = real_base(load_scenario('paper_circle'))
-    plain = statistics.fmean(step_times(scenario, args.cycles))
+    plain = step_times(scenario, args.cycles)
+    paper = step_times(load_scenario('paper_circle'), args.cycles)
     seconds, calls = collections.Counter(), collections.Counter()
     for owner, names in (*STEP_PARTS, UPDATE_PARTS):
         for name in names:
             timed(owner, name, seconds, calls)
     step_times(scenario, args.cycles)
-    print(f'Tracker.step, real-base defaults: {1e6 * plain:.1f} us a cycle (untimed)')
+    print(f'Tracker.step, real-base defaults: {1e6 * statistics.fmean(plain):.1f} us a cycle, '
+          f'median {1e6 * statistics.median(plain):.1f} us (untimed)')
+    print(f"Tracker.step, the paper's law alone: {1e6 * statistics.fmean(paper):.2f} us a cycle")
+    move, correct = filter_arithmetic()
+    print(f"the filter's arithmetic alone, on floats: moved_covariance {1e6 * move:.2f} us, "
+          f'pose_update {1e6 * correct:.2f} us')
     for owner, names in STEP_PARTS:
         for name in names:
             label = f'{owner.__name__}.{name}'
