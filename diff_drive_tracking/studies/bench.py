@@ -625,13 +625,14 @@ def lockstep_relays_across(steps: int, log_dir: Path) -> float:
         return bool(answered) and answered[-1] == k
     try:
         deadline, k = time.monotonic() + START_TIMEOUT, 1
-        while not (step(k, 0.2) and step(k + 1, 1.0)) and time.monotonic() < deadline:
+        while not (step(k, 0.2) and step(k + 1, 1.0)):
             k += 2    # until two steps in a row are answered: every subscription matched
-        start, first = time.perf_counter(), k + 2
-        for k in range(first, first + steps):
-            if not step(k, START_TIMEOUT):
-                break
-        return (k - first) / (time.perf_counter() - start)
+            if time.monotonic() > deadline:
+                return 0.0
+        start, done = time.perf_counter(), 0
+        while done < steps and step(k + 2 + done, START_TIMEOUT):
+            done += 1
+        return done / (time.perf_counter() - start)
     finally:
         stop_processes(started)
         executor.shutdown()
