@@ -260,6 +260,80 @@ def test_a_node_ending_right_after_it_publishes_delivers_its_last_messages(
     node.destroy_node()
 
 
+QUIET_LISTENER = """
+import sys
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from std_msgs.msg import Int32
+from diff_drive_tracking.nodes.node_main import run
+
+class Listener(Node):
+    def __init__(self):
+        super().__init__('quiet_listener')
+        for msg_type, topic in ((Int32, 'acked'), (Int32, 'acked_too'),
+                                (Odometry, 'reference/odom')):
+            self.create_subscription(msg_type, topic, lambda msg: None, 10)
+
+raise SystemExit(run('quiet_listener', Listener, sys.argv))
+"""
+
+
+def test_the_last_messages_wait_is_for_acknowledgement_and_bounded(
+        processes, ros_context, tmp_path):
+    """deliver_last waits until the subscribers have the messages, and its bound is for all."""
+    from diff_drive_tracking.nodes.node_main import deliver_last
+    script = tmp_path / 'listener.py'
+    script.write_text(QUIET_LISTENER)
+    node = Node('acked_talker', context=ros_context)
+    publishers = [node.create_publisher(Int32, topic, 10) for topic in ('acked', 'acked_too')]
+    listener = processes.start_command('quiet_listener', [sys.executable, str(script)])
+    try:
+        deadline = time.monotonic() + START_TIMEOUT
+        while time.monotonic() < deadline:   # matched both ways: messages are acknowledged
+            for publisher in publishers:
+                publisher.publish(Int32(data=0))
+            if all(p.get_subscription_count() for p in publishers) and deliver_last(node, 0.2):
+                break
+        assert deliver_last(node, 5.0), Processes.log(listener)
+        listener.send_signal(signal.SIGSTOP)      # frozen: it acknowledges nothing
+        for publisher in publishers:
+            publisher.publish(Int32(data=1))
+        start = time.monotonic()
+        assert not deliver_last(node, 0.5)
+        assert 0.45 < time.monotonic() - start < 0.9   # two publishers waiting: 0.5 s in all
+        listener.send_signal(signal.SIGCONT)
+        assert deliver_last(node, 10.0)
+    finally:
+        listener.send_signal(signal.SIGCONT)
+        node.destroy_node()
+
+
+def test_a_node_stopping_waits_for_its_last_messages_to_be_acknowledged(
+        processes, ros_context, tmp_path):
+    """Stopped while a subscriber is frozen, a node waits its bound for it, then says so."""
+    script = tmp_path / 'listener.py'
+    script.write_text(QUIET_LISTENER)
+    listener = processes.start_command('quiet_listener', [sys.executable, str(script)])
+    talker = processes.start('trajectory_publisher', '-p', 'anchor:=fixed')
+    graph = Node('graph_watch', context=ros_context)
+    try:
+        deadline = time.monotonic() + START_TIMEOUT
+        while not (graph.count_publishers('reference/odom') and
+                   graph.count_subscribers('reference/odom')):
+            assert time.monotonic() < deadline, Processes.log(talker)
+            time.sleep(0.05)
+        time.sleep(2.0)                       # both ends matched, the reference flowing
+        listener.send_signal(signal.SIGSTOP)  # it acknowledges nothing from now on
+        time.sleep(0.2)
+        start = time.monotonic()
+        assert processes.stop(talker) == 0
+        assert time.monotonic() - start > 0.9   # the bound, 1 s
+        assert 'messages not yet acknowledged after 1 s' in Processes.log(talker)
+    finally:
+        listener.send_signal(signal.SIGCONT)
+        graph.destroy_node()
+
+
 @pytest.mark.slow
 def test_colcon_build_installs_executables_where_ros2_run_looks(
         processes, tmp_path, ros_context):
