@@ -325,12 +325,11 @@ def node_cycle(context, make_node, cycles: int) -> Tuple[float, float]:
 
 NODE = ('import sys; from diff_drive_tracking.nodes.{module} import main; '
         'raise SystemExit(main())')
-RELAY = ('import sys; from diff_drive_tracking.nodes.node_main import run; '
-         'from diff_drive_tracking.studies.bench import Relay; '
-         "raise SystemExit(run('relay', Relay, sys.argv, events=True))")
-LOCKSTEP_RELAYS = ('import sys; from diff_drive_tracking.nodes.node_main import run; '
-                   'from diff_drive_tracking.studies.bench import {node}; '
-                   "raise SystemExit(run('{name}', {node}, sys.argv, events=True))")
+# a floor node of this module as a process of its own
+FLOOR_NODE = ('import sys; from diff_drive_tracking.nodes.node_main import run; '
+              'from diff_drive_tracking.studies.bench import {node}; '
+              "raise SystemExit(run('{name}', {node}, sys.argv, events=True))")
+RELAY = FLOOR_NODE.format(node='Relay', name='relay')
 START_TIMEOUT = 60.0   # [s] bound on the processes starting and answering
 SETTLE = 1.0   # [s] from the first answer to the start of the count
 ANSWER_RATE = 1000.0   # [Hz] the base's odometry rate of the cross-process figures
@@ -610,7 +609,7 @@ def lockstep_relays_across(steps: int, log_dir: Path) -> float:
     executor = make_executor(context, events=True)
     executor.add_node(base)
     started = [start_process(log_dir / f'{name}.log', [
-        sys.executable, '-c', LOCKSTEP_RELAYS.format(node=node.__name__, name=name),
+        sys.executable, '-c', FLOOR_NODE.format(node=node.__name__, name=name),
         '--ros-args', '--log-level', 'error'])
         for node, name in ((ReferenceRelay, 'reference_relay'), (StepRelay, 'step_relay'))]
 

@@ -23,7 +23,6 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray
@@ -38,7 +37,7 @@ from ..core.metrics import TrackingMetrics
 from ..core.parameters.controller import values_from
 from ..core.scenario import Scenario
 from ..nodes.controller import Controller
-from ..nodes.node_main import end_context, init_context, make_executor
+from ..nodes.node_main import deliver_last, end_context, init_context, make_executor
 from ..nodes.parameters import overrides
 from ..nodes.recorder import Recorder
 from ..nodes.simulator import Simulator
@@ -194,7 +193,7 @@ class RunStalled(TimeoutError):
 
 QUIET_PERIOD = 0.2   # [s] a finished run is over once the recorder got nothing for this long
 IN_PROCESS_SETTLE = 0.1   # [s] the simulator's lockstep_settle when all nodes share a process
-ACK_TIMEOUT = 5.0   # [s] bound on waiting for a publisher's samples to be acknowledged
+ACK_TIMEOUT = 5.0   # [s] bound on waiting for a node's samples to be acknowledged
 CHECK_PERIOD = 0.02   # [s, wall time] how often a run checks whether it is over
 # [s, wall time] a run whose progress stays put this long has stalled: longer than the
 # simulator's lockstep_timeout, and than discovery before the first step under load
@@ -281,8 +280,7 @@ def wait_until_heard(executor, host: Node, total: Callable[[], int], nodes: Sequ
     with everything heard, whatever the executor did first: the same run, the same record.
     """
     for node in nodes:
-        for publisher in node.publishers:
-            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
+        deliver_last(node, ACK_TIMEOUT)
     state = {'total': -1, 'since': time.monotonic()}
 
     def quiet():
