@@ -6,7 +6,7 @@ import math
 from diff_drive_tracking.cli import main
 from diff_drive_tracking.nodes.node_main import Publications
 from diff_drive_tracking.studies.bench import write_run
-from diff_drive_tracking.studies.soak import laps, Memory
+from diff_drive_tracking.studies.soak import laps, Memory, messages
 import pytest
 
 pytestmark = pytest.mark.ros   # the nodes' module and the bench import the ROS stack
@@ -48,6 +48,16 @@ def test_lap_rmse_of_a_bag_one_centimetre_off_a_circle(tmp_path):
     for _, rmse_x, rmse_y, samples in rows:
         assert rmse_x == pytest.approx(0.01, abs=1e-9) and rmse_y == pytest.approx(0.0, abs=1e-9)
         assert samples == 1000   # 20 s at 50 Hz
+
+
+def test_a_message_sent_as_the_subscriber_matched_and_in_the_bag_is_no_loss():
+    # the controller said 848 published, 7 before any subscriber; the bag holds 842: one
+    # of the 7 went out as the recorder matched and reached it
+    assert messages([848, 7], 842) == {'published': 848, 'before_any_subscriber': 6,
+                                       'in_bag': 842, 'lost': 0}
+    assert messages([848, 7], 841)['lost'] == 0          # as counted
+    assert messages([848, 7], 839)['lost'] == 2          # heard, and not in the bag
+    assert messages([10, 0], 11)['lost'] == -1           # more in the bag than sent: said
 
 
 def test_memory_growth_is_the_slope_after_the_warm_up():

@@ -102,9 +102,7 @@ class SoakResult:
             'missed_periods': None if self.missed is None else
             {'missed': self.missed[0], 'periods': self.missed[1],
              'share': self.missed[0] / self.missed[1] if self.missed[1] else 0.0},
-            'messages': {topic: {'published': counts[0], 'before_any_subscriber': counts[1],
-                                 'in_bag': self.in_bag.get(topic, 0),
-                                 'lost': counts[0] - counts[1] - self.in_bag.get(topic, 0)}
+            'messages': {topic: messages(counts, self.in_bag.get(topic, 0))
                          for topic, counts in sorted(self.published.items())
                          if topic.lstrip('/') in SOAK_TOPICS},
             'laps': [{'lap': lap, 'rmse_x': x, 'rmse_y': y, 'samples': n}
@@ -112,6 +110,22 @@ class SoakResult:
             'exit_codes': self.exit_codes, 'bag': self.bag_path,
             'lost_messages': self.lost_messages,
         }
+
+
+def messages(counts: List[int], in_bag: int) -> Dict[str, int]:
+    """
+    Return one topic's row: published, before any subscriber, in the bag, and lost.
+
+    ``counts`` is what its node said: [messages, those sent while no subscriber had
+    matched]. A message sent as the first subscriber matches can reach it before the
+    publisher's count of subscribers says so: counted as unheard, and yet in the bag. The
+    bag has the last word: what it holds was heard. (A message lost in the very same
+    moment would then go unseen.)
+    """
+    published, unheard = counts
+    before = min(unheard, max(published - in_bag, 0))
+    return {'published': published, 'before_any_subscriber': before, 'in_bag': in_bag,
+            'lost': published - before - in_bag}
 
 
 def shipped(node: str) -> Dict[str, object]:
@@ -241,10 +255,8 @@ def run_soak(seconds: float, directory: Path,
         run.began = time.monotonic()
         say(f'soak: the four nodes run for {seconds:g} s of reference; logs and bag in '
             f'{directory}')
-        end = run.began + seconds + float(shipped('trajectory_publisher')['start_delay']) + \
-            END_MARGIN
-        ran = _watch(run, end, context, say) - float(
-            shipped('trajectory_publisher')['start_delay'])
+        delay = float(shipped('trajectory_publisher')['start_delay'])
+        ran = _watch(run, run.began + delay + seconds + END_MARGIN, context, say) - delay
     except KeyboardInterrupt:
         raise SoakError('interrupted before the run began: the nodes were stopped') from None
     finally:
